@@ -1,0 +1,1 @@
+"""Rigid transforms, camera projection and collision queries."""

@@ -1,0 +1,81 @@
+"""SE(3) helpers. Poses are (4, 4) homogeneous matrices named by frames: ``cam2world``
+maps camera coordinates to world coordinates, so ``a2c = b2c @ a2b``.
+Batched forms take (..., 4, 4)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def rpy_to_matrix(rpy) -> np.ndarray:
+    """Rotation (3, 3) from roll, pitch, yaw (radians), R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    roll, pitch, yaw = (float(a) for a in rpy)
+    cr, sr, cp, sp, cy, sy = (
+        np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+    )
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def make_transform(rotation=None, translation=None) -> np.ndarray:
+    """(4, 4) transform from a (3, 3) rotation and a (3,) translation (metres)."""
+    a2b = np.eye(4)
+    if rotation is not None:
+        a2b[:3, :3] = rotation
+    if translation is not None:
+        a2b[:3, 3] = translation
+    return a2b
+
+
+def invert(a2b: np.ndarray) -> np.ndarray:
+    """Inverse of rigid transform(s) (..., 4, 4): returns b2a."""
+    rot = a2b[..., :3, :3]
+    rot_t = np.swapaxes(rot, -1, -2)
+    b2a = np.zeros_like(a2b)
+    b2a[..., :3, :3] = rot_t
+    b2a[..., :3, 3] = -np.einsum("...ij,...j->...i", rot_t, a2b[..., :3, 3])
+    b2a[..., 3, 3] = 1.0
+    return b2a
+
+
+def transform_points(a2b: np.ndarray, points_a: np.ndarray) -> np.ndarray:
+    """Map points (n, 3) in frame a to frame b with a2b (4, 4); returns (n, 3)."""
+    return points_a @ a2b[:3, :3].T + a2b[:3, 3]
+
+
+def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """cam2world (4, 4) for a camera at ``eye`` looking at ``target``.
+
+    Camera frame convention (OpenCV): +z along the optical axis, +x to the image
+    right, +y down the image. ``up`` is the world direction that appears "up" in the
+    image; if it is parallel to the viewing direction, world +y (or +x) is used.
+    Batched: eye, target (n, 3) give (n, 4, 4).
+    """
+    eye = np.asarray(eye, dtype=float)
+    target = np.asarray(target, dtype=float)
+    single = eye.ndim == 1
+    eye, target = np.atleast_2d(eye), np.atleast_2d(target)
+    eye, target = np.broadcast_arrays(eye, target)
+    z = target - eye
+    norm = np.linalg.norm(z, axis=1, keepdims=True)
+    z = z / np.where(norm > 0, norm, 1.0)
+    up = np.broadcast_to(np.asarray(up, dtype=float), z.shape)
+    x = np.cross(z, -up)
+    xn = np.linalg.norm(x, axis=1, keepdims=True)
+    fallback = xn[:, 0] < 1e-9
+    if np.any(fallback):
+        alt = np.where(np.abs(z[fallback, 1:2]) < 0.9, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
+        x[fallback] = np.cross(z[fallback], -alt)
+        xn = np.linalg.norm(x, axis=1, keepdims=True)
+    x = x / xn
+    y = np.cross(z, x)
+    cam2world = np.zeros((len(eye), 4, 4))
+    cam2world[:, :3, 0], cam2world[:, :3, 1], cam2world[:, :3, 2] = x, y, z
+    cam2world[:, :3, 3] = eye
+    cam2world[:, 3, 3] = 1.0
+    return cam2world[0] if single else cam2world
