@@ -1,0 +1,222 @@
+"""The robot interface every kinematic model implements.
+
+A robot is a serial chain of links. ``link_frames`` gives link->world transforms for
+a batch of configurations: link 0 is the robot base (``base2world``), the last link is
+the flange the camera is bolted to. Joint values are radians (metres for prismatic
+joints of URDF robots).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import trimesh
+
+LIMIT_TOLERANCE = 1e-9
+"""Joint values this far (rad or m) outside a limit still count as within it."""
+
+
+@dataclass(frozen=True)
+class LinkShape:
+    """A collision/render primitive rigidly attached to one link.
+
+    Parameters
+    ----------
+    link : index into the link axis of :meth:`RobotModel.link_frames`; 0 = base.
+    kind : ``"capsule"``, ``"cylinder"``, ``"box"``, ``"sphere"`` or ``"mesh"``.
+    size : capsule/cylinder ``(radius, length)`` along the local z axis, centred
+        (a capsule's length excludes its hemispherical caps); box ``(x, y, z)`` full
+        edge lengths; sphere ``(radius,)``; mesh ``()``. Metres.
+    shape2link : (4, 4) shape frame -> link frame.
+    mesh : the mesh in the shape frame, for ``kind == "mesh"``.
+    """
+
+    link: int
+    kind: str
+    size: tuple[float, ...]
+    shape2link: np.ndarray
+    mesh: trimesh.Trimesh | None = None
+
+
+def as_batch(array: np.ndarray, item_ndim: int) -> tuple[np.ndarray, bool]:
+    """View ``array`` with one leading batch axis; also say whether it had none.
+
+    Parameters
+    ----------
+    array : (..., item) array whose trailing ``item_ndim`` axes are one item.
+    item_ndim : number of axes of one item (1 for joints, 2 for a 4x4 pose).
+
+    Returns
+    -------
+    batch : (n, *item) float array.
+    single : True if the input was a single item.
+    """
+    array = np.asarray(array, dtype=float)
+    single = array.ndim == item_ndim
+    return (array[None] if single else array), single
+
+
+class RobotModel(ABC):
+    """A serial robot arm: forward kinematics, inverse kinematics, limits, shapes.
+
+    Attributes
+    ----------
+    name : robot name (from the scene).
+    dof : number of joints.
+    joint_limits : (dof, 2) lower and upper limit per joint (rad, or m if prismatic).
+    home : (dof,) the configuration IK prefers.
+    base2world : (4, 4) robot base -> world.
+    shapes : collision primitives attached to links.
+    """
+
+    name: str
+    dof: int
+    joint_limits: np.ndarray
+    home: np.ndarray
+    base2world: np.ndarray
+    shapes: tuple[LinkShape, ...]
+
+    @abstractmethod
+    def link_frames(self, joints) -> np.ndarray:
+        """Link -> world transforms.
+
+        Parameters
+        ----------
+        joints : (n, dof) or (dof,) joint values.
+
+        Returns
+        -------
+        (n, n_links, 4, 4) link -> world; link 0 is the base, the last is the flange.
+        A single configuration gives (1, n_links, 4, 4).
+        """
+
+    @abstractmethod
+    def ik_batch(self, flange2world) -> tuple[np.ndarray, np.ndarray]:
+        """All inverse kinematics solutions for many flange poses.
+
+        Parameters
+        ----------
+        flange2world : (n, 4, 4) desired flange poses.
+
+        Returns
+        -------
+        solutions : (n, m, dof) joint values, valid ones first, each row's valid
+            solutions sorted by distance to ``home``; invalid entries are NaN.
+        valid : (n, m) bool, True where the solution reaches the pose within limits.
+        """
+
+    @abstractmethod
+    def reach_deficit(self, flange2world) -> np.ndarray:
+        """Distance (m) the pose is out of reach, ignoring joint limits.
+
+        Parameters
+        ----------
+        flange2world : (n, 4, 4) or (4, 4) desired flange poses.
+
+        Returns
+        -------
+        (n,) metres; 0 means reachable if limits are ignored, larger is farther away.
+        """
+
+    @property
+    def n_links(self) -> int:
+        """Number of frames along the link axis of :meth:`link_frames`."""
+        return self.link_frames(self.home).shape[1]
+
+    def flange2world(self, joints) -> np.ndarray:
+        """Flange -> world, (n, 4, 4) for (n, dof) joints or (4, 4) for (dof,)."""
+        batch, single = as_batch(joints, 1)
+        flange2world = self.link_frames(batch)[:, -1]
+        return flange2world[0] if single else flange2world
+
+    def ik(self, flange2world) -> np.ndarray:
+        """All solutions for one flange pose.
+
+        Parameters
+        ----------
+        flange2world : (4, 4) desired flange pose.
+
+        Returns
+        -------
+        (k, dof) joint values within limits, nearest to ``home`` first; k may be 0.
+        """
+        solutions, valid = self.ik_batch(np.asarray(flange2world, dtype=float)[None])
+        return solutions[0][valid[0]]
+
+    def within_limits(self, joints) -> np.ndarray:
+        """True where every joint is inside its limits (tolerance ``LIMIT_TOLERANCE``).
+
+        Parameters
+        ----------
+        joints : (..., dof) joint values.
+
+        Returns
+        -------
+        (...) bool array.
+        """
+        joints = np.asarray(joints, dtype=float)
+        low = self.joint_limits[:, 0] - LIMIT_TOLERANCE
+        high = self.joint_limits[:, 1] + LIMIT_TOLERANCE
+        return np.all((joints >= low) & (joints <= high), axis=-1)
+
+    def joint_distance(self, joints) -> np.ndarray:
+        """Euclidean joint-space distance (rad) from ``home``; (..., dof) -> (...).
+
+        Joint values are taken literally (a revolute joint cannot travel across its
+        limits), so no wrapping happens here: IK already chose, per joint, the
+        2*pi-equivalent value nearest home within the limits.
+        """
+        return np.linalg.norm(np.asarray(joints, dtype=float) - self.home, axis=-1)
+
+    def sort_solutions(
+        self, solutions: np.ndarray, valid: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Order each row's solutions valid-first, then by distance to ``home``.
+
+        Parameters
+        ----------
+        solutions : (n, m, dof); valid : (n, m) bool.
+
+        Returns
+        -------
+        The same arrays reordered along axis 1; invalid entries set to NaN.
+        """
+        distance = np.where(
+            valid, self.joint_distance(np.where(valid[..., None], solutions, 0)), np.inf
+        )
+        order = np.argsort(distance, axis=1, kind="stable")
+        solutions = np.take_along_axis(solutions, order[..., None], axis=1)
+        valid = np.take_along_axis(valid, order, axis=1)
+        return np.where(valid[..., None], solutions, np.nan), valid
+
+
+def wrap_into_limits(angles: np.ndarray, joint_limits: np.ndarray, home: np.ndarray):
+    """Shift revolute angles by multiples of 2*pi into their limits, nearest ``home``.
+
+    Parameters
+    ----------
+    angles : (..., dof) radians.
+    joint_limits : (dof, 2) radians.
+    home : (dof,) radians, the preferred configuration.
+
+    Returns
+    -------
+    wrapped : (..., dof) the 2*pi-equivalent of each angle that lies within its limits
+        and is nearest ``home``; where none lies within them, the one nearest ``home``.
+    inside : (...) bool, True where every joint could be wrapped inside its limits.
+    """
+    two_pi = 2.0 * np.pi
+    nearest_home = angles + two_pi * np.round((home - angles) / two_pi)
+    candidates = nearest_home[..., None] + two_pi * np.array([0.0, -1.0, 1.0])
+    low = joint_limits[:, 0, None] - LIMIT_TOLERANCE
+    high = joint_limits[:, 1, None] + LIMIT_TOLERANCE
+    candidate_ok = (candidates >= low) & (candidates <= high)
+    # The nearest-home candidate comes first, so argmax picks it whenever it is inside.
+    pick = np.argmax(candidate_ok, axis=-1)
+    wrapped = np.take_along_axis(candidates, pick[..., None], axis=-1)[..., 0]
+    return wrapped, np.all(np.any(candidate_ok, axis=-1), axis=-1)
