@@ -7,6 +7,7 @@ cameras. Drivers subclass :class:`Optimizer`, implement :meth:`Optimizer._ask` a
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -91,6 +92,28 @@ def check_bounds(bounds: Sequence[Sequence[float]]) -> np.ndarray:
     return box
 
 
+def check_max_evals(max_evals) -> int:
+    """Validate an evaluation budget and return it as an int >= 1."""
+    if isinstance(max_evals, (float, np.floating)) and float(max_evals).is_integer():
+        max_evals = int(max_evals)
+    if isinstance(max_evals, bool) or not isinstance(max_evals, (int, np.integer)):
+        raise ViewplanValueError(f"max_evals must be a positive integer, got {max_evals!r}")
+    if max_evals < 1:
+        raise ViewplanValueError(f"max_evals must be a positive integer, got {max_evals}")
+    return int(max_evals)
+
+
+def check_positive(name: str, value) -> float:
+    """Validate a driver option that must be a finite number > 0; return it as float."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not (math.isfinite(number) and number > 0):
+        raise ViewplanValueError(f"option {name} must be a positive number, got {value!r}")
+    return number
+
+
 class Optimizer:
     """Ask/tell base class.
 
@@ -117,14 +140,25 @@ class Optimizer:
         self.best_f = math.inf
         self.nit = 0
         self.finished_message: str | None = None  # a driver sets this when it has converged
+        self._check_option_names(options)
         self._configure(**options)
 
-    # -- what a driver writes -------------------------------------------------
-    def _configure(self, **options) -> None:
-        if options:
+    def _check_option_names(self, options: dict[str, Any]) -> None:
+        # Drivers declare options as keyword parameters of _configure; reject the rest
+        # here so that a typo is a ViewplanValueError, not a TypeError.
+        params = inspect.signature(self._configure).parameters.values()
+        if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+            return
+        unknown = set(options) - {p.name for p in params}
+        if unknown:
+            known = ", ".join(sorted(p.name for p in params)) or "none"
             raise ViewplanValueError(
-                f"{self.name}: unknown option(s) {', '.join(sorted(options))}"
+                f"{self.name}: unknown option(s) {', '.join(sorted(unknown))}; known: {known}"
             )
+
+    # -- what a driver writes -------------------------------------------------
+    def _configure(self) -> None:
+        """Take the driver's options as keyword parameters (validated by name already)."""
 
     def _ask(self, n: int) -> np.ndarray:
         raise NotImplementedError
@@ -147,8 +181,10 @@ class Optimizer:
         """Report the values ``fs`` (k,) of the points ``xs`` (k, d) from :meth:`ask`."""
         xs = np.atleast_2d(np.asarray(xs, dtype=float))
         fs = np.asarray(fs, dtype=float).reshape(-1)
+        if len(fs) != len(xs):
+            raise ViewplanValueError(f"tell got {len(xs)} points but {len(fs)} values")
         fs = np.where(np.isnan(fs), np.inf, fs)
-        for x, f in zip(xs, fs):
+        for x, f in zip(xs, fs, strict=True):
             self.history.append((x.copy(), float(f)))
             if f < self.best_f or self.best_x is None:
                 self.best_f, self.best_x = float(f), x.copy()
@@ -171,9 +207,7 @@ class Optimizer:
 
     def run(self, fun, *, max_evals, target=None, time_limit=None, callback=None, batch=1):
         """Minimise ``fun`` until budget, target, time limit, convergence or callback stop."""
-        if max_evals is None or int(max_evals) < 1:
-            raise ViewplanValueError("max_evals must be a positive integer")
-        max_evals = int(max_evals)
+        max_evals = check_max_evals(max_evals)
         start = time.perf_counter()
         message = f"reached max_evals={max_evals}"
         while len(self.history) < max_evals:
@@ -185,7 +219,7 @@ class Optimizer:
                 break
             xs = self.ask(min(batch, max_evals - len(self.history)))
             xs = xs[: max_evals - len(self.history)]
-            fs = np.array([float(fun(x)) for x in xs])
+            fs = np.array([float(fun(x.copy())) for x in xs])
             self.tell(xs, fs)
             if target is not None and self.best_f <= target:
                 message = f"reached target={target}"

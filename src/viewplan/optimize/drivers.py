@@ -1,3 +1,3 @@
 """Imports every built-in driver module so that their ``@register`` decorators run."""
 
-from viewplan.optimize import baselines, probabilistic, tree  # noqa: F401
+from viewplan.optimize import adapters, baselines, local, probabilistic, tree  # noqa: F401

@@ -1,0 +1,237 @@
+"""Thin adapters for third-party optimisers: scipy's DIRECT, DE, dual annealing; CMA-ES.
+
+scipy's global optimisers call the function themselves, so they cannot be asked and
+told. :class:`ScipyAdapter` runs them inside :meth:`~ScipyAdapter.run` against a wrapped
+function that records every evaluation in the history and raises an internal exception
+when the budget, target, time limit or callback says stop. A subclass declares its
+options with their defaults and writes one call. ``cma`` has its own ask/tell and is
+registered only if the optional ``cma`` package imports.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any, ClassVar
+
+import numpy as np
+import scipy.optimize
+
+from viewplan.errors import ViewplanValueError
+from viewplan.optimize.api import Optimizer, check_max_evals, register
+from viewplan.optimize.sequential import Search, SequentialOptimizer
+
+
+class _Stop(Exception):
+    """Raised from inside the wrapped function to end a scipy run."""
+
+
+class ScipyAdapter(Optimizer):
+    """Base for drivers that run a scipy optimiser to completion inside :meth:`run`.
+
+    Subclasses set ``defaults`` (every accepted option and its default value) and
+    implement :meth:`_solve`. Only :meth:`run` (and so :func:`minimize`) works; ``ask``
+    and ``tell`` raise :class:`ViewplanValueError`. A scipy run that ends by itself
+    before the budget is spent ends the driver's run (its message says why).
+    """
+
+    defaults: ClassVar[dict[str, Any]] = {}
+
+    def _check_option_names(self, options: dict[str, Any]) -> None:
+        unknown = set(options) - set(self.defaults)
+        if unknown:
+            known = ", ".join(sorted(self.defaults)) or "none"
+            raise ViewplanValueError(
+                f"{self.name}: unknown option(s) {', '.join(sorted(unknown))}; known: {known}"
+            )
+
+    def _configure(self, **options) -> None:
+        self.options = {**self.defaults, **options}
+
+    def _solve(self, objective: Callable[[np.ndarray], float], max_evals: int) -> str:
+        """Run the scipy optimiser on ``objective``; return its stop message."""
+        raise NotImplementedError
+
+    def ask(self, n: int = 1) -> np.ndarray:
+        """Not available: scipy's optimisers call the function themselves."""
+        raise ViewplanValueError(f"{self.name} runs only through run() or minimize()")
+
+    def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
+        pass  # the history and best point are all the bookkeeping an adapter needs
+
+    def run(self, fun, *, max_evals, target=None, time_limit=None, callback=None, batch=1):
+        """Minimise ``fun`` with the scipy optimiser; same stopping rules as the base."""
+        max_evals = check_max_evals(max_evals)
+        start = time.perf_counter()
+
+        def objective(x: np.ndarray) -> float:
+            if len(self.history) >= max_evals:
+                raise _Stop(f"reached max_evals={max_evals}")
+            if time_limit is not None and time.perf_counter() - start >= time_limit:
+                raise _Stop(f"reached time_limit={time_limit} s")
+            x = np.clip(np.asarray(x, dtype=float), self.bounds[:, 0], self.bounds[:, 1])
+            self.nit += 1
+            self.tell(x[None], [float(fun(x.copy()))])
+            if target is not None and self.best_f <= target:
+                raise _Stop(f"reached target={target}")
+            if callback is not None:
+                try:
+                    callback(self.result("running", time.perf_counter() - start))
+                except StopIteration:
+                    raise _Stop("stopped by callback") from None
+            return self.history[-1][1]
+
+        try:
+            message = f"{self.name} finished: {self._solve(objective, max_evals)}"
+        except _Stop as stop:
+            message = str(stop)
+        return self.result(message, time.perf_counter() - start)
+
+
+def _seed(rng: np.random.Generator) -> int:
+    return int(rng.integers(2**31 - 1))
+
+
+@register("scipy-direct")
+class ScipyDirect(ScipyAdapter):
+    """``scipy.optimize.direct`` (DIRECT; locally biased DIRECT-L by default).
+
+    ``len_tol`` and ``vol_tol`` are 0 so it runs until the budget is spent.
+
+    Options
+    -------
+    locally_biased : DIRECT-L (True, default) or the original DIRECT (False).
+    eps : minimal improvement for a rectangle to be potentially optimal (default 1e-4).
+    """
+
+    defaults: ClassVar[dict[str, Any]] = {"locally_biased": True, "eps": 1e-4}
+
+    def _solve(self, objective, max_evals):
+        result = scipy.optimize.direct(
+            objective,
+            scipy.optimize.Bounds(self.bounds[:, 0], self.bounds[:, 1]),
+            maxfun=max_evals + 1,
+            maxiter=max_evals + 1,  # every iteration evaluates; scipy allocates per iteration
+            len_tol=0.0,
+            vol_tol=0.0,
+            **self.options,
+        )
+        return result.message
+
+
+@register("scipy-de")
+class ScipyDifferentialEvolution(ScipyAdapter):
+    """``scipy.optimize.differential_evolution`` seeded from ``rng``.
+
+    Options
+    -------
+    strategy : scipy's strategy name (default ``"best1bin"``).
+    popsize : population size per dimension (default 15).
+    mutation : scale or (low, high) dithering range (default (0.5, 1)).
+    recombination : crossover probability (default 0.7).
+    tol : relative convergence tolerance on the population values (default 0.01).
+    polish : finish with L-BFGS-B (default True).
+    """
+
+    defaults: ClassVar[dict[str, Any]] = {
+        "strategy": "best1bin",
+        "popsize": 15,
+        "mutation": (0.5, 1),
+        "recombination": 0.7,
+        "tol": 0.01,
+        "polish": True,
+    }
+
+    def _solve(self, objective, max_evals):
+        result = scipy.optimize.differential_evolution(
+            objective, self.bounds, maxiter=10**9, rng=self.rng, **self.options
+        )
+        return result.message
+
+
+@register("scipy-da")
+class ScipyDualAnnealing(ScipyAdapter):
+    """``scipy.optimize.dual_annealing`` seeded from ``rng``.
+
+    Options
+    -------
+    initial_temp : initial temperature (default 5230).
+    visit : visiting distribution parameter (default 2.62).
+    accept : acceptance distribution parameter (default -5).
+    restart_temp_ratio : reannealing threshold (default 2e-5).
+    no_local_search : plain generalised annealing without local search (default False).
+    """
+
+    defaults: ClassVar[dict[str, Any]] = {
+        "initial_temp": 5230.0,
+        "visit": 2.62,
+        "accept": -5.0,
+        "restart_temp_ratio": 2e-5,
+        "no_local_search": False,
+    }
+
+    def _solve(self, objective, max_evals):
+        result = scipy.optimize.dual_annealing(
+            objective, self.bounds, maxiter=10**9, maxfun=max_evals + 1, rng=self.rng,
+            **self.options,
+        )  # fmt: skip
+        return result.message[0] if isinstance(result.message, list) else result.message
+
+
+try:
+    import cma
+except ImportError:  # cma is an optional extra ("bench")
+    cma = None
+
+
+if cma is not None:
+
+    @register("cma")
+    class CMAES(SequentialOptimizer):
+        """CMA-ES through ``cma``'s own ask/tell, in unit-cube coordinates, with restarts.
+
+        Each run starts at a uniform ``rng`` point (or ``x0``) with step ``sigma``; when
+        ``cma`` reports a stop condition the search restarts from a new point, doubling
+        the population each time if ``ipop`` (IPOP-CMA-ES). ``cma`` draws from numpy's
+        global generator, which it seeds from ``rng``. Infinite values are told as a
+        value worse than any finite one in the generation.
+
+        Options
+        -------
+        x0 : (d,) first start point (default: a uniform ``rng`` point).
+        sigma : initial step size, unit-cube units (default 0.3).
+        popsize : initial population (default ``cma``'s 4 + 3 ln d).
+        ipop : double the population at each restart (default True).
+        """
+
+        def _configure(self, *, x0=None, sigma=0.3, popsize=None, ipop=True):
+            self.x0 = self.start_point(x0)
+            self.sigma = float(sigma)
+            if not 0 < self.sigma <= 1:
+                raise ViewplanValueError(f"option sigma must lie in (0, 1], got {sigma!r}")
+            self.popsize = None if popsize is None else int(popsize)
+            if self.popsize is not None and self.popsize < 2:
+                raise ViewplanValueError(f"option popsize must be >= 2, got {popsize!r}")
+            self.ipop = bool(ipop)
+            self.restarts = 0
+
+        def diagnostics(self):
+            return {"restarts": self.restarts}
+
+        def _search(self) -> Search:
+            start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
+            popsize = self.popsize
+            while True:
+                options = {"bounds": [0.0, 1.0], "seed": _seed(self.rng), "verbose": -9}
+                if popsize is not None:
+                    options["popsize"] = popsize
+                strategy = cma.CMAEvolutionStrategy(start, self.sigma, options)
+                while not strategy.stop():
+                    population = np.array(strategy.ask())
+                    values = yield population
+                    finite = values[np.isfinite(values)]
+                    worst = finite.max() + abs(finite.max()) + 1.0 if finite.size else 1.0
+                    strategy.tell(list(population), np.where(np.isfinite(values), values, worst))
+                self.restarts += 1
+                popsize = 2 * strategy.popsize if self.ipop else popsize
+                start = self.rng.random(self.dim)

@@ -1,0 +1,162 @@
+"""Local descent drivers with random restarts: ``gradient`` and ``neldermead``.
+
+Both work in unit-cube coordinates (each box side scaled to 1), keep their points in
+the box by projection, and restart from a fresh ``rng`` point once they have converged,
+so a run always uses its whole budget.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from viewplan.errors import ViewplanValueError
+from viewplan.optimize.api import check_positive, register
+from viewplan.optimize.sequential import Search, SequentialOptimizer
+
+
+@register("gradient")
+class GradientDescent(SequentialOptimizer):
+    """Projected steepest descent with finite-difference gradients and restarts.
+
+    Each iteration spends ``d`` evaluations on a forward-difference gradient (a backward
+    difference on a coordinate whose forward probe would leave the box), then a
+    backtracking (Armijo) line search along the normalised negative gradient, projected
+    onto the box. The trial step doubles after an accepted move and halves after a
+    rejected one; when the projected move falls below ``min_step`` (or the gradient is
+    zero or not finite) the descent has converged and restarts from a uniform ``rng`` point.
+
+    Options
+    -------
+    x0 : (d,) start of the first descent (default: a uniform ``rng`` point).
+    fd_step : difference step as a fraction of each box side (default 1e-7).
+    initial_step : first trial step length, unit-cube units (default 0.1).
+    min_step : convergence threshold on the move length, unit-cube units (default 1e-9).
+    armijo : sufficient-decrease constant in (0, 1) (default 1e-4).
+    """
+
+    def _configure(self, *, x0=None, fd_step=1e-7, initial_step=0.1, min_step=1e-9, armijo=1e-4):
+        self.x0 = self.start_point(x0)
+        self.fd_step = check_positive("fd_step", fd_step)
+        self.initial_step = check_positive("initial_step", initial_step)
+        self.min_step = check_positive("min_step", min_step)
+        if not 0 < armijo < 1:
+            raise ViewplanValueError(f"option armijo must lie in (0, 1), got {armijo!r}")
+        self.armijo = float(armijo)
+        self.restarts = 0
+
+    def diagnostics(self):
+        return {"restarts": self.restarts}
+
+    def _search(self) -> Search:
+        start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
+        while True:
+            yield from self._descend(start)
+            self.restarts += 1
+            start = self.rng.random(self.dim)
+
+    def _descend(self, point: np.ndarray) -> Search:
+        (value,) = yield point[None]
+        step = self.initial_step
+        while True:
+            sign = np.where(point + self.fd_step <= 1.0, 1.0, -1.0)
+            increments = sign * self.fd_step
+            probe_values = yield point + np.diag(increments)
+            with np.errstate(invalid="ignore"):  # inf - inf: not finite, so restart
+                gradient = (probe_values - value) / increments
+            norm = np.linalg.norm(gradient)
+            if not np.isfinite(norm) or norm == 0:
+                return
+            direction = -gradient / norm
+            while True:
+                trial = np.clip(point + step * direction, 0.0, 1.0)
+                move = trial - point
+                if np.linalg.norm(move) < self.min_step:
+                    return
+                (trial_value,) = yield trial[None]
+                if trial_value <= value + self.armijo * (gradient @ move):
+                    point, value, step = trial, trial_value, 2.0 * step
+                    break
+                step *= 0.5
+
+
+@register("neldermead")
+class NelderMead(SequentialOptimizer):
+    """Nelder–Mead simplex search with projection onto the box and restarts.
+
+    Uses the dimension-adapted coefficients of Gao & Han (2012): reflection 1,
+    expansion 1 + 2/d, contraction 3/4 - 1/(2d), shrink 1 - 1/d (the classic
+    1, 2, 1/2, 1/2 in 2D). Trial points are projected onto the box. The initial simplex is
+    the start point plus ``initial_size`` along each axis (inwards at the far face). A
+    simplex has converged when its vertices lie within ``xtol`` of the best one or its
+    values within ``ftol``; the search then restarts from a uniform ``rng`` point.
+
+    Options
+    -------
+    x0 : (d,) first start point (default: a uniform ``rng`` point).
+    initial_size : simplex edge, unit-cube units (default 0.1).
+    xtol : vertex spread at convergence, unit-cube units (default 1e-9).
+    ftol : value spread at convergence, absolute (default 1e-14).
+    """
+
+    def _configure(self, *, x0=None, initial_size=0.1, xtol=1e-9, ftol=1e-14):
+        self.x0 = self.start_point(x0)
+        self.initial_size = check_positive("initial_size", initial_size)
+        self.xtol = check_positive("xtol", xtol)
+        self.ftol = check_positive("ftol", ftol)
+        d = self.dim
+        self.expand, self.contract, self.shrink = 1 + 2 / d, 0.75 - 0.5 / d, 1 - 1 / d
+        if d == 1:
+            self.expand, self.contract, self.shrink = 2.0, 0.5, 0.5
+        self.restarts = 0
+
+    def diagnostics(self):
+        return {"restarts": self.restarts}
+
+    def _search(self) -> Search:
+        start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
+        while True:
+            yield from self._simplex_descent(start)
+            self.restarts += 1
+            start = self.rng.random(self.dim)
+
+    def _converged(self, simplex: np.ndarray, values: np.ndarray) -> bool:
+        if not np.isfinite(values[0]):
+            return True
+        return bool(
+            np.max(np.abs(simplex[1:] - simplex[0])) <= self.xtol
+            or values[-1] - values[0] <= self.ftol
+        )
+
+    def _simplex_descent(self, start: np.ndarray) -> Search:
+        edges = np.where(start + self.initial_size <= 1.0, self.initial_size, -self.initial_size)
+        simplex = np.vstack([start, np.clip(start + np.diag(edges), 0.0, 1.0)])
+        values = yield simplex
+        while True:
+            order = np.argsort(values, kind="stable")
+            simplex, values = simplex[order], values[order]
+            if self._converged(simplex, values):
+                return
+            centroid = simplex[:-1].mean(axis=0)
+            worst = simplex[-1]
+            reflected = np.clip(2 * centroid - worst, 0.0, 1.0)
+            (f_reflected,) = yield reflected[None]
+            if f_reflected < values[0]:
+                expanded = np.clip(centroid + self.expand * (reflected - centroid), 0.0, 1.0)
+                (f_expanded,) = yield expanded[None]
+                if f_expanded < f_reflected:
+                    simplex[-1], values[-1] = expanded, f_expanded
+                else:
+                    simplex[-1], values[-1] = reflected, f_reflected
+                continue
+            if f_reflected < values[-2]:
+                simplex[-1], values[-1] = reflected, f_reflected
+                continue
+            outside = f_reflected < values[-1]
+            towards = reflected if outside else worst
+            contracted = centroid + self.contract * (towards - centroid)
+            (f_contracted,) = yield contracted[None]
+            if f_contracted < min(f_reflected, values[-1]):
+                simplex[-1], values[-1] = contracted, f_contracted
+                continue
+            simplex[1:] = simplex[0] + self.shrink * (simplex[1:] - simplex[0])
+            values[1:] = yield simplex[1:]

@@ -1,0 +1,79 @@
+"""Ask/tell for drivers written as one generator over the unit cube.
+
+Sequential algorithms (line searches, simplex moves, annealing chains, CMA-ES
+generations) read most clearly as a loop. A :class:`SequentialOptimizer` writes that
+loop as a generator :meth:`~SequentialOptimizer._search` that yields a batch of points in
+the unit cube, (k, d), and receives their values, (k,)::
+
+    values = yield points
+
+The base hands the batch out through ``ask`` (in pieces if ``ask(n)`` asks for fewer)
+and resumes the generator once every point of the batch has been told.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator, Sequence
+
+import numpy as np
+
+from viewplan.errors import ViewplanValueError
+from viewplan.optimize.api import Optimizer
+
+Search = Generator[np.ndarray, np.ndarray, None]
+
+
+class SequentialOptimizer(Optimizer):
+    """Base for drivers whose search is a generator on the unit cube [0, 1]^d."""
+
+    def __init__(self, bounds, *, rng=None, **options):
+        super().__init__(bounds, rng=rng, **options)
+        self._steps = self._search()
+        self._batch = self._next_batch(None)
+        self._handed_out = 0
+        self._values: list[float] = []
+
+    # -- what a driver writes -------------------------------------------------
+    def _search(self) -> Search:
+        """Yield (k, d) unit-cube points, receive their (k,) values; loop forever."""
+        raise NotImplementedError
+
+    # -- helpers for drivers --------------------------------------------------
+    def to_box(self, unit_points: np.ndarray) -> np.ndarray:
+        """Map (..., d) unit-cube points to the box."""
+        low, high = self.bounds[:, 0], self.bounds[:, 1]
+        return low + np.asarray(unit_points) * (high - low)
+
+    def to_unit(self, points: np.ndarray) -> np.ndarray:
+        """Map (..., d) box points to the unit cube."""
+        low, high = self.bounds[:, 0], self.bounds[:, 1]
+        return (np.asarray(points, dtype=float) - low) / (high - low)
+
+    def start_point(self, x0: Sequence[float] | None) -> np.ndarray | None:
+        """Validate a user start point ``x0`` (d,) in the box; return it in unit cube."""
+        if x0 is None:
+            return None
+        x0 = np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (self.dim,) or not np.all(np.isfinite(x0)):
+            raise ViewplanValueError(f"{self.name}: x0 must be {self.dim} finite numbers")
+        if np.any(x0 < self.bounds[:, 0]) or np.any(x0 > self.bounds[:, 1]):
+            raise ViewplanValueError(f"{self.name}: x0 must lie inside the bounds")
+        return self.to_unit(x0)
+
+    # -- ask/tell plumbing ----------------------------------------------------
+    def _next_batch(self, values: np.ndarray | None) -> np.ndarray:
+        unit_points = self._steps.send(values)
+        return self.to_box(np.clip(np.atleast_2d(unit_points), 0.0, 1.0))
+
+    def _ask(self, n: int) -> np.ndarray:
+        start = self._handed_out
+        self._handed_out = min(start + max(n, 1), len(self._batch))
+        return self._batch[start : self._handed_out]
+
+    def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
+        self._values.extend(fs.tolist())
+        if len(self._values) >= len(self._batch):
+            values = np.asarray(self._values[: len(self._batch)])
+            self._values = []
+            self._handed_out = 0
+            self._batch = self._next_batch(values)
