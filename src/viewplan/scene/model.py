@@ -1,20 +1,42 @@
 """The validated scene model (pydantic). Units: metres, radians, pixels; world z up.
 
-A scene file is YAML mapping onto :class:`Scene`. Unknown keys are errors
-(``extra="forbid"``). Poses are ``{xyz: [x, y, z], rpy: [roll, pitch, yaw]}`` or
-``{matrix: 4x4}``; both give ``.matrix()`` -> (4, 4) child-to-parent transform.
+A scene file is YAML mapping onto :class:`Scene`; load it with
+:func:`viewplan.scene.io.load_scene`, which turns every validation failure into one
+:class:`~viewplan.errors.SceneError` line naming the file and the dotted field path.
+Unknown keys are errors (``extra="forbid"``); every number must be finite.
+
+Poses are ``{xyz: [x, y, z], rpy: [roll, pitch, yaw]}`` or ``{matrix: 4x4}``; both give
+``.matrix()`` -> (4, 4) child-to-parent transform (``a2b`` maps a-coordinates to
+b-coordinates, see :mod:`viewplan.geometry.transforms`). So ``Robot.base`` is
+``base2world``, ``Obstacle.pose`` is ``obstacle2world``, ``Task.frame`` is ``task2world``
+and ``Camera.flange_to_camera`` is the camera frame expressed in the flange frame,
+``cam2flange``.
 """
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, PositiveInt, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    model_validator,
+)
 
 from viewplan.geometry.transforms import make_transform, rpy_to_matrix
 
-Vec3 = tuple[float, float, float]
+#: Built-in robot model names and their number of joints. The kinematic models live in
+#: :mod:`viewplan.robots`; the scene layer only checks names and joint counts.
+BUILTIN_ROBOT_DOF: dict[str, int] = {"puma560": 6}
+BUILTIN_ROBOTS: tuple[str, ...] = tuple(BUILTIN_ROBOT_DOF)
+
 TEST_NAMES = (
     "kinematics",
     "workspace",
@@ -28,81 +50,202 @@ TEST_NAMES = (
     "collision",
 )
 
+#: Tolerance on ``R R^T = I`` for a user-given 4x4 matrix (typed-in values such as
+#: 0.7071 are accepted; :meth:`Pose.matrix` returns the nearest exact rotation).
+ROTATION_TOLERANCE = 1.0e-4
+
+
+class FieldError(ValueError):
+    """A validation failure pinned to ``field``, a dotted path below the model that
+    raises it (``"joints.2"``, ``"robots.1.name"``). :mod:`viewplan.scene.io` joins it
+    to the model's own location to name the exact field."""
+
+    def __init__(self, field: str, message: str):
+        super().__init__(message)
+        self.field = field
+
+
+# --- value types -----------------------------------------------------------------------
+
+
+def _as_list(value):
+    """Let numpy arrays stand in for lists (scenes built in Python)."""
+    return value.tolist() if isinstance(value, np.ndarray) else value
+
+
+def _length(n: int, what: str):
+    """Before-validator: a list must have exactly ``n`` items, described as ``what``."""
+
+    def check(value):
+        value = _as_list(value)
+        if isinstance(value, (list, tuple)) and len(value) != n:
+            raise ValueError(f"expected {what}, got {len(value)} value(s)")
+        return value
+
+    return BeforeValidator(check)
+
+
+def _ordered(strict: bool):
+    """After-validator: a ``(low, high)`` pair with low < high (strict) or low <= high."""
+
+    def check(pair):
+        low, high = pair
+        if low > high or (strict and low == high):
+            relation = "<" if strict else "<="
+            raise ValueError(f"needs low {relation} high, got [{low}, {high}]")
+        return pair
+
+    return AfterValidator(check)
+
+
+def _nonzero(vector):
+    if math.hypot(*vector) < 1e-12:
+        raise ValueError("must be a nonzero vector")
+    return vector
+
+
+def _matrix_shape(value):
+    value = _as_list(value)
+    if isinstance(value, (list, tuple)):
+        rows = [len(row) if isinstance(row, (list, tuple)) else 1 for row in value]
+        if rows != [4, 4, 4, 4]:
+            raise ValueError(f"expected a 4x4 matrix (4 rows of 4 numbers), got rows {rows}")
+    return value
+
+
+Real = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+"""A finite number (ints accepted; strings, booleans, NaN and inf rejected)."""
+Positive = Annotated[Real, Field(gt=0.0)]
+NonNegative = Annotated[Real, Field(ge=0.0)]
+Fraction = Annotated[Real, Field(ge=0.0, le=1.0)]
+Reals = Annotated[tuple[Real, ...], BeforeValidator(_as_list)]
+Vec3 = Annotated[tuple[Real, Real, Real], _length(3, "[x, y, z] (3 numbers)")]
+Direction = Annotated[Vec3, AfterValidator(_nonzero)]
+Size3 = Annotated[tuple[Positive, Positive, Positive], _length(3, "[x, y, z] sizes (3 numbers)")]
+Row4 = tuple[Real, Real, Real, Real]
+Matrix4 = Annotated[tuple[Row4, Row4, Row4, Row4], BeforeValidator(_matrix_shape)]
+JointRange = Annotated[
+    tuple[Real, Real], _length(2, "[low, high] (2 numbers)"), _ordered(strict=True)
+]
+DistanceRange = Annotated[
+    tuple[Positive, Positive], _length(2, "[near, far] (2 numbers)"), _ordered(strict=False)
+]
+FillRange = Annotated[
+    tuple[Fraction, Fraction], _length(2, "[low, high] (2 numbers)"), _ordered(strict=False)
+]
+Angle = Annotated[Real, Field(gt=0.0, le=math.pi)]
+Name = Annotated[str, Field(min_length=1)]
+
 
 class Model(BaseModel):
+    """Base of every scene model: frozen, unknown keys forbidden."""
+
     model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# --- poses -----------------------------------------------------------------------------
 
 
 class Pose(Model):
     """A rigid transform child->parent: translation ``xyz`` (m) and ``rpy`` (rad,
-    R = Rz(yaw) Ry(pitch) Rx(roll)), or a full 4x4 ``matrix``."""
+    R = Rz(yaw) Ry(pitch) Rx(roll)), or a full 4x4 ``matrix`` (not both)."""
 
     xyz: Vec3 = (0.0, 0.0, 0.0)
     rpy: Vec3 = (0.0, 0.0, 0.0)
-    matrix_: tuple[tuple[float, float, float, float], ...] | None = Field(
-        default=None, alias="matrix"
-    )
+    matrix_: Matrix4 | None = Field(default=None, alias="matrix")
 
     @model_validator(mode="after")
     def _check_matrix(self) -> Pose:
-        if self.matrix_ is not None:
-            m = np.asarray(self.matrix_, dtype=float)
-            if m.shape != (4, 4):
-                raise ValueError(f"matrix must be 4x4, got {m.shape[0]} rows")
-            rot = m[:3, :3]
-            if not np.allclose(rot @ rot.T, np.eye(3), atol=1e-6) or np.linalg.det(rot) < 0:
-                raise ValueError("matrix rotation part is not a rotation")
-            if not np.allclose(m[3], [0, 0, 0, 1]):
-                raise ValueError("matrix last row must be [0, 0, 0, 1]")
+        if self.matrix_ is None:
+            return self
+        if self.model_fields_set & {"xyz", "rpy"}:
+            raise ValueError("give either matrix or xyz/rpy, not both")
+        m = np.asarray(self.matrix_, dtype=float)
+        rot = m[:3, :3]
+        if (
+            not np.allclose(rot @ rot.T, np.eye(3), atol=ROTATION_TOLERANCE)
+            or np.linalg.det(rot) < 0
+        ):
+            raise FieldError("matrix", "upper-left 3x3 block is not a rotation matrix")
+        if not np.allclose(m[3], [0.0, 0.0, 0.0, 1.0]):
+            raise FieldError("matrix", "last row must be [0, 0, 0, 1]")
         return self
 
     def matrix(self) -> np.ndarray:
-        """(4, 4) float transform."""
-        if self.matrix_ is not None:
-            return np.asarray(self.matrix_, dtype=float)
-        return make_transform(rpy_to_matrix(self.rpy), self.xyz)
+        """(4, 4) float child->parent transform; a given matrix's rotation block is
+        projected onto the nearest exact rotation."""
+        if self.matrix_ is None:
+            return make_transform(rpy_to_matrix(self.rpy), self.xyz)
+        m = np.asarray(self.matrix_, dtype=float)
+        u, _, vt = np.linalg.svd(m[:3, :3])
+        return make_transform(u @ vt, m[:3, 3])
+
+
+# --- camera ----------------------------------------------------------------------------
 
 
 class Intrinsics(Model):
-    """Pinhole intrinsics in pixels."""
+    """Pinhole intrinsics (pixels): focal lengths ``fx``, ``fy`` and principal point
+    ``cx``, ``cy`` (must lie inside the image)."""
 
-    fx: PositiveFloat
-    fy: PositiveFloat
-    cx: float
-    cy: float
+    fx: Positive
+    fy: Positive
+    cx: Real
+    cy: Real
 
 
 class Lens(Model):
-    """Thin-lens model: focal length (m), f-number, focus distance (m), acceptable
-    circle of confusion on the sensor (m)."""
+    """Thin-lens model: ``focal_length`` (m), ``f_number`` (dimensionless),
+    ``focus_distance`` (m, > focal length), acceptable ``circle_of_confusion`` on the
+    sensor (m)."""
 
-    focal_length: PositiveFloat = 0.008
-    f_number: PositiveFloat = 4.0
-    focus_distance: PositiveFloat = 0.8
-    circle_of_confusion: PositiveFloat = 1.0e-5
+    focal_length: Positive = 0.008
+    f_number: Positive = 4.0
+    focus_distance: Positive = 0.8
+    circle_of_confusion: Positive = 1.0e-5
+
+    @model_validator(mode="after")
+    def _focus_beyond_focal_length(self) -> Lens:
+        if self.focus_distance <= self.focal_length:
+            raise FieldError(
+                "focus_distance",
+                f"focus distance {self.focus_distance} m must exceed the focal length "
+                f"{self.focal_length} m",
+            )
+        return self
 
 
 class Camera(Model):
     """A calibrated camera carried by one robot.
 
     Give ``intrinsics`` or ``horizontal_fov`` (rad; square pixels, centred principal
-    point). ``min_resolution`` is pixels per millimetre needed on the task.
-    ``body`` is the camera housing as a box (m) centred on the camera frame for collision.
+    point). ``image_size`` is (width, height) in pixels. ``min_resolution`` is the
+    pixels per millimetre needed on the task. ``robot`` names the carrying robot.
+    ``flange_to_camera`` is the camera frame (OpenCV: +z optical axis, +x image right,
+    +y image down) expressed in the robot's flange frame: its ``.matrix()`` is
+    ``cam2flange``. ``body`` is the camera housing as a box (m) centred on the camera
+    frame, used for collision.
     """
 
-    image_size: tuple[PositiveInt, PositiveInt] = (640, 480)
+    image_size: tuple[Annotated[int, Field(gt=0)], Annotated[int, Field(gt=0)]] = (640, 480)
     intrinsics: Intrinsics | None = None
-    horizontal_fov: Annotated[float, Field(gt=0.0, lt=np.pi)] | None = None
+    horizontal_fov: Annotated[Real, Field(gt=0.0, lt=math.pi)] | None = None
     lens: Lens = Lens()
-    min_resolution: PositiveFloat = 1.0
-    robot: str
+    min_resolution: Positive = 1.0
+    robot: Name
     flange_to_camera: Pose = Pose()
-    body: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = (0.06, 0.06, 0.08)
+    body: Size3 = (0.06, 0.06, 0.08)
 
     @model_validator(mode="after")
     def _one_intrinsics(self) -> Camera:
         if (self.intrinsics is None) == (self.horizontal_fov is None):
             raise ValueError("give exactly one of intrinsics or horizontal_fov")
+        if self.intrinsics is not None:
+            width, height = self.image_size
+            if not 0.0 <= self.intrinsics.cx <= width:
+                raise FieldError("intrinsics.cx", f"principal point outside image width {width}")
+            if not 0.0 <= self.intrinsics.cy <= height:
+                raise FieldError("intrinsics.cy", f"principal point outside image height {height}")
         return self
 
     def matrix(self) -> np.ndarray:
@@ -115,58 +258,101 @@ class Camera(Model):
         return np.array([[f, 0.0, 0.5 * width], [0.0, f, 0.5 * height], [0.0, 0.0, 1.0]])
 
 
-class Robot(Model):
-    """A robot: the built-in ``model`` (e.g. ``puma560``) or a ``urdf`` file path
-    (relative to the scene file). ``joints`` are the current joint values (rad), used
-    for robots that do not carry the camera; ``home`` (default: zeros or the model's
-    home) is the configuration IK prefers. ``joint_limits`` overrides the model's."""
+# --- robots ----------------------------------------------------------------------------
 
-    name: str
+
+class Robot(Model):
+    """A robot: the built-in ``model`` (one of :data:`BUILTIN_ROBOTS`) or a ``urdf``
+    file path (relative to the scene file), placed by ``base`` (``base2world``).
+    ``joints`` are the current joint values (rad or m), used for robots that do not
+    carry the camera; ``home`` (default: zeros or the model's home) is the
+    configuration IK prefers. ``joint_limits`` ([low, high] per joint) overrides the
+    model's; given limits must contain ``joints`` and ``home``."""
+
+    name: Name
     model: str | None = None
     urdf: str | None = None
     base: Pose = Pose()
-    joints: tuple[float, ...] | None = None
-    home: tuple[float, ...] | None = None
-    joint_limits: tuple[tuple[float, float], ...] | None = None
+    joints: Reals | None = None
+    home: Reals | None = None
+    joint_limits: Annotated[tuple[JointRange, ...], BeforeValidator(_as_list)] | None = None
 
     @model_validator(mode="after")
-    def _one_source(self) -> Robot:
+    def _check_robot(self) -> Robot:
         if (self.model is None) == (self.urdf is None):
             raise ValueError("give exactly one of model or urdf")
+        if self.model is not None and self.model not in BUILTIN_ROBOT_DOF:
+            raise FieldError(
+                "model",
+                f"unknown built-in robot model {self.model!r}; known: {', '.join(BUILTIN_ROBOTS)}",
+            )
+        dof = self.dof
+        for key in ("joint_limits", "joints", "home"):
+            values = getattr(self, key)
+            if dof is not None and values is not None and len(values) != dof:
+                raise FieldError(
+                    key, f"has {len(values)} value(s) but robot {self.name!r} has {dof} joints"
+                )
         if self.joint_limits is not None:
-            for low, high in self.joint_limits:
-                if not low < high:
-                    raise ValueError("each joint limit needs low < high")
+            for key in ("joints", "home"):
+                self._check_within_limits(key)
         return self
+
+    def _check_within_limits(self, key: str) -> None:
+        values = getattr(self, key)
+        if values is None:
+            return
+        for index, (value, (low, high)) in enumerate(zip(values, self.joint_limits)):
+            if not low <= value <= high:
+                raise FieldError(
+                    f"{key}.{index}", f"value {value} is outside the joint limits [{low}, {high}]"
+                )
+
+    @property
+    def dof(self) -> int | None:
+        """Number of joints when known from the scene (built-in model or given limits);
+        ``None`` for a URDF robot without ``joint_limits`` (known once the URDF loads)."""
+        if self.model is not None:
+            return BUILTIN_ROBOT_DOF[self.model]
+        return None if self.joint_limits is None else len(self.joint_limits)
+
+
+# --- obstacles -------------------------------------------------------------------------
 
 
 class BoxShape(Model):
-    size: tuple[PositiveFloat, PositiveFloat, PositiveFloat]
+    """Box of edge lengths ``size`` (m) along its frame's x, y, z, centred on its frame."""
+
+    size: Size3
 
 
 class CylinderShape(Model):
-    """Cylinder along its local z axis, centred on its frame."""
+    """Cylinder along its local z axis, centred on its frame: ``radius``, ``length`` (m)."""
 
-    radius: PositiveFloat
-    length: PositiveFloat
+    radius: Positive
+    length: Positive
 
 
 class SphereShape(Model):
-    radius: PositiveFloat
+    """Sphere of ``radius`` (m) centred on its frame."""
+
+    radius: Positive
 
 
 class MeshShape(Model):
-    """A mesh file (STL, OBJ, PLY), path relative to the scene file."""
+    """A mesh file (STL, OBJ, PLY, ...), path relative to the scene file; vertex
+    coordinates are multiplied by ``scale`` (e.g. 0.001 for a file in millimetres)."""
 
-    file: str
-    scale: PositiveFloat = 1.0
+    file: Name
+    scale: Positive = 1.0
 
 
 class Obstacle(Model):
     """A fixed obstacle: exactly one of ``box``, ``cylinder``, ``sphere``, ``mesh``,
-    placed by ``pose`` (shape frame -> world)."""
+    placed by ``pose`` (``obstacle2world``). ``occludes: false`` keeps it out of the
+    occlusion and clutter tests (it still collides)."""
 
-    name: str
+    name: Name
     pose: Pose = Pose()
     box: BoxShape | None = None
     cylinder: CylinderShape | None = None
@@ -183,21 +369,20 @@ class Obstacle(Model):
 
     @property
     def shape(self) -> BoxShape | CylinderShape | SphereShape | MeshShape:
+        """The one shape given."""
         return next(s for s in (self.box, self.cylinder, self.sphere, self.mesh) if s)
 
 
 class Plane(Model):
-    """Workspace clipping plane: the camera must satisfy normal . p >= offset."""
+    """Workspace clipping plane (world frame): the camera centre p must satisfy
+    ``normal . p >= offset`` (``normal`` need not be unit length; ``offset`` is in
+    metres times its length)."""
 
-    normal: Vec3
-    offset: float = 0.0
+    normal: Direction
+    offset: Real = 0.0
 
-    @model_validator(mode="after")
-    def _nonzero(self) -> Plane:
-        if np.linalg.norm(self.normal) < 1e-12:
-            raise ValueError("normal must be nonzero")
-        return self
 
+# --- task ------------------------------------------------------------------------------
 
 TaskType = Literal["inspection", "location", "servoing", "monitoring"]
 
@@ -205,88 +390,150 @@ TaskType = Literal["inspection", "location", "servoing", "monitoring"]
 class ViewPreference(Model):
     """A task's own viewing preference in the task frame.
 
-    direction : preferred viewing direction from the task origin toward the camera.
+    direction : preferred viewing direction from the task origin toward the camera
+        (nonzero, need not be unit length).
     cone : half-angle (rad) around ``direction`` within which badness is <= 1.
     distance : (near, far) preferred camera-task distance range (m).
-    fill : (low, high) preferred fraction of the image area the task covers.
+    fill : (low, high) preferred fraction of the image area the task covers (0..1).
     """
 
-    direction: Vec3 = (0.0, 0.0, 1.0)
-    cone: Annotated[float, Field(gt=0.0, le=np.pi)] = 0.8
-    distance: tuple[PositiveFloat, PositiveFloat] = (0.4, 1.2)
-    fill: tuple[Annotated[float, Field(ge=0, le=1)], Annotated[float, Field(ge=0, le=1)]] = (
-        0.05,
-        0.5,
-    )
+    direction: Direction = (0.0, 0.0, 1.0)
+    cone: Angle = 0.8
+    distance: DistanceRange = (0.4, 1.2)
+    fill: FillRange = (0.05, 0.5)
 
 
 class ViewOverride(Model):
-    """Fields of :class:`ViewPreference` to override in the task type's preset."""
+    """Fields of :class:`ViewPreference` to override in the task type's preset
+    (see :func:`viewplan.scene.presets.view_preference`)."""
 
-    direction: Vec3 | None = None
-    cone: Annotated[float, Field(gt=0.0, le=np.pi)] | None = None
-    distance: tuple[PositiveFloat, PositiveFloat] | None = None
-    fill: tuple[Annotated[float, Field(ge=0, le=1)], Annotated[float, Field(ge=0, le=1)]] | None = (
-        None
-    )
+    direction: Direction | None = None
+    cone: Angle | None = None
+    distance: DistanceRange | None = None
+    fill: FillRange | None = None
 
 
 class Task(Model):
-    """The region to be seen: ``box`` (size, centred on the task frame) or
-    ``vertices`` (n, 3) in the task frame; its convex hull is used. ``view``
-    overrides fields of the task type's preset."""
+    """The region to be seen, placed by ``frame`` (``task2world``): ``box`` (edge
+    lengths, m, centred on the task frame) or ``vertices`` (n >= 4, (n, 3) in the task
+    frame, not all coplanar); its convex hull is used. ``type`` picks the viewing
+    preset; ``view`` overrides fields of it."""
 
     type: TaskType = "inspection"
     frame: Pose = Pose()
-    box: tuple[PositiveFloat, PositiveFloat, PositiveFloat] | None = None
-    vertices: tuple[Vec3, ...] | None = None
+    box: Size3 | None = None
+    vertices: Annotated[tuple[Vec3, ...], BeforeValidator(_as_list)] | None = None
     view: ViewOverride = ViewOverride()
 
     @model_validator(mode="after")
     def _one_region(self) -> Task:
         if (self.box is None) == (self.vertices is None):
             raise ValueError("give exactly one of box or vertices")
+        if self.vertices is not None:
+            _check_solid(np.asarray(self.vertices, dtype=float))
         return self
 
 
-class EvaluatorSettings(Model):
-    """Per-test weights (missing tests keep weight 1), the discard cut-off on the
-    running weighted sum, and the optional soft terms."""
+def _check_solid(vertices: np.ndarray) -> None:
+    """Raise FieldError unless ``vertices`` (n, 3) span a hull of nonzero volume."""
+    if len(vertices) < 4:
+        raise FieldError("vertices", f"need at least 4 vertices for a solid, got {len(vertices)}")
+    centred = vertices - vertices.mean(axis=0)
+    singular = np.linalg.svd(centred, compute_uv=False)
+    if singular[0] == 0.0 or singular[2] <= 1e-9 * singular[0]:
+        kind = (
+            "coincident"
+            if singular[0] == 0.0
+            else ("collinear" if singular[1] <= 1e-9 * singular[0] else "coplanar")
+        )
+        raise FieldError("vertices", f"vertices are {kind}: their convex hull has zero volume")
 
-    weights: dict[str, Annotated[float, Field(ge=0.0)]] = Field(default_factory=dict)
-    cutoff: PositiveFloat = 1.0e3
-    infeasible: PositiveFloat = 1.0e4
+
+# --- evaluator -------------------------------------------------------------------------
+
+
+class EvaluatorSettings(Model):
+    """Per-test ``weights`` (missing tests keep weight 1), the discard ``cutoff`` on the
+    running weighted sum, the value ``infeasible`` returned by failed binary tests, and
+    the optional soft terms: ``soft_kinematics`` (guide toward reach), ``clearance``
+    (m, collision margin), ``clutter_margin`` (m, how near the task an object clutters)."""
+
+    weights: dict[str, NonNegative] = Field(default_factory=dict)
+    cutoff: Positive = 1.0e3
+    infeasible: Positive = 1.0e4
     soft_kinematics: bool = True
-    clearance: Annotated[float, Field(ge=0.0)] = 0.03
-    clutter_margin: Annotated[float, Field(ge=0.0)] = 0.1
+    clearance: NonNegative = 0.03
+    clutter_margin: NonNegative = 0.1
 
     @model_validator(mode="after")
     def _known_tests(self) -> EvaluatorSettings:
         unknown = sorted(set(self.weights) - set(TEST_NAMES))
         if unknown:
-            raise ValueError(f"unknown test(s) {', '.join(unknown)}; known: {', '.join(TEST_NAMES)}")
+            raise FieldError(
+                f"weights.{unknown[0]}",
+                f"unknown test {unknown[0]!r}; known: {', '.join(TEST_NAMES)}",
+            )
         return self
 
 
+# --- scene -----------------------------------------------------------------------------
+
+
 class Scene(Model):
-    """A whole workcell."""
+    """A whole workcell. ``source`` is the file it was loaded from (relative paths
+    resolve against its directory); two scenes are equal when content and source are."""
 
     name: str = "scene"
     camera: Camera
-    robots: tuple[Robot, ...]
+    robots: Annotated[tuple[Robot, ...], Field(min_length=1)]
     obstacles: tuple[Obstacle, ...] = ()
     workspace: tuple[Plane, ...] = ()
     task: Task
     evaluator: EvaluatorSettings = EvaluatorSettings()
 
+    _source: Path | None = PrivateAttr(default=None)
+
     @model_validator(mode="after")
-    def _camera_robot_exists(self) -> Scene:
+    def _check_names(self) -> Scene:
+        for group in ("robots", "obstacles"):
+            _check_unique(group, [item.name for item in getattr(self, group)])
         names = [r.name for r in self.robots]
-        if len(set(names)) != len(names):
-            raise ValueError("robot names must be unique")
         if self.camera.robot not in names:
-            raise ValueError(f"camera.robot {self.camera.robot!r} is not one of {names}")
+            raise FieldError(
+                "camera.robot", f"camera robot {self.camera.robot!r} is not one of {names}"
+            )
         return self
 
+    @property
+    def source(self) -> Path | None:
+        """The scene file (or directory) relative paths resolve against, if any."""
+        return self._source
+
+    def with_source(self, source: str | Path | None) -> Scene:
+        """A copy of this scene whose relative paths resolve against ``source``: a
+        scene file (its directory is used) or a directory."""
+        scene = self.model_copy()
+        scene._source = None if source is None else Path(source)
+        return scene
+
+    def resolve_path(self, relative: str | Path) -> Path:
+        """Path of a file named in the scene: absolute paths (and ``~``) as given,
+        relative ones against the directory of :attr:`source` (the current directory
+        when the scene has no source)."""
+        path = Path(relative).expanduser()
+        if path.is_absolute() or self._source is None:
+            return path
+        base = self._source if self._source.is_dir() else self._source.parent
+        return base / path
+
     def camera_robot(self) -> Robot:
+        """The robot that carries the camera."""
         return next(r for r in self.robots if r.name == self.camera.robot)
+
+
+def _check_unique(group: str, names: list[str]) -> None:
+    seen: set[str] = set()
+    for index, name in enumerate(names):
+        if name in seen:
+            raise FieldError(f"{group}.{index}.name", f"duplicate name {name!r} in {group}")
+        seen.add(name)

@@ -1,0 +1,244 @@
+"""Scene files: load (YAML -> validated :class:`Scene`), dump, JSON Schema.
+
+Every user error becomes one :class:`~viewplan.errors.SceneError` line naming the file
+and the dotted field path (``robots.1.base.xyz``); pydantic and YAML errors never
+escape raw. Files named in the scene (URDF, meshes) are checked at load time against
+the scene file's directory.
+"""
+
+from __future__ import annotations
+
+import reprlib
+import typing
+from collections.abc import Hashable, Mapping
+from importlib.resources import as_file, files
+from pathlib import Path
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from viewplan.errors import SceneError
+from viewplan.scene.model import FieldError, Scene
+
+_short = reprlib.Repr()  # keyword arguments need Python 3.12
+_short.maxstring = _short.maxother = 40
+_short.maxlist = 6
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate the YAML scene file at ``path``.
+
+    Raises
+    ------
+    SceneError
+        For a missing, unreadable, empty or malformed file, any invalid field, or a
+        URDF/mesh file it names that is missing or unreadable.
+    """
+    file = str(path)
+    path = Path(path)
+    if not path.exists():
+        raise SceneError("file not found", file=file)
+    if path.is_dir():
+        raise SceneError("is a directory, expected a YAML scene file", file=file)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(f"cannot read file: {exc}", file=file) from None
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
+    except yaml.MarkedYAMLError as exc:
+        raise SceneError(_yaml_message(exc), file=file) from None
+    except yaml.YAMLError as exc:
+        raise SceneError(f"invalid YAML: {exc}", file=file) from None
+    if data is None:
+        raise SceneError("file is empty, expected a scene mapping", file=file)
+    return scene_from_dict(data, source=path)
+
+
+def demo_scene() -> Scene:
+    """The built-in demo workcell (``viewplan/scene/builtin/demo.yaml``)."""
+    resource = files("viewplan.scene").joinpath("builtin/demo.yaml")
+    if not resource.is_file():
+        raise SceneError("the built-in demo scene is missing from the installation")
+    with as_file(resource) as path:
+        return load_scene(path)
+
+
+def scene_from_dict(data: Mapping, source: str | Path | None = None) -> Scene:
+    """Validate a scene mapping (as parsed from YAML).
+
+    Parameters
+    ----------
+    data : the scene mapping.
+    source : the file it came from (or a directory): named in errors, and relative
+        URDF/mesh paths resolve against its directory. ``None``: the current directory.
+    """
+    file = None if source is None else str(source)
+    if not isinstance(data, Mapping):
+        raise SceneError(
+            f"top level must be a mapping of scene keys (camera, robots, task, ...), "
+            f"got {_kind(data)}",
+            file=file,
+        )
+    try:
+        scene = Scene.model_validate(data)
+    except ValidationError as exc:
+        raise _scene_error(exc, file) from None
+    scene = scene.with_source(source)
+    _check_files(scene, file)
+    return scene
+
+
+def dump_scene(scene: Scene) -> str:
+    """YAML text of ``scene`` (defaults omitted); ``scene_from_dict(yaml.safe_load(text),
+    scene.source) == scene``."""
+    data = scene.model_dump(mode="json", by_alias=True, exclude_defaults=True)
+    return yaml.safe_dump(data, sort_keys=False, default_flow_style=None)
+
+
+def scene_schema() -> dict:
+    """JSON Schema (draft 2020-12) of a scene file."""
+    schema = Scene.model_json_schema(by_alias=True)
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        **schema,
+        "title": "viewplan scene",
+        "description": (
+            "A viewplan workcell: the camera and the robot carrying it, other robots, "
+            "obstacles, workspace clipping planes, the task region to view and evaluator "
+            "settings. Units: metres, radians, pixels; world z up. See docs/scene-format.md."
+        ),
+    }
+
+
+# --- files named in the scene ----------------------------------------------------------
+
+
+def _check_files(scene: Scene, file: str | None) -> None:
+    """Every URDF and mesh file must exist; meshes must load as non-empty meshes."""
+    from viewplan.scene.shapes import read_mesh_file  # trimesh: imported only when needed
+
+    for index, robot in enumerate(scene.robots):
+        if robot.urdf is not None:
+            _require_file(scene, robot.urdf, file, f"robots.{index}.urdf", "URDF")
+    for index, obstacle in enumerate(scene.obstacles):
+        if obstacle.mesh is not None:
+            field = f"obstacles.{index}.mesh.file"
+            path = _require_file(scene, obstacle.mesh.file, file, field, "mesh")
+            try:
+                read_mesh_file(path)
+            except SceneError as exc:
+                message = f"mesh file {obstacle.mesh.file!r}: {exc.message}"
+                raise SceneError(message, file=file, field=field) from None
+
+
+def _require_file(scene: Scene, name: str, file: str | None, field: str, what: str) -> Path:
+    path = scene.resolve_path(name)
+    if not path.exists():
+        raise SceneError(
+            f"{what} file {name!r} not found (looked for {path})", file=file, field=field
+        )
+    if not path.is_file():
+        raise SceneError(f"{what} file {name!r} is not a file ({path})", file=file, field=field)
+    return path
+
+
+# --- YAML ------------------------------------------------------------------------------
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """pyyaml's SafeLoader, but a key repeated in one mapping is an error (pyyaml
+    silently keeps the last)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if not isinstance(key, Hashable):
+                continue  # SafeLoader reports unhashable keys itself
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _yaml_message(exc: yaml.MarkedYAMLError) -> str:
+    mark = exc.problem_mark or exc.context_mark
+    problem = exc.problem or exc.context or "syntax error"
+    if mark is None:
+        return f"invalid YAML: {problem}"
+    return f"invalid YAML at line {mark.line + 1}, column {mark.column + 1}: {problem}"
+
+
+# --- pydantic errors -> one line -------------------------------------------------------
+
+
+def _scene_error(exc: ValidationError, file: str | None) -> SceneError:
+    """The first error of ``exc`` as a SceneError, "(and N more)" when there are more."""
+    errors = exc.errors()
+    first = errors[0]
+    loc = [str(part) for part in first["loc"]]
+    cause = first.get("ctx", {}).get("error")
+    if isinstance(cause, FieldError):
+        loc += cause.field.split(".")
+    message = _error_message(first, loc, cause)
+    if len(errors) > 1:
+        message += f" (and {len(errors) - 1} more)"
+    return SceneError(message, file=file, field=".".join(loc) or None)
+
+
+def _error_message(error: dict, loc: list[str], cause: BaseException | None) -> str:
+    kind = error["type"]
+    if kind == "missing":
+        return f"required key {loc[-1]!r} is missing"
+    if kind == "extra_forbidden":
+        allowed = _allowed_keys(loc[:-1])
+        hint = f"; allowed: {', '.join(allowed)}" if allowed else ""
+        return f"unknown key {loc[-1]!r}{hint}"
+    if cause is not None:
+        return str(cause)
+    message = error["msg"]
+    if message.startswith("Input should be "):
+        message = "must be " + message.removeprefix("Input should be ")
+    else:
+        message = message[0].lower() + message[1:]
+    value = error.get("input")
+    if isinstance(value, Mapping):
+        return f"{message}, got a mapping"
+    return f"{message}, got {_short.repr(value)}"
+
+
+def _allowed_keys(loc: list[str]) -> list[str]:
+    """Keys of the model at ``loc`` (a path of field names and list indices), or []."""
+    model: type[BaseModel] | None = Scene
+    for part in loc:
+        if model is None:
+            return []
+        if part.isdigit():
+            continue
+        field = next(
+            (f for name, f in model.model_fields.items() if (f.alias or name) == part), None
+        )
+        model = None if field is None else _model_in(field.annotation)
+    if model is None:
+        return []
+    return [field.alias or name for name, field in model.model_fields.items()]
+
+
+def _model_in(annotation) -> type[BaseModel] | None:
+    """The pydantic model inside ``annotation`` (through Optional, tuple, Annotated)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for argument in typing.get_args(annotation):
+        model = _model_in(argument)
+        if model is not None:
+            return model
+    return None
+
+
+def _kind(value) -> str:
+    if isinstance(value, list):
+        return "a list"
+    return f"{type(value).__name__} {_short.repr(value)}"
