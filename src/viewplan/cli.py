@@ -1,0 +1,342 @@
+"""Command line: ``viewplan demo | plan | evaluate | methods | schema``.
+
+Thin wiring only: parse, load the scene, call :func:`viewplan.planner.plan` or the
+evaluator, print a summary, write the outputs. Every error a user can cause ends as
+one line on stderr and exit status 2 (130 for Ctrl-C before any result).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from viewplan import __version__
+from viewplan.errors import ViewplanError
+
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump), still exit status 2."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}") from None
+    if not value > 0 or not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return value
+
+
+def _add_search_options(parser: argparse.ArgumentParser) -> None:
+    from viewplan.planner import DEFAULT_MAX_EVALS
+
+    parser.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="write result.json, predicted.png, scene.png, convergence.png here",
+    )
+    parser.add_argument(
+        "--method",
+        default="probabilistic",
+        help="search driver (see `viewplan methods`; default %(default)s)",
+    )
+    parser.add_argument(
+        "--space",
+        default="upright",
+        help="search space: upright (3D look-at), pose (6D) or joints (default %(default)s)",
+    )
+    parser.add_argument(
+        "--max-evals",
+        type=_positive_int,
+        default=DEFAULT_MAX_EVALS,
+        metavar="N",
+        help="evaluation budget (default %(default)s)",
+    )
+    parser.add_argument(
+        "--time-limit",
+        type=_positive_float,
+        default=None,
+        metavar="S",
+        help="stop the search after S seconds",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="viewplan",
+        description="Automatic camera placement for robot vision tasks "
+        "(after Triggs & Laugier, ICRA 1995).",
+    )
+    parser.add_argument("--version", action="version", version=f"viewplan {__version__}")
+    commands = parser.add_subparsers(
+        dest="command", required=True, metavar="COMMAND", parser_class=_Parser
+    )
+
+    demo = commands.add_parser(
+        "demo",
+        help="plan the built-in two-robot workcell (Fig. 1)",
+        description="Plan a camera pose for the built-in demo workcell.",
+    )
+    _add_search_options(demo)
+    demo.set_defaults(run=_run_plan, scene=None)
+
+    plan = commands.add_parser(
+        "plan",
+        help="plan a camera pose for a scene file",
+        description="Plan a camera pose for SCENE (YAML).",
+    )
+    plan.add_argument("scene", metavar="SCENE", help="scene YAML file")
+    _add_search_options(plan)
+    plan.set_defaults(run=_run_plan)
+
+    evaluate = commands.add_parser(
+        "evaluate",
+        help="evaluate one camera position",
+        description="Evaluate the camera at X Y Z looking at the task origin (or --look-at).",
+    )
+    evaluate.add_argument("scene", metavar="SCENE", help="scene YAML file, or 'demo'")
+    evaluate.add_argument(
+        "--camera",
+        nargs=3,
+        type=float,
+        required=True,
+        metavar=("X", "Y", "Z"),
+        help="camera position (m, world)",
+    )
+    evaluate.add_argument(
+        "--look-at",
+        nargs=3,
+        type=float,
+        default=None,
+        metavar=("X", "Y", "Z"),
+        help="aim point (default: task origin)",
+    )
+    evaluate.add_argument("--json", action="store_true", help="print the evaluation as JSON")
+    evaluate.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="write evaluation.json, predicted.png, scene.png here",
+    )
+    evaluate.set_defaults(run=_run_evaluate)
+
+    methods = commands.add_parser(
+        "methods",
+        help="list search drivers and spaces",
+        description="List search drivers and search spaces.",
+    )
+    methods.set_defaults(run=_run_methods)
+
+    schema = commands.add_parser(
+        "schema",
+        help="print the scene file JSON schema",
+        description="Print the JSON schema of scene files.",
+    )
+    schema.set_defaults(run=_run_schema)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except ViewplanError as error:
+        return _fail(str(error))
+    except OSError as error:
+        where = error.filename or getattr(args, "out", None) or ""
+        return _fail(f"{where}: {error.strerror or error}")
+    except KeyboardInterrupt:
+        print("viewplan: interrupted before any result", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _fail(message: str) -> int:
+    print(f"viewplan: error: {' '.join(message.split())}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def _load(path: str | None):
+    import viewplan
+
+    if path is None or path == "demo":
+        return viewplan.demo_scene()
+    return viewplan.load_scene(path)
+
+
+def _check_names(args) -> None:
+    from viewplan.optimize import methods
+    from viewplan.spaces import space_names
+
+    if args.method not in methods():
+        raise ViewplanError(
+            f"--method: unknown method {args.method!r}; known: {', '.join(methods())}"
+        )
+    if args.space not in space_names():
+        raise ViewplanError(
+            f"--space: unknown search space {args.space!r}; known: {', '.join(space_names())}"
+        )
+
+
+def _run_plan(args) -> int:
+    from viewplan.planner import plan
+    from viewplan.render.outputs import write_plan
+
+    _check_names(args)
+    scene = _load(args.scene)
+    progress = _Progress(args.max_evals) if sys.stderr.isatty() and not args.quiet else None
+    result = plan(
+        scene,
+        method=args.method,
+        space=args.space,
+        max_evals=args.max_evals,
+        time_limit=args.time_limit,
+        seed=args.seed,
+        callback=progress,
+    )
+    if progress is not None:
+        progress.close()
+    print(format_plan(result))
+    if args.out is not None:
+        written = write_plan(result, scene, args.out)
+        print("wrote " + ", ".join(str(path) for path in written))
+    if result.interrupted:
+        print("viewplan: search interrupted; reported the best pose found", file=sys.stderr)
+    return 0
+
+
+def _run_evaluate(args) -> int:
+    from viewplan.evaluation.evaluator import Evaluator
+    from viewplan.geometry.transforms import look_at
+    from viewplan.render.outputs import write_evaluation
+    from viewplan.spaces import task_origin
+
+    scene = _load(args.scene)
+    target = task_origin(scene) if args.look_at is None else np.array(args.look_at)
+    if np.linalg.norm(np.array(args.camera) - target) < 1e-9:
+        raise ViewplanError("--camera: the camera position equals the look-at point")
+    cam2world = look_at(np.array(args.camera), target)
+    evaluation = Evaluator(scene).evaluate(cam2world, full=True)
+    if args.json:
+        print(json.dumps(evaluation.to_dict(), indent=2, default=float))
+    else:
+        print(format_evaluation(evaluation))
+    if args.out is not None:
+        written = write_evaluation(evaluation, scene, args.out)
+        print("wrote " + ", ".join(str(path) for path in written), file=sys.stderr)
+    return 0
+
+
+def _run_methods(args) -> int:
+    from viewplan.optimize import get_method, methods
+    from viewplan.spaces import _SPACES
+
+    print("search drivers (--method):")
+    for name in methods():
+        print(f"  {name:<16} {_first_line(get_method(name).__doc__)}")
+    print("search spaces (--space):")
+    for name, cls in sorted(_SPACES.items()):
+        print(f"  {name:<16} {_first_line(cls.__doc__)}")
+    return 0
+
+
+def _run_schema(args) -> int:
+    from viewplan.scene.io import scene_schema
+
+    print(json.dumps(scene_schema(), indent=2))
+    return 0
+
+
+def _first_line(doc: str | None) -> str:
+    return (doc or "").strip().splitlines()[0] if doc and doc.strip() else ""
+
+
+class _Progress:
+    """A carriage-return progress line on stderr: evaluations, best badness, max gain."""
+
+    def __init__(self, max_evals: int):
+        self.max_evals = max_evals
+        self.last = 0.0
+
+    def __call__(self, result) -> None:
+        now = time.perf_counter()
+        if now - self.last < 0.1 and result.nfev < self.max_evals:
+            return
+        self.last = now
+        gain = result.info.get("max_gain")
+        gain_text = f"  max expected gain {gain:.3g}" if gain is not None else ""
+        sys.stderr.write(
+            f"\r  evaluations {result.nfev}/{self.max_evals}  best badness "
+            f"{result.fun:.4g}{gain_text}  {result.seconds:.1f} s   "
+        )
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        sys.stderr.write("\n")
+
+
+def format_plan(result) -> str:
+    """Terminal summary of a :class:`viewplan.planner.Plan`."""
+    position = result.cam2world[:3, 3]
+    axis = result.cam2world[:3, 2]
+    lines = [
+        f"scene {result.scene_name!r}: {result.method} search in the {result.space} space, "
+        f"seed {result.seed}",
+        f"{result.evaluations} evaluations in {result.seconds:.2f} s ({result.message})",
+        f"camera position  {_vector(position)} m",
+        f"optical axis     {_vector(axis)}",
+        "joints (rad)     " + ("unreachable" if result.joints is None else _vector(result.joints)),
+        f"feasible {'yes' if result.feasible else 'NO'}, badness {result.badness:.4g}, "
+        f"worst occluder {result.worst_occluder or 'none'}",
+        _breakdown_table(result.breakdown),
+    ]
+    return "\n".join(lines)
+
+
+def format_evaluation(evaluation) -> str:
+    """Terminal summary of one ``Evaluation``."""
+    lines = [
+        f"camera position  {_vector(evaluation.cam2world[:3, 3])} m",
+        "joints (rad)     "
+        + ("unreachable" if evaluation.joints is None else _vector(evaluation.joints)),
+        f"feasible {'yes' if evaluation.feasible else 'NO'}, badness {evaluation.badness:.4g}"
+        + (f", discarded at {evaluation.discarded_at}" if evaluation.discarded_at else "")
+        + f", worst occluder {evaluation.worst_occluder or 'none'}",
+        _breakdown_table(evaluation.breakdown),
+    ]
+    return "\n".join(lines)
+
+
+def _vector(values) -> str:
+    return "(" + ", ".join(f"{v:+.3f}" for v in np.asarray(values, dtype=float)) + ")"
+
+
+def _breakdown_table(breakdown: dict[str, float]) -> str:
+    rows = ["test          weighted badness"]
+    rows += [f"  {name:<12} {value:>12.4g}" for name, value in breakdown.items()]
+    rows.append(f"  {'total':<12} {sum(breakdown.values()):>12.4g}")
+    return "\n".join(rows)

@@ -1,0 +1,285 @@
+"""``plan()``: search a space of camera placements for the least-bad view of the task.
+
+Wires the pieces in one direction: scene -> evaluator + search space -> driver ->
+:class:`Plan`. The objective is the evaluator's badness (with its early discard);
+the winner is re-evaluated with every test run (``full=True``) for the breakdown.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.stats import qmc
+
+from viewplan.errors import ViewplanValueError
+from viewplan.optimize.api import OptimizeResult, get_method
+from viewplan.spaces import SearchSpace, make_space
+
+#: Default evaluation budget, chosen by measurement on the demo (benchmarks/plan_demo.py).
+DEFAULT_MAX_EVALS = 400
+#: Sobol samples of the space probed before searching, to refuse hopeless problems.
+PROBE_SAMPLES = 2048
+#: Reachable probe samples given a full evaluation to check the task can be seen at all.
+VISIBILITY_PROBES = 48
+
+RESULT_KEYS = (
+    "camera_to_world",
+    "joints",
+    "badness",
+    "breakdown",
+    "feasible",
+    "worst_occluder",
+    "evaluations",
+    "seconds",
+    "method",
+    "seed",
+    "space",
+    "scene",
+)
+
+
+@dataclass
+class Plan:
+    """The outcome of :func:`plan`.
+
+    cam2world : (4, 4) camera-to-world pose of the best candidate (metres).
+    joints : (dof,) camera robot joints reaching it, or ``None`` if unreachable.
+    badness : its total weighted badness (0 ideal, > 1 marginal).
+    breakdown : test name -> weighted badness, every test run (``full=True``).
+    feasible : reachable and collision free.
+    worst_occluder : name of the object hiding most of the task, or ``None``.
+    evaluations : evaluator calls made by the search.
+    seconds : wall time of the search (s).
+    history_params : (n, d) every evaluated point in order; history_f : (n,) values;
+    history_seconds : (n,) time since the search start at each evaluation (s).
+    evaluation : the winner's full ``Evaluation``; result : the driver's ``OptimizeResult``.
+    """
+
+    cam2world: np.ndarray
+    joints: np.ndarray | None
+    badness: float
+    breakdown: dict[str, float]
+    feasible: bool
+    worst_occluder: str | None
+    evaluations: int
+    seconds: float
+    method: str
+    seed: int
+    space: str
+    scene_name: str
+    scene_file: str | None
+    message: str
+    history_params: np.ndarray
+    history_f: np.ndarray
+    history_seconds: np.ndarray
+    evaluation: Any = field(repr=False)
+    result: OptimizeResult = field(repr=False)
+
+    @property
+    def interrupted(self) -> bool:
+        return self.message.startswith("interrupted")
+
+    def best_so_far(self) -> np.ndarray:
+        """(n,) running minimum of the evaluated badness."""
+        return np.minimum.accumulate(self.history_f) if len(self.history_f) else self.history_f
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``result.json`` mapping (plain JSON types, exactly :data:`RESULT_KEYS`)."""
+        return {
+            "camera_to_world": np.asarray(self.cam2world, dtype=float).tolist(),
+            "joints": None if self.joints is None else [float(q) for q in self.joints],
+            "badness": _json_float(self.badness),
+            "breakdown": {name: _json_float(v) for name, v in self.breakdown.items()},
+            "feasible": bool(self.feasible),
+            "worst_occluder": self.worst_occluder,
+            "evaluations": int(self.evaluations),
+            "seconds": float(self.seconds),
+            "method": self.method,
+            "seed": int(self.seed),
+            "space": self.space,
+            "scene": {"name": self.scene_name, "file": self.scene_file},
+        }
+
+    def to_json(self) -> str:
+        """``result.json`` text (see :meth:`to_dict`)."""
+        return json.dumps(self.to_dict(), indent=2, allow_nan=False)
+
+
+def _json_float(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+class _RecordingObjective:
+    """badness(params) through the evaluator, recording every call in order."""
+
+    def __init__(self, evaluator, space: SearchSpace):
+        self.evaluator = evaluator
+        self.space = space
+        self.params: list[np.ndarray] = []
+        self.values: list[float] = []
+        self.seconds: list[float] = []
+        self.start = time.perf_counter()
+
+    def __call__(self, params: np.ndarray) -> float:
+        evaluation = self.evaluator.evaluate(**self.space.to_candidate(params))
+        value = float(evaluation.badness)
+        self.params.append(np.array(params, dtype=float))
+        self.values.append(value if math.isfinite(value) else math.inf)
+        self.seconds.append(time.perf_counter() - self.start)
+        return value
+
+    def best_params(self) -> np.ndarray:
+        return self.params[int(np.argmin(self.values))]
+
+
+def plan(
+    scene,
+    *,
+    method: str = "probabilistic",
+    space: str = "upright",
+    max_evals: int = DEFAULT_MAX_EVALS,
+    time_limit: float | None = None,
+    seed: int = 0,
+    callback: Callable[[OptimizeResult], None] | None = None,
+    batch: int = 1,
+    bounds=None,
+    method_options: dict[str, Any] | None = None,
+    space_options: dict[str, Any] | None = None,
+    check: bool = True,
+) -> Plan:
+    """Find the least-bad camera placement for ``scene``.
+
+    Parameters
+    ----------
+    scene : a validated ``Scene`` (``viewplan.load_scene`` / ``viewplan.demo_scene``).
+    method : search driver name (``viewplan.optimize.methods()``).
+    space : search space name (``viewplan.spaces.space_names()``).
+    max_evals : evaluation budget (positive).
+    time_limit : wall-time limit in seconds, or ``None``.
+    seed : seeds every random choice; same seed, same plan.
+    callback : called with the driver's intermediate ``OptimizeResult`` after each
+        evaluation batch; raise ``StopIteration`` to stop early.
+    batch : points asked of the driver at a time.
+    bounds : (d, 2) box overriding the space's derived bounds.
+    method_options, space_options : extra keyword options for the driver / space.
+    check : probe the space first and refuse hopeless problems (unreachable
+        everywhere, task visible nowhere) with a :class:`ViewplanValueError`.
+
+    Ctrl-C during the search stops it and returns the best plan so far (its
+    ``message`` starts with "interrupted"); with nothing evaluated yet it re-raises.
+    """
+    from viewplan.evaluation.evaluator import Evaluator
+
+    if max_evals is None or int(max_evals) < 1:
+        raise ViewplanValueError(f"max_evals must be a positive integer, got {max_evals}")
+    if time_limit is not None and not time_limit > 0:
+        raise ViewplanValueError(f"time_limit must be positive seconds, got {time_limit}")
+    driver_cls = get_method(method)
+    evaluator = Evaluator(scene)
+    options = dict(space_options or {})
+    if bounds is not None:
+        options["bounds"] = bounds
+    search_space = make_space(space, scene, evaluator.robot, **options)
+    if check:
+        check_space(scene, evaluator, search_space)
+
+    rng = np.random.default_rng(seed)
+    driver = driver_cls(search_space.bounds, rng=rng, **(method_options or {}))
+    objective = _RecordingObjective(evaluator, search_space)
+    try:
+        result = driver.run(
+            objective,
+            max_evals=int(max_evals),
+            time_limit=time_limit,
+            callback=callback,
+            batch=batch,
+        )
+    except KeyboardInterrupt:
+        if not objective.values:
+            raise
+        result = driver.result("interrupted by user", time.perf_counter() - objective.start)
+    return _make_plan(scene, evaluator, search_space, objective, result, method, seed)
+
+
+def _make_plan(scene, evaluator, search_space, objective, result, method, seed) -> Plan:
+    best = objective.best_params()
+    evaluation = evaluator.evaluate(**search_space.to_candidate(best), full=True)
+    joints = evaluation.joints
+    return Plan(
+        cam2world=np.asarray(evaluation.cam2world, dtype=float),
+        joints=None if joints is None else np.asarray(joints, dtype=float),
+        badness=float(evaluation.badness),
+        breakdown={name: float(v) for name, v in evaluation.breakdown.items()},
+        feasible=bool(evaluation.feasible),
+        worst_occluder=evaluation.worst_occluder,
+        evaluations=len(objective.values),
+        seconds=float(result.seconds),
+        method=method,
+        seed=int(seed),
+        space=search_space.name,
+        scene_name=scene.name,
+        scene_file=scene_file(scene),
+        message=result.message,
+        history_params=np.array(objective.params).reshape(len(objective.params), -1),
+        history_f=np.array(objective.values),
+        history_seconds=np.array(objective.seconds),
+        evaluation=evaluation,
+        result=result,
+    )
+
+
+def scene_file(scene) -> str | None:
+    """The file a scene was loaded from, or ``None`` for one built in memory."""
+    return None if scene.source is None else str(scene.source)
+
+
+def probe_points(search_space: SearchSpace, n: int = PROBE_SAMPLES) -> np.ndarray:
+    """(n, d) scrambled-Sobol points of the space's box (fixed seed: reproducible)."""
+    sobol = qmc.Sobol(search_space.dim, scramble=True, rng=np.random.default_rng(12345))
+    unit = sobol.random(n)
+    low, high = search_space.bounds[:, 0], search_space.bounds[:, 1]
+    return low + unit * (high - low)
+
+
+def check_space(scene, evaluator, search_space: SearchSpace) -> None:
+    """Refuse problems no search can solve, with one clear line.
+
+    Raises ViewplanValueError if no probe sample of the space is reachable by the
+    camera robot, or if none of the reachable samples sees any of the task.
+    """
+    points = probe_points(search_space)
+    if search_space.name == "joints":
+        reachable = points
+    else:
+        cheap = evaluator.evaluate_batch(search_space.to_cam2world(points))
+        reachable = points[cheap < scene.evaluator.infeasible]
+        if len(reachable) == 0:
+            raise ViewplanValueError(
+                f"camera robot {scene.camera.robot!r} can reach none of "
+                f"{len(points)} probe poses in the {search_space.name} space "
+                f"(box {np.round(search_space.bounds, 3).tolist()})"
+            )
+    step = max(1, len(reachable) // VISIBILITY_PROBES)
+    for params in reachable[::step][:VISIBILITY_PROBES]:
+        evaluation = evaluator.evaluate(**search_space.to_candidate(params), full=True)
+        if visible_fraction(evaluation) > 0.0:
+            return
+    raise ViewplanValueError(
+        f"the task is visible from none of {min(len(reachable), VISIBILITY_PROBES)} "
+        f"reachable probe poses in the {search_space.name} space "
+        "(is it enclosed by an obstacle?)"
+    )
+
+
+def visible_fraction(evaluation) -> float:
+    """Fraction (0..1) of the task silhouette inside the image and unoccluded."""
+    details = evaluation.details
+    inside = details.get("visibility", {}).get("visible_fraction", 0.0)
+    hidden = details.get("occlusion", {}).get("occluded_fraction", 0.0)
+    return float(inside) * (1.0 - float(hidden))

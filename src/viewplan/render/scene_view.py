@@ -1,0 +1,123 @@
+"""The workcell seen from outside: obstacles, both robots, the camera and its frustum,
+the task (the paper's Fig. 1 main panel), drawn with matplotlib's 3D axes."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
+
+from viewplan.geometry.transforms import transform_points
+from viewplan.render.figures import COLOURS, new_figure
+from viewplan.render.solids import camera_body_mesh
+
+#: Direction of the light used to shade faces (world frame, unit length).
+LIGHT = np.array([0.3, -0.5, 0.81]) / np.linalg.norm([0.3, -0.5, 0.81])
+
+
+def frustum_segments(scene, cam2world, depth: float) -> np.ndarray:
+    """(8, 2, 3) world segments of the camera's view pyramid out to ``depth`` metres:
+    four edges from the optical centre and the four sides of the far rectangle."""
+    width, height = scene.camera.image_size
+    pixels = np.array([[0, 0, 1], [width, 0, 1], [width, height, 1], [0, height, 1]], float)
+    rays_cam = pixels @ np.linalg.inv(scene.camera.matrix()).T
+    corners = transform_points(np.asarray(cam2world, dtype=float), rays_cam * depth)
+    centre = np.asarray(cam2world, dtype=float)[:3, 3]
+    edges = [(centre, corner) for corner in corners]
+    sides = [(corners[i], corners[(i + 1) % 4]) for i in range(4)]
+    return np.array(edges + sides)
+
+
+def _shaded_faces(mesh, colour: str) -> tuple[np.ndarray, np.ndarray]:
+    triangles = mesh.vertices[mesh.faces]
+    light = np.clip(mesh.face_normals @ LIGHT, -1.0, 1.0)
+    rgb = np.array([int(colour[i : i + 2], 16) for i in (1, 3, 5)]) / 255.0
+    shade = 0.55 + 0.45 * (0.5 * (light + 1.0))
+    return triangles, np.clip(rgb[None, :] * shade[:, None], 0.0, 1.0)
+
+
+def render_scene(scene, cam2world, solids, task_world, *, title=None, elev=28.0, azim=-62.0):
+    """A new figure of the workcell; returns it.
+
+    Parameters
+    ----------
+    scene : the Scene.
+    cam2world : (4, 4) the camera pose to show (metres).
+    solids : :class:`viewplan.render.solids.Solid` list (world meshes).
+    task_world : (n, 3) task vertices (metres).
+    elev, azim : viewing angles of the 3D axes (degrees).
+    """
+    figure = new_figure(8.0, 6.5)[0]
+    figure.clear()
+    ax = figure.add_subplot(1, 1, 1, projection="3d")
+    triangles, colours = [], []
+    for solid in solids:
+        faces, shades = _shaded_faces(solid.mesh, COLOURS[solid.group])
+        triangles.append(faces)
+        colours.append(shades)
+    body = camera_body_mesh(scene, cam2world)
+    faces, shades = _shaded_faces(body, "#222222")
+    triangles.append(faces)
+    colours.append(shades)
+    ax.add_collection3d(
+        Poly3DCollection(
+            np.concatenate(triangles),
+            facecolors=np.concatenate(colours),
+            edgecolors="none",
+            linewidths=0.0,
+        )
+    )
+
+    task_world = np.asarray(task_world, dtype=float)
+    task_centre = task_world.mean(axis=0)
+    distance = float(np.linalg.norm(np.asarray(cam2world)[:3, 3] - task_centre))
+    ax.add_collection3d(
+        Line3DCollection(
+            frustum_segments(scene, cam2world, distance),
+            colors="#111111",
+            linewidths=0.9,
+            linestyles="--",
+        )
+    )
+    ax.add_collection3d(
+        Line3DCollection(_hull_edges(task_world), colors=COLOURS["task"], linewidths=2.0)
+    )
+    ax.scatter(*np.asarray(cam2world)[:3, 3], color="black", s=25, depthshade=False)
+
+    everything = np.concatenate([t.reshape(-1, 3) for t in triangles] + [task_world])
+    low, high = everything.min(axis=0), everything.max(axis=0)
+    ax.set_xlim(low[0], high[0])
+    ax.set_ylim(low[1], high[1])
+    ax.set_zlim(low[2], high[2])
+    ax.set_box_aspect(tuple(np.maximum(high - low, 1e-3)))
+    ax.view_init(elev=elev, azim=azim)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.set_title(title or f"Workcell '{scene.name}' with the planned camera pose", fontsize=11)
+    ax.legend(
+        handles=[
+            Patch(color=COLOURS["obstacle"], label="obstacles"),
+            Patch(color=COLOURS["camera robot"], label=f"camera robot ({scene.camera.robot})"),
+            Patch(color=COLOURS["robot"], label="other robots"),
+            Line2D([], [], color=COLOURS["task"], linewidth=2, label="task region"),
+            Line2D([], [], color="#111111", linestyle="--", label="camera view pyramid"),
+        ],
+        loc="upper left",
+        fontsize=8,
+    )
+    return figure
+
+
+def _hull_edges(points: np.ndarray) -> np.ndarray:
+    """(m, 2, 3) edges of the convex hull of ``points`` (n, 3), coplanar facets merged."""
+    import trimesh
+
+    hull = trimesh.convex.convex_hull(points)
+    return hull.vertices[hull.face_adjacency_edges[~_coplanar(hull)]]
+
+
+def _coplanar(hull) -> np.ndarray:
+    normals = hull.face_normals[hull.face_adjacency]
+    return np.einsum("ij,ij->i", normals[:, 0], normals[:, 1]) > 1.0 - 1e-9

@@ -1,0 +1,91 @@
+"""World-frame meshes of everything solid in a workcell, for drawing.
+
+Obstacles come from :func:`viewplan.scene.shapes.obstacle_world_mesh`; robot links from
+each robot's :class:`~viewplan.robots.base.LinkShape` primitives placed by forward
+kinematics. The camera robot is posed at the planned joints, the others at their
+scene ``joints`` (or home).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+CAMERA_ROBOT = "camera robot"
+OTHER_ROBOT = "robot"
+OBSTACLE = "obstacle"
+
+
+@dataclass(frozen=True)
+class Solid:
+    """One drawable solid.
+
+    name : obstacle name, or ``"<robot>.link<i>"``.
+    group : :data:`OBSTACLE`, :data:`CAMERA_ROBOT` or :data:`OTHER_ROBOT`.
+    mesh : the solid in world coordinates (metres).
+    """
+
+    name: str
+    group: str
+    mesh: trimesh.Trimesh
+
+
+def shape_mesh(shape) -> trimesh.Trimesh:
+    """Mesh of a robot ``LinkShape`` in its link frame (coarse: for drawing)."""
+    if shape.kind == "mesh":
+        mesh = shape.mesh.copy()
+    elif shape.kind == "box":
+        mesh = trimesh.creation.box(extents=shape.size)
+    elif shape.kind == "sphere":
+        mesh = trimesh.creation.icosphere(subdivisions=1, radius=shape.size[0])
+    elif shape.kind == "capsule":
+        mesh = trimesh.creation.capsule(height=shape.size[1], radius=shape.size[0], count=[8, 4])
+    elif shape.kind == "cylinder":
+        mesh = trimesh.creation.cylinder(radius=shape.size[0], height=shape.size[1], sections=12)
+    else:
+        raise ValueError(f"unknown link shape kind {shape.kind!r}")
+    mesh.apply_transform(np.asarray(shape.shape2link, dtype=float))
+    return mesh
+
+
+def robot_solids(robot, joints, group: str) -> list[Solid]:
+    """Solids of ``robot`` at ``joints`` (dof,), each link shape placed in the world."""
+    link2world = robot.link_frames(np.asarray(joints, dtype=float))[0]
+    solids = []
+    for shape in robot.shapes:
+        mesh = shape_mesh(shape)
+        mesh.apply_transform(link2world[shape.link])
+        solids.append(Solid(f"{robot.name}.link{shape.link}", group, mesh))
+    return solids
+
+
+def scene_solids(scene, robots: dict, camera_joints) -> list[Solid]:
+    """Every obstacle and robot link of ``scene`` as world meshes.
+
+    Parameters
+    ----------
+    scene : the Scene.
+    robots : robot name -> RobotModel, for every robot of the scene.
+    camera_joints : (dof,) the camera robot's joints, or ``None`` to use its home.
+    """
+    from viewplan.scene.shapes import obstacle_world_mesh
+
+    solids = [Solid(o.name, OBSTACLE, obstacle_world_mesh(o, scene)) for o in scene.obstacles]
+    for spec in scene.robots:
+        robot = robots[spec.name]
+        if spec.name == scene.camera.robot:
+            joints = robot.home if camera_joints is None else camera_joints
+            solids += robot_solids(robot, joints, CAMERA_ROBOT)
+        else:
+            joints = robot.home if spec.joints is None else spec.joints
+            solids += robot_solids(robot, joints, OTHER_ROBOT)
+    return solids
+
+
+def camera_body_mesh(scene, cam2world) -> trimesh.Trimesh:
+    """The camera housing box (``scene.camera.body``) in the world (metres)."""
+    mesh = trimesh.creation.box(extents=scene.camera.body)
+    mesh.apply_transform(np.asarray(cam2world, dtype=float))
+    return mesh

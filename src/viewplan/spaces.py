@@ -1,0 +1,247 @@
+"""Search spaces: a box of parameters <-> candidate camera placements.
+
+A driver minimises over a box; a :class:`SearchSpace` says what a point of that box
+means. Three spaces are registered by name (``viewplan.spaces.space_names()``):
+
+``upright`` (3D, the paper's space)
+    camera position ``(x, y, z)`` in world metres; the camera looks at the task origin
+    with world +z "up" in the image (:func:`viewplan.geometry.transforms.look_at`).
+    A Cartesian box was chosen over spherical (azimuth, elevation, distance) about the
+    task: the box maps straight onto the arm's reach and the workspace planes, has no
+    azimuth seam for the drivers to trip over, and the Delaunay search's regions stay
+    well shaped (spherical cells shrink to slivers near the pole above the task).
+``pose`` (6D)
+    position ``(x, y, z)`` as in ``upright`` plus a rotation vector ``(rx, ry, rz)``
+    (radians, camera frame) applied to the look-at orientation:
+    ``cam2world = look_at(...) @ rot(r)``, each component within ``+-max_rotation``.
+``joints`` (dof-D)
+    the camera robot's joint values (radians or metres) inside its joint limits; the
+    evaluator gets the joints and runs forward kinematics itself.
+
+The position box is the intersection of (a) a cube around the task origin whose
+half-size is the task's far viewing distance times ``distance_margin``, (b) the box
+around the camera arm's base enclosing every camera position its joints can give
+(estimated from a fixed sample of joint vectors), and (c) the workspace planes whose
+normal is a coordinate axis. ``bounds=`` overrides the box.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import ClassVar
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from viewplan.errors import ViewplanValueError
+from viewplan.geometry.transforms import look_at
+
+_SPACES: dict[str, type[SearchSpace]] = {}
+
+#: Joint vectors sampled to estimate where the camera can get to.
+REACH_SAMPLES = 4096
+
+
+def register_space(name: str) -> Callable[[type[SearchSpace]], type[SearchSpace]]:
+    """Class decorator adding a search space to the registry; refuses name collisions."""
+
+    def add(cls: type[SearchSpace]) -> type[SearchSpace]:
+        if name in _SPACES:
+            raise ViewplanValueError(f"search space name {name!r} is already registered")
+        cls.name = name
+        _SPACES[name] = cls
+        return cls
+
+    return add
+
+
+def space_names() -> list[str]:
+    """Registered search space names, sorted."""
+    return sorted(_SPACES)
+
+
+def make_space(name: str, scene, robot, **options) -> SearchSpace:
+    """Build the search space ``name`` for ``scene`` whose camera is carried by ``robot``.
+
+    Parameters
+    ----------
+    name : a name from :func:`space_names`.
+    scene : the :class:`viewplan.scene.model.Scene`.
+    robot : the camera robot's ``RobotModel``.
+    options : space options, e.g. ``bounds`` (d, 2) to override the derived box.
+    """
+    try:
+        cls = _SPACES[name]
+    except KeyError:
+        known = ", ".join(space_names())
+        raise ViewplanValueError(f"unknown search space {name!r}; known: {known}") from None
+    return cls(scene, robot, **options)
+
+
+class SearchSpace:
+    """A box of parameters and the map from a point of it to a candidate placement.
+
+    Attributes
+    ----------
+    bounds : (d, 2) float, (low, high) per parameter.
+    names : d parameter names, e.g. ``("x", "y", "z")``.
+    """
+
+    name: ClassVar[str] = "?"
+    names: tuple[str, ...] = ()
+
+    def __init__(self, scene, robot, *, bounds=None):
+        self.scene = scene
+        self.robot = robot
+        box = self._default_bounds() if bounds is None else np.asarray(bounds, dtype=float)
+        if box.shape != (len(self.names), 2):
+            raise ViewplanValueError(
+                f"{self.name} space: bounds must have shape ({len(self.names)}, 2), got {box.shape}"
+            )
+        if not np.all(np.isfinite(box)) or np.any(box[:, 1] <= box[:, 0]):
+            raise ViewplanValueError(f"{self.name} space: every bound needs finite low < high")
+        self.bounds = box
+
+    @property
+    def dim(self) -> int:
+        return len(self.names)
+
+    def _default_bounds(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def to_candidate(self, params) -> dict[str, np.ndarray]:
+        """Keyword arguments for ``Evaluator.evaluate``: ``cam2world`` or ``joints``."""
+        raise NotImplementedError
+
+    def to_cam2world(self, params) -> np.ndarray:
+        """cam2world (n, 4, 4) for params (n, d); only for spaces of camera poses."""
+        raise NotImplementedError(f"the {self.name} space does not map params to poses")
+
+
+def task_origin(scene) -> np.ndarray:
+    """(3,) world position of the task frame origin (metres): where cameras aim."""
+    return scene.task.frame.matrix()[:3, 3].copy()
+
+
+def camera_reach_box(scene, robot, *, samples: int = REACH_SAMPLES) -> np.ndarray:
+    """(3, 2) world box enclosing every camera position the camera robot can give.
+
+    Estimated from ``samples`` joint vectors drawn uniformly in the joint limits
+    (fixed seed, so the box is reproducible), grown by 5 % of its reach radius to
+    cover the extremes the sample misses.
+    """
+    rng = np.random.default_rng(0)
+    limits = finite_joint_limits(robot)
+    joints = rng.uniform(limits[:, 0], limits[:, 1], size=(samples, len(limits)))
+    cam2flange = scene.camera.flange_to_camera.matrix()
+    flange2world = robot.flange2world(joints)
+    cam_xyz = flange2world[:, :3, :3] @ cam2flange[:3, 3] + flange2world[:, :3, 3]
+    base_xyz = robot.base2world[:3, 3]
+    radius = float(np.max(np.linalg.norm(cam_xyz - base_xyz, axis=1)))
+    low, high = cam_xyz.min(axis=0), cam_xyz.max(axis=0)
+    return np.stack([low - 0.05 * radius, high + 0.05 * radius], axis=1)
+
+
+def finite_joint_limits(robot) -> np.ndarray:
+    """(dof, 2) joint limits with unlimited revolute ranges cut to one turn."""
+    limits = np.array(robot.joint_limits, dtype=float).reshape(-1, 2)
+    limits[:, 0] = np.maximum(limits[:, 0], -np.pi)
+    limits[:, 1] = np.minimum(limits[:, 1], np.pi)
+    return limits
+
+
+def position_box(scene, robot, *, distance_margin: float = 1.25) -> np.ndarray:
+    """(3, 2) world box of camera positions worth searching (see module docstring)."""
+    from viewplan.scene.presets import view_preference
+
+    far = view_preference(scene.task).distance[1] * distance_margin
+    centre = task_origin(scene)
+    box = np.stack([centre - far, centre + far], axis=1)
+    reach = camera_reach_box(scene, robot)
+    box[:, 0] = np.maximum(box[:, 0], reach[:, 0])
+    box[:, 1] = np.minimum(box[:, 1], reach[:, 1])
+    for plane in scene.workspace:
+        normal = np.asarray(plane.normal, dtype=float)
+        normal = normal / np.linalg.norm(normal)
+        axis = int(np.argmax(np.abs(normal)))
+        if abs(normal[axis]) < 1.0 - 1e-9:
+            continue  # oblique planes are left to the evaluator's workspace test
+        bound = plane.offset / normal[axis]
+        if normal[axis] > 0:
+            box[axis, 0] = max(box[axis, 0], bound)
+        else:
+            box[axis, 1] = min(box[axis, 1], bound)
+    if np.any(box[:, 1] <= box[:, 0]):
+        raise ViewplanValueError(
+            f"camera robot {scene.camera.robot!r} cannot bring the camera within "
+            f"{far:.2f} m of the task inside the workspace planes"
+        )
+    return box
+
+
+@register_space("upright")
+class UprightSpace(SearchSpace):
+    """Camera position (x, y, z) in metres, aimed at the task origin, image up = world z."""
+
+    names = ("x", "y", "z")
+
+    def __init__(self, scene, robot, *, bounds=None, distance_margin: float = 1.25):
+        self.distance_margin = distance_margin
+        super().__init__(scene, robot, bounds=bounds)
+        self.target = task_origin(scene)
+
+    def _default_bounds(self) -> np.ndarray:
+        return position_box(self.scene, self.robot, distance_margin=self.distance_margin)
+
+    def to_cam2world(self, params) -> np.ndarray:
+        eye = np.atleast_2d(np.asarray(params, dtype=float))[:, :3]
+        return look_at(eye, np.broadcast_to(self.target, eye.shape))
+
+    def to_candidate(self, params) -> dict[str, np.ndarray]:
+        return {"cam2world": self.to_cam2world(params)[0]}
+
+
+@register_space("pose")
+class PoseSpace(UprightSpace):
+    """Camera position (x, y, z) m plus rotation vector (rx, ry, rz) rad in the camera
+    frame applied to the look-at orientation, each within +-``max_rotation``."""
+
+    names = ("x", "y", "z", "rx", "ry", "rz")
+
+    def __init__(
+        self,
+        scene,
+        robot,
+        *,
+        bounds=None,
+        distance_margin: float = 1.25,
+        max_rotation: float = 0.35,
+    ):
+        self.max_rotation = float(max_rotation)
+        super().__init__(scene, robot, bounds=bounds, distance_margin=distance_margin)
+
+    def _default_bounds(self) -> np.ndarray:
+        rotation = np.tile([-self.max_rotation, self.max_rotation], (3, 1))
+        return np.vstack([super()._default_bounds(), rotation])
+
+    def to_cam2world(self, params) -> np.ndarray:
+        params = np.atleast_2d(np.asarray(params, dtype=float))
+        cam2world = super().to_cam2world(params[:, :3])
+        offset = Rotation.from_rotvec(params[:, 3:6]).as_matrix()
+        cam2world[:, :3, :3] = cam2world[:, :3, :3] @ offset
+        return cam2world
+
+
+@register_space("joints")
+class JointSpace(SearchSpace):
+    """The camera robot's joint vector inside its joint limits (one turn at most)."""
+
+    def __init__(self, scene, robot, *, bounds=None):
+        self.names = tuple(f"q{i + 1}" for i in range(robot.dof))
+        super().__init__(scene, robot, bounds=bounds)
+
+    def _default_bounds(self) -> np.ndarray:
+        return finite_joint_limits(self.robot)
+
+    def to_candidate(self, params) -> dict[str, np.ndarray]:
+        return {"joints": np.asarray(params, dtype=float).reshape(-1)[: self.dim].copy()}
