@@ -1,0 +1,61 @@
+"""Robot kinematics: the built-in Puma-type arm (closed-form IK) and URDF robots.
+
+``build_robot(spec, scene)`` turns a :class:`viewplan.scene.model.Robot` into a
+:class:`RobotModel`; ``BUILTIN_MODELS`` maps model names to factories
+``factory(name=..., base2world=...) -> RobotModel``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from viewplan.errors import SceneError, ViewplanValueError
+from viewplan.robots.base import LinkShape, RobotModel
+from viewplan.robots.puma import puma560
+from viewplan.robots.urdf import UrdfRobot
+
+if TYPE_CHECKING:
+    from viewplan.scene.model import Robot
+
+BUILTIN_MODELS = {"puma560": puma560}
+
+__all__ = ["BUILTIN_MODELS", "LinkShape", "RobotModel", "UrdfRobot", "build_robot"]
+
+
+def build_robot(spec: Robot, scene=None) -> RobotModel:
+    """Build the kinematic model a scene's robot entry describes.
+
+    Parameters
+    ----------
+    spec : the robot entry: a built-in ``model`` or a ``urdf`` path, the ``base``
+        pose (base -> world), optional ``joint_limits`` and ``home`` overrides (rad).
+    scene : the scene; a URDF path is resolved with ``scene.resolve_path`` when the
+        scene has that method, else relative to the working directory.
+
+    Raises
+    ------
+    SceneError : unknown model, unreadable URDF, or overrides of the wrong size.
+    """
+    field = f"robots.{spec.name}"
+    base2world = spec.base.matrix()
+    if spec.model is not None:
+        if spec.model not in BUILTIN_MODELS:
+            known = ", ".join(sorted(BUILTIN_MODELS))
+            raise SceneError(
+                f"unknown robot model {spec.model!r}; known: {known}", field=f"{field}.model"
+            )
+        robot = BUILTIN_MODELS[spec.model](name=spec.name, base2world=base2world)
+    else:
+        resolve = getattr(scene, "resolve_path", None)
+        path = Path(resolve(spec.urdf)) if callable(resolve) else Path(spec.urdf)
+        robot = UrdfRobot(path, name=spec.name, base2world=base2world)
+    for key, override in (
+        ("joint_limits", {"joint_limits": spec.joint_limits}),
+        ("home", {"home": spec.home}),
+    ):
+        try:
+            robot.set_limits_and_home(**override)
+        except ViewplanValueError as error:
+            raise SceneError(str(error), field=f"{field}.{key}") from error
+    return robot

@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from viewplan.errors import ViewplanValueError
+
 if TYPE_CHECKING:
     import trimesh
 
@@ -123,6 +125,46 @@ class RobotModel(ABC):
         (n,) metres; 0 means reachable if limits are ignored, larger is farther away.
         """
 
+    @abstractmethod
+    def joint_axes(self, joints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint axes in the world frame, for Jacobians.
+
+        Parameters
+        ----------
+        joints : (n, dof) or (dof,) joint values.
+
+        Returns
+        -------
+        link2world : (n, n_links, 4, 4) as :meth:`link_frames`.
+        axes : (n, dof, 3) unit axis of each joint (world).
+        points : (n, dof, 3) a point on each joint axis (world, m).
+        """
+
+    @property
+    def prismatic(self) -> np.ndarray:
+        """(dof,) bool, True for prismatic (sliding) joints; all False unless overridden."""
+        return np.zeros(self.dof, dtype=bool)
+
+    def jacobian(self, joints) -> tuple[np.ndarray, np.ndarray]:
+        """Geometric Jacobian of the flange, world frame, computed from the link frames.
+
+        Parameters
+        ----------
+        joints : (n, dof) or (dof,) joint values.
+
+        Returns
+        -------
+        flange2world : (n, 4, 4).
+        jacobian : (n, 6, dof); rows 0-2 flange-origin velocity (m per joint unit),
+            rows 3-5 angular velocity (rad per joint unit), both in world axes.
+        """
+        link2world, axes, points = self.joint_axes(joints)
+        flange2world = link2world[:, -1]
+        lever = flange2world[:, None, :3, 3] - points
+        linear = np.where(self.prismatic[:, None], axes, np.cross(axes, lever))
+        angular = np.where(self.prismatic[:, None], 0.0, axes)
+        return flange2world, np.swapaxes(np.concatenate([linear, angular], axis=2), 1, 2)
+
     @property
     def n_links(self) -> int:
         """Number of frames along the link axis of :meth:`link_frames`."""
@@ -147,6 +189,30 @@ class RobotModel(ABC):
         """
         solutions, valid = self.ik_batch(np.asarray(flange2world, dtype=float)[None])
         return solutions[0][valid[0]]
+
+    def set_limits_and_home(self, joint_limits=None, home=None) -> None:
+        """Override the joint limits and/or home configuration.
+
+        Parameters
+        ----------
+        joint_limits : (dof, 2) lower < upper, or None to keep the current ones.
+        home : (dof,) within the limits, or None to keep the current home clipped
+            into the (new) limits.
+        """
+        limits = self.joint_limits if joint_limits is None else np.asarray(joint_limits, float)
+        if limits.shape != (self.dof, 2) or not np.all(limits[:, 0] < limits[:, 1]):
+            raise ViewplanValueError(
+                f"joint_limits must be {self.dof} pairs (low < high), got shape {limits.shape}"
+            )
+        if home is None:
+            home = np.clip(self.home, limits[:, 0], limits[:, 1])
+        home = np.asarray(home, dtype=float)
+        if home.shape != (self.dof,):
+            raise ViewplanValueError(f"home must have {self.dof} values, got {home.size}")
+        self.joint_limits = limits
+        if not self.within_limits(home):
+            raise ViewplanValueError("home is outside the joint limits")
+        self.home = home
 
     def within_limits(self, joints) -> np.ndarray:
         """True where every joint is inside its limits (tolerance ``LIMIT_TOLERANCE``).

@@ -207,6 +207,11 @@ class SphericalWristArm(RobotModel):
     def link_frames(self, joints) -> np.ndarray:
         return dh_link_frames(self.table, self.base2world, joints)
 
+    def joint_axes(self, joints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        # Standard DH: joint i turns about z of frame i - 1.
+        link2world = self.link_frames(joints)
+        return link2world, link2world[:, :-1, :3, 2], link2world[:, :-1, :3, 3]
+
     def ik_batch(self, flange2world, reference=None) -> tuple[np.ndarray, np.ndarray]:
         """All 8 branches for (n, 4, 4) flange poses; see :meth:`RobotModel.ik_batch`.
 

@@ -1,0 +1,157 @@
+"""Numerical inverse kinematics: damped least squares (Levenberg-Marquardt).
+
+Works for any :class:`~viewplan.robots.base.RobotModel` (it needs only
+``joint_axes``/``jacobian``), vectorised over a batch of (target, seed) pairs: every
+iteration is one batched forward-kinematics call. The step is
+
+    dq = J^T (J J^T + lambda^2 I)^-1 e,     e = (p* - p, log(R* R^T)),
+
+with the geometric Jacobian J from the link frames; lambda shrinks after a step that
+lowers |e| and grows after one that does not (the step is then rejected). Revolute
+joints are wrapped by 2*pi into their limits where possible, then every joint is
+clamped to its limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from viewplan.robots.base import RobotModel, wrap_into_limits
+
+
+@dataclass(frozen=True)
+class DlsSettings:
+    """Damped-least-squares settings.
+
+    Parameters
+    ----------
+    position_tolerance : converged when the flange origin is within this (m) ...
+    rotation_tolerance : ... and the rotation error angle is within this (rad).
+    max_iterations : iterations per seed.
+    damping : initial lambda (m or rad, same units as the error).
+    duplicate_tolerance : solutions closer than this (max-abs, joint units) are one.
+    """
+
+    position_tolerance: float = 1e-6
+    rotation_tolerance: float = 1e-6
+    max_iterations: int = 100
+    damping: float = 1e-2
+    duplicate_tolerance: float = 1e-4
+
+
+DEFAULT_DLS_SETTINGS = DlsSettings()
+
+
+def pose_error(target2world: np.ndarray, flange2world: np.ndarray) -> np.ndarray:
+    """(n, 6) error twist: (target - flange position, rotation vector of R* R^T)."""
+    position = target2world[:, :3, 3] - flange2world[:, :3, 3]
+    rotation = target2world[:, :3, :3] @ np.swapaxes(flange2world[:, :3, :3], 1, 2)
+    return np.concatenate([position, Rotation.from_matrix(rotation).as_rotvec()], axis=1)
+
+
+def project_into_limits(robot: RobotModel, joints: np.ndarray) -> np.ndarray:
+    """Wrap revolute joints into their limits (nearest home), then clamp all joints."""
+    wrapped, _ = wrap_into_limits(joints, robot.joint_limits, robot.home)
+    joints = np.where(robot.prismatic, joints, wrapped)
+    return np.clip(joints, robot.joint_limits[:, 0], robot.joint_limits[:, 1])
+
+
+def damped_least_squares(
+    robot: RobotModel,
+    target2world: np.ndarray,
+    seeds: np.ndarray,
+    settings: DlsSettings = DEFAULT_DLS_SETTINGS,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Run DLS from each seed toward its target.
+
+    Parameters
+    ----------
+    robot : the robot.
+    target2world : (b, 4, 4) desired flange poses.
+    seeds : (b, dof) starting joints.
+    settings : tolerances and iteration budget.
+
+    Returns
+    -------
+    joints : (b, dof) final joints, within limits.
+    converged : (b,) bool, True where both tolerances were met.
+    """
+    joints = project_into_limits(robot, np.array(seeds, dtype=float))
+    damping = np.full(len(joints), settings.damping)
+    flange2world, jacobian = robot.jacobian(joints)
+    error = pose_error(target2world, flange2world)
+    for _ in range(settings.max_iterations):
+        active = np.flatnonzero(~within_tolerance(error, settings))
+        if len(active) == 0:
+            break
+        jac = jacobian[active]
+        normal = jac @ np.swapaxes(jac, 1, 2) + (damping[active] ** 2)[:, None, None] * np.eye(6)
+        step = np.einsum(
+            "bji,bj->bi", jac, np.linalg.solve(normal, error[active][..., None])[..., 0]
+        )
+        trial = project_into_limits(robot, joints[active] + step)
+        trial_flange2world, trial_jacobian = robot.jacobian(trial)
+        trial_error = pose_error(target2world[active], trial_flange2world)
+        better = np.linalg.norm(trial_error, axis=1) < np.linalg.norm(error[active], axis=1)
+        accepted = active[better]
+        joints[accepted] = trial[better]
+        jacobian[accepted] = trial_jacobian[better]
+        error[accepted] = trial_error[better]
+        damping[active] = np.clip(
+            np.where(better, damping[active] * 0.3, damping[active] * 5.0), 1e-12, 1e3
+        )
+    return joints, within_tolerance(error, settings)
+
+
+def within_tolerance(error: np.ndarray, settings: DlsSettings) -> np.ndarray:
+    """(n,) bool: the (n, 6) error twists meet both tolerances."""
+    position_ok = np.linalg.norm(error[:, :3], axis=1) <= settings.position_tolerance
+    return position_ok & (np.linalg.norm(error[:, 3:], axis=1) <= settings.rotation_tolerance)
+
+
+def numerical_ik_batch(
+    robot: RobotModel,
+    flange2world: np.ndarray,
+    seeds: np.ndarray,
+    settings: DlsSettings = DEFAULT_DLS_SETTINGS,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct numerical IK solutions for many poses, from a shared set of seeds.
+
+    Parameters
+    ----------
+    robot : the robot.
+    flange2world : (n, 4, 4) desired flange poses.
+    seeds : (s, dof) starting joints, tried for every pose; or (n, s, dof) per pose.
+    settings : tolerances and iteration budget.
+
+    Returns
+    -------
+    solutions : (n, s, dof), valid first and nearest ``home`` first; invalid NaN.
+    valid : (n, s) bool: converged, within limits and not a duplicate of a
+        solution from an earlier seed.
+    """
+    n = len(flange2world)
+    seeds = np.broadcast_to(seeds, (n,) + np.shape(seeds)[-2:])
+    n_seeds = seeds.shape[1]
+    targets = np.repeat(flange2world, n_seeds, axis=0)
+    joints, converged = damped_least_squares(
+        robot, targets, seeds.reshape(n * n_seeds, -1), settings
+    )
+    joints = joints.reshape(n, n_seeds, -1)
+    converged = converged.reshape(n, n_seeds)
+    gap = np.abs(joints[:, :, None, :] - joints[:, None, :, :]).max(axis=-1)
+    earlier = np.tril(np.ones((n_seeds, n_seeds), dtype=bool), k=-1)
+    duplicate = np.any(
+        (gap <= settings.duplicate_tolerance) & earlier & converged[:, None, :], axis=2
+    )
+    return robot.sort_solutions(joints, converged & ~duplicate)
+
+
+def draw_seeds(robot: RobotModel, n_seeds: int, rng: np.random.Generator) -> np.ndarray:
+    """(n_seeds, dof) seeds: ``home`` first, the rest uniform within the limits."""
+    low, high = robot.joint_limits[:, 0], robot.joint_limits[:, 1]
+    random = rng.uniform(low, high, size=(n_seeds - 1, robot.dof))
+    return np.concatenate([robot.home[None], random], axis=0)

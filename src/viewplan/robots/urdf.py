@@ -1,0 +1,288 @@
+"""Serial robots read from URDF files (parsed with yourdfpy, kinematics in numpy).
+
+The chain runs from the root link to a tip link (the flange): ``tip_link`` if given,
+else the last link of the longest root-to-leaf path (most joints; ties go to the leaf
+that comes first in the file). Joints on the chain may be ``revolute``,
+``continuous``, ``prismatic`` or ``fixed``; links off the chain are ignored. Every
+chain link is one frame of :meth:`UrdfRobot.link_frames` (fixed joints included),
+link 0 the root, the last the tip. Forward kinematics composes the joint origins and
+joint motions with numpy for all configurations at once; yourdfpy is used only to
+parse the file. IK is numerical (:mod:`viewplan.robots.numerical_ik`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+import yourdfpy
+
+from viewplan.errors import SceneError
+from viewplan.geometry.transforms import invert
+from viewplan.robots.base import LinkShape, RobotModel, as_batch
+from viewplan.robots.dh import chain_link_frames
+from viewplan.robots.numerical_ik import (
+    DEFAULT_DLS_SETTINGS,
+    DlsSettings,
+    draw_seeds,
+    numerical_ik_batch,
+)
+
+MOVING_JOINT_TYPES = ("revolute", "continuous", "prismatic")
+SUPPORTED_JOINT_TYPES = (*MOVING_JOINT_TYPES, "fixed")
+
+
+@dataclass(frozen=True)
+class ChainJoint:
+    """One joint of the serial chain.
+
+    Parameters
+    ----------
+    name : URDF joint name.
+    kind : ``"revolute"``, ``"prismatic"`` or ``"fixed"`` (continuous -> revolute).
+    child2joint_zero : (4, 4) the joint ``origin`` (child -> parent at q = 0).
+    axis : (3,) unit axis in the child frame.
+    """
+
+    name: str
+    kind: str
+    child2joint_zero: np.ndarray
+    axis: np.ndarray
+
+
+def load_urdf(path: Path) -> yourdfpy.URDF:
+    """Parse ``path`` without building scene graphs or loading meshes."""
+    if not path.is_file():
+        raise SceneError("URDF file not found", file=str(path), field="urdf")
+    try:
+        return yourdfpy.URDF.load(
+            str(path),
+            build_scene_graph=False,
+            build_collision_scene_graph=False,
+            load_meshes=False,
+            load_collision_meshes=False,
+        )
+    except Exception as error:  # yourdfpy/lxml raise many types for a bad file
+        raise SceneError(f"cannot parse URDF: {error}", file=str(path), field="urdf") from error
+
+
+def chain_to_tip(urdf: yourdfpy.URDF, tip_link: str | None, file: str) -> list:
+    """The URDF joints from the root to ``tip_link`` (default: deepest leaf)."""
+    joint_to_child = {joint.child: joint for joint in urdf.robot.joints}
+    if tip_link is None:
+        parents = {joint.parent for joint in urdf.robot.joints}
+        leaves = [link.name for link in urdf.robot.links if link.name not in parents]
+
+        def depth(link):
+            count = 0
+            while link in joint_to_child:
+                link, count = joint_to_child[link].parent, count + 1
+            return count
+
+        tip_link = max(leaves, key=depth)
+    elif tip_link not in urdf.link_map:
+        raise SceneError(f"no link named {tip_link!r}", file=file, field="tip_link")
+    chain = []
+    link = tip_link
+    while link in joint_to_child:
+        chain.append(joint_to_child[link])
+        link = joint_to_child[link].parent
+    return chain[::-1]
+
+
+def chain_joint(joint, file: str) -> ChainJoint:
+    """Check one URDF joint and convert it."""
+    if joint.type not in SUPPORTED_JOINT_TYPES:
+        raise SceneError(
+            f"joint {joint.name!r} of type {joint.type!r} is not supported "
+            f"({', '.join(SUPPORTED_JOINT_TYPES)})",
+            file=file,
+            field=f"joints.{joint.name}",
+        )
+    if joint.mimic is not None:
+        raise SceneError(
+            f"mimic joint {joint.name!r} is not supported", file=file, field=f"joints.{joint.name}"
+        )
+    axis = np.array([1.0, 0.0, 0.0]) if joint.axis is None else np.asarray(joint.axis, float)
+    origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, float)
+    kind = "revolute" if joint.type == "continuous" else joint.type
+    return ChainJoint(joint.name, kind, origin, axis / np.linalg.norm(axis))
+
+
+def joint_limits_of(joints: list, chain: list[ChainJoint]) -> np.ndarray:
+    """(dof, 2) limits of the moving joints; continuous or unlimited revolute: +-pi."""
+    limits = []
+    for joint, converted in zip(joints, chain, strict=True):
+        if converted.kind == "fixed":
+            continue
+        limit = joint.limit
+        if joint.type == "continuous" or limit is None or limit.lower is None:
+            limits.append((-np.pi, np.pi))
+        else:
+            limits.append((float(limit.lower), float(limit.upper)))
+    return np.array(limits, dtype=float).reshape(-1, 2)
+
+
+def link_shapes(urdf: yourdfpy.URDF, link_names: list[str], urdf_dir: Path) -> tuple:
+    """Collision geometry of the chain links as :class:`LinkShape` (meshes loaded)."""
+    shapes = []
+    for index, link_name in enumerate(link_names):
+        for collision in urdf.link_map[link_name].collisions:
+            shape2link = np.eye(4) if collision.origin is None else np.asarray(collision.origin)
+            geometry = collision.geometry
+            if geometry.box is not None:
+                shapes.append(
+                    LinkShape(index, "box", tuple(map(float, geometry.box.size)), shape2link)
+                )
+            elif geometry.cylinder is not None:
+                size = (float(geometry.cylinder.radius), float(geometry.cylinder.length))
+                shapes.append(LinkShape(index, "cylinder", size, shape2link))
+            elif geometry.sphere is not None:
+                shapes.append(
+                    LinkShape(index, "sphere", (float(geometry.sphere.radius),), shape2link)
+                )
+            elif geometry.mesh is not None:
+                mesh = load_mesh(geometry.mesh, urdf_dir)
+                shapes.append(LinkShape(index, "mesh", (), shape2link, mesh))
+    return tuple(shapes)
+
+
+def load_mesh(mesh_geometry, urdf_dir: Path) -> trimesh.Trimesh:
+    """Load a URDF ``<mesh>`` (``package://`` and relative paths resolved) and scale it."""
+    filename = yourdfpy.filename_handler_magic(mesh_geometry.filename, dir=str(urdf_dir))
+    try:
+        mesh = trimesh.load(filename, force="mesh")
+    except Exception as error:  # trimesh raises many types for a bad or missing file
+        raise SceneError(
+            f"cannot load collision mesh {mesh_geometry.filename!r}: {error}",
+            file=str(urdf_dir),
+            field="collision.mesh",
+        ) from error
+    if mesh_geometry.scale is not None:
+        mesh.apply_scale(mesh_geometry.scale)
+    return mesh
+
+
+def axis_angle_matrices(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) rotations by ``angles`` (n,) radians about the unit ``axis`` (3,)."""
+    cross = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    sin, cos = np.sin(angles)[:, None, None], np.cos(angles)[:, None, None]
+    return np.eye(3) + sin * cross + (1.0 - cos) * (cross @ cross)
+
+
+class UrdfRobot(RobotModel):
+    """A serial robot from a URDF file.
+
+    Parameters
+    ----------
+    path : URDF file.
+    name : robot name (default: the URDF's).
+    base2world : (4, 4) root link -> world.
+    tip_link : flange link name (default: deepest leaf, see the module docstring).
+    rng : draws the random IK seeds once, so repeated IK calls agree.
+    n_seeds : IK seeds per pose: ``home`` plus ``n_seeds - 1`` uniform in the limits.
+    ik_settings : damped-least-squares settings.
+    """
+
+    def __init__(
+        self,
+        path,
+        name: str | None = None,
+        base2world=None,
+        tip_link: str | None = None,
+        rng: np.random.Generator | None = None,
+        n_seeds: int = 8,
+        ik_settings: DlsSettings = DEFAULT_DLS_SETTINGS,
+    ):
+        path = Path(path)
+        urdf = load_urdf(path)
+        urdf_joints = chain_to_tip(urdf, tip_link, str(path))
+        if not urdf_joints:
+            raise SceneError("the URDF has no joints", file=str(path), field="urdf")
+        self.chain = [chain_joint(joint, str(path)) for joint in urdf_joints]
+        self.link_names = [urdf_joints[0].parent] + [joint.child for joint in urdf_joints]
+        self.moving = [i for i, joint in enumerate(self.chain) if joint.kind != "fixed"]
+        if not self.moving:
+            raise SceneError("the URDF chain has no moving joint", file=str(path), field="urdf")
+        self.name = name or urdf.robot.name
+        self.dof = len(self.moving)
+        self.joint_names = [self.chain[i].name for i in self.moving]
+        self.joint_limits = joint_limits_of(urdf_joints, self.chain)
+        self.home = np.clip(np.zeros(self.dof), self.joint_limits[:, 0], self.joint_limits[:, 1])
+        self.base2world = np.eye(4) if base2world is None else np.asarray(base2world, float)
+        self.shapes = link_shapes(urdf, self.link_names, path.parent)
+        self.ik_settings = ik_settings
+        self.ik_seeds = draw_seeds(self, n_seeds, rng or np.random.default_rng(0))
+        self._is_prismatic = np.array([self.chain[i].kind == "prismatic" for i in self.moving])
+
+    @property
+    def prismatic(self) -> np.ndarray:
+        return self._is_prismatic
+
+    def set_limits_and_home(self, joint_limits=None, home=None) -> None:
+        """As :meth:`RobotModel.set_limits_and_home`; the IK seeds are redrawn with the
+        same random numbers mapped into the new limits, and seed 0 is the new home."""
+        old_low, old_span = self.joint_limits[:, 0], np.ptp(self.joint_limits, axis=1)
+        unit_seeds = (self.ik_seeds - old_low) / old_span
+        super().set_limits_and_home(joint_limits, home)
+        self.ik_seeds = self.joint_limits[:, 0] + unit_seeds * np.ptp(self.joint_limits, axis=1)
+        self.ik_seeds[0] = self.home
+
+    def _joint_frames(self, joints) -> tuple[np.ndarray, np.ndarray]:
+        """Link frames (n, n_links, 4, 4) and joint frames (n, n_chain, 4, 4) -> world."""
+        joints, _ = as_batch(joints, 1)
+        n = joints.shape[0]
+        child2parent = np.empty((n, len(self.chain), 4, 4))
+        for index, joint in enumerate(self.chain):
+            motion = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+            if joint.kind != "fixed":
+                q = joints[:, self.moving.index(index)]
+                if joint.kind == "revolute":
+                    motion[:, :3, :3] = axis_angle_matrices(joint.axis, q)
+                else:
+                    motion[:, :3, 3] = q[:, None] * joint.axis
+            child2parent[:, index] = joint.child2joint_zero @ motion
+        link2world = chain_link_frames(self.base2world, child2parent)
+        joint2world = link2world[:, :-1] @ np.stack([j.child2joint_zero for j in self.chain])
+        return link2world, joint2world
+
+    def link_frames(self, joints) -> np.ndarray:
+        return self._joint_frames(joints)[0]
+
+    def joint_axes(self, joints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        link2world, joint2world = self._joint_frames(joints)
+        moving_frames = joint2world[:, self.moving]
+        local_axes = np.stack([self.chain[i].axis for i in self.moving])
+        axes = np.einsum("njab,jb->nja", moving_frames[..., :3, :3], local_axes)
+        return link2world, axes, moving_frames[..., :3, 3]
+
+    def ik_batch(self, flange2world, reference=None) -> tuple[np.ndarray, np.ndarray]:
+        """Numerical IK from ``ik_seeds`` (``reference`` (dof,) replaces the home seed).
+
+        Returns (n, n_seeds, dof) solutions and (n, n_seeds) valid; see
+        :meth:`RobotModel.ik_batch`.
+        """
+        flange2world, _ = as_batch(flange2world, 2)
+        seeds = self.ik_seeds
+        if reference is not None:
+            seeds = np.concatenate([np.asarray(reference, float)[None], seeds[1:]])
+        return numerical_ik_batch(self, flange2world, seeds, self.ik_settings)
+
+    def reach_deficit(self, flange2world) -> np.ndarray:
+        """Distance (m) of the flange beyond a sphere that bounds the reachable set.
+
+        The sphere is centred on the first moving joint's origin (fixed in the base)
+        with radius the sum of the later joint offsets (plus prismatic travel), so
+        0 for every reachable pose; poses inside the sphere may still be unreachable.
+        """
+        flange2world, _ = as_batch(flange2world, 2)
+        flange2base = invert(self.base2world) @ flange2world
+        first = self.moving[0]
+        joint2base = self._joint_frames(self.home)[1][0, first]
+        joint2base = invert(self.base2world) @ joint2base
+        radius = sum(np.linalg.norm(j.child2joint_zero[:3, 3]) for j in self.chain[first + 1 :])
+        travel = np.abs(self.joint_limits[self._is_prismatic]).max(axis=1, initial=0.0).sum()
+        distance = np.linalg.norm(flange2base[:, :3, 3] - joint2base[:3, 3], axis=1)
+        return np.maximum(distance - radius - travel, 0.0)
