@@ -37,15 +37,13 @@ class ScipyAdapter(Optimizer):
 
     defaults: ClassVar[dict[str, Any]] = {}
 
-    def _check_option_names(self, options: dict[str, Any]) -> None:
+    def _configure(self, **options) -> None:
         unknown = set(options) - set(self.defaults)
         if unknown:
             known = ", ".join(sorted(self.defaults)) or "none"
             raise ViewplanValueError(
                 f"{self.name}: unknown option(s) {', '.join(sorted(unknown))}; known: {known}"
             )
-
-    def _configure(self, **options) -> None:
         self.options = {**self.defaults, **options}
 
     def _solve(self, objective: Callable[[np.ndarray], float], max_evals: int) -> str:
@@ -214,9 +212,10 @@ if cma is not None:
                 raise ViewplanValueError(f"option popsize must be >= 2, got {popsize!r}")
             self.ipop = bool(ipop)
             self.restarts = 0
+            self.current_popsize = 0
 
         def diagnostics(self):
-            return {"restarts": self.restarts}
+            return {"restarts": self.restarts, "popsize": self.current_popsize}
 
         def _search(self) -> Search:
             start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
@@ -226,6 +225,7 @@ if cma is not None:
                 if popsize is not None:
                     options["popsize"] = popsize
                 strategy = cma.CMAEvolutionStrategy(start, self.sigma, options)
+                self.current_popsize = strategy.popsize
                 while not strategy.stop():
                     population = np.array(strategy.ask())
                     values = yield population

@@ -145,7 +145,8 @@ class Optimizer:
 
     def _check_option_names(self, options: dict[str, Any]) -> None:
         # Drivers declare options as keyword parameters of _configure; reject the rest
-        # here so that a typo is a ViewplanValueError, not a TypeError.
+        # here so that a typo is a ViewplanValueError, not a TypeError. A _configure
+        # taking **options checks what it does not use itself (e.g. by passing it on).
         params = inspect.signature(self._configure).parameters.values()
         if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
             return
@@ -157,8 +158,10 @@ class Optimizer:
             )
 
     # -- what a driver writes -------------------------------------------------
-    def _configure(self) -> None:
-        """Take the driver's options as keyword parameters (validated by name already)."""
+    def _configure(self, **options) -> None:
+        """Take the driver's options as keyword parameters; here, none are left."""
+        if options:
+            raise ViewplanValueError(f"{self.name}: unknown option(s) {', '.join(sorted(options))}")
 
     def _ask(self, n: int) -> np.ndarray:
         raise NotImplementedError

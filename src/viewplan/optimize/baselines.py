@@ -73,7 +73,7 @@ class SimulatedAnnealing(SequentialOptimizer):
     proposal : ``"gaussian"`` (default) or ``"cauchy"``.
     step : initial proposal scale, unit-cube units (default 0.1).
     temperature : initial temperature in units of the value spread (default 1.0).
-    cooling : temperature factor per proposal, in (0, 1) (default 0.995).
+    cooling : temperature factor per proposal, in (0, 1) (default 0.99).
     min_scale : proposal scale at which the chain restarts (default 1e-9).
     """
 
@@ -84,7 +84,7 @@ class SimulatedAnnealing(SequentialOptimizer):
         proposal="gaussian",
         step=0.1,
         temperature=1.0,
-        cooling=0.995,
+        cooling=0.99,
         min_scale=1e-9,
     ):
         self.x0 = self.start_point(x0)
@@ -134,7 +134,7 @@ class SimulatedAnnealing(SequentialOptimizer):
             (trial_value,) = yield trial[None]
             self._observe(trial_value)
             temperature = heat * self._value_spread()
-            rise = trial_value - value
+            rise = trial_value - value if math.isfinite(value) else -math.inf
             accept = rise <= 0 or (
                 temperature > 0 and self.rng.random() < math.exp(-rise / temperature)
             )

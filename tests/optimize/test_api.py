@@ -1,0 +1,122 @@
+"""The shared optimizer base: registry, validation, ask/tell bookkeeping, run loop."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from viewplan.errors import ViewplanValueError
+from viewplan.optimize import api
+from viewplan.optimize.api import Optimizer, check_bounds, methods, minimize, register
+
+
+class Scripted(Optimizer):
+    """Proposes a fixed list of points in turn (test double)."""
+
+    def _configure(self, *, points=((0.0, 0.0),)):
+        self.points = np.asarray(points, dtype=float)
+        self.told: list[float] = []
+
+    def _ask(self, n):
+        start = (self.nit * n) % len(self.points)
+        return np.take(self.points, range(start, start + n), axis=0, mode="wrap")
+
+    def _tell(self, xs, fs):
+        self.told.extend(fs.tolist())
+
+
+@pytest.fixture
+def registry(monkeypatch):
+    """A private copy of the registry, so test drivers do not leak into methods()."""
+    methods()  # load the built-in drivers first
+    monkeypatch.setattr(api, "_REGISTRY", dict(api._REGISTRY))
+    return api._REGISTRY
+
+
+def test_methods_lists_the_conventional_drivers_sorted():
+    names = methods()
+    assert names == sorted(names)
+    expected = {"gradient", "neldermead", "annealing", "random", "sobol", "scipy-direct"}
+    assert expected | {"scipy-de", "scipy-da"} <= set(names)
+
+
+def test_register_refuses_a_name_twice(registry):
+    register("scripted")(Scripted)
+    assert "scripted" in methods() and api.get_method("scripted") is Scripted
+    with pytest.raises(ViewplanValueError, match="already registered"):
+        register("scripted")(type("Other", (Scripted,), {}))
+
+
+def test_unknown_method_lists_known_ones():
+    with pytest.raises(ViewplanValueError, match="known: .*gradient"):
+        api.get_method("gradiant")
+
+
+def test_option_names_are_checked_against_configure():
+    with pytest.raises(ViewplanValueError, match="unknown option.*pionts; known: points"):
+        Scripted([(0, 1)], pionts=[(0.5,)])
+
+
+@pytest.mark.parametrize("budget", [0, -3, 2.5, "10", None, True])
+def test_bad_budgets_raise(budget):
+    with pytest.raises(ViewplanValueError, match="max_evals"):
+        Scripted([(0, 1)]).run(lambda x: 0.0, max_evals=budget)
+
+
+def test_integral_float_budget_is_accepted():
+    assert Scripted([(0, 1)], points=[(0.5,)]).run(lambda x: 0.0, max_evals=3.0).nfev == 3
+
+
+def test_check_bounds_returns_low_high_array():
+    box = check_bounds([(0, 1), (-2.5, 3)])
+    assert box.dtype == float and box.tolist() == [[0.0, 1.0], [-2.5, 3.0]]
+
+
+def test_ask_clips_into_the_box_and_tell_tracks_the_best():
+    driver = Scripted([(0, 1), (0, 1)], points=[(2.0, -1.0), (0.5, 0.5), (0.25, 0.75)])
+    xs = driver.ask(3)
+    np.testing.assert_array_equal(xs, [[1.0, 0.0], [0.5, 0.5], [0.25, 0.75]])
+    driver.tell(xs, [3.0, math.nan, 1.0])
+    assert driver.told == [3.0, math.inf, 1.0]
+    assert driver.best_f == 1.0 and driver.best_x.tolist() == [0.25, 0.75]
+    assert [f for _, f in driver.history] == [3.0, math.inf, 1.0]
+
+
+def test_tell_refuses_mismatched_lengths():
+    driver = Scripted([(0, 1)])
+    with pytest.raises(ViewplanValueError, match="2 points but 1 values"):
+        driver.tell(np.zeros((2, 1)), [1.0])
+
+
+def test_all_infinite_values_still_give_a_point():
+    result = Scripted([(0, 1)], points=[(0.5,)]).run(lambda x: math.nan, max_evals=2)
+    assert result.fun == math.inf and result.x.tolist() == [0.5] and result.success
+
+
+def test_batched_run_stops_exactly_at_the_budget():
+    driver = Scripted([(0, 1)], points=[(0.1,), (0.2,), (0.3,)])
+    result = driver.run(lambda x: float(x[0]), max_evals=7, batch=3)
+    assert result.nfev == 7 and result.nit == 3
+    assert result.fun == 0.1
+
+
+def test_zero_time_limit_evaluates_nothing():
+    result = Scripted([(0, 1)]).run(lambda x: 0.0, max_evals=5, time_limit=0.0)
+    assert result.nfev == 0 and not result.success and "time_limit" in result.message
+
+
+def test_fun_gets_a_copy_it_may_modify():
+    def vandal(x):
+        value = float(x[0])
+        x[0] = 99.0
+        return value
+
+    result = Scripted([(0, 1)], points=[(0.5,)]).run(vandal, max_evals=1)
+    assert result.history[0][0].tolist() == [0.5]
+
+
+def test_minimize_passes_options_to_the_driver():
+    result = minimize(lambda x: float(x[0]), [(0, 4)], "gradient", max_evals=1, x0=[3.0])
+    assert result.history[0][0].tolist() == [3.0]
