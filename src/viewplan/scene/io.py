@@ -128,7 +128,7 @@ def _check_files(scene: Scene, file: str | None) -> None:
             try:
                 read_mesh_file(path)
             except SceneError as exc:
-                message = f"mesh file {obstacle.mesh.file!r}: {exc.message}"
+                message = f"mesh file {obstacle.mesh.file!r} {exc.message}"
                 raise SceneError(message, file=file, field=field) from None
 
 
@@ -199,6 +199,10 @@ def _error_message(error: dict, loc: list[str], cause: BaseException | None) -> 
         return f"unknown key {loc[-1]!r}{hint}"
     if cause is not None:
         return str(cause)
+    if kind in ("tuple_type", "list_type"):
+        return f"must be a list, got {_short.repr(error.get('input'))}"
+    if kind == "too_short":
+        return f"must have at least {error['ctx']['min_length']} item(s)"
     message = error["msg"]
     if message.startswith("Input should be "):
         message = "must be " + message.removeprefix("Input should be ")

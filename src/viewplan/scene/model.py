@@ -302,7 +302,7 @@ class Robot(Model):
         values = getattr(self, key)
         if values is None:
             return
-        for index, (value, (low, high)) in enumerate(zip(values, self.joint_limits)):
+        for index, (value, (low, high)) in enumerate(zip(values, self.joint_limits, strict=True)):
             if not low <= value <= high:
                 raise FieldError(
                     f"{key}.{index}", f"value {value} is outside the joint limits [{low}, {high}]"
@@ -511,9 +511,10 @@ class Scene(Model):
 
     def with_source(self, source: str | Path | None) -> Scene:
         """A copy of this scene whose relative paths resolve against ``source``: a
-        scene file (its directory is used) or a directory."""
+        scene file (its directory is used) or a directory; stored as an absolute path
+        so later changes of the working directory do not matter."""
         scene = self.model_copy()
-        scene._source = None if source is None else Path(source)
+        scene._source = None if source is None else Path(source).expanduser().absolute()
         return scene
 
     def resolve_path(self, relative: str | Path) -> Path:

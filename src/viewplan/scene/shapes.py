@@ -38,7 +38,7 @@ def read_mesh_file(path: str | Path) -> trimesh.Trimesh:
     path = Path(path)
     stat = path.stat() if path.is_file() else None
     if stat is None:
-        raise SceneError("mesh file not found", file=str(path))
+        raise SceneError("not found", file=str(path))
     return _read_mesh_cached(str(path.resolve()), stat.st_mtime_ns, stat.st_size).copy()
 
 
@@ -49,11 +49,11 @@ def _read_mesh_cached(path: str, mtime_ns: int, size: int) -> trimesh.Trimesh:
     try:
         mesh = trimesh.load(path, force="mesh")
     except Exception as exc:  # trimesh raises many types for unreadable files
-        raise SceneError(f"cannot read mesh file: {exc}", file=path) from None
+        raise SceneError(f"cannot be read: {exc}", file=path) from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise SceneError("mesh file has no triangles (empty or not a mesh)", file=path)
+        raise SceneError("has no triangles (empty or not a mesh)", file=path)
     if not np.all(np.isfinite(mesh.vertices)):
-        raise SceneError("mesh file has non-finite vertex coordinates", file=path)
+        raise SceneError("has non-finite vertex coordinates", file=path)
     return mesh
 
 
