@@ -1,0 +1,170 @@
+"""The view-test interface, its result type, and the per-candidate context.
+
+A view test looks at one aspect of a candidate camera pose and returns a nonnegative
+badness: 0 is ideal, 1 is marginal, larger is worse (paper section 4). The evaluator
+weights and sums them like chi-square terms.
+
+Tests that are cheap and need no polygons (``kinematics`` ... ``task_view``) implement
+:meth:`ViewTest.measure` on a :class:`CandidateBatch` of many poses at once, so the
+single and the batch evaluation share one implementation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from viewplan.geometry.projection import clip_to_image, silhouette
+from viewplan.geometry.transforms import invert
+
+if TYPE_CHECKING:
+    import shapely
+
+    from viewplan.evaluation.workcell import Workcell
+
+
+@dataclass(frozen=True)
+class TestResult:
+    """badness : >= 0, unweighted (0 ideal, 1 marginal). detail : JSON-ready facts,
+    except for shapely geometries, which :meth:`Evaluation.to_dict` converts."""
+
+    badness: float
+    detail: dict[str, Any] = field(default_factory=dict)
+
+
+class ViewTest:
+    """Base of every view test.
+
+    Subclasses set ``name`` (one of :data:`viewplan.scene.model.TEST_NAMES`) and
+    ``rank`` (cost order, cheapest first) and implement :meth:`__call__`; vectorised
+    tests implement :meth:`measure` instead and inherit ``__call__``.
+    """
+
+    name: ClassVar[str]
+    rank: ClassVar[int]
+    vectorised: ClassVar[bool] = False
+
+    def __init__(self, workcell: Workcell):
+        self.workcell = workcell
+        self.weight = float(workcell.settings.weights.get(self.name, 1.0))
+
+    def measure(self, batch: CandidateBatch) -> dict[str, np.ndarray]:
+        """(n,) arrays for n candidates, including ``"badness"``."""
+        raise NotImplementedError
+
+    def __call__(self, context: Context) -> TestResult:
+        measured = self.measure(context.batch)
+        detail = {key: float(values[0]) for key, values in measured.items() if key != "badness"}
+        return TestResult(float(measured["badness"][0]), detail)
+
+
+class CandidateBatch:
+    """n candidate camera poses and the task seen from each, computed on demand.
+
+    Parameters
+    ----------
+    workcell : the static scene data.
+    cam2world : (n, 4, 4).
+    """
+
+    def __init__(self, workcell: Workcell, cam2world: np.ndarray):
+        self.workcell = workcell
+        self.cam2world = np.asarray(cam2world, dtype=float).reshape(-1, 4, 4)
+
+    def __len__(self) -> int:
+        return len(self.cam2world)
+
+    @cached_property
+    def camera_position(self) -> np.ndarray:
+        """(n, 3) camera centres in the world (m)."""
+        return self.cam2world[:, :3, 3]
+
+    @cached_property
+    def optical_axis(self) -> np.ndarray:
+        """(n, 3) unit optical axes (camera +z) in the world."""
+        return self.cam2world[:, :3, 2]
+
+    @cached_property
+    def task_cam(self) -> np.ndarray:
+        """(n, v, 3) task vertices in each camera frame (m)."""
+        offsets = self.workcell.task_vertices[None] - self.camera_position[:, None]
+        return np.einsum("nvi,nij->nvj", offsets, self.cam2world[:, :3, :3])
+
+    @cached_property
+    def task_depth_range(self) -> tuple[np.ndarray, np.ndarray]:
+        """(n,), (n,) nearest and farthest task vertex depth along the optical axis (m)."""
+        depths = self.task_cam[..., 2]
+        return depths.min(axis=1), depths.max(axis=1)
+
+    @cached_property
+    def to_task_origin(self) -> np.ndarray:
+        """(n, 3) vectors camera centre -> task origin (m)."""
+        return self.workcell.task_origin[None] - self.camera_position
+
+
+class Context:
+    """Everything known about one candidate, shared by the tests and filled lazily.
+
+    Attributes
+    ----------
+    cam2world, flange2world : (4, 4), or None until kinematics fills them in.
+    branches : (k, dof) IK solutions within limits, nearest home first (may be empty).
+    joints : (dof,) the chosen configuration, or None if unreachable.
+    """
+
+    def __init__(self, workcell: Workcell, cam2world=None, flange2world=None, joints=None):
+        self.workcell = workcell
+        self.cam2world = None if cam2world is None else np.asarray(cam2world, dtype=float)
+        self.flange2world = None if flange2world is None else np.asarray(flange2world, float)
+        self.joints = None if joints is None else np.asarray(joints, dtype=float)
+        self.branches = np.empty((0, workcell.camera_robot.dof))
+        self._shared: dict[str, Any] = {}
+
+    def shared(self, key: str, compute: Callable[[Context], Any]) -> Any:
+        """``compute(self)``, computed once per candidate and shared between tests."""
+        if key not in self._shared:
+            self._shared[key] = compute(self)
+        return self._shared[key]
+
+    @cached_property
+    def batch(self) -> CandidateBatch:
+        """This candidate as a batch of one (for the vectorised tests)."""
+        return CandidateBatch(self.workcell, self.cam2world[None])
+
+    @cached_property
+    def world2cam(self) -> np.ndarray:
+        return invert(self.cam2world)
+
+    @cached_property
+    def task_cam(self) -> np.ndarray:
+        """(v, 3) task vertices in the camera frame (m)."""
+        return self.batch.task_cam[0]
+
+    @cached_property
+    def task_polygon(self) -> shapely.Polygon:
+        """Task convex hull image (pixels), near-plane clipped, not image clipped."""
+        return silhouette(self.task_cam, self.workcell.camera_matrix, self.workcell.z_near)
+
+    @cached_property
+    def visible_task_polygon(self) -> shapely.Geometry:
+        """The part of :attr:`task_polygon` inside the image (pixels)."""
+        return clip_to_image(self.task_polygon, self.workcell.image_size)
+
+    def link2world(self, joints: np.ndarray | None = None) -> np.ndarray | None:
+        """(n_links, 4, 4) camera-robot link frames at ``joints`` (default: chosen)."""
+        joints = self.joints if joints is None else joints
+        if joints is None:
+            return None
+        return self.workcell.camera_robot.link_frames(joints)[0]
+
+    @cached_property
+    def own_links_world(self) -> np.ndarray | None:
+        """(v, 3) hull vertices of the camera robot's moving links (world, m), or None."""
+        link2world = self.link2world()
+        if link2world is None:
+            return None
+        return self.workcell.own_vertices_world(link2world)

@@ -1,0 +1,182 @@
+"""The view-pose evaluator: the cascade of view tests with early discard (paper sec. 4).
+
+Tests run in rank order (cheapest first); weighted badnesses are summed like
+chi-square terms. As soon as the running sum exceeds ``settings.cutoff`` the candidate
+is discarded (unless ``full=True``), and the evaluation says at which test.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import shapely
+
+from viewplan.errors import ViewplanValueError
+from viewplan.evaluation.axis_offset import AxisOffset
+from viewplan.evaluation.base import CandidateBatch, Context, ViewTest
+from viewplan.evaluation.clutter import Clutter
+from viewplan.evaluation.collision import Collision
+from viewplan.evaluation.focus import Focus
+from viewplan.evaluation.kinematics import Kinematics
+from viewplan.evaluation.occlusion import Occlusion
+from viewplan.evaluation.resolution import Resolution
+from viewplan.evaluation.task_view import TaskView
+from viewplan.evaluation.visibility import Visibility
+from viewplan.evaluation.workcell import Workcell
+from viewplan.evaluation.workspace import Workspace
+from viewplan.robots import RobotModel, build_robot
+from viewplan.scene.model import TEST_NAMES, Scene
+
+#: Every view test, by name. Adding a test: one module with a ViewTest subclass, listed here.
+REGISTRY: dict[str, type[ViewTest]] = {
+    test.name: test
+    for test in sorted(
+        (
+            Kinematics,
+            Workspace,
+            Focus,
+            Resolution,
+            AxisOffset,
+            TaskView,
+            Visibility,
+            Occlusion,
+            Clutter,
+            Collision,
+        ),
+        key=lambda test: test.rank,
+    )
+}
+assert set(REGISTRY) == set(TEST_NAMES), "registry and scene TEST_NAMES disagree"
+
+
+@dataclass
+class Evaluation:
+    """One evaluated candidate.
+
+    badness : total weighted badness (0 ideal; >= ``settings.infeasible`` infeasible).
+    breakdown : test name -> weighted badness, for the tests that ran, in order.
+    feasible : ran to the end (not discarded) and no binary test (kinematics,
+        workspace, collision) returned ``settings.infeasible``.
+    discarded_at : the test after which the running sum passed the cut-off, or None.
+    joints : (dof,) chosen configuration, or None if unreachable.
+    cam2world, flange2world : (4, 4).
+    worst_occluder : name of the object hiding most of the task, or None.
+    details : test name -> that test's detail dict.
+    """
+
+    badness: float
+    breakdown: dict[str, float]
+    feasible: bool
+    discarded_at: str | None
+    joints: np.ndarray | None
+    cam2world: np.ndarray
+    flange2world: np.ndarray
+    worst_occluder: str | None = None
+    details: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: arrays as lists, polygons as coordinate lists, inf as None."""
+        return _json_ready(
+            {
+                "badness": self.badness,
+                "breakdown": self.breakdown,
+                "feasible": self.feasible,
+                "discarded_at": self.discarded_at,
+                "joints": self.joints,
+                "cam2world": self.cam2world,
+                "flange2world": self.flange2world,
+                "worst_occluder": self.worst_occluder,
+                "details": self.details,
+            }
+        )
+
+
+class Evaluator:
+    """Evaluates camera poses of ``scene``.
+
+    Parameters
+    ----------
+    scene : the validated scene.
+    robots : robot name -> model; default builds every scene robot.
+    """
+
+    def __init__(self, scene: Scene, robots: dict[str, RobotModel] | None = None):
+        if robots is None:
+            robots = {spec.name: build_robot(spec, scene) for spec in scene.robots}
+        self.scene = scene
+        self.settings = scene.evaluator
+        self.workcell = Workcell(scene, robots)
+        self.tests: list[ViewTest] = [test(self.workcell) for test in REGISTRY.values()]
+        self.cheap_tests = [test for test in self.tests if test.vectorised]
+
+    def evaluate(
+        self, cam2world=None, *, flange2world=None, joints=None, full: bool = False
+    ) -> Evaluation:
+        """Evaluate one candidate given in task (``cam2world``), end-effector
+        (``flange2world``) or joint space (``joints``); give exactly one.
+        ``full=True`` runs every test even past the cut-off."""
+        given = [value is not None for value in (cam2world, flange2world, joints)]
+        if sum(given) != 1:
+            raise ViewplanValueError("give exactly one of cam2world, flange2world, joints")
+        context = Context(self.workcell, cam2world, flange2world, joints)
+        breakdown: dict[str, float] = {}
+        raw: dict[str, float] = {}
+        details: dict[str, dict[str, Any]] = {}
+        total, discarded_at = 0.0, None
+        for test in self.tests:
+            result = test(context)
+            raw[test.name] = result.badness
+            breakdown[test.name] = test.weight * result.badness
+            details[test.name] = result.detail
+            total += breakdown[test.name]
+            if not full and total > self.settings.cutoff:
+                discarded_at = test.name
+                break
+        fired = any(badness >= self.settings.infeasible for badness in raw.values())
+        return Evaluation(
+            badness=total,
+            breakdown=breakdown,
+            feasible=not fired and discarded_at is None,
+            discarded_at=discarded_at,
+            joints=None if context.joints is None else context.joints.copy(),
+            cam2world=context.cam2world,
+            flange2world=context.flange2world,
+            worst_occluder=details.get("occlusion", {}).get("worst_occluder"),
+            details=details,
+        )
+
+    def evaluate_many(self, candidates: Iterable, *, full: bool = False) -> list[Evaluation]:
+        """Full evaluations of many ``cam2world`` (4, 4) candidates, in order."""
+        return [self.evaluate(cam2world, full=full) for cam2world in candidates]
+
+    def evaluate_batch(self, cam2world) -> np.ndarray:
+        """Weighted badness (n,) of the vectorised cheap tests (kinematics, workspace,
+        focus, resolution, axis_offset, task_view) for (n, 4, 4) candidates, without
+        early discard; equal to the sum of those tests in :meth:`evaluate`."""
+        batch = CandidateBatch(self.workcell, cam2world)
+        total = np.zeros(len(batch))
+        for test in self.cheap_tests:
+            total += test.weight * test.measure(batch)["badness"]
+        return total
+
+
+def _json_ready(value: Any) -> Any:
+    """``value`` with numpy arrays, numpy scalars, shapely geometries and non-finite
+    floats turned into JSON types."""
+    if isinstance(value, dict):
+        return {str(key): _json_ready(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_ready(item) for item in value]
+    if isinstance(value, np.ndarray):
+        return _json_ready(value.tolist())
+    if isinstance(value, shapely.Geometry):
+        return _json_ready(shapely.geometry.mapping(value))
+    if isinstance(value, np.generic):
+        return _json_ready(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

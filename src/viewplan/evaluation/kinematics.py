@@ -1,0 +1,75 @@
+"""Robot kinematics: can the camera robot put the camera there?
+
+Binary test: 0 when some IK branch reaches the pose within the joint limits, else
+``settings.infeasible``. With ``settings.soft_kinematics`` an unreachable pose also pays
+``infeasible`` per metre of reach deficit (or per radian of joint-limit violation for
+joint-space candidates), so a search is pulled back toward the reachable region.
+
+IK-reachable poses whose every branch is outside the joint limits (reach deficit 0)
+pay ``infeasible`` only: the robot interface returns no out-of-limit branches to
+measure the violation on.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from viewplan.evaluation.base import CandidateBatch, Context, TestResult, ViewTest
+
+
+def unreachable_badness(shortfall: np.ndarray, settings) -> np.ndarray:
+    """Badness (n,) of unreachable candidates with ``shortfall`` (m or rad) to reach."""
+    soft = settings.infeasible * shortfall if settings.soft_kinematics else 0.0
+    return settings.infeasible + soft
+
+
+class Kinematics(ViewTest):
+    """0: reachable within the joint limits. >= ``infeasible``: not reachable."""
+
+    name = "kinematics"
+    rank = 0
+    vectorised = True
+
+    def measure(self, batch: CandidateBatch) -> dict[str, np.ndarray]:
+        robot = self.workcell.camera_robot
+        flange2world = batch.cam2world @ self.workcell.flange2cam
+        _, valid = robot.ik_batch(flange2world)
+        reachable = valid.any(axis=1)
+        deficit = np.zeros(len(batch))
+        if not reachable.all():
+            deficit[~reachable] = robot.reach_deficit(flange2world[~reachable])
+        badness = np.where(reachable, 0.0, unreachable_badness(deficit, self.workcell.settings))
+        return {"badness": badness, "reach_deficit": deficit, "reachable": reachable}
+
+    def __call__(self, context: Context) -> TestResult:
+        """Fill in the missing cam2world / flange2world / joints of ``context``."""
+        workcell, robot = self.workcell, self.workcell.camera_robot
+        if context.joints is not None:
+            return self._from_joints(context)
+        if context.flange2world is None:
+            context.flange2world = context.cam2world @ workcell.flange2cam
+        elif context.cam2world is None:
+            context.cam2world = context.flange2world @ workcell.cam2flange
+        solutions, valid = robot.ik_batch(context.flange2world[None])
+        context.branches = solutions[0][valid[0]]
+        if len(context.branches):
+            context.joints = context.branches[0]
+            return TestResult(0.0, {"branches": len(context.branches)})
+        deficit = float(robot.reach_deficit(context.flange2world[None])[0])
+        badness = float(unreachable_badness(np.array(deficit), workcell.settings))
+        reason = "out of reach" if deficit > 0 else "joint limits"
+        return TestResult(badness, {"reach_deficit": deficit, "reason": reason})
+
+    def _from_joints(self, context: Context) -> TestResult:
+        workcell, robot = self.workcell, self.workcell.camera_robot
+        joints = context.joints
+        context.flange2world = robot.flange2world(joints)
+        context.cam2world = context.flange2world @ workcell.cam2flange
+        low, high = robot.joint_limits[:, 0], robot.joint_limits[:, 1]
+        violation = float(np.sum(np.maximum(low - joints, 0) + np.maximum(joints - high, 0)))
+        if robot.within_limits(joints):
+            context.branches = joints[None]
+            return TestResult(0.0, {"branches": 1})
+        context.joints = None
+        badness = float(unreachable_badness(np.array(violation), workcell.settings))
+        return TestResult(badness, {"limit_violation": violation, "reason": "joint limits"})

@@ -1,0 +1,71 @@
+"""The task's own viewing preference (:class:`~viewplan.scene.model.ViewPreference`):
+viewing direction, distance and image fill, irrespective of the environment.
+
+badness = angle term + distance term + fill term, each weighted 1:
+
+- angle: (a / cone)^2, a the angle between the preferred direction (task frame, toward
+  the camera) and the task-origin-to-camera direction; 1 at the cone's edge.
+- distance: (e / (far - near))^2, e (m) how far the camera-origin distance lies outside
+  (near, far); 1 at one range width outside.
+- fill: the task silhouette area (exact for its convex hull, unclipped) over the image
+  area; below ``low``: ((low - fill) / low)^2, above ``high``:
+  ((fill - high) / (1 - high))^2, so 1 for an invisible-small or image-filling task.
+  A task reaching behind the near plane counts as filling the image.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from viewplan.evaluation.base import CandidateBatch, ViewTest
+
+
+def silhouette_areas(task_cam: np.ndarray, triangles: np.ndarray, camera_matrix) -> np.ndarray:
+    """Image area (pixels^2) of the convex hull of each of n vertex sets (n, v, 3) in
+    front of the camera, from its closed triangulation ``triangles`` (F, 3): half the sum
+    of the absolute projected triangle areas (front and back faces each cover it once)."""
+    homogeneous = task_cam @ np.asarray(camera_matrix).T
+    pixels = homogeneous[..., :2] / homogeneous[..., 2:3]
+    a, b, c = (pixels[:, triangles[:, k]] for k in range(3))
+    cross = (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (
+        c[..., 0] - a[..., 0]
+    )
+    return 0.25 * np.abs(cross).sum(axis=1)
+
+
+class TaskView(ViewTest):
+    """0: preferred direction, distance and fill. 1: marginal on one of them."""
+
+    name = "task_view"
+    rank = 5
+    vectorised = True
+
+    def measure(self, batch: CandidateBatch) -> dict[str, np.ndarray]:
+        workcell, view = self.workcell, self.workcell.view
+        from_task = -batch.to_task_origin
+        distance = np.linalg.norm(from_task, axis=1)
+        cosine = from_task @ workcell.view_direction / np.maximum(distance, 1e-12)
+        angle = np.arccos(np.clip(cosine, -1.0, 1.0))
+        near, far = view.distance
+        outside = np.maximum(near - distance, 0.0) + np.maximum(distance - far, 0.0)
+        fill = self._fill(batch)
+        low, high = view.fill
+        below = np.maximum(low - fill, 0.0) / low if low > 0 else np.zeros_like(fill)
+        above = np.maximum(fill - high, 0.0) / (1.0 - high) if high < 1 else np.zeros_like(fill)
+        terms = {
+            "angle_term": (angle / view.cone) ** 2,
+            "distance_term": (outside / (far - near)) ** 2,
+            "fill_term": below**2 + above**2,
+        }
+        badness = terms["angle_term"] + terms["distance_term"] + terms["fill_term"]
+        return {"badness": badness, **terms, "angle": angle, "distance": distance, "fill": fill}
+
+    def _fill(self, batch: CandidateBatch) -> np.ndarray:
+        """(n,) fraction of the image area the task silhouette covers, at most 1."""
+        workcell = self.workcell
+        task_cam = batch.task_cam
+        behind = task_cam[..., 2].min(axis=1) < workcell.z_near
+        safe = np.where(behind[:, None, None], np.array([0.0, 0.0, 1.0]), task_cam)
+        area = silhouette_areas(safe, workcell.task_triangles, workcell.camera_matrix)
+        width, height = workcell.image_size
+        return np.where(behind, 1.0, np.minimum(area / (width * height), 1.0))

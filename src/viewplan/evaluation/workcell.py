@@ -1,0 +1,236 @@
+"""Static per-scene data the view tests share, built once per :class:`Evaluator`.
+
+Collision rule: the moving shapes are the camera robot's link shapes on links >= 1 plus
+the camera body (a box on the flange, centred on the camera frame). The camera robot's
+base link (link 0) is static and mounted on whatever it stands on, so it takes no part
+in any collision test. The environment is every obstacle (``occludes`` or not) plus
+every link of the other robots at their scene ``joints`` (default home). Self pairs are
+moving pairs on links more than one apart that do not already touch at home.
+
+Image objects (for occlusion and clutter) are the obstacles with ``occludes``, the
+other robots' link shapes and the camera robot's moving links (not the camera body),
+each as the convex hull of its mesh vertices.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import fcl
+import numpy as np
+import trimesh
+from scipy.spatial import ConvexHull, QhullError
+
+from viewplan.geometry.collision import (
+    CollisionWorld,
+    mesh_geometry,
+    separating_plane,
+    shape_geometry,
+)
+from viewplan.geometry.projection import Z_NEAR
+from viewplan.geometry.transforms import invert, transform_points
+from viewplan.render.solids import shape_mesh
+from viewplan.robots.base import RobotModel
+from viewplan.scene.model import Scene
+from viewplan.scene.presets import task_hull_vertices, view_preference
+from viewplan.scene.shapes import obstacle_mesh
+
+CAMERA_BODY = "camera body"
+
+
+@dataclass(frozen=True)
+class ImageObjects:
+    """Convex objects to project, stacked for vectorised projection.
+
+    names : one per object.
+    vertices : (N, 3) hull vertices of all objects, object after object.
+    starts : (k,) index of each object's first vertex in ``vertices``.
+    """
+
+    names: tuple[str, ...]
+    vertices: np.ndarray
+    starts: np.ndarray
+
+    @classmethod
+    def stack(cls, names, vertex_sets) -> ImageObjects:
+        sizes = [len(v) for v in vertex_sets]
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(int)
+        vertices = np.concatenate(vertex_sets) if vertex_sets else np.empty((0, 3))
+        return cls(tuple(names), vertices, starts if sizes else np.empty(0, int))
+
+    def object_vertices(self, vertices: np.ndarray, index: int) -> np.ndarray:
+        """Rows of ``vertices`` (same stacking, any frame) belonging to object ``index``."""
+        stop = self.starts[index + 1] if index + 1 < len(self.starts) else len(vertices)
+        return vertices[self.starts[index] : stop]
+
+
+def hull_vertices(mesh: trimesh.Trimesh) -> np.ndarray:
+    """(v, 3) vertices of the convex hull of a mesh."""
+    return np.asarray(mesh.convex_hull.vertices, dtype=float)
+
+
+class Workcell:
+    """Scene data every candidate shares.
+
+    Parameters
+    ----------
+    scene : the validated scene.
+    robots : robot name -> built model (from :func:`viewplan.robots.build_robot`).
+    z_near : near clipping distance for projection (m).
+    """
+
+    def __init__(self, scene: Scene, robots: dict[str, RobotModel], z_near: float = Z_NEAR):
+        self.scene = scene
+        self.settings = scene.evaluator
+        self.z_near = z_near
+        camera = scene.camera
+        self.camera_matrix = camera.matrix()
+        self.image_size = tuple(camera.image_size)
+        self.lens = camera.lens
+        self.min_resolution = camera.min_resolution
+        self.cam2flange = camera.flange_to_camera.matrix()
+        self.flange2cam = invert(self.cam2flange)
+        self.robots = robots
+        self.camera_robot = robots[scene.camera.robot]
+        self._init_task()
+        self._init_workspace()
+        self._init_environment()
+        self._init_moving()
+
+    # -- task ------------------------------------------------------------------------
+    def _init_task(self) -> None:
+        task = self.scene.task
+        self.task2world = task.frame.matrix()
+        self.task_origin = self.task2world[:3, 3].copy()
+        self.task_vertices = task_hull_vertices(task)
+        self.view = view_preference(task)
+        self.view_direction = self.task2world[:3, :3] @ np.asarray(self.view.direction)
+        self.task_triangles = closed_hull_triangles(self.task_vertices)
+        if task.box is not None:
+            self.task_geometry = fcl.Box(*task.box)
+            self.task_geometry2world = self.task2world
+        else:
+            local = transform_points(invert(self.task2world), self.task_vertices)
+            self.task_geometry = mesh_geometry(trimesh.convex.convex_hull(local))
+            self.task_geometry2world = self.task2world
+
+    def _init_workspace(self) -> None:
+        planes = self.scene.workspace
+        normals = np.array([p.normal for p in planes], dtype=float).reshape(-1, 3)
+        lengths = np.linalg.norm(normals, axis=1)
+        self.plane_normals = normals / np.where(lengths > 0, lengths, 1.0)[:, None]
+        self.plane_offsets = np.array([p.offset for p in planes], dtype=float) / np.where(
+            lengths > 0, lengths, 1.0
+        )
+
+    # -- environment -----------------------------------------------------------------
+    def _init_environment(self) -> None:
+        environment, image_names, image_vertices, image_planes = [], [], [], []
+        for obstacle in self.scene.obstacles:
+            obstacle2world = obstacle.pose.matrix()
+            mesh = obstacle_mesh(obstacle, self.scene)
+            geometry = (
+                mesh_geometry(mesh)
+                if obstacle.mesh is not None
+                else shape_geometry(*_obstacle_primitive(obstacle))
+            )
+            environment.append((obstacle.name, geometry, obstacle2world))
+            if obstacle.occludes:
+                image_names.append(obstacle.name)
+                image_vertices.append(transform_points(obstacle2world, hull_vertices(mesh)))
+                image_planes.append(self._task_plane(geometry, obstacle2world))
+        for robot in self.robots.values():
+            if robot is self.camera_robot:
+                continue
+            spec = next(r for r in self.scene.robots if r.name == robot.name)
+            joints = robot.home if spec.joints is None else np.asarray(spec.joints, float)
+            link2world = robot.link_frames(joints)[0]
+            for index, shape in enumerate(robot.shapes):
+                name = f"{robot.name}.link{shape.link}.{index}"
+                shape2world = link2world[shape.link] @ shape.shape2link
+                geometry = shape_geometry(shape.kind, shape.size, shape.mesh)
+                environment.append((name, geometry, shape2world))
+                image_names.append(name)
+                image_vertices.append(
+                    transform_points(link2world[shape.link], hull_vertices(shape_mesh(shape)))
+                )
+                image_planes.append(self._task_plane(geometry, shape2world))
+        self.environment = environment
+        self.static_objects = ImageObjects.stack(image_names, image_vertices)
+        planes = np.array([np.append(n, o) for n, o in image_planes]).reshape(-1, 4)
+        self.static_plane_normals, self.static_plane_offsets = planes[:, :3], planes[:, 3]
+
+    def _task_plane(self, geometry, shape2world) -> tuple[np.ndarray, float]:
+        """Plane separating the task (negative side) from a shape (positive side)."""
+        return separating_plane(self.task_geometry, self.task_geometry2world, geometry, shape2world)
+
+    # -- the moving camera robot ------------------------------------------------------
+    def _init_moving(self) -> None:
+        robot = self.camera_robot
+        flange_link = robot.n_links - 1
+        moving_shapes = [s for s in robot.shapes if s.link >= 1]
+        names = [f"{robot.name}.link{s.link}.{i}" for i, s in enumerate(moving_shapes)]
+        self.moving_links = np.array([s.link for s in moving_shapes] + [flange_link], dtype=int)
+        self.moving_shape2link = np.array([s.shape2link for s in moving_shapes] + [self.cam2flange])
+        geometries = [shape_geometry(s.kind, s.size, s.mesh) for s in moving_shapes]
+        body = fcl.Box(*self.scene.camera.body)
+        self.moving_geometries = [*geometries, body]
+        self.moving_names = [*names, CAMERA_BODY]
+        # Own links as image objects, in link frames (the camera body is not projected).
+        self.own_objects = ImageObjects.stack(
+            names, [hull_vertices(shape_mesh(s)) for s in moving_shapes]
+        )
+        self.own_object_links = np.array([s.link for s in moving_shapes], dtype=int)
+        counts = np.diff(np.append(self.own_objects.starts, len(self.own_objects.vertices)))
+        self._own_vertex_links = np.repeat(self.own_object_links, counts)
+        candidate_pairs = [
+            (i, j)
+            for i, j in combinations(range(len(self.moving_links)), 2)
+            if abs(self.moving_links[i] - self.moving_links[j]) > 1
+        ]
+        world = CollisionWorld(
+            self.environment, list(zip(self.moving_names, self.moving_geometries, strict=True))
+        )
+        world.set_poses(self.moving2world(robot.link_frames(robot.home)[0]))
+        touching_at_home = set(world.self_contacts(candidate_pairs))
+        world.self_pairs = tuple(p for p in candidate_pairs if p not in touching_at_home)
+        self.collision_world = world
+
+    def moving2world(self, link2world: np.ndarray) -> np.ndarray:
+        """(m, 4, 4) moving shape -> world from camera-robot link frames (n_links, 4, 4)."""
+        return link2world[self.moving_links] @ self.moving_shape2link
+
+    def own_vertices_world(self, link2world: np.ndarray) -> np.ndarray:
+        """(N, 3) world vertices of the camera robot's moving link hulls (m)."""
+        frames = link2world[self._own_vertex_links]
+        return (
+            np.einsum("nij,nj->ni", frames[:, :3, :3], self.own_objects.vertices) + frames[:, :3, 3]
+        )
+
+    def own_task_plane(self, index: int, link2world: np.ndarray) -> tuple[np.ndarray, float]:
+        """Plane separating the task from own moving link ``index`` at ``link2world``."""
+        shape2world = link2world[self.moving_links[index]] @ self.moving_shape2link[index]
+        return self._task_plane(self.moving_geometries[index], shape2world)
+
+
+def closed_hull_triangles(vertices: np.ndarray) -> np.ndarray:
+    """(F, 3) vertex indices of a closed triangulation of the convex hull of (v, 3)
+    points; a planar set gets its polygon fan twice (both faces of a flat hull)."""
+    try:
+        return np.asarray(ConvexHull(vertices).simplices, dtype=int)
+    except QhullError:
+        centred = vertices - vertices.mean(axis=0)
+        _, _, basis = np.linalg.svd(centred)
+        ring = ConvexHull(centred @ basis[:2].T).vertices
+        fan = np.stack([np.full(len(ring) - 2, ring[0]), ring[1:-1], ring[2:]], axis=1)
+        return np.concatenate([fan, fan[:, ::-1]])
+
+
+def _obstacle_primitive(obstacle) -> tuple[str, tuple[float, ...]]:
+    """fcl primitive kind and size of a box/cylinder/sphere obstacle."""
+    if obstacle.box is not None:
+        return "box", obstacle.box.size
+    if obstacle.cylinder is not None:
+        return "cylinder", (obstacle.cylinder.radius, obstacle.cylinder.length)
+    return "sphere", (obstacle.sphere.radius,)

@@ -1,0 +1,28 @@
+"""Workspace clipping planes: is the camera centre on the allowed side of every plane?
+
+Binary test: 0 when ``normal . p >= offset`` for every plane, else
+``settings.infeasible`` plus (with ``settings.soft_kinematics``) ``infeasible`` per
+metre of summed plane violation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from viewplan.evaluation.base import CandidateBatch, ViewTest
+
+
+class Workspace(ViewTest):
+    """0: inside every clipping plane. >= ``infeasible``: outside at least one."""
+
+    name = "workspace"
+    rank = 1
+    vectorised = True
+
+    def measure(self, batch: CandidateBatch) -> dict[str, np.ndarray]:
+        workcell, settings = self.workcell, self.workcell.settings
+        signed = batch.camera_position @ workcell.plane_normals.T - workcell.plane_offsets
+        violation = np.maximum(-signed, 0.0).sum(axis=1)
+        soft = settings.infeasible * violation if settings.soft_kinematics else 0.0
+        badness = np.where(violation > 0, settings.infeasible + soft, 0.0)
+        return {"badness": badness, "violation": violation}

@@ -1,0 +1,104 @@
+"""Pinhole projection, near-plane clipping and image-plane silhouettes.
+
+Camera frame convention (OpenCV, as in :func:`viewplan.geometry.transforms.look_at`):
++z is the optical axis, +x the image right, +y the image down. Pixels are (u, v) with
+the origin at the top-left image corner.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+Z_NEAR = 1.0e-2
+"""Default near clipping distance (m) in front of the camera centre."""
+
+
+def project_points(points_world, camera_matrix, world2cam) -> tuple[np.ndarray, np.ndarray]:
+    """Project world points to pixels.
+
+    Parameters
+    ----------
+    points_world : (n, 3) metres, world frame.
+    camera_matrix : (3, 3) calibration matrix K (pixels).
+    world2cam : (4, 4) world -> camera.
+
+    Returns
+    -------
+    pixels : (n, 2) (u, v) pixels; meaningless where ``depths <= 0``.
+    depths : (n,) camera z (m); positive in front of the camera.
+    """
+    points_cam = np.asarray(points_world, dtype=float) @ world2cam[:3, :3].T + world2cam[:3, 3]
+    return project_camera_points(points_cam, camera_matrix), points_cam[:, 2]
+
+
+def project_camera_points(points_cam, camera_matrix) -> np.ndarray:
+    """Pixels (n, 2) of camera-frame points (n, 3) with z > 0 (m)."""
+    points_cam = np.asarray(points_cam, dtype=float)
+    homogeneous = points_cam @ np.asarray(camera_matrix, dtype=float).T
+    return homogeneous[:, :2] / homogeneous[:, 2:3]
+
+
+def clip_to_near_plane(points_cam, z_near: float = Z_NEAR) -> np.ndarray:
+    """Points whose convex hull is the hull of ``points_cam`` cut by ``z >= z_near``.
+
+    The kept points are those with ``z >= z_near`` plus, for every pair of one point in
+    front and one behind, the point where their segment crosses the plane. Every hull
+    edge that crosses the plane is such a pair, and every such crossing lies inside the
+    hull, so the hull of the result is exactly the clipped hull.
+
+    Parameters
+    ----------
+    points_cam : (n, 3) camera-frame points (m).
+    z_near : near plane distance (m), > 0.
+
+    Returns
+    -------
+    (m, 3) points with ``z >= z_near``; m = 0 when the whole set is behind the plane.
+    """
+    points_cam = np.asarray(points_cam, dtype=float)
+    in_front = points_cam[:, 2] >= z_near
+    if in_front.all():
+        return points_cam
+    front, behind = points_cam[in_front], points_cam[~in_front]
+    if len(front) == 0:
+        return front
+    # Segment front_i -> behind_j crosses z = z_near at parameter t in (0, 1].
+    dz = front[:, None, 2] - behind[None, :, 2]
+    t = (front[:, None, 2] - z_near) / dz
+    crossings = front[:, None, :] + t[..., None] * (behind[None, :, :] - front[:, None, :])
+    crossings = crossings.reshape(-1, 3)
+    crossings[:, 2] = z_near
+    return np.concatenate([front, crossings])
+
+
+def silhouette(points_cam, camera_matrix, z_near: float = Z_NEAR) -> shapely.Polygon:
+    """Image of the convex hull of a camera-frame point set, clipped at the near plane.
+
+    Parameters
+    ----------
+    points_cam : (n, 3) camera-frame points (m).
+    camera_matrix : (3, 3) K (pixels).
+    z_near : near plane distance (m).
+
+    Returns
+    -------
+    Convex polygon in pixels; empty when the set lies wholly behind the near plane
+    or projects to a segment or point (zero area).
+    """
+    clipped = clip_to_near_plane(points_cam, z_near)
+    if len(clipped) < 3:
+        return shapely.Polygon()
+    hull = shapely.convex_hull(shapely.multipoints(project_camera_points(clipped, camera_matrix)))
+    return hull if isinstance(hull, shapely.Polygon) else shapely.Polygon()
+
+
+def image_polygon(image_size) -> shapely.Polygon:
+    """The image rectangle ``[0, width] x [0, height]`` (pixels) as a polygon."""
+    width, height = image_size
+    return shapely.box(0.0, 0.0, float(width), float(height))
+
+
+def clip_to_image(polygon: shapely.Geometry, image_size) -> shapely.Geometry:
+    """Part of ``polygon`` (pixels) inside the image rectangle."""
+    return shapely.intersection(polygon, image_polygon(image_size))
