@@ -1,3 +1,337 @@
-"""Probabilistic recursive search over a Delaunay triangulation (paper section 5)."""
+"""Probabilistic recursive search (paper section 5): the generic loop and its Delaunay form.
+
+:class:`RegionSearch` owns what every region structure shares: the subjective variation
+model (:class:`~viewplan.optimize.models.VariationModel`), the lazily re-ranked priority
+queue of regions keyed by expected gain, pruning, the ``gain_tol`` stopping rule and an
+optional bounded local polish. :class:`DelaunaySearch` (``"probabilistic"``) makes the
+regions the simplices of a Delaunay triangulation of the samples, as in the paper;
+:mod:`viewplan.optimize.tree` makes them boxes of a 2^d-tree.
+
+Everything runs in unit-cube coordinates (each box side scaled to 1).
+"""
 
 from __future__ import annotations
+
+import heapq
+import math
+from typing import Any
+
+import numpy as np
+
+from viewplan.errors import ViewplanValueError
+from viewplan.optimize.api import Optimizer, register
+from viewplan.optimize.models import VariationModel
+
+PRUNE_FRACTION = 1e-3  # regions whose gain < this * gain_tol * F are dropped from the queue
+
+
+class RegionSearch(Optimizer):
+    """Base of the region-refining searches: model, lazy queue, stopping rule.
+
+    A subclass keeps regions with integer ids and implements :meth:`_region_inputs`
+    (interpolant and distance at each region's candidate), :meth:`_alive_regions` and
+    :meth:`_is_alive`; it calls :meth:`_observe` with every new value, :meth:`_enqueue`
+    with new regions and :meth:`_best_regions` to choose the ones to refine.
+
+    Common options
+    --------------
+    nu : volatility index of ``mu = F (dx / L)^nu`` (default 1).
+    density : ``"linexp"`` (the paper's, default), ``"exponential"`` or ``"gaussian"``.
+    f_min : lower bound on f; ``None`` (default) means 0 while all values are >= 0 (the
+        paper's nonnegative badness) and no bound once a negative value is seen; ``-inf``
+        for none.
+    gain_tol : stop when the largest expected gain < gain_tol * F (default 1e-4).
+    F, L : fixed function and length (unit-cube) scales; default estimated / diameter.
+    Values above a robust cap (:func:`~viewplan.optimize.models.robust_scale`; e.g.
+    infeasible poses scoring 1e4, or inf) are clipped to it for the model only.
+    """
+
+    def _configure(
+        self, *, nu=1.0, density="linexp", f_min=None, gain_tol=1e-4, F=None, L=None, **rest
+    ):
+        self.model = VariationModel(self.dim, nu=nu, density=density, f_min=f_min, F=F, L=L)
+        if not (math.isfinite(float(gain_tol)) and float(gain_tol) >= 0):
+            raise ViewplanValueError(f"option gain_tol must be a number >= 0, got {gain_tol!r}")
+        self.gain_tol = float(gain_tol)
+        self._heap: list[tuple[float, int]] = []
+        self._observed: list[float] = []
+        self.max_gain = math.inf
+        self.rescorings = 0
+        self._configure_structure(**rest)
+
+    # -- what a region structure writes ----------------------------------------
+    def _configure_structure(self, **options) -> None:
+        """Take the structure's own options; pass the rest on (unknown ones raise)."""
+        super()._configure(**options)
+
+    def _region_inputs(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(f_lin, dx) at the candidates of regions ``ids`` (m,), model values used."""
+        raise NotImplementedError
+
+    def _alive_regions(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def _is_alive(self, region: int) -> bool:
+        raise NotImplementedError
+
+    # -- model and queue --------------------------------------------------------
+    def _gains(self, ids: np.ndarray) -> np.ndarray:
+        f_lin, dx = self._region_inputs(ids)
+        return self.model.gain(f_lin, dx, self.best_f)
+
+    def _prune_level(self) -> float:
+        return PRUNE_FRACTION * self.gain_tol * self.model.F
+
+    def _enqueue(self, ids) -> None:
+        """Score regions ``ids`` and push those that can still matter."""
+        ids = np.asarray(ids, dtype=int)
+        if ids.size == 0:
+            return
+        gains = self._gains(ids)
+        keep = gains > self._prune_level()
+        for gain, region in zip(-gains[keep], ids[keep].tolist(), strict=True):
+            heapq.heappush(self._heap, (float(gain), region))
+
+    def _rescore_all(self) -> None:
+        """Rebuild the queue from every alive region (after a model refresh)."""
+        self.rescorings += 1
+        self._heap = []
+        ids = self._alive_regions()
+        if ids.size:
+            gains = self._gains(ids)
+            keep = gains > self._prune_level()
+            self._heap = list(zip((-gains[keep]).tolist(), ids[keep].tolist(), strict=True))
+            heapq.heapify(self._heap)
+
+    def _observe(self, fs: np.ndarray) -> bool:
+        """Record new values; True if the model moved and everything was re-scored."""
+        self._observed.extend(fs.tolist())
+        if self.model.refresh(np.asarray(self._observed)):
+            self._rescore_all()
+            return True
+        return False
+
+    def _pop_top(self) -> tuple[float, int] | None:
+        """Pop the region of largest exact current gain, or None if nothing can matter.
+
+        Keys are upper bounds (gains only fall as f_best falls), so a popped region whose
+        recomputed gain still beats the next key is the true best: the same choice as
+        recomputing every key.
+        """
+        prune = self._prune_level()
+        while self._heap:
+            _, region = heapq.heappop(self._heap)
+            if not self._is_alive(region):
+                continue
+            gain = float(self._gains(np.array([region]))[0])
+            if gain <= prune:
+                continue
+            if not self._heap or gain >= -self._heap[0][0]:
+                return gain, region
+            heapq.heappush(self._heap, (-gain, region))
+        return None
+
+    def _best_regions(self, n: int) -> list[int]:
+        """Pop the up-to-``n`` regions of largest exact expected gain, best first."""
+        chosen = []
+        while len(chosen) < n and (top := self._pop_top()) is not None:
+            if not chosen:
+                self.max_gain = top[0]
+            chosen.append(top[1])
+        return chosen
+
+    def _check_converged(self) -> None:
+        top = self._pop_top()
+        self.max_gain = 0.0 if top is None else top[0]
+        if top is not None:
+            heapq.heappush(self._heap, (-top[0], top[1]))
+        threshold = self.gain_tol * self.model.F
+        if self.max_gain <= threshold:
+            self.finished_message = (
+                f"largest expected gain {self.max_gain:.3g} <= gain_tol * F = {threshold:.3g}"
+            )
+
+    def diagnostics(self) -> dict[str, Any]:
+        return {
+            "max_gain": self.max_gain,
+            "regions": int(self._alive_regions().size),
+            "queued": len(self._heap),
+            "F": self.model.F,
+            "cap": self.model.cap,
+            "f_min": self.model.f_min,
+            "rescorings": self.rescorings,
+        }
+
+    # -- coordinates ------------------------------------------------------------
+    def to_box(self, unit_points: np.ndarray) -> np.ndarray:
+        """Map (..., d) unit-cube points to the box."""
+        low, high = self.bounds[:, 0], self.bounds[:, 1]
+        return low + np.asarray(unit_points) * (high - low)
+
+    def to_unit(self, points: np.ndarray) -> np.ndarray:
+        """Map (..., d) box points to the unit cube."""
+        low, high = self.bounds[:, 0], self.bounds[:, 1]
+        return (np.asarray(points, dtype=float) - low) / (high - low)
+
+
+@register("probabilistic")
+class DelaunaySearch(RegionSearch):
+    """The paper's probabilistic recursive search over a Delaunay triangulation.
+
+    Regions are the simplices of the Delaunay triangulation of all samples. A simplex's
+    candidate is its circumcentre when that lies inside it (``dx`` = circumradius), else
+    the midpoint of its longest edge (``dx`` = distance to the nearest vertex); ``f_lin``
+    is the linear interpolant of the vertex values there. The search starts from the
+    2^d box corners plus the box centre (the corners are co-spherical, so every corner
+    simplex would propose the centre first anyway) and repeatedly inserts the candidate
+    of the simplex of largest expected gain. ``ask(n)`` returns the candidates of the
+    ``n`` best distinct simplices (coincident candidates merged). Until the initial
+    design is told, ``ask`` repeats its untold points; after convergence (empty queue)
+    it proposes uniform ``rng`` points.
+
+    Options
+    -------
+    nu, density, f_min, gain_tol, F, L : see :class:`RegionSearch`.
+    """
+
+    def _configure_structure(self, **options) -> None:
+        super()._configure_structure(**options)
+        from viewplan.optimize.delaunay import DelaunayTriangulation
+
+        d = self.dim
+        self.tri = DelaunayTriangulation(np.zeros(d), np.ones(d))
+        n_corners = 2**d
+        self._design = np.vstack([self.tri.points[:n_corners], np.full((1, d), 0.5)])
+        self._design_told = np.zeros(len(self._design), dtype=bool)
+        self._vertex_f = np.full(n_corners, np.nan)
+        self._ready = False
+        self._set_aside: list[int] = []
+        capacity = 64 * n_corners
+        self._sx_verts = np.zeros((capacity, d + 1), dtype=int)
+        self._sx_weights = np.zeros((capacity, d + 1))
+        self._sx_dx = np.zeros(capacity)
+        self._sx_cand = np.zeros((capacity, d))
+
+    # -- region structure -------------------------------------------------------
+    def _alive_regions(self) -> np.ndarray:
+        return (
+            np.asarray(self.tri.alive_simplices(), dtype=int) if self._ready else np.zeros(0, int)
+        )
+
+    def _is_alive(self, region: int) -> bool:
+        return self.tri.is_alive(region)
+
+    def _region_inputs(self, ids):
+        values = self.model.model_values(self._vertex_f[self._sx_verts[ids]])
+        f_lin = np.einsum("ij,ij->i", self._sx_weights[ids], values)
+        return np.clip(f_lin, values.min(axis=1), values.max(axis=1)), self._sx_dx[ids]
+
+    def _add_geometry(self, sids: list[int]) -> None:
+        """Candidate, interpolation weights and ``dx`` of new simplices ``sids``."""
+        sids = np.asarray(sids, dtype=int)
+        if sids.size == 0:
+            return
+        if sids.max() >= len(self._sx_dx):
+            grow = max(2 * len(self._sx_dx), int(sids.max()) + 1)
+            for name in ("_sx_verts", "_sx_weights", "_sx_dx", "_sx_cand"):
+                old = getattr(self, name)
+                new = np.zeros((grow, *old.shape[1:]), dtype=old.dtype)
+                new[: len(old)] = old
+                setattr(self, name, new)
+        verts = np.array([self.tri.simplex_vertices(s) for s in sids.tolist()], dtype=int)
+        cand, weights, dx = simplex_candidates(self.tri.points[verts])
+        self._sx_verts[sids], self._sx_weights[sids] = verts, weights
+        self._sx_dx[sids], self._sx_cand[sids] = dx, cand
+
+    # -- ask / tell -------------------------------------------------------------
+    def _ask(self, n: int) -> np.ndarray:
+        if not self._ready:
+            return self.to_box(self._design[~self._design_told][:n])
+        sids = self._best_regions(n)
+        points: list[np.ndarray] = []
+        for sid in sids:
+            cand = self._sx_cand[sid]
+            if any(np.max(np.abs(cand - p)) < 1e-12 for p in points):
+                self._set_aside.append(sid)
+            else:
+                points.append(cand)
+        self._set_aside.extend(sids)  # re-queued on tell if they survive it
+        if not points:
+            return self.to_box(self.rng.random((1, self.dim)))
+        return self.to_box(np.array(points))
+
+    def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
+        units = np.clip(self.to_unit(xs), 0.0, 1.0)
+        created: list[int] = []
+        for unit, value in zip(units, fs, strict=True):
+            design = np.flatnonzero(np.max(np.abs(self._design - unit), axis=1) < 1e-12)
+            if design.size and design[0] < len(self._design) - 1:  # a box corner
+                self._design_told[design[0]] = True
+                self._vertex_f[design[0]] = value
+                continue
+            if design.size:
+                self._design_told[design[0]] = True
+            try:
+                insertion = self.tri.insert(unit)
+            except ValueError:  # already a vertex: its value is known
+                continue
+            if insertion.vertex >= len(self._vertex_f):
+                grown = np.full(max(2 * len(self._vertex_f), insertion.vertex + 1), np.nan)
+                grown[: len(self._vertex_f)] = self._vertex_f
+                self._vertex_f = grown
+            self._vertex_f[insertion.vertex] = value
+            created.extend(insertion.created)
+        if not self._ready:
+            self._observed.extend(fs.tolist())
+            if self._design_told.all():
+                self._ready = True
+                self._add_geometry(self.tri.alive_simplices().tolist())
+                self.model.refresh(np.asarray(self._observed))
+                self._rescore_all()
+                self._check_converged()
+            return
+        fresh = [s for s in created + self._set_aside if self.tri.is_alive(s)]
+        self._set_aside = []
+        self._add_geometry([s for s in fresh if s in set(created)])
+        if not self._observe(fs):
+            self._enqueue(fresh)
+        self._check_converged()
+
+
+def simplex_candidates(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sample candidates of simplices (paper section 5.2).
+
+    Parameters
+    ----------
+    vertices : (m, d+1, d) float, the simplices' vertex coordinates.
+
+    Returns
+    -------
+    candidates : (m, d) the circumcentre if inside the simplex, else the midpoint of the
+        longest edge (also for flat simplices).
+    weights : (m, d+1) barycentric coordinates of the candidates (>= 0, sum 1).
+    dx : (m,) distance from each candidate to its nearest vertex.
+    """
+    m, k, d = vertices.shape
+    edges = vertices[:, 1:] - vertices[:, :1]  # (m, d, d)
+    lengths2 = np.sum((vertices[:, :, None] - vertices[:, None]) ** 2, axis=-1)  # (m, k, k)
+    longest = lengths2.reshape(m, -1).argmax(axis=1)
+    i, j = np.divmod(longest, k)
+    scale = np.sqrt(lengths2.reshape(m, -1).max(axis=1))
+    flat = np.abs(np.linalg.det(edges)) <= 1e-12 * scale**d
+    solvable = np.where(flat[:, None, None], np.eye(d), edges)
+    # circumcentre c = v0 + y with (v_i - v0) . y = |v_i - v0|^2 / 2; y = edges^T lam
+    offset = np.linalg.solve(solvable, 0.5 * np.sum(edges**2, axis=2)[..., None])[..., 0]
+    lam = np.linalg.solve(solvable.transpose(0, 2, 1), offset[..., None])[..., 0]
+    bary = np.concatenate([1.0 - lam.sum(axis=1, keepdims=True), lam], axis=1)
+    inside = ~flat & np.all(bary >= -1e-12, axis=1)
+    rows = np.arange(m)
+    mid_weights = np.zeros((m, k))
+    mid_weights[rows, i] += 0.5
+    mid_weights[rows, j] += 0.5
+    midpoints = 0.5 * (vertices[rows, i] + vertices[rows, j])
+    candidates = np.where(inside[:, None], vertices[:, 0] + offset, midpoints)
+    weights = np.where(inside[:, None], np.clip(bary, 0.0, None), mid_weights)
+    weights /= weights.sum(axis=1, keepdims=True)
+    dx = np.sqrt(np.min(np.sum((vertices - candidates[:, None]) ** 2, axis=2), axis=1))
+    return candidates, weights, dx

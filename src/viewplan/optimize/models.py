@@ -1,0 +1,257 @@
+"""Subjective models of function variation and their expected gains (paper section 5.2).
+
+The value ``f`` at a candidate point is modelled as a random variable around the linear
+interpolant ``f_lin`` of the measured values, with *variation scale*
+
+    mu(dx) = F * (|dx| / L) ** nu
+
+(``F`` a function scale, ``L`` a length scale, ``nu`` the volatility index), truncated below
+at a strict lower bound ``f_min`` (``-inf``: none). Three shapes for the density:
+
+``"linexp"``
+    the paper's linear-exponential ``p(f) ~ (f - f_min) exp(-|f - f_lin| / mu)``; with
+    ``f_min = -inf`` it reduces to ``"exponential"`` (its limit).
+``"exponential"``
+    Laplace ``p(f) ~ exp(-|f - f_lin| / mu)``, truncated to ``f >= f_min``.
+``"gaussian"``
+    ``p(f) ~ exp(-(f - f_lin)**2 / (2 mu**2))``, truncated to ``f >= f_min``.
+
+:func:`expected_gain` returns ``E[max(f_best - f, 0)]`` in closed form, vectorised over
+arrays of regions. Everything is computed in the standardised variables
+``alpha = (f_min - f_lin) / mu`` and ``beta = (f_best - f_lin) / mu`` and written so that
+no large terms cancel (series for small ``beta - alpha``, scaled Mills ratios).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.special import erfcx, gammainc, ndtr
+
+from viewplan.errors import ViewplanValueError
+
+DENSITIES = ("linexp", "exponential", "gaussian")
+
+_SQRT_HALF_PI = math.sqrt(math.pi / 2.0)
+_INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
+_SERIES_BELOW = 0.5  # use the power series of the ramp integrals for D < this
+_SERIES_TERMS = 18
+
+
+def variation_scale(dx, F: float, L: float, nu: float) -> np.ndarray:
+    """``mu = F * (dx / L) ** nu`` for distances ``dx`` (any shape, same units as ``L``)."""
+    return F * (np.asarray(dx, dtype=float) / L) ** nu
+
+
+def _ramp_integral(D: np.ndarray, n: int) -> np.ndarray:
+    """``int_0^D (D - v) v**n exp(-v) dv`` for n in {0, 1}, D >= 0, without cancellation."""
+    D = np.asarray(D, dtype=float)
+    closed = D - (n + 1) + (D + n + 1) * np.exp(-D) if n == 1 else D - 1.0 + np.exp(-D)
+    small = D < _SERIES_BELOW
+    if not np.any(small):
+        return closed
+    Ds = np.where(small, D, 0.0)
+    # sum_j (-1)^j D^(j+n+2) / (j! (j+n+1) (j+n+2))
+    series = np.zeros_like(Ds)
+    for j in range(_SERIES_TERMS):
+        series += (-1) ** j * Ds ** (j + n + 2) / (math.factorial(j) * (j + n + 1) * (j + n + 2))
+    return np.where(small, series, closed)
+
+
+def _laplace_gain(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
+    """Standardised gain for the Laplace density truncated at ``alpha`` (may be -inf)."""
+    D = np.maximum(beta - alpha, 0.0)
+    A = np.maximum(-alpha, 0.0)  # 0 when alpha >= 0
+    Z = 2.0 - np.exp(-A)  # int exp(-|t|) dt over t >= alpha
+    above = _ramp_integral(np.where(alpha >= 0.0, D, 0.0), 0)  # memoryless from alpha
+    # alpha < 0, beta <= 0: exp(beta) * int_0^D v exp(-v) dv / Z
+    low = np.exp(np.minimum(beta, 0.0)) * gammainc(2.0, D) / Z
+    mean = np.where(A < 700.0, (1.0 + A) * np.exp(-np.minimum(A, 700.0)), 0.0) / Z
+    high = beta - mean + np.exp(-np.maximum(beta, 0.0)) / Z
+    out = np.where(alpha >= 0.0, above, np.where(beta <= 0.0, low, high))
+    return np.where(D > 0.0, out, 0.0)
+
+
+def _linexp_gain(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
+    """Standardised gain for ``p(t) ~ (t - alpha) exp(-|t|)``, t >= alpha (finite alpha)."""
+    D = np.maximum(beta - alpha, 0.0)
+    A = np.maximum(-alpha, 0.0)
+    eA = np.exp(-A)
+    Z = 2.0 * A + eA  # int (t - alpha) exp(-|t|) dt over t >= alpha, when alpha <= 0
+    k = _ramp_integral(D, 1)
+    above = k  # alpha >= 0: shifted Gamma(2, 1)
+    low = np.exp(np.minimum(beta, 0.0)) * k / Z
+    mean = (4.0 - (A + 2.0) * eA) / Z
+    high = beta - mean + np.exp(-np.maximum(beta, 0.0)) * (2.0 + D) / Z
+    out = np.where(alpha >= 0.0, above, np.where(beta <= 0.0, low, high))
+    return np.where(D > 0.0, out, 0.0)
+
+
+def _psi(x: np.ndarray) -> np.ndarray:
+    """``E[max(x - t, 0)]`` for t ~ N(0, 1): ``x Phi(x) + phi(x)``, stable for x << 0."""
+    y = np.abs(x)
+    phi = np.exp(-0.5 * x * x) * _INV_SQRT_2PI
+    negative = phi * (1.0 - y * _SQRT_HALF_PI * erfcx(y / math.sqrt(2.0)))
+    return np.where(x < 0.0, np.maximum(negative, 0.0), x * ndtr(x) + phi)
+
+
+def _gaussian_gain(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
+    """Standardised gain for the standard normal truncated at ``alpha`` (may be -inf)."""
+    D = np.maximum(beta - alpha, 0.0)
+    a = np.where(np.isfinite(alpha), alpha, 0.0)
+    b = np.where(np.isfinite(alpha), beta, 0.0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        # alpha < 0: mass above alpha >= 1/2, subtract in absolute terms.
+        phi_a = np.exp(-0.5 * a * a) * _INV_SQRT_2PI
+        direct = (_psi(b) - _psi(a) - D * ndtr(a)) / ndtr(-a)
+        # alpha >= 0: divide everything by phi(alpha); R = Mills ratio Q / phi.
+        shrink = np.exp(-0.5 * D * (a + b))  # phi(beta) / phi(alpha) <= 1
+        mills_a = _SQRT_HALF_PI * erfcx(a / math.sqrt(2.0))
+        mills_b = _SQRT_HALF_PI * erfcx(b / math.sqrt(2.0))
+        scaled = (b * (mills_a - mills_b * shrink) - 1.0 + shrink) / mills_a
+        # tiny D * (1 + |alpha|): Taylor series of int_0^D (D - u) phi(alpha + u) du
+        taylor_scaled = D * D * (0.5 - a * D / 6.0 + (a * a - 1.0) * D * D / 24.0)
+        taylor = np.where(a >= 0.0, taylor_scaled / mills_a, taylor_scaled * phi_a / ndtr(-a))
+    bounded = np.where(a >= 0.0, np.maximum(scaled, 0.0), np.maximum(direct, 0.0))
+    bounded = np.where(D * (1.0 + np.abs(a)) < 1e-3, taylor, bounded)
+    out = np.where(np.isfinite(alpha), bounded, _psi(beta))
+    return np.where(D > 0.0, out, 0.0)
+
+
+_STANDARD_GAINS = {"exponential": _laplace_gain, "gaussian": _gaussian_gain}
+
+
+def expected_gain(f_lin, mu, f_best, f_min=-np.inf, density: str = "linexp") -> np.ndarray:
+    """Expected improvement ``E[max(f_best - f, 0)]`` under a subjective density.
+
+    Parameters
+    ----------
+    f_lin : (m,) float, the linear interpolant at each candidate (the density's centre).
+    mu : (m,) float >= 0, variation scales; ``mu = 0`` means ``f = max(f_lin, f_min)``.
+    f_best : float or (m,), the best value known (the reference level).
+    f_min : float or (m,), strict lower bound on f; ``-inf`` for none.
+    density : one of :data:`DENSITIES`.
+
+    Returns
+    -------
+    (m,) float >= 0, in the units of f; non-decreasing in ``f_best`` and in ``mu``
+    for ``f_lin >= f_best``.
+    """
+    if density not in DENSITIES:
+        raise ViewplanValueError(f"density must be one of {DENSITIES}, got {density!r}")
+    f_lin, mu, f_best, f_min = np.broadcast_arrays(
+        *(np.asarray(v, dtype=float) for v in (f_lin, mu, f_best, f_min))
+    )
+    positive = mu > 0.0
+    safe_mu = np.where(positive, mu, 1.0)
+    with np.errstate(invalid="ignore"):
+        alpha = np.where(np.isfinite(f_min), (f_min - f_lin) / safe_mu, -np.inf)
+    beta = (f_best - f_lin) / safe_mu
+    if density == "linexp":
+        finite = np.isfinite(alpha)
+        gain = np.where(
+            finite,
+            _linexp_gain(np.where(finite, alpha, 0.0), beta),
+            _laplace_gain(alpha, beta),
+        )
+    else:
+        gain = _STANDARD_GAINS[density](alpha, beta)
+    certain = np.maximum(f_best - np.maximum(f_lin, f_min), 0.0)
+    return np.where(positive, safe_mu * gain, certain)
+
+
+def robust_scale(values: np.ndarray) -> tuple[float, float]:
+    """Function scale ``F`` and value cap from observed values (a model refresh).
+
+    ``cap = q75 + 3 * IQR`` (Tukey's far-out fence; infinities and huge penalties are
+    clipped to it so they do not poison the interpolant). ``F = max(IQR / 1.349,
+    0.1 * (max - min))`` of the capped values: a Gaussian-consistent spread, floored so
+    that it is positive whenever the values are not all equal (ties among penalties make
+    the IQR 0). All values equal: ``F = 0`` (no variation is expected).
+
+    Parameters
+    ----------
+    values : (n,) float, may contain inf.
+
+    Returns
+    -------
+    (F, cap) floats; ``(0.0, inf)`` when there is no finite value.
+    """
+    finite = values[np.isfinite(values)]
+    if finite.size == 0:
+        return 0.0, math.inf
+    q25, q75 = np.quantile(finite, [0.25, 0.75])
+    cap = float(q75 + 3.0 * (q75 - q25))
+    capped = np.minimum(finite, cap)
+    F = max((q75 - q25) / 1.349, 0.1 * float(capped.max() - capped.min()))
+    return float(F), cap
+
+
+class VariationModel:
+    """The frozen model parameters a search ranks its regions with.
+
+    ``F``, the value ``cap`` and the effective ``f_min`` are estimated from the observed
+    values and *frozen*: :meth:`refresh` re-estimates them and reports whether they moved
+    enough (``F`` by more than a factor 1.25, ``cap`` by more than 0.25 F, or ``f_min``
+    switching) that every region must be re-scored. Between refreshes the model is fixed,
+    so a region's expected gain can only fall as ``f_best`` falls and queue keys are
+    exact upper bounds; re-scoring at a refresh (O(regions), vectorised) is amortised
+    because the estimates settle as data come in.
+
+    Parameters
+    ----------
+    dim : search dimension; lengths are in unit-cube coordinates.
+    nu : volatility index (> 0).
+    density : one of :data:`DENSITIES`.
+    f_min : strict lower bound on f, ``-inf`` for none, or ``None`` (auto: 0 while every
+        observed value is >= 0, the paper's nonnegative badness, else none). An explicit
+        bound that an observed value undercuts is dropped (treated as ``-inf``).
+    F : fixed function scale, or ``None`` to estimate it with :func:`robust_scale`.
+    L : length scale, unit-cube units (``None``: the cube diameter ``sqrt(dim)``).
+    """
+
+    def __init__(self, dim: int, *, nu=1.0, density="linexp", f_min=None, F=None, L=None):
+        if density not in DENSITIES:
+            raise ViewplanValueError(f"option density must be one of {DENSITIES}, got {density!r}")
+        for name, value in (("nu", nu), ("F", F), ("L", L)):
+            if value is not None and not (math.isfinite(float(value)) and float(value) > 0):
+                raise ViewplanValueError(f"option {name} must be a positive number, got {value!r}")
+        if f_min is not None and (math.isnan(float(f_min)) or float(f_min) == math.inf):
+            raise ViewplanValueError(f"option f_min must be a number or -inf, got {f_min!r}")
+        self.nu = float(nu)
+        self.density = density
+        self.f_min_option = None if f_min is None else float(f_min)
+        self.F_option = None if F is None else float(F)
+        self.L = math.sqrt(dim) if L is None else float(L)
+        self.F = 0.0 if F is None else float(F)
+        self.cap = math.inf
+        self.f_min = -math.inf
+
+    def refresh(self, values: np.ndarray) -> bool:
+        """Re-estimate from all observed ``values`` (n,); True if regions need re-scoring."""
+        F, cap = robust_scale(values)
+        F = F if self.F_option is None else self.F_option
+        low = float(np.min(values))
+        if self.f_min_option is None:
+            f_min = 0.0 if low >= 0.0 else -math.inf
+        else:
+            f_min = self.f_min_option if low >= self.f_min_option else -math.inf
+        moved = (
+            not (0.8 * self.F <= F <= 1.25 * self.F)
+            or f_min != self.f_min
+            or (math.isinf(cap) != math.isinf(self.cap))
+            or (math.isfinite(cap) and abs(cap - self.cap) > 0.25 * max(F, self.F))
+        )
+        if moved:
+            self.F, self.cap, self.f_min = F, cap, f_min
+        return moved
+
+    def model_values(self, values: np.ndarray) -> np.ndarray:
+        """Values as the model sees them: clipped to ``cap`` (infinities included)."""
+        return np.minimum(values, self.cap)
+
+    def gain(self, f_lin: np.ndarray, dx: np.ndarray, f_best: float) -> np.ndarray:
+        """Expected gain (m,) at candidates with interpolant ``f_lin`` and distance ``dx``."""
+        mu = variation_scale(dx, self.F, self.L, self.nu)
+        return expected_gain(f_lin, mu, f_best, self.f_min, self.density)
