@@ -26,9 +26,9 @@ class Occlusion(ViewTest):
     def __call__(self, context: Context) -> TestResult:
         analysis = context.shared("overlap", image_overlap)
         front = np.flatnonzero(analysis.in_front)
-        if len(front) == 0 or analysis.task_area <= 0:
+        if len(front) == 0:
             return TestResult(0.0, {"occluded_fraction": 0.0, "worst_occluder": None})
-        covered = shapely.union_all([analysis.overlaps[i] for i in front])
+        covered = shapely.union_all(analysis.overlaps[front])
         fraction = min(covered.area / analysis.task_area, 1.0)
         worst = analysis.names[front[np.argmax(analysis.overlap_areas[front])]]
         detail = {

@@ -10,7 +10,8 @@ of that plane: every line of sight then meets the object's half-space first. Oth
 it lies behind the task and counts as clutter. For convex, disjoint shapes this is exact.
 
 Only objects whose projected bounding box comes within the clutter margin of the
-task's visible silhouette get polygons built.
+task's visible silhouette get polygons built, all in one vectorised shapely call
+(objects reaching behind the near plane are clipped one by one).
 """
 
 from __future__ import annotations
@@ -27,19 +28,20 @@ from viewplan.geometry.projection import silhouette
 
 @dataclass
 class ImageOverlap:
-    """Image-plane relations of the task and nearby objects (pixels).
+    """Image-plane relations of the task and the objects near it (pixels).
 
     task : visible task silhouette; task_area : its area (pixels^2).
-    names, silhouettes, overlap_areas, in_front : one per object near the task.
-    ring : the clutter margin band around the task (pixels).
+    margin : clutter band width (pixels).
+    names, silhouettes, overlaps (silhouette ∩ task), overlap_areas, in_front :
+        one entry per object near the task.
     """
 
     task: shapely.Geometry
     task_area: float
-    ring: shapely.Geometry = field(default_factory=shapely.Polygon)
+    margin: float = 0.0
     names: list[str] = field(default_factory=list)
-    silhouettes: list[shapely.Geometry] = field(default_factory=list)
-    overlaps: list[shapely.Geometry] = field(default_factory=list)
+    silhouettes: np.ndarray = field(default_factory=lambda: np.empty(0, object))
+    overlaps: np.ndarray = field(default_factory=lambda: np.empty(0, object))
     overlap_areas: np.ndarray = field(default_factory=lambda: np.empty(0))
     in_front: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
 
@@ -51,67 +53,74 @@ def image_overlap(context: Context) -> ImageOverlap:
     analysis = ImageOverlap(task, float(task.area))
     if analysis.task_area <= 0:
         return analysis
-    margin = workcell.settings.clutter_margin * np.sqrt(analysis.task_area)
-    low = np.asarray(task.bounds[:2]) - margin
-    high = np.asarray(task.bounds[2:]) + margin
+    analysis.margin = workcell.settings.clutter_margin * np.sqrt(analysis.task_area)
+    bounds = np.asarray(task.bounds) + analysis.margin * np.array([-1.0, -1.0, 1.0, 1.0])
     camera_position = context.cam2world[:3, 3]
     static = workcell.static_objects
-    for index, points_cam in _near_objects(context, static, static.vertices, low, high):
-        normal = workcell.static_plane_normals[index]
-        in_front = normal @ camera_position > workcell.static_plane_offsets[index]
-        _add(analysis, context, static.names[index], points_cam, lambda f=in_front: f)
+    index, outlines = _near_silhouettes(context, static, static.vertices, bounds)
+    names = [static.names[i] for i in index]
+    normals, offsets = workcell.static_plane_normals[index], workcell.static_plane_offsets[index]
+    side_sets = [(normals @ camera_position > offsets).tolist()]
+    outline_sets = [outlines]
     link2world = context.link2world()
     if link2world is not None:
         own = workcell.own_objects
         own_world = workcell.own_vertices_world(link2world)
-        for index, points_cam in _near_objects(context, own, own_world, low, high):
-
-            def own_in_front(index=index) -> bool:
-                normal, offset = workcell.own_task_plane(index, link2world)
-                return normal @ camera_position > offset
-
-            _add(analysis, context, own.names[index], points_cam, own_in_front)
-    if analysis.names:
-        analysis.ring = shapely.difference(shapely.buffer(task, margin, quad_segs=4), task)
-    analysis.overlap_areas = np.asarray(
-        [overlap.area for overlap in analysis.overlaps], dtype=float
+        own_index, own_outlines = _near_silhouettes(context, own, own_world, bounds)
+        names += [own.names[i] for i in own_index]
+        outline_sets.append(own_outlines)
+        side_sets.append([(i, link2world) for i in own_index])
+    analysis.names = names
+    analysis.silhouettes = np.concatenate(outline_sets)
+    analysis.overlaps = shapely.intersection(analysis.silhouettes, task)
+    analysis.overlap_areas = shapely.area(analysis.overlaps)
+    sides = [side for side_set in side_sets for side in side_set]
+    analysis.in_front = np.array(
+        [
+            area > 0 and _camera_on_object_side(context, side)
+            for side, area in zip(sides, analysis.overlap_areas, strict=True)
+        ],
+        dtype=bool,
     )
-    analysis.in_front = np.asarray(analysis.in_front, dtype=bool)
     return analysis
 
 
-def _near_objects(context: Context, objects: ImageObjects, vertices_world, low, high):
-    """(index, camera-frame vertices) of objects whose image box nears [low, high]."""
+def _camera_on_object_side(context: Context, side) -> bool:
+    """``side`` is a precomputed bool, or (own link index, link2world) to compute it."""
+    if isinstance(side, bool):
+        return side
+    normal, offset = context.workcell.own_task_plane(*side)
+    return bool(normal @ context.cam2world[:3, 3] > offset)
+
+
+def _near_silhouettes(context: Context, objects: ImageObjects, vertices_world, bounds):
+    """Indices (k,) and silhouettes (k,) of objects whose image box nears ``bounds``
+    (xmin, ymin, xmax, ymax pixels) and that reach in front of the near plane."""
     if len(objects.names) == 0:
-        return []
-    world2cam = context.world2cam
+        return np.empty(0, int), np.empty(0, object)
+    world2cam, workcell = context.world2cam, context.workcell
     points_cam = vertices_world @ world2cam[:3, :3].T + world2cam[:3, 3]
     depth = points_cam[:, 2]
-    z_near = context.workcell.z_near
     nearest = np.minimum.reduceat(depth, objects.starts)
     farthest = np.maximum.reduceat(depth, objects.starts)
-    camera_matrix = context.workcell.camera_matrix
-    safe_depth = np.maximum(depth, z_near)
-    u = camera_matrix[0, 0] * points_cam[:, 0] / safe_depth + camera_matrix[0, 2]
-    v = camera_matrix[1, 1] * points_cam[:, 1] / safe_depth + camera_matrix[1, 2]
-    overlaps_box = (
-        (np.maximum.reduceat(u, objects.starts) >= low[0])
-        & (np.minimum.reduceat(u, objects.starts) <= high[0])
-        & (np.maximum.reduceat(v, objects.starts) >= low[1])
-        & (np.minimum.reduceat(v, objects.starts) <= high[1])
-    )
-    candidate = (farthest >= z_near) & (overlaps_box | (nearest < z_near))
-    return [(i, objects.object_vertices(points_cam, i)) for i in np.flatnonzero(candidate)]
-
-
-def _add(analysis: ImageOverlap, context: Context, name, points_cam, in_front) -> None:
-    """Record one object's silhouette, its overlap with the task, and its side."""
-    outline = silhouette(points_cam, context.workcell.camera_matrix, context.workcell.z_near)
-    if outline.is_empty:
-        return
-    overlap = shapely.intersection(outline, analysis.task)
-    analysis.names.append(name)
-    analysis.silhouettes.append(outline)
-    analysis.overlaps.append(overlap)
-    front = bool(in_front()) if overlap.area > 0 else False
-    analysis.in_front = np.append(analysis.in_front, front)
+    camera_matrix = workcell.camera_matrix
+    safe_depth = np.maximum(depth, workcell.z_near)
+    pixels = points_cam[:, :2] / safe_depth[:, None] * camera_matrix[[0, 1], [0, 1]]
+    pixels += camera_matrix[:2, 2]
+    low = np.minimum.reduceat(pixels, objects.starts)
+    high = np.maximum.reduceat(pixels, objects.starts)
+    in_box = np.all((high >= bounds[:2]) & (low <= bounds[2:]), axis=1)
+    crossing = nearest < workcell.z_near
+    candidate = np.flatnonzero((farthest >= workcell.z_near) & (in_box | crossing))
+    outlines = np.empty(len(candidate), dtype=object)
+    whole = ~crossing[candidate]
+    if whole.any():
+        object_of_vertex = np.repeat(np.arange(len(objects.starts)), objects.sizes)
+        chosen = np.isin(object_of_vertex, candidate[whole])
+        _, compact = np.unique(object_of_vertex[chosen], return_inverse=True)
+        points = shapely.multipoints(pixels[chosen], indices=compact)
+        outlines[whole] = shapely.convex_hull(points)
+    for slot in np.flatnonzero(~whole):
+        own_points = objects.object_vertices(points_cam, candidate[slot])
+        outlines[slot] = silhouette(own_points, camera_matrix, workcell.z_near)
+    return candidate, outlines

@@ -52,6 +52,11 @@ class ImageObjects:
     vertices: np.ndarray
     starts: np.ndarray
 
+    @property
+    def sizes(self) -> np.ndarray:
+        """(k,) number of vertices of each object."""
+        return np.diff(np.append(self.starts, len(self.vertices)))
+
     @classmethod
     def stack(cls, names, vertex_sets) -> ImageObjects:
         sizes = [len(v) for v in vertex_sets]
@@ -182,8 +187,7 @@ class Workcell:
             names, [hull_vertices(shape_mesh(s)) for s in moving_shapes]
         )
         self.own_object_links = np.array([s.link for s in moving_shapes], dtype=int)
-        counts = np.diff(np.append(self.own_objects.starts, len(self.own_objects.vertices)))
-        self._own_vertex_links = np.repeat(self.own_object_links, counts)
+        self._own_vertex_links = np.repeat(self.own_object_links, self.own_objects.sizes)
         candidate_pairs = [
             (i, j)
             for i, j in combinations(range(len(self.moving_links)), 2)
