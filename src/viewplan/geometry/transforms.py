@@ -65,12 +65,12 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     norm = np.linalg.norm(z, axis=1, keepdims=True)
     z = z / np.where(norm > 0, norm, 1.0)
     up = np.broadcast_to(np.asarray(up, dtype=float), z.shape)
-    x = np.cross(z, -up)
+    x = np.cross(z, up)
     xn = np.linalg.norm(x, axis=1, keepdims=True)
     fallback = xn[:, 0] < 1e-9
     if np.any(fallback):
         alt = np.where(np.abs(z[fallback, 1:2]) < 0.9, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
-        x[fallback] = np.cross(z[fallback], -alt)
+        x[fallback] = np.cross(z[fallback], alt)
         xn = np.linalg.norm(x, axis=1, keepdims=True)
     x = x / xn
     y = np.cross(z, x)
