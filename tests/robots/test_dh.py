@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+from tests.robots.helpers import random_joints
 
-from tests.robots.conftest import random_joints
 from viewplan.geometry.transforms import make_transform, rpy_to_matrix
 from viewplan.robots.dh import DHTable, dh_link_frames
 

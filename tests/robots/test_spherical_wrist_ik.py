@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from tests.robots.helpers import angle_gap, random_joints
 
-from tests.robots.conftest import angle_gap, random_joints
 from viewplan.geometry.transforms import make_transform, rpy_to_matrix
 from viewplan.robots.puma import puma560
 
@@ -110,8 +110,9 @@ def test_shoulder_singularity_is_finite(wide_puma):
     assert angle_gap(solutions[valid], joints).min() < 1e-6
 
 
-def flange_for_wrist_centre(centres, rotation=np.eye(3)):
+def flange_for_wrist_centre(centres, rotation=None):
     """Flange poses (n, 4, 4) whose wrist centre is at ``centres`` (n, 3)."""
+    rotation = np.eye(3) if rotation is None else rotation
     poses = np.broadcast_to(make_transform(rotation), (len(centres), 4, 4)).copy()
     poses[:, :3, 3] = centres + D6 * rotation[:, 2]
     return poses
