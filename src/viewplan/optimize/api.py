@@ -173,6 +173,17 @@ class Optimizer:
         """Driver-specific numbers for progress displays (e.g. largest expected gain)."""
         return {}
 
+    # -- coordinates ----------------------------------------------------------
+    def to_box(self, unit_points: np.ndarray) -> np.ndarray:
+        """Map (..., d) unit-cube points to the box."""
+        low, high = self.bounds[:, 0], self.bounds[:, 1]
+        return low + np.asarray(unit_points) * (high - low)
+
+    def to_unit(self, points: np.ndarray) -> np.ndarray:
+        """Map (..., d) box points to the unit cube."""
+        low, high = self.bounds[:, 0], self.bounds[:, 1]
+        return (np.asarray(points, dtype=float) - low) / (high - low)
+
     # -- public ---------------------------------------------------------------
     def ask(self, n: int = 1) -> np.ndarray:
         """Propose up to ``n`` points to evaluate, (k, d) with 1 <= k <= n."""

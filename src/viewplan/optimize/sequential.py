@@ -39,16 +39,6 @@ class SequentialOptimizer(Optimizer):
         raise NotImplementedError
 
     # -- helpers for drivers --------------------------------------------------
-    def to_box(self, unit_points: np.ndarray) -> np.ndarray:
-        """Map (..., d) unit-cube points to the box."""
-        low, high = self.bounds[:, 0], self.bounds[:, 1]
-        return low + np.asarray(unit_points) * (high - low)
-
-    def to_unit(self, points: np.ndarray) -> np.ndarray:
-        """Map (..., d) box points to the unit cube."""
-        low, high = self.bounds[:, 0], self.bounds[:, 1]
-        return (np.asarray(points, dtype=float) - low) / (high - low)
-
     def start_point(self, x0: Sequence[float] | None) -> np.ndarray | None:
         """Validate a user start point ``x0`` (d,) in the box; return it in unit cube."""
         if x0 is None:
