@@ -11,7 +11,7 @@ from conftest import SCENES
 import viewplan
 from viewplan.geometry.transforms import rpy_to_matrix
 from viewplan.scene import demo_scene, dump_scene, load_scene, scene_from_dict, scene_schema
-from viewplan.scene.model import Pose
+from viewplan.scene.model import BUILTIN_ROBOT_DOF, Pose
 
 
 @pytest.mark.parametrize("name", ["minimal.yaml", "full.yaml"])
@@ -122,3 +122,11 @@ def test_schema_describes_the_scene_and_accepts_the_fixtures():
         validator.validate(yaml.safe_load((SCENES / name).read_text()))
     bad = yaml.safe_load((SCENES / "minimal.yaml").read_text()) | {"colour": "red"}
     assert not validator.is_valid(bad)
+
+
+def test_builtin_robot_names_and_joint_counts_match_the_robot_registry():
+    from viewplan.robots import BUILTIN_MODELS
+
+    assert set(BUILTIN_MODELS) == set(BUILTIN_ROBOT_DOF)
+    for name, dof in BUILTIN_ROBOT_DOF.items():
+        assert BUILTIN_MODELS[name](name=name).dof == dof
