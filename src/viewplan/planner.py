@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from scipy.stats import qmc
 
-from viewplan.errors import ViewplanValueError
+from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.optimize.api import OptimizeResult, get_method
 from viewplan.spaces import SearchSpace, make_space
 
@@ -185,7 +185,7 @@ def plan(
     options = dict(space_options or {})
     if bounds is not None:
         options["bounds"] = bounds
-    search_space = make_space(space, scene, evaluator.robot, **options)
+    search_space = make_space(space, scene, evaluator.workcell.camera_robot, **options)
     if check:
         check_space(scene, evaluator, search_space)
 
@@ -250,9 +250,11 @@ def probe_points(search_space: SearchSpace, n: int = PROBE_SAMPLES) -> np.ndarra
 def check_space(scene, evaluator, search_space: SearchSpace) -> None:
     """Refuse problems no search can solve, with one clear line.
 
-    Raises ViewplanValueError if no probe sample of the space is reachable by the
-    camera robot, or if none of the reachable samples sees any of the task.
+    Raises SceneError (naming the scene file and ``camera.robot`` or ``task``) if no
+    probe sample of the space is reachable by the camera robot inside the workspace,
+    or if none of the reachable samples sees any of the task.
     """
+    file = scene_file(scene)
     points = probe_points(search_space)
     if search_space.name == "joints":
         reachable = points
@@ -260,26 +262,30 @@ def check_space(scene, evaluator, search_space: SearchSpace) -> None:
         cheap = evaluator.evaluate_batch(search_space.to_cam2world(points))
         reachable = points[cheap < scene.evaluator.infeasible]
         if len(reachable) == 0:
-            raise ViewplanValueError(
-                f"camera robot {scene.camera.robot!r} can reach none of "
-                f"{len(points)} probe poses in the {search_space.name} space "
-                f"(box {np.round(search_space.bounds, 3).tolist()})"
+            raise SceneError(
+                f"camera robot {scene.camera.robot!r} can reach none of {len(points)} "
+                f"probe poses of the {search_space.name} space inside the workspace "
+                f"(box {np.round(search_space.bounds, 3).tolist()})",
+                file=file,
+                field="camera.robot",
             )
     step = max(1, len(reachable) // VISIBILITY_PROBES)
     for params in reachable[::step][:VISIBILITY_PROBES]:
         evaluation = evaluator.evaluate(**search_space.to_candidate(params), full=True)
         if visible_fraction(evaluation) > 0.0:
             return
-    raise ViewplanValueError(
+    raise SceneError(
         f"the task is visible from none of {min(len(reachable), VISIBILITY_PROBES)} "
-        f"reachable probe poses in the {search_space.name} space "
-        "(is it enclosed by an obstacle?)"
+        f"reachable probe poses of the {search_space.name} space "
+        "(is it enclosed by an obstacle?)",
+        file=file,
+        field="task",
     )
 
 
 def visible_fraction(evaluation) -> float:
     """Fraction (0..1) of the task silhouette inside the image and unoccluded."""
     details = evaluation.details
-    inside = details.get("visibility", {}).get("visible_fraction", 0.0)
+    clipped = details.get("visibility", {}).get("clipped_fraction", 1.0)
     hidden = details.get("occlusion", {}).get("occluded_fraction", 0.0)
-    return float(inside) * (1.0 - float(hidden))
+    return (1.0 - float(clipped)) * (1.0 - float(hidden))
