@@ -298,6 +298,9 @@ CASES = [
         "greater than 0",
     ),
     ("two shapes", edit("obstacles.1.sphere", {"radius": 0.1}), "obstacles.1", "exactly one shape"),
+    ("coincident task", edit("task.vertices", [[1, 1, 1]] * 5), "task.vertices", "coincident"),
+    ("section not a mapping", edit("camera", 5), "camera", "must be a mapping"),
+    ("robots not a list", edit("robots", {"name": "a"}), "robots", "must be a list"),
     ("no robots", edit("robots", []), "robots", "at least 1"),
     (
         "intrinsics and fov",

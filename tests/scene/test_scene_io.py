@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 import yaml
 from conftest import SCENES
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import viewplan
 from viewplan.geometry.transforms import rpy_to_matrix
@@ -130,3 +132,27 @@ def test_builtin_robot_names_and_joint_counts_match_the_robot_registry():
     assert set(BUILTIN_MODELS) == set(BUILTIN_ROBOT_DOF)
     for name, dof in BUILTIN_ROBOT_DOF.items():
         assert BUILTIN_MODELS[name](name=name).dof == dof
+
+
+finite = st.floats(-1e6, 1e6, allow_nan=False, allow_subnormal=True)
+positive = st.floats(1e-6, 1e3)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    xyz=st.tuples(finite, finite, finite),
+    rpy=st.tuples(finite, finite, finite),
+    size=st.tuples(positive, positive, positive),
+    task_type=st.sampled_from(["inspection", "location", "servoing", "monitoring"]),
+    fov=st.floats(1e-3, 3.14),
+    joints=st.lists(finite, min_size=6, max_size=6),
+)
+def test_random_scenes_survive_the_yaml_round_trip_exactly(xyz, rpy, size, task_type, fov, joints):
+    data = {
+        "camera": {"robot": "arm", "horizontal_fov": fov, "flange_to_camera": {"rpy": rpy}},
+        "robots": [{"name": "arm", "model": "puma560", "base": {"xyz": xyz}, "joints": joints}],
+        "obstacles": [{"name": "block", "pose": {"xyz": xyz, "rpy": rpy}, "box": {"size": size}}],
+        "task": {"type": task_type, "box": size, "frame": {"xyz": xyz, "rpy": rpy}},
+    }
+    scene = scene_from_dict(data)
+    assert scene_from_dict(yaml.safe_load(dump_scene(scene))) == scene

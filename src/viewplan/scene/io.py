@@ -35,7 +35,7 @@ def load_scene(path: str | Path) -> Scene:
         URDF/mesh file it names that is missing or unreadable.
     """
     file = str(path)
-    path = Path(path)
+    path = Path(path).expanduser()
     if not path.exists():
         raise SceneError("file not found", file=file)
     if path.is_dir():
@@ -199,6 +199,8 @@ def _error_message(error: dict, loc: list[str], cause: BaseException | None) -> 
         return f"unknown key {loc[-1]!r}{hint}"
     if cause is not None:
         return str(cause)
+    if kind in ("model_type", "model_attributes_type", "dict_type"):
+        return f"must be a mapping of keys to values, got {_short.repr(error.get('input'))}"
     if kind in ("tuple_type", "list_type"):
         return f"must be a list, got {_short.repr(error.get('input'))}"
     if kind == "too_short":

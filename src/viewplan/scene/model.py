@@ -435,17 +435,15 @@ class Task(Model):
 
 
 def _check_solid(vertices: np.ndarray) -> None:
-    """Raise FieldError unless ``vertices`` (n, 3) span a hull of nonzero volume."""
+    """Raise FieldError unless ``vertices`` (n, 3) span a hull of nonzero volume: the
+    centred point cloud must have rank 3 (relative tolerance 1e-9 on its singular
+    values, i.e. flatness below a billionth of its extent counts as flat)."""
     if len(vertices) < 4:
         raise FieldError("vertices", f"need at least 4 vertices for a solid, got {len(vertices)}")
-    centred = vertices - vertices.mean(axis=0)
-    singular = np.linalg.svd(centred, compute_uv=False)
-    if singular[0] == 0.0 or singular[2] <= 1e-9 * singular[0]:
-        kind = (
-            "coincident"
-            if singular[0] == 0.0
-            else ("collinear" if singular[1] <= 1e-9 * singular[0] else "coplanar")
-        )
+    singular = np.linalg.svd(vertices - vertices.mean(axis=0), compute_uv=False)
+    rank = int(np.count_nonzero(singular > 1e-9 * singular[0])) if singular[0] > 0 else 0
+    if rank < 3:
+        kind = ("coincident", "collinear", "coplanar")[rank]
         raise FieldError("vertices", f"vertices are {kind}: their convex hull has zero volume")
 
 
