@@ -1,0 +1,477 @@
+"""Incremental Delaunay triangulation of points in a d-dimensional box (Bowyer–Watson).
+
+Data layout
+-----------
+Everything lives in preallocated numpy arrays that double when full; nothing is a Python
+object per simplex.  Vertices: ``_points[v]``, the box corners first (corner ``v`` has
+coordinate ``j`` at the upper bound iff bit ``j`` of ``v`` is set).  Simplices: row ``s`` of
+``_vertices`` (d+1 vertex ids, ordered so the simplex is positively oriented),
+``_neighbors`` (the simplex across the facet opposite each vertex, -1 on the box surface),
+``_centres`` / ``_radii2`` / ``_centre_err`` (the cached circumsphere and its error bound,
+see :mod:`viewplan.optimize.predicates`) and ``_alive``.  Simplex ids are never reused: a
+removed simplex stays dead, so ids a caller holds stay meaningful.
+
+Robustness rule
+---------------
+A simplex is in conflict with a new point ``p`` iff ``p`` lies *strictly* inside its
+circumsphere, decided exactly (float filter with a proven bound, rational fallback).  Any
+simplex whose closed hull contains ``p`` is then in conflict (unless ``p`` is one of its
+vertices, which is refused as a duplicate), and for every facet between a conflicting
+simplex and a non-conflicting one, ``p`` lies strictly on the conflicting side (the two
+circumballs meet in the facet's hyperplane, and the outer simplex is Delaunay).  So the
+cavity is star-shaped from ``p`` without any orientation test: replacing, in a cavity
+simplex, the vertex opposite a boundary facet by ``p`` keeps the orientation positive.
+The only degenerate cones are over box-surface facets coplanar with ``p`` (``p`` on a box
+face); these are recognised exactly (equal coordinates) and skipped.  Points on
+circumspheres (the co-spherical box corners, grids) simply stay outside the cavity.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from viewplan.errors import ViewplanValueError
+from viewplan.optimize.predicates import (
+    barycentric_exact,
+    circumspheres,
+    insphere_exact,
+    insphere_filter,
+)
+
+_DUPLICATE_RTOL = 1e-12  # relative to the box diagonal
+_WALK_TOL = 1e-10  # barycentric slack accepted by the walk
+
+
+@dataclass(frozen=True)
+class Insertion:
+    """What one insertion changed: the new vertex id, removed and created simplex ids."""
+
+    vertex: int
+    removed: list[int]
+    created: list[int]
+
+
+class DelaunayTriangulation:
+    """Incremental Delaunay triangulation of points in a d-dimensional box, d >= 1.
+
+    Starts with the 2^d box corners triangulated by the Kuhn (Freudenthal) triangulation,
+    d! simplices.  Points inserted later must lie in the closed box.
+
+    Parameters
+    ----------
+    lower, upper : (d,) float, the box; ``lower < upper`` componentwise.
+    """
+
+    _FLOAT_ROWS = (
+        "_vertices",
+        "_neighbors",
+        "_centres",
+        "_radii2",
+        "_centre_err",
+        "_to_barycentric",
+    )
+
+    def __init__(self, lower, upper):
+        lower = np.asarray(lower, dtype=float).ravel()
+        upper = np.asarray(upper, dtype=float).ravel()
+        if lower.shape != upper.shape or lower.size == 0:
+            raise ViewplanValueError("lower and upper must be non-empty and of equal length")
+        if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
+            raise ViewplanValueError("box bounds must be finite")
+        if np.any(upper <= lower):
+            raise ViewplanValueError("every box bound needs lower < upper")
+        d = lower.size
+        self.dim = d
+        self.lower = lower
+        self.upper = upper
+        self._duplicate_dist = _DUPLICATE_RTOL * float(np.linalg.norm(upper - lower))
+        # facet j of a simplex = its vertex columns other than j
+        self._facet_cols = np.array([[c for c in range(d + 1) if c != j] for j in range(d + 1)])
+
+        bits = (np.arange(2**d)[:, None] >> np.arange(d)) & 1
+        self._points = np.empty((max(2 ** (d + 1), 64), d))
+        self._points[: 2**d] = np.where(bits == 1, upper, lower)
+        self._vertex_simplex = np.zeros(len(self._points), dtype=np.int64)
+        self.n_points = 2**d
+
+        kuhn = _kuhn_simplices(d)
+        capacity = max(256, 4 * len(kuhn))
+        self._vertices = np.empty((capacity, d + 1), dtype=np.int32)
+        self._neighbors = np.empty((capacity, d + 1), dtype=np.int32)
+        self._centres = np.empty((capacity, d))
+        self._radii2 = np.empty(capacity)
+        self._centre_err = np.empty(capacity)
+        self._to_barycentric = np.empty((capacity, d, d))
+        self._alive = np.zeros(capacity, dtype=bool)
+        self._mark = np.zeros(capacity, dtype=np.int64)
+        self._slot = np.zeros(capacity, dtype=np.int64)  # scratch for de-duplication
+        self._stamp = 0
+        self._n_simplices = 0
+        self._n_alive = 0
+        ids = self._store(kuhn, self._match_facets(kuhn, skip=None))
+        self._last = int(ids[-1])
+
+    # ----------------------------------------------------------------- accessors
+    @property
+    def points(self) -> np.ndarray:
+        """(n_points, d) float, all vertices in insertion order (a read-only view)."""
+        view = self._points[: self.n_points]
+        view.flags.writeable = False
+        return view
+
+    @property
+    def n_simplices(self) -> int:
+        """Number of alive simplices."""
+        return self._n_alive
+
+    def simplex_vertices(self, sid: int) -> np.ndarray:
+        """(d+1,) int, vertex ids of simplex ``sid`` (positively oriented order)."""
+        return self._vertices[self._check_sid(sid)].astype(np.int64)
+
+    def is_alive(self, sid: int) -> bool:
+        """Whether simplex ``sid`` is still part of the triangulation."""
+        return 0 <= sid < self._n_simplices and bool(self._alive[sid])
+
+    def alive_simplices(self) -> np.ndarray:
+        """(m,) int, ids of all alive simplices, increasing."""
+        return np.flatnonzero(self._alive[: self._n_simplices])
+
+    def simplices(self) -> np.ndarray:
+        """(m, d+1) int, vertex ids of the alive simplices (rows match ``alive_simplices``)."""
+        return self._vertices[self.alive_simplices()].astype(np.int64)
+
+    def circumsphere(self, sid: int) -> tuple[np.ndarray, float]:
+        """Circumcentre (d,) and squared circumradius of simplex ``sid``."""
+        sid = self._check_sid(sid)
+        return self._centres[sid].copy(), float(self._radii2[sid])
+
+    def circumspheres(self, sids) -> tuple[np.ndarray, np.ndarray]:
+        """Circumcentres (k, d) and squared circumradii (k,) of simplices ``sids``."""
+        sids = np.asarray(sids, dtype=np.int64)
+        return self._centres[sids], self._radii2[sids]
+
+    def neighbors(self, sid: int) -> np.ndarray:
+        """(d+1,) int, the simplex across the facet opposite vertex i; -1 on the box surface."""
+        return self._neighbors[self._check_sid(sid)].astype(np.int64)
+
+    def volume(self, sid: int) -> float:
+        """Volume of simplex ``sid`` (units of the box coordinates to the power d)."""
+        return float(self.volumes([self._check_sid(sid)])[0])
+
+    def volumes(self, sids) -> np.ndarray:
+        """(k,) float, volumes of simplices ``sids``."""
+        corners = self._points[self._vertices[np.asarray(sids, dtype=np.int64)]]
+        edges = corners[:, 1:] - corners[:, :1]
+        return np.abs(np.linalg.det(edges)) / math.factorial(self.dim)
+
+    def contains(self, sid: int, point, tol: float = 0.0) -> bool:
+        """Whether ``point`` (d,) lies in the closed simplex ``sid``.
+
+        With ``tol == 0`` the answer is exact; ``tol > 0`` accepts barycentric coordinates
+        down to ``-tol``.
+        """
+        sid = self._check_sid(sid)
+        point = np.asarray(point, dtype=float)
+        lowest = float(self._barycentric(sid, point).min())
+        if math.isfinite(lowest) and (tol > 0 or abs(lowest) > 1e-6):
+            return lowest >= -tol
+        return min(self._barycentric_exact(sid, point)) >= 0
+
+    # ----------------------------------------------------------------- location
+    def locate(self, point, start: int | None = None) -> int:
+        """Id of an alive simplex containing ``point`` (up to ~1e-10 barycentric slack).
+
+        Walks from ``start`` towards the point, always leaving through the facet with the
+        most negative barycentric coordinate.  Without ``start`` the walk begins at the
+        last simplex created or, if nearer, at a simplex of the nearest of ~sqrt(n)
+        evenly spaced vertices (jump-and-walk).
+        """
+        point = np.asarray(point, dtype=float)
+        sid = start if start is not None and self.is_alive(start) else self._jump(point)
+        limit = 100 + 20 * int(round(self._n_alive ** (1.0 / self.dim)))
+        vertices, to_barycentric, points = self._vertices, self._to_barycentric, self._points
+        for _ in range(limit):
+            lam = to_barycentric[sid] @ (point - points[vertices[sid, 0]])
+            if np.isfinite(lam).all():
+                pos = int(lam.argmin())
+                lowest = lam[pos]
+                lam0 = 1.0 - lam.sum()
+                if lam0 < lowest:
+                    lowest, pos = lam0, 0
+                else:
+                    pos += 1
+            else:  # an overflowing sliver: decide with exact coordinates
+                exact = self._barycentric_exact(sid, point)
+                pos = min(range(len(exact)), key=exact.__getitem__)
+                lowest = 0.0 if exact[pos] >= 0 else -math.inf
+            if lowest >= -_WALK_TOL:
+                return sid
+            ahead = int(self._neighbors[sid, pos])
+            if ahead < 0:  # leaving the box: rounding; try the other negative coordinates
+                full = self._barycentric(sid, point)
+                ahead = next(
+                    (
+                        int(self._neighbors[sid, j])
+                        for j in np.argsort(full)
+                        if full[j] < -_WALK_TOL and self._neighbors[sid, j] >= 0
+                    ),
+                    -1,
+                )
+                if ahead < 0:
+                    return sid
+            sid = ahead
+        return self._locate_by_scan(point)
+
+    def _jump(self, point: np.ndarray) -> int:
+        n = self.n_points
+        sample = np.arange(n - 1, -1, -max(1, int(math.sqrt(n))))
+        sample = np.append(sample, self._vertices[self._last, 0])
+        gaps = ((self._points[sample] - point) ** 2).sum(axis=1)
+        sid = int(self._vertex_simplex[sample[np.argmin(gaps)]])
+        return sid if self._alive[sid] else self._last
+
+    def _locate_by_scan(self, point: np.ndarray) -> int:
+        # Fallback when a float walk fails to settle: test every alive simplex at once.
+        sids = self.alive_simplices()
+        origins = self._points[self._vertices[sids, 0]]
+        coords = (self._to_barycentric[sids] @ (point - origins)[:, :, None])[:, :, 0]
+        lowest = np.minimum(1.0 - coords.sum(axis=1), coords.min(axis=1))
+        return int(sids[np.nanargmax(np.where(np.isfinite(lowest), lowest, -np.inf))])
+
+    def _barycentric_exact(self, sid: int, point: np.ndarray) -> list:
+        return barycentric_exact(self._points[self._vertices[sid]], point)
+
+    def _barycentric(self, sid: int, point: np.ndarray) -> np.ndarray:
+        """(d+1,) float barycentric coordinates of ``point`` in simplex ``sid``."""
+        coords = self._to_barycentric[sid] @ (point - self._points[self._vertices[sid, 0]])
+        return np.concatenate(([1.0 - coords.sum()], coords))
+
+    # ----------------------------------------------------------------- insertion
+    def insert(self, point, hint: int | None = None) -> Insertion:
+        """Insert ``point`` (d,), retriangulating its conflict region.
+
+        Parameters
+        ----------
+        point : (d,) float in the closed box.
+        hint : a simplex id near the point (e.g. the one whose circumcentre is inserted);
+            the walk starts there instead of at the last created simplex.
+
+        Raises
+        ------
+        ViewplanValueError (a ValueError) if the point is outside the box, not finite, or
+        within 1e-12 box diagonals of an existing vertex.
+        """
+        p = np.asarray(point, dtype=float).ravel()
+        if p.shape != (self.dim,) or not np.all(np.isfinite(p)):
+            raise ViewplanValueError(f"point must be {self.dim} finite numbers, got {point!r}")
+        if np.any(p < self.lower) or np.any(p > self.upper):
+            raise ViewplanValueError(f"point {p.tolist()} lies outside the box")
+        start = self.locate(p, hint)
+        self._refuse_duplicate(p, self._vertices[start])
+        seed = self._conflict_seed(p, start)
+        cavity = self._grow_cavity(p, seed)
+        self._refuse_duplicate(p, self._vertices[cavity].ravel())
+
+        vid = self._add_point(p)
+        cavity_stamp = self._stamp  # members of the cavity carry this mark
+        inner = self._neighbors[cavity]
+        outside = (inner < 0) | (self._mark[np.maximum(inner, 0)] != cavity_stamp)
+        rows, pos = np.nonzero(outside)
+        source = cavity[rows]
+        outer = inner[rows, pos].astype(np.int64)
+        on_surface = outer < 0
+        if on_surface.any():
+            keep = ~on_surface
+            keep[on_surface] = ~self._coplanar_with(
+                p, self._vertices[source[on_surface]], pos[on_surface]
+            )
+            source, pos, outer = source[keep], pos[keep], outer[keep]
+
+        new_vertices = self._vertices[source]
+        new_vertices[np.arange(len(source)), pos] = vid
+        new_neighbors = self._match_facets(new_vertices, skip=pos)
+        new_neighbors[np.arange(len(source)), pos] = outer
+        self._alive[cavity] = False
+        self._n_alive -= len(cavity)
+        created = self._store(new_vertices, new_neighbors)
+
+        inward = outer >= 0
+        if inward.any():
+            targets = outer[inward]
+            slots = np.argmax(self._neighbors[targets] == source[inward, None], axis=1)
+            self._neighbors[targets, slots] = created[inward]
+        self._last = int(created[-1])
+        return Insertion(vertex=vid, removed=cavity.tolist(), created=created.tolist())
+
+    def _refuse_duplicate(self, p: np.ndarray, vertex_ids: np.ndarray) -> None:
+        gaps = self._points[vertex_ids] - p
+        gaps2 = np.einsum("ij,ij->i", gaps, gaps)
+        nearest = int(np.argmin(gaps2))
+        if gaps2[nearest] <= self._duplicate_dist**2:
+            raise ViewplanValueError(
+                f"point {p.tolist()} duplicates vertex {int(vertex_ids[nearest])} "
+                f"{self._points[vertex_ids[nearest]].tolist()}"
+            )
+
+    def _in_conflict(self, p: np.ndarray, sids: np.ndarray) -> np.ndarray:
+        """(k,) bool: ``p`` strictly inside the exact circumsphere of each simplex."""
+        with np.errstate(invalid="ignore"):
+            inside, unsure = insphere_filter(
+                p, self._centres[sids], self._radii2[sids], self._centre_err[sids]
+            )
+        if unsure.any():
+            for k in np.flatnonzero(unsure):
+                inside[k] = insphere_exact(self._points[self._vertices[sids[k]]], p) > 0
+        return inside
+
+    def _conflict_seed(self, p: np.ndarray, start: int) -> int:
+        # The walk ends in (or within rounding of) a simplex containing p; such a simplex
+        # is in conflict.  Look a few rings out if rounding left us just beside it.
+        seen = np.array([start])
+        frontier = seen
+        for _ in range(4):
+            hits = frontier[self._in_conflict(p, frontier)]
+            if hits.size:
+                return int(hits[0])
+            ring = self._neighbors[frontier].ravel()
+            frontier = np.setdiff1d(ring[ring >= 0], seen)
+            seen = np.union1d(seen, frontier)
+        sids = self.alive_simplices()
+        hits = sids[self._in_conflict(p, sids)]
+        if hits.size:
+            return int(hits[0])
+        raise RuntimeError(f"no simplex in conflict with {p.tolist()}: triangulation corrupt")
+
+    def _grow_cavity(self, p: np.ndarray, seed: int) -> np.ndarray:
+        """Breadth-first search from ``seed`` through conflicting simplices."""
+        visited = self._stamp + 1  # visited, not in conflict
+        member = self._stamp + 2  # visited and in conflict
+        self._stamp = member
+        mark = self._mark
+        mark[seed] = member
+        parts = [np.array([seed], dtype=np.int64)]
+        frontier = parts[0]
+        while frontier.size:
+            ring = self._neighbors[frontier].ravel()
+            ring = ring[ring >= 0]
+            ring = ring[mark[ring] < visited]
+            if not ring.size:
+                break
+            order = np.arange(len(ring))
+            self._slot[ring] = order  # the last write wins: keeps one copy of each id
+            ring = ring[self._slot[ring] == order]
+            hit = self._in_conflict(p, ring)
+            mark[ring] = np.where(hit, member, visited)
+            frontier = ring[hit].astype(np.int64)
+            parts.append(frontier)
+        return np.concatenate(parts)
+
+    def _coplanar_with(self, p: np.ndarray, vertex_rows: np.ndarray, pos: np.ndarray) -> np.ndarray:
+        """(k,) bool: box-surface facet (rows minus column ``pos``) lies in a face through p."""
+        corners = self._points[vertex_rows]  # (k, d+1, d)
+        same = corners == p
+        same[np.arange(len(pos)), pos] = True
+        return same.all(axis=1).any(axis=1)
+
+    # ----------------------------------------------------------------- storage
+    def _add_point(self, p: np.ndarray) -> int:
+        if self.n_points == len(self._points):
+            self._points = np.concatenate([self._points, np.empty_like(self._points)])
+            self._vertex_simplex = np.concatenate(
+                [self._vertex_simplex, np.zeros_like(self._vertex_simplex)]
+            )
+        self._points[self.n_points] = p
+        self.n_points += 1
+        return self.n_points - 1
+
+    def _store(self, vertex_rows: np.ndarray, neighbor_rows: np.ndarray) -> np.ndarray:
+        """Append simplices, caching their circumspheres; return their ids."""
+        k = len(vertex_rows)
+        first = self._n_simplices
+        need = first + k
+        if need > len(self._alive):
+            capacity = max(need, 2 * len(self._alive))
+            for name in self._FLOAT_ROWS:
+                old = getattr(self, name)
+                grown = np.empty((capacity, *old.shape[1:]), dtype=old.dtype)
+                grown[:first] = old[:first]
+                setattr(self, name, grown)
+            for name in ("_alive", "_mark", "_slot"):
+                old = getattr(self, name)
+                grown = np.zeros(capacity, dtype=old.dtype)
+                grown[:first] = old[:first]
+                setattr(self, name, grown)
+        ids = np.arange(first, need)
+        self._vertices[first:need] = vertex_rows
+        self._neighbors[first:need] = neighbor_rows
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # slivers
+            centres, radii2, err, to_barycentric = circumspheres(self._points[vertex_rows])
+        self._centres[first:need] = centres
+        self._radii2[first:need] = radii2
+        self._centre_err[first:need] = err
+        self._to_barycentric[first:need] = to_barycentric
+        self._vertex_simplex[vertex_rows.ravel()] = np.repeat(ids, self.dim + 1)
+        self._alive[first:need] = True
+        self._mark[first:need] = 0
+        self._n_simplices = need
+        self._n_alive += k
+        return ids
+
+    def _match_facets(self, vertex_rows: np.ndarray, skip: np.ndarray | None) -> np.ndarray:
+        """Neighbours among a batch of simplices by pairing equal facets.
+
+        Parameters
+        ----------
+        vertex_rows : (k, d+1) int.  skip : (k,) int, a facet per simplex not to pair
+            (filled in by the caller), or None.
+
+        Returns
+        -------
+        (k, d+1) int64, local indices into the batch offset to the ids the batch will get
+        from :meth:`_store`; -1 where a facet has no partner.
+        """
+        k, width = vertex_rows.shape
+        facets = np.sort(vertex_rows[:, self._facet_cols], axis=2).reshape(k * width, -1)
+        flat = np.arange(k * width)
+        if skip is not None:
+            keep = np.ones((k, width), dtype=bool)
+            keep[np.arange(k), skip] = False
+            facets, flat = facets[keep.ravel()], flat[keep.ravel()]
+        order = np.lexsort(facets.T[::-1])
+        ranked = facets[order]
+        pair = np.flatnonzero((ranked[1:] == ranked[:-1]).all(axis=1))
+        first, second = flat[order[pair]], flat[order[pair + 1]]
+        neighbors = np.full(k * width, -1, dtype=np.int64)
+        base = self._n_simplices
+        neighbors[first] = second // width + base
+        neighbors[second] = first // width + base
+        return neighbors.reshape(k, width)
+
+    def _check_sid(self, sid) -> int:
+        sid = int(sid)
+        if not 0 <= sid < self._n_simplices:
+            raise ViewplanValueError(f"no simplex with id {sid}")
+        return sid
+
+
+def _kuhn_simplices(d: int) -> np.ndarray:
+    """(d!, d+1) corner ids of the Kuhn triangulation of the cube, positively oriented.
+
+    Simplex of permutation ``pi``: walk from corner 0 setting bits ``pi[0], pi[1], ...``.
+    """
+    rows = []
+    for perm in itertools.permutations(range(d)):
+        corner, row = 0, [0]
+        for axis in perm:
+            corner |= 1 << axis
+            row.append(corner)
+        rows.append(row)
+    simplices = np.array(rows)
+    unit = ((simplices[:, :, None] >> np.arange(d)) & 1).astype(float)
+    negative = np.linalg.det(unit[:, 1:] - unit[:, :1]) < 0
+    simplices[negative, -2:] = simplices[negative, -1:-3:-1]
+    return simplices

@@ -1,0 +1,167 @@
+"""Filtered in-sphere predicate: a float test with a proven error bound, exact fallback.
+
+The Delaunay triangulation caches, for every simplex, a float circumcentre ``c~``, its
+float squared radius ``r2~ = fl(|v0 - c~|^2)`` and an upper bound ``err`` on the distance
+``|c~ - c|`` to the exact circumcentre ``c`` (:func:`circumspheres`).  A point ``p`` is
+strictly inside the exact circumsphere iff ``s(c) = |v0 - c|^2 - |p - c|^2 > 0``, and
+
+    |s(c) - fl(r2~ - |p - c~|^2)| <= 4 (d+2) eps (r2~ + q~) + 2.01 (sqrt r2~ + sqrt q~) err,
+
+with ``q~ = fl(|p - c~|^2)``, because ``s`` is affine in the centre with slope
+``2 (p - v0)``.  :func:`insphere_filter` decides every test whose float value clears the
+bound; the rest (co-spherical and near-co-spherical points) go to :func:`insphere_exact`,
+which works in rational arithmetic on the exact dyadic values of the floats.
+
+The bound on ``|c~ - c|`` is a posteriori: with ``X~`` the float inverse of the system
+matrix ``M`` and the residual ``rho = M c~ - b``, ``|c~ - c| <= |X~| |rho| / (1 - |I - X~ M|)``
+(Frobenius norms), each float quantity padded by its own rounding bound.  Simplices whose
+system is too ill-conditioned for the bound (``|I - X~ M| >= 1/2``) get ``err = inf`` and
+are always decided exactly.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+
+EPS = float(np.finfo(float).eps)
+
+
+def circumspheres(vertices: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Float circumspheres of simplices with a bound on the centre's error.
+
+    Parameters
+    ----------
+    vertices : (k, d+1, d) float, the vertices of k non-degenerate simplices.
+
+    Returns
+    -------
+    centres : (k, d) float.  radii2 : (k,) float, ``fl(|v0 - centre|^2)``.
+    centre_err : (k,) float, upper bound on the distance from ``centres`` to the exact
+        circumcentres (``inf`` where no bound could be proved).
+    to_barycentric : (k, d, d) float, ``B`` with ``B @ (x - v0)`` the barycentric
+        coordinates 1..d of ``x`` (coordinate 0 is one minus their sum).
+    """
+    d = vertices.shape[2]
+    v0 = vertices[:, 0]
+    edges = vertices[:, 1:] - v0[:, None, :]  # (k, d, d): rows v_i - v_0
+    rhs = np.einsum("kij,kij->ki", edges, edges)  # 2 edges @ (c - v0) = rhs
+    try:
+        inverse = np.linalg.inv(edges)
+    except np.linalg.LinAlgError:  # a float-singular sliver somewhere in the batch
+        inverse = np.linalg.pinv(edges)
+    centres = v0 + 0.5 * (inverse @ rhs[:, :, None])[:, :, 0]
+    offset = centres - v0
+    radii2 = np.einsum("ki,ki->k", offset, offset)
+
+    # Residual of the exact system at the float centre, padded by its rounding error
+    # (componentwise |e_i|.|w| <= |e_i| |w|, and |rhs|_2 <= sum(rhs) as rhs >= 0).
+    residual = 2.0 * (edges @ offset[:, :, None])[:, :, 0] - rhs
+    edges_norm2 = rhs.sum(axis=1)  # |edges|_F^2
+    edges_norm = np.sqrt(edges_norm2)
+    residual_norm = np.sqrt(np.einsum("ki,ki->k", residual, residual)) + (4 * (d + 3) * EPS) * (
+        2.02 * np.sqrt(radii2) * edges_norm + edges_norm2
+    )
+    # |(2 edges)^-1| <= |X| / (1 - |I - X (2 edges)|) with X = inverse / 2, the float
+    # product padded by its rounding error (|abs(X) abs(M)|_F <= |X|_F |M|_F).
+    inverse_norm = np.sqrt(np.einsum("kij,kij->k", inverse, inverse))
+    defect = inverse @ edges - np.eye(d)
+    defect_norm = np.sqrt(np.einsum("kij,kij->k", defect, defect)) + (2.02 * (d + 2) * EPS) * (
+        inverse_norm * edges_norm
+    )
+    with np.errstate(invalid="ignore", divide="ignore"):
+        centre_err = np.where(
+            defect_norm < 0.5,
+            0.505 * inverse_norm * residual_norm / (1.0 - defect_norm),
+            np.inf,
+        )
+    centre_err[~np.isfinite(centre_err)] = np.inf
+    return centres, radii2, centre_err, np.swapaxes(inverse, 1, 2)
+
+
+def insphere_filter(
+    point: np.ndarray, centres: np.ndarray, radii2: np.ndarray, centre_err: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Float in-sphere test of one point against many cached circumspheres.
+
+    Parameters
+    ----------
+    point : (d,) float.  centres : (k, d).  radii2, centre_err : (k,), from
+        :func:`circumspheres`.
+
+    Returns
+    -------
+    inside : (k,) bool, ``point`` is certainly strictly inside the exact circumsphere.
+    unsure : (k,) bool, the float value is within its error bound (or not finite);
+        decide exactly.
+    """
+    diff = centres - point
+    dist2 = np.einsum("ki,ki->k", diff, diff)
+    power = radii2 - dist2
+    bound = (4 * (point.shape[0] + 2) * EPS) * (radii2 + dist2) + 2.01 * (
+        np.sqrt(radii2) + np.sqrt(dist2)
+    ) * centre_err
+    return power > bound, ~(np.abs(power) > bound)  # NaN (overflowed sliver) is unsure
+
+
+def insphere_exact(vertices: np.ndarray, point: np.ndarray) -> int:
+    """Exact sign of ``r^2 - |point - c|^2`` for the circumsphere of a simplex.
+
+    Parameters
+    ----------
+    vertices : (d+1, d) float, a non-degenerate simplex.  point : (d,) float.
+
+    Returns
+    -------
+    +1 if ``point`` is strictly inside the circumsphere, 0 on it, -1 outside.
+    """
+    rows = [[Fraction(x) for x in row] for row in vertices.tolist()]
+    v0 = rows[0]
+    edges = [[a - b for a, b in zip(row, v0)] for row in rows[1:]]
+    system = [[2 * e for e in row] for row in edges]
+    rhs = [sum(e * e for e in row) for row in edges]
+    offset = solve_exact(system, rhs)  # centre - v0
+    rel = [Fraction(x) - a - w for x, a, w in zip(point.tolist(), v0, offset)]
+    power = sum(w * w for w in offset) - sum(u * u for u in rel)
+    return (power > 0) - (power < 0)
+
+
+def barycentric_exact(vertices: np.ndarray, point: np.ndarray) -> list[Fraction]:
+    """Exact barycentric coordinates (d+1 Fractions summing to 1) of ``point``.
+
+    Parameters
+    ----------
+    vertices : (d+1, d) float, a non-degenerate simplex.  point : (d,) float.
+    """
+    rows = [[Fraction(x) for x in row] for row in vertices.tolist()]
+    v0 = rows[0]
+    d = len(v0)
+    # Columns are the edge vectors: sum_i lam_i (v_i - v0) = point - v0.
+    system = [[rows[i + 1][j] - v0[j] for i in range(d)] for j in range(d)]
+    rhs = [Fraction(x) - a for x, a in zip(point.tolist(), v0)]
+    lam = solve_exact(system, rhs)
+    return [1 - sum(lam), *lam]
+
+
+def solve_exact(matrix: list[list[Fraction]], rhs: list[Fraction]) -> list[Fraction]:
+    """Solve a square rational system by Gaussian elimination; ValueError if singular."""
+    n = len(rhs)
+    aug = [list(row) + [b] for row, b in zip(matrix, rhs)]
+    for col in range(n):
+        pivot = next((r for r in range(col, n) if aug[r][col] != 0), None)
+        if pivot is None:
+            raise ValueError("singular system: the simplex is degenerate")
+        aug[col], aug[pivot] = aug[pivot], aug[col]
+        head = aug[col]
+        for r in range(col + 1, n):
+            factor = aug[r][col] / head[col]
+            if factor:
+                row = aug[r]
+                for c in range(col, n + 1):
+                    row[c] -= factor * head[c]
+    solution = [Fraction(0)] * n
+    for r in range(n - 1, -1, -1):
+        acc = aug[r][n] - sum(aug[r][c] * solution[c] for c in range(r + 1, n))
+        solution[r] = acc / aug[r][r]
+    return solution

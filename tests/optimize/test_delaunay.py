@@ -1,0 +1,439 @@
+"""Incremental Delaunay triangulation: validity invariants, scipy agreement, degeneracies."""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from itertools import product
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial import Delaunay
+
+from viewplan.errors import ViewplanValueError
+from viewplan.optimize.delaunay import DelaunayTriangulation
+from viewplan.optimize.predicates import (
+    barycentric_exact,
+    circumspheres,
+    insphere_exact,
+    insphere_filter,
+    solve_exact,
+)
+
+
+# --------------------------------------------------------------------------- checks
+def exact_circumcentre(vertices: np.ndarray) -> list[Fraction]:
+    rows = [[Fraction(x) for x in row] for row in vertices.tolist()]
+    v0 = rows[0]
+    system = [[2 * (a - b) for a, b in zip(row, v0)] for row in rows[1:]]
+    rhs = [sum(a * a - b * b for a, b in zip(row, v0)) for row in rows[1:]]
+    return solve_exact(system, rhs)
+
+
+def exact_det(matrix: np.ndarray) -> Fraction:
+    rows = [[Fraction(x) for x in row] for row in matrix.tolist()]
+    det = Fraction(1)
+    for col in range(len(rows)):
+        pivot = next((r for r in range(col, len(rows)) if rows[r][col] != 0), None)
+        if pivot is None:
+            return Fraction(0)
+        if pivot != col:
+            rows[col], rows[pivot] = rows[pivot], rows[col]
+            det = -det
+        det *= rows[col][col]
+        for r in range(col + 1, len(rows)):
+            factor = rows[r][col] / rows[col][col]
+            rows[r] = [a - factor * b for a, b in zip(rows[r], rows[col])]
+    return det
+
+
+def facet_on_box_surface(corners: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
+    """All facet vertices share a coordinate equal to a box bound."""
+    return bool(
+        np.any(np.all(corners == lower, axis=0)) or np.any(np.all(corners == upper, axis=0))
+    )
+
+
+def assert_valid(dt: DelaunayTriangulation, sphere_rtol: float = 1e-9) -> None:
+    """Every invariant of a Delaunay triangulation of the box, checked independently."""
+    d = dt.dim
+    points = dt.points
+    sids = dt.alive_simplices()
+    simplices = dt.simplices()
+    corners = points[simplices]  # (m, d+1, d)
+
+    # positively oriented, non-degenerate (exactly, where floats underflow); volumes tile
+    edges = corners[:, 1:] - corners[:, :1]
+    dets = np.linalg.det(edges)
+    for row in np.flatnonzero(~(dets > 1e-200)):
+        assert exact_det(edges[row]) > 0, "a simplex is degenerate or negatively oriented"
+    box_volume = float(np.prod(dt.upper - dt.lower))
+    assert math.isclose(dets.sum() / math.factorial(d), box_volume, rel_tol=1e-9)
+    assert math.isclose(dt.volumes(sids).sum(), box_volume, rel_tol=1e-9)
+    # every vertex is used
+    assert set(np.unique(simplices)) == set(range(dt.n_points))
+
+    # adjacency: symmetric and consistent with shared facets; -1 only on the box surface
+    alive = set(sids.tolist())
+    for row, sid in enumerate(sids):
+        own = simplices[row]
+        for i, other in enumerate(dt.neighbors(sid)):
+            facet = set(own.tolist()) - {own[i]}
+            if other < 0:
+                assert facet_on_box_surface(points[sorted(facet)], dt.lower, dt.upper)
+                continue
+            assert other in alive
+            back = dt.neighbors(other).tolist()
+            assert back.count(sid) == 1
+            theirs = dt.simplex_vertices(other)
+            assert set(theirs.tolist()) - {theirs[back.index(sid)]} == facet
+
+    # empty circumspheres, against circumspheres recomputed here (exactly for slivers)
+    for row in range(len(simplices)):
+        if np.linalg.cond(edges[row]) > 1e8:
+            others = np.setdiff1d(np.arange(dt.n_points), simplices[row])
+            assert all(insphere_exact(corners[row], points[v]) <= 0 for v in others)
+            continue
+        centre = np.linalg.solve(2 * edges[row], (edges[row] ** 2).sum(axis=1)) + corners[row, 0]
+        radius2 = ((corners[row, 0] - centre) ** 2).sum()
+        cached_centre, cached_radius2 = dt.circumsphere(sids[row])
+        np.testing.assert_allclose(cached_centre, centre, rtol=1e-7, atol=1e-9)
+        dist2 = ((points - centre) ** 2).sum(axis=1)
+        assert np.all(dist2 >= radius2 * (1 - sphere_rtol)), "a vertex is inside a circumsphere"
+        assert math.isclose(cached_radius2, radius2, rel_tol=1e-7, abs_tol=1e-12)
+
+
+def sorted_simplices(simplices: np.ndarray) -> set[tuple[int, ...]]:
+    return set(map(tuple, np.sort(simplices, axis=1).tolist()))
+
+
+def cospherical_count(points: np.ndarray, simplex: tuple[int, ...], rtol: float = 1e-9) -> int:
+    corners = points[list(simplex)]
+    edges = corners[1:] - corners[0]
+    centre = np.linalg.solve(2 * edges, (edges**2).sum(axis=1)) + corners[0]
+    radius2 = ((corners[0] - centre) ** 2).sum()
+    dist2 = ((points - centre) ** 2).sum(axis=1)
+    return int(np.sum(np.abs(dist2 - radius2) <= rtol * radius2))
+
+
+def search_like_points(dt: DelaunayTriangulation, count: int) -> None:
+    """Insert like the paper's search: the biggest simplex's circumcentre if it lies in
+    the box, else the midpoint of that simplex's longest edge."""
+    for _ in range(count):
+        sids = dt.alive_simplices()
+        sid = int(sids[np.argmax(dt.volumes(sids))])
+        centre, _ = dt.circumsphere(sid)
+        if np.all(centre >= dt.lower) and np.all(centre <= dt.upper):
+            candidate = centre
+        else:
+            corners = dt.points[dt.simplex_vertices(sid)]
+            pairs = [(a, b) for a in range(len(corners)) for b in range(a)]
+            a, b = max(pairs, key=lambda ab: np.sum((corners[ab[0]] - corners[ab[1]]) ** 2))
+            candidate = 0.5 * (corners[a] + corners[b])
+        try:
+            dt.insert(candidate, hint=sid)
+        except ViewplanValueError:  # the circumcentre coincides with a vertex
+            candidate = dt.points[dt.simplex_vertices(sid)].mean(axis=0)
+            dt.insert(candidate, hint=sid)
+
+
+# --------------------------------------------------------------------------- predicates
+def test_insphere_exact_on_unit_square():
+    triangle = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    assert insphere_exact(triangle, np.array([1.0, 1.0])) == 0  # the fourth corner
+    assert insphere_exact(triangle, np.array([0.5, 0.5])) == 1
+    assert insphere_exact(triangle, np.array([1.0, 1.0 + 2**-50])) == -1
+    assert insphere_exact(triangle, np.array([1.0, 1.0 - 2**-50])) == 1
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    d=st.integers(2, 5),
+    squash=st.sampled_from([1.0, 1e-4, 1e-8]),
+)
+def test_circumcentre_error_bound_holds(seed, d, squash):
+    rng = np.random.default_rng(seed)
+    vertices = rng.random((3, d + 1, d))
+    vertices[:, -1] = vertices[:, :-1].mean(axis=1) + squash * vertices[:, -1]  # slivers
+    centres, radii2, err, _ = circumspheres(vertices)
+    for k in range(3):
+        exact = exact_circumcentre(vertices[k])
+        gap = math.sqrt(sum((Fraction(c) - e) ** 2 for c, e in zip(centres[k].tolist(), exact)))
+        assert gap <= err[k]
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), d=st.integers(2, 4), shift=st.integers(-60, 60))
+def test_insphere_filter_never_contradicts_exact(seed, d, shift):
+    # points on, and a few ulps off, the circumsphere of a random simplex
+    rng = np.random.default_rng(seed)
+    vertices = rng.random((1, d + 1, d))
+    centres, radii2, err, _ = circumspheres(vertices)
+    direction = rng.normal(size=d)
+    direction /= np.linalg.norm(direction)
+    point = centres[0] + direction * math.sqrt(radii2[0]) * (1 + shift * 2**-52)
+    inside, unsure = insphere_filter(point, centres, radii2, err)
+    sign = insphere_exact(vertices[0], point)
+    if not unsure[0]:
+        assert inside[0] == (sign > 0)
+
+
+def test_barycentric_exact_sums_to_one_and_reconstructs():
+    vertices = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    lam = barycentric_exact(vertices, np.array([0.25, 0.5, 0.125]))
+    assert lam == [Fraction(1, 8), Fraction(1, 4), Fraction(1, 2), Fraction(1, 8)]
+
+
+# --------------------------------------------------------------------------- construction
+@pytest.mark.parametrize("d", [1, 2, 3, 4])
+def test_initial_kuhn_triangulation(d):
+    dt = DelaunayTriangulation(-np.ones(d), 2 * np.ones(d))
+    assert dt.n_points == 2**d
+    assert len(dt.alive_simplices()) == math.factorial(d)
+    corner3 = dt.points[3 % 2**d]
+    assert corner3[0] == 2.0 and (d == 1 or corner3[1] == 2.0)
+    assert_valid(dt)
+    for sid in dt.alive_simplices():  # all corners co-spherical: one common circumsphere
+        centre, radius2 = dt.circumsphere(sid)
+        np.testing.assert_allclose(centre, 0.5 * np.ones(d))
+        assert math.isclose(radius2, d * 1.5**2)
+
+
+@pytest.mark.parametrize(
+    ("lower", "upper"), [([0.0], [0.0]), ([0.0, 1.0], [1.0]), ([], []), ([0.0], [np.inf])]
+)
+def test_bad_box_is_refused(lower, upper):
+    with pytest.raises(ViewplanValueError):
+        DelaunayTriangulation(lower, upper)
+
+
+# --------------------------------------------------------------------------- insertion
+@pytest.mark.parametrize("d", [1, 2, 3, 4])
+def test_random_insertions_stay_valid_after_every_step(d):
+    rng = np.random.default_rng(d)
+    dt = DelaunayTriangulation(np.zeros(d), np.ones(d))
+    for point in rng.random((25, d)):
+        assert_valid_insertion(dt, point)
+        assert_valid(dt)
+
+
+def assert_valid_insertion(dt: DelaunayTriangulation, point: np.ndarray) -> None:
+    before = set(dt.alive_simplices().tolist())
+    next_sid = max(before) + 1
+    insertion = dt.insert(point)
+    assert insertion.vertex == dt.n_points - 1
+    np.testing.assert_array_equal(dt.points[insertion.vertex], point)
+    assert set(insertion.removed) <= before
+    assert not any(dt.is_alive(s) for s in insertion.removed)
+    assert all(dt.is_alive(s) and s >= next_sid for s in insertion.created)
+    assert set(dt.alive_simplices().tolist()) == (before - set(insertion.removed)) | set(
+        insertion.created
+    )
+    assert all(insertion.vertex in dt.simplex_vertices(s) for s in insertion.created)
+    assert math.isclose(
+        dt.volumes(insertion.removed).sum(), dt.volumes(insertion.created).sum(), rel_tol=1e-9
+    )
+
+
+def test_matches_scipy_exactly_in_2d_with_points_on_edges():
+    # Interior points plus points on every box edge: the Delaunay triangulation is
+    # unique (no four empty co-circular points), so the simplex sets must be equal.
+    rng = np.random.default_rng(7)
+    points = [rng.random((150, 2))]
+    for axis, side in product(range(2), (0.0, 1.0)):
+        edge = rng.random((5, 2))
+        edge[:, axis] = side
+        points.append(edge)
+    dt = DelaunayTriangulation(np.zeros(2), np.ones(2))
+    for point in rng.permutation(np.concatenate(points)):
+        dt.insert(point)
+    reference = Delaunay(dt.points)
+    assert sorted_simplices(dt.simplices()) == sorted_simplices(reference.simplices)
+
+
+def test_matches_scipy_exactly_in_3d_with_points_on_faces():
+    # Each box face holds random points, so no face square is left with four empty
+    # co-circular corners, and the 3D Delaunay triangulation is unique.
+    rng = np.random.default_rng(8)
+    points = [rng.random((150, 3))]
+    for axis, side in product(range(3), (0.0, 1.0)):
+        face = rng.random((6, 3))
+        face[:, axis] = side
+        points.append(face)
+    dt = DelaunayTriangulation(np.zeros(3), np.ones(3))
+    for point in rng.permutation(np.concatenate(points)):
+        dt.insert(point)
+    reference = Delaunay(dt.points)
+    assert sorted_simplices(dt.simplices()) == sorted_simplices(reference.simplices)
+
+
+@pytest.mark.parametrize("d", [3, 4])
+def test_agrees_with_scipy_up_to_cospherical_cells(d):
+    # With only interior points the box's lower-dimensional faces keep co-spherical
+    # corner sets, so two valid Delaunay triangulations may differ there -- but only in
+    # simplices whose circumsphere carries more than d+1 points.
+    rng = np.random.default_rng(d)
+    dt = DelaunayTriangulation(np.zeros(d), np.ones(d))
+    for point in rng.random((120, d)):
+        dt.insert(point)
+    ours = sorted_simplices(dt.simplices())
+    theirs = sorted_simplices(Delaunay(dt.points).simplices)
+    assert len(ours & theirs) > 0.9 * len(ours)
+    for simplex in ours ^ theirs:
+        assert cospherical_count(dt.points, simplex) >= d + 2
+    assert_valid(dt)
+
+
+@pytest.mark.parametrize("d", [2, 3, 4])
+def test_search_pattern_circumcentres_and_midpoints(d):
+    dt = DelaunayTriangulation(np.zeros(d), np.array([1.0, 2.0, 0.5, 1.5][:d]))
+    search_like_points(dt, 40)
+    assert_valid(dt)
+
+
+def test_search_pattern_short_6d_run():
+    dt = DelaunayTriangulation(np.zeros(6), np.ones(6))
+    search_like_points(dt, 12)
+    rng = np.random.default_rng(6)
+    for point in rng.random((8, 6)):
+        dt.insert(point)
+    assert_valid(dt)
+
+
+@pytest.mark.parametrize(("d", "steps"), [(2, 5), (3, 4), (4, 3)])
+def test_regular_grid_in_random_order(d, steps):
+    rng = np.random.default_rng(d)
+    axis = np.linspace(0.0, 1.0, steps)
+    grid = np.array(list(product(axis, repeat=d)))
+    interior_or_face = grid[~np.all(np.isin(grid, (0.0, 1.0)), axis=1)]  # corners exist
+    dt = DelaunayTriangulation(np.zeros(d), np.ones(d))
+    for point in rng.permutation(interior_or_face):
+        dt.insert(point)
+    assert dt.n_points == len(grid)
+    assert_valid(dt)
+
+
+@pytest.mark.parametrize("d", [2, 3, 4])
+def test_box_centre_then_face_and_edge_midpoints(d):
+    # the centre is the common circumcentre of all Kuhn simplices: the cavity is the box
+    dt = DelaunayTriangulation(np.zeros(d), np.ones(d))
+    insertion = dt.insert(0.5 * np.ones(d))
+    assert len(insertion.removed) == math.factorial(d)
+    assert_valid(dt)
+    for axis, side in product(range(d), (0.0, 1.0)):
+        face_centre = 0.5 * np.ones(d)
+        face_centre[axis] = side
+        dt.insert(face_centre)
+    if d >= 3:  # in 2D the face centres were the edge midpoints
+        for a, b in [(0, 1), (1, 3), (0, 2 ** (d - 1))]:  # edge midpoints between corners
+            dt.insert(0.5 * (dt.points[a] + dt.points[b]))
+    assert_valid(dt)
+
+
+grid_values = st.sampled_from([0.0, 0.25, 0.5, 0.75, 1.0, 1 / 3, 2 / 3])
+coordinates = st.one_of(grid_values, st.floats(0.0, 1.0))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    data=st.data(),
+    d=st.integers(2, 3),
+)
+def test_degenerate_point_sets_stay_valid(data, d):
+    points = data.draw(
+        st.lists(st.lists(coordinates, min_size=d, max_size=d), min_size=1, max_size=25)
+    )
+    dt = DelaunayTriangulation(np.zeros(d), np.ones(d))
+    for point in points:
+        gap = np.linalg.norm(dt.points - point, axis=1).min()
+        if gap <= 1e-12 * math.sqrt(d):  # the documented duplicate tolerance
+            with pytest.raises(ValueError, match="duplicates"):
+                dt.insert(point)
+        else:
+            dt.insert(point)
+    assert_valid(dt)
+
+
+# --------------------------------------------------------------------------- refusals
+def test_duplicate_is_refused_without_changing_the_triangulation():
+    dt = DelaunayTriangulation(np.zeros(3), np.ones(3))
+    dt.insert([0.3, 0.4, 0.5])
+    before = sorted_simplices(dt.simplices())
+    for duplicate in ([0.3, 0.4, 0.5], [0.3, 0.4, 0.5 + 1e-14], [1.0, 1.0, 0.0]):
+        with pytest.raises(ValueError, match="duplicates"):
+            dt.insert(duplicate)
+    assert sorted_simplices(dt.simplices()) == before
+    assert dt.n_points == 9
+    assert_valid(dt)
+
+
+@pytest.mark.parametrize("point", [[1.5, 0.5], [0.5, -1e-9], [np.nan, 0.5], [0.5]])
+def test_point_outside_the_box_is_refused(point):
+    dt = DelaunayTriangulation(np.zeros(2), np.ones(2))
+    with pytest.raises(ViewplanValueError):
+        dt.insert(point)
+
+
+# --------------------------------------------------------------------------- queries
+@pytest.mark.parametrize("d", [2, 3, 5])
+def test_locate_finds_a_containing_simplex(d):
+    rng = np.random.default_rng(d)
+    dt = DelaunayTriangulation(np.zeros(d), np.ones(d))
+    for point in rng.random((60, d)):
+        dt.insert(point)
+    sids = dt.alive_simplices()
+    for query in rng.random((40, d)):
+        for start in (None, int(sids[0])):
+            sid = dt.locate(query, start=start)
+            corners = dt.points[dt.simplex_vertices(sid)]
+            lam = np.linalg.solve(np.vstack([corners.T, np.ones(d + 1)]), np.append(query, 1))
+            assert lam.min() >= -1e-9
+
+
+def test_contains_agrees_with_barycentric_coordinates():
+    rng = np.random.default_rng(3)
+    dt = DelaunayTriangulation(np.zeros(3), np.ones(3))
+    for point in rng.random((30, 3)):
+        dt.insert(point)
+    sids = dt.alive_simplices()
+    for sid in sids[:20]:
+        corners = dt.points[dt.simplex_vertices(sid)]
+        for query in rng.random((20, 3)):
+            lam = np.linalg.solve(np.vstack([corners.T, np.ones(4)]), np.append(query, 1))
+            assert dt.contains(sid, query) == (lam.min() >= 0)
+        assert dt.contains(sid, corners[0])
+        assert not dt.contains(sid, corners[0] + 2.0 * (corners[0] - corners.mean(axis=0)))
+
+
+def test_contains_is_exact_on_shared_facets():
+    # dyadic vertices, so edge midpoints are exact floats lying on the shared facets
+    rng = np.random.default_rng(4)
+    grid = rng.integers(0, 17, size=(40, 3)) / 16.0
+    dt = DelaunayTriangulation(np.zeros(3), np.ones(3))
+    for point in np.unique(grid, axis=0):
+        if not np.all(np.isin(point, (0.0, 1.0))):
+            dt.insert(point)
+    for sid in dt.alive_simplices()[:40]:
+        corners = dt.points[dt.simplex_vertices(sid)]
+        for i, other in enumerate(dt.neighbors(sid)):
+            facet = np.delete(corners, i, axis=0)
+            midpoint = 0.5 * (facet[0] + facet[1])
+            assert dt.contains(sid, midpoint)
+            if other >= 0:
+                assert dt.contains(other, midpoint)
+            outward = midpoint + 2**-40 * (midpoint - corners[i])
+            assert not dt.contains(sid, outward)
+
+
+def test_hint_gives_the_same_triangulation():
+    rng = np.random.default_rng(11)
+    points = rng.random((80, 3))
+    plain = DelaunayTriangulation(np.zeros(3), np.ones(3))
+    hinted = DelaunayTriangulation(np.zeros(3), np.ones(3))
+    for point in points:
+        plain.insert(point)
+        hinted.insert(point, hint=int(hinted.alive_simplices()[0]))
+    assert sorted_simplices(plain.simplices()) == sorted_simplices(hinted.simplices())
