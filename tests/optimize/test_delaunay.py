@@ -27,8 +27,8 @@ from viewplan.optimize.predicates import (
 def exact_circumcentre(vertices: np.ndarray) -> list[Fraction]:
     rows = [[Fraction(x) for x in row] for row in vertices.tolist()]
     v0 = rows[0]
-    system = [[2 * (a - b) for a, b in zip(row, v0)] for row in rows[1:]]
-    rhs = [sum(a * a - b * b for a, b in zip(row, v0)) for row in rows[1:]]
+    system = [[2 * (a - b) for a, b in zip(row, v0, strict=True)] for row in rows[1:]]
+    rhs = [sum(a * a - b * b for a, b in zip(row, v0, strict=True)) for row in rows[1:]]
     return solve_exact(system, rhs)
 
 
@@ -45,7 +45,7 @@ def exact_det(matrix: np.ndarray) -> Fraction:
         det *= rows[col][col]
         for r in range(col + 1, len(rows)):
             factor = rows[r][col] / rows[col][col]
-            rows[r] = [a - factor * b for a, b in zip(rows[r], rows[col])]
+            rows[r] = [a - factor * b for a, b in zip(rows[r], rows[col], strict=True)]
     return det
 
 
@@ -161,7 +161,9 @@ def test_circumcentre_error_bound_holds(seed, d, squash):
     centres, radii2, err, _ = circumspheres(vertices)
     for k in range(3):
         exact = exact_circumcentre(vertices[k])
-        gap = math.sqrt(sum((Fraction(c) - e) ** 2 for c, e in zip(centres[k].tolist(), exact)))
+        gap = math.sqrt(
+            sum((Fraction(c) - e) ** 2 for c, e in zip(centres[k].tolist(), exact, strict=True))
+        )
         assert gap <= err[k]
 
 

@@ -118,11 +118,11 @@ def insphere_exact(vertices: np.ndarray, point: np.ndarray) -> int:
     """
     rows = [[Fraction(x) for x in row] for row in vertices.tolist()]
     v0 = rows[0]
-    edges = [[a - b for a, b in zip(row, v0)] for row in rows[1:]]
+    edges = [[a - b for a, b in zip(row, v0, strict=True)] for row in rows[1:]]
     system = [[2 * e for e in row] for row in edges]
     rhs = [sum(e * e for e in row) for row in edges]
     offset = solve_exact(system, rhs)  # centre - v0
-    rel = [Fraction(x) - a - w for x, a, w in zip(point.tolist(), v0, offset)]
+    rel = [Fraction(x) - a - w for x, a, w in zip(point.tolist(), v0, offset, strict=True)]
     power = sum(w * w for w in offset) - sum(u * u for u in rel)
     return (power > 0) - (power < 0)
 
@@ -139,7 +139,7 @@ def barycentric_exact(vertices: np.ndarray, point: np.ndarray) -> list[Fraction]
     d = len(v0)
     # Columns are the edge vectors: sum_i lam_i (v_i - v0) = point - v0.
     system = [[rows[i + 1][j] - v0[j] for i in range(d)] for j in range(d)]
-    rhs = [Fraction(x) - a for x, a in zip(point.tolist(), v0)]
+    rhs = [Fraction(x) - a for x, a in zip(point.tolist(), v0, strict=True)]
     lam = solve_exact(system, rhs)
     return [1 - sum(lam), *lam]
 
@@ -147,7 +147,7 @@ def barycentric_exact(vertices: np.ndarray, point: np.ndarray) -> list[Fraction]
 def solve_exact(matrix: list[list[Fraction]], rhs: list[Fraction]) -> list[Fraction]:
     """Solve a square rational system by Gaussian elimination; ValueError if singular."""
     n = len(rhs)
-    aug = [list(row) + [b] for row, b in zip(matrix, rhs)]
+    aug = [list(row) + [b] for row, b in zip(matrix, rhs, strict=True)]
     for col in range(n):
         pivot = next((r for r in range(col, n) if aug[r][col] != 0), None)
         if pivot is None:
