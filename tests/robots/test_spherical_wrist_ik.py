@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 from tests.robots.helpers import angle_gap, random_joints
 
 from viewplan.geometry.transforms import make_transform, rpy_to_matrix
@@ -168,6 +169,6 @@ def test_deficit_zero_exactly_where_ik_finds_a_solution(wide_puma):
     assert np.array_equal(valid.any(axis=1)[clear], deficit[clear] == 0.0)
     assert np.all(valid.any(axis=1)[deficit == 0.0])
     reached = wide_puma.link_frames(random_joints(wide_puma, 3000, rng))[:, 4, :3, 3]
-    nearest = np.linalg.norm(centres[:, None] - reached[None], axis=2).min(axis=1)
+    nearest, _ = cKDTree(reached).query(centres)
     assert np.all(deficit <= nearest + 1e-12)
     assert deficit.max() > 0.3 and np.mean(deficit > 0) > 0.2

@@ -30,16 +30,23 @@ class DlsSettings:
     ----------
     position_tolerance : converged when the flange origin is within this (m) ...
     rotation_tolerance : ... and the rotation error angle is within this (rad).
-    max_iterations : iterations per seed.
+    max_iterations : iterations per seed, restarts included.
     damping : initial lambda (m or rad, same units as the error).
     duplicate_tolerance : solutions closer than this (max-abs, joint units) are one.
+    stall_window : every this many iterations, a run whose error norm has not fallen
+        below ``stall_ratio`` times its value at the window start is stalled (stuck
+        in a local minimum, often against a limit) and restarts from a random
+        configuration, if an ``rng`` was given.
+    stall_ratio : see ``stall_window``.
     """
 
     position_tolerance: float = 1e-6
     rotation_tolerance: float = 1e-6
-    max_iterations: int = 100
+    max_iterations: int = 200
     damping: float = 1e-2
     duplicate_tolerance: float = 1e-4
+    stall_window: int = 20
+    stall_ratio: float = 0.5
 
 
 DEFAULT_DLS_SETTINGS = DlsSettings()
@@ -64,6 +71,7 @@ def damped_least_squares(
     target2world: np.ndarray,
     seeds: np.ndarray,
     settings: DlsSettings = DEFAULT_DLS_SETTINGS,
+    rng: np.random.Generator | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Run DLS from each seed toward its target.
 
@@ -72,7 +80,9 @@ def damped_least_squares(
     robot : the robot.
     target2world : (b, 4, 4) desired flange poses.
     seeds : (b, dof) starting joints.
-    settings : tolerances and iteration budget.
+    settings : tolerances, iteration budget and restart rule.
+    rng : draws restart configurations (uniform within the limits) for stalled runs;
+        None disables restarts.
 
     Returns
     -------
@@ -83,7 +93,8 @@ def damped_least_squares(
     damping = np.full(len(joints), settings.damping)
     flange2world, jacobian = robot.jacobian(joints)
     error = pose_error(target2world, flange2world)
-    for _ in range(settings.max_iterations):
+    window_start = np.linalg.norm(error, axis=1)
+    for iteration in range(1, settings.max_iterations + 1):
         active = np.flatnonzero(~within_tolerance(error, settings))
         if len(active) == 0:
             break
@@ -103,6 +114,19 @@ def damped_least_squares(
         damping[active] = np.clip(
             np.where(better, damping[active] * 0.3, damping[active] * 5.0), 1e-12, 1e3
         )
+        if rng is not None and iteration % settings.stall_window == 0:
+            norm = np.linalg.norm(error, axis=1)
+            stalled = (norm > settings.stall_ratio * window_start) & ~within_tolerance(
+                error, settings
+            )
+            restart = np.flatnonzero(stalled)
+            if len(restart):
+                low, high = robot.joint_limits[:, 0], robot.joint_limits[:, 1]
+                joints[restart] = rng.uniform(low, high, size=(len(restart), robot.dof))
+                damping[restart] = settings.damping
+                flange2world, jacobian[restart] = robot.jacobian(joints[restart])
+                error[restart] = pose_error(target2world[restart], flange2world)
+            window_start = np.linalg.norm(error, axis=1)
     return joints, within_tolerance(error, settings)
 
 
@@ -117,6 +141,7 @@ def numerical_ik_batch(
     flange2world: np.ndarray,
     seeds: np.ndarray,
     settings: DlsSettings = DEFAULT_DLS_SETTINGS,
+    rng: np.random.Generator | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Distinct numerical IK solutions for many poses, from a shared set of seeds.
 
@@ -125,7 +150,8 @@ def numerical_ik_batch(
     robot : the robot.
     flange2world : (n, 4, 4) desired flange poses.
     seeds : (s, dof) starting joints, tried for every pose; or (n, s, dof) per pose.
-    settings : tolerances and iteration budget.
+    settings : tolerances, iteration budget and restart rule.
+    rng : for restarts of stalled runs (see :func:`damped_least_squares`).
 
     Returns
     -------
@@ -138,7 +164,7 @@ def numerical_ik_batch(
     n_seeds = seeds.shape[1]
     targets = np.repeat(flange2world, n_seeds, axis=0)
     joints, converged = damped_least_squares(
-        robot, targets, seeds.reshape(n * n_seeds, -1), settings
+        robot, targets, seeds.reshape(n * n_seeds, -1), settings, rng
     )
     joints = joints.reshape(n, n_seeds, -1)
     converged = converged.reshape(n, n_seeds)

@@ -181,7 +181,8 @@ class UrdfRobot(RobotModel):
     name : robot name (default: the URDF's).
     base2world : (4, 4) root link -> world.
     tip_link : flange link name (default: deepest leaf, see the module docstring).
-    rng : draws the random IK seeds once, so repeated IK calls agree.
+    rng : draws the random IK seeds and the seed of the restart generator once, so
+        repeated IK calls on the same poses agree.
     n_seeds : IK seeds per pose: ``home`` plus ``n_seeds - 1`` uniform in the limits.
     ik_settings : damped-least-squares settings.
     """
@@ -214,7 +215,9 @@ class UrdfRobot(RobotModel):
         self.base2world = np.eye(4) if base2world is None else np.asarray(base2world, float)
         self.shapes = link_shapes(urdf, self.link_names, path.parent)
         self.ik_settings = ik_settings
-        self.ik_seeds = draw_seeds(self, n_seeds, rng or np.random.default_rng(0))
+        rng = rng or np.random.default_rng(0)
+        self.ik_seeds = draw_seeds(self, n_seeds, rng)
+        self.restart_seed = int(rng.integers(2**63))
         self._is_prismatic = np.array([self.chain[i].kind == "prismatic" for i in self.moving])
 
     @property
@@ -268,7 +271,8 @@ class UrdfRobot(RobotModel):
         seeds = self.ik_seeds
         if reference is not None:
             seeds = np.concatenate([np.asarray(reference, float)[None], seeds[1:]])
-        return numerical_ik_batch(self, flange2world, seeds, self.ik_settings)
+        restarts = np.random.default_rng(self.restart_seed)  # same pose, same answer
+        return numerical_ik_batch(self, flange2world, seeds, self.ik_settings, restarts)
 
     def reach_deficit(self, flange2world) -> np.ndarray:
         """Distance (m) of the flange beyond a sphere that bounds the reachable set.
