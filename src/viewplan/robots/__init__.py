@@ -10,6 +10,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.robots.base import LinkShape, RobotModel
 from viewplan.robots.puma import puma560
@@ -35,15 +37,21 @@ def build_robot(spec: Robot, scene=None) -> RobotModel:
 
     Raises
     ------
-    SceneError : unknown model, unreadable URDF, or overrides of the wrong size.
+    SceneError : unknown model, unreadable URDF, overrides of the wrong size, or
+        ``joints``/``home`` outside the limits.
     """
-    field = f"robots.{spec.name}"
+    names = [robot.name for robot in getattr(scene, "robots", ())]
+    field = f"robots.{names.index(spec.name)}" if spec.name in names else f"robots.{spec.name}"
+    source = getattr(scene, "source", None)
+    file = None if source is None else str(source)
     base2world = spec.base.matrix()
     if spec.model is not None:
         if spec.model not in BUILTIN_MODELS:
             known = ", ".join(sorted(BUILTIN_MODELS))
             raise SceneError(
-                f"unknown robot model {spec.model!r}; known: {known}", field=f"{field}.model"
+                f"unknown robot model {spec.model!r}; known: {known}",
+                file=file,
+                field=f"{field}.model",
             )
         robot = BUILTIN_MODELS[spec.model](name=spec.name, base2world=base2world)
     else:
@@ -57,5 +65,13 @@ def build_robot(spec: Robot, scene=None) -> RobotModel:
         try:
             robot.set_limits_and_home(**override)
         except ViewplanValueError as error:
-            raise SceneError(str(error), field=f"{field}.{key}") from error
+            raise SceneError(str(error), file=file, field=f"{field}.{key}") from error
+    if spec.joints is not None:
+        joints = np.asarray(spec.joints, dtype=float)
+        if joints.shape != (robot.dof,) or not robot.within_limits(joints):
+            raise SceneError(
+                f"joints must be {robot.dof} values within the joint limits",
+                file=file,
+                field=f"{field}.joints",
+            )
     return robot
