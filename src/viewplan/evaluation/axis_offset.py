@@ -1,9 +1,9 @@
 """Camera-axis offset: angle between the optical axis and the line of sight to the
 task origin, pulling the view toward the task.
 
-badness = (angle / half_fov)^2, half_fov the half-angle of the largest cone about the
-optical axis that fits in the image (the smallest of the four principal-point-to-edge
-angles). 0: the task origin is on the axis. 1: it is at the edge of that cone.
+badness = (angle / half_fov)^2, half_fov the smaller of the horizontal and vertical
+half fields of view, atan(width / (2 fx)) and atan(height / (2 fy)).
+0: the task origin is on the axis. 1: it is half the narrower field of view off it.
 """
 
 from __future__ import annotations
@@ -13,15 +13,14 @@ import numpy as np
 from viewplan.evaluation.base import CandidateBatch, ViewTest
 
 
-def inscribed_half_fov(camera_matrix: np.ndarray, image_size) -> float:
-    """Half-angle (rad) of the largest optical-axis cone inside the image."""
+def half_field_of_view(camera_matrix: np.ndarray, image_size) -> float:
+    """The smaller of the horizontal and vertical half fields of view (rad)."""
     width, height = image_size
-    (fx, _, cx), (_, fy, cy) = camera_matrix[0], camera_matrix[1]
-    return float(np.arctan(min(cx / fx, (width - cx) / fx, cy / fy, (height - cy) / fy)))
+    return float(np.arctan(min(width / camera_matrix[0, 0], height / camera_matrix[1, 1]) / 2))
 
 
 class AxisOffset(ViewTest):
-    """0: task origin on the optical axis. 1: at the inscribed half field of view."""
+    """0: task origin on the optical axis. 1: at the narrower half field of view."""
 
     name = "axis_offset"
     rank = 4
@@ -29,7 +28,7 @@ class AxisOffset(ViewTest):
 
     def __init__(self, workcell):
         super().__init__(workcell)
-        self.half_fov = inscribed_half_fov(workcell.camera_matrix, workcell.image_size)
+        self.half_fov = half_field_of_view(workcell.camera_matrix, workcell.image_size)
 
     def measure(self, batch: CandidateBatch) -> dict[str, np.ndarray]:
         to_task = batch.to_task_origin

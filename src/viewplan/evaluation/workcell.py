@@ -20,7 +20,7 @@ from itertools import combinations
 import fcl
 import numpy as np
 import trimesh
-from scipy.spatial import ConvexHull, QhullError
+from scipy.spatial import ConvexHull
 
 from viewplan.geometry.collision import (
     CollisionWorld,
@@ -219,16 +219,9 @@ class Workcell:
 
 
 def closed_hull_triangles(vertices: np.ndarray) -> np.ndarray:
-    """(F, 3) vertex indices of a closed triangulation of the convex hull of (v, 3)
-    points; a planar set gets its polygon fan twice (both faces of a flat hull)."""
-    try:
-        return np.asarray(ConvexHull(vertices).simplices, dtype=int)
-    except QhullError:
-        centred = vertices - vertices.mean(axis=0)
-        _, _, basis = np.linalg.svd(centred)
-        ring = ConvexHull(centred @ basis[:2].T).vertices
-        fan = np.stack([np.full(len(ring) - 2, ring[0]), ring[1:-1], ring[2:]], axis=1)
-        return np.concatenate([fan, fan[:, ::-1]])
+    """(F, 3) vertex indices of the triangulated convex hull of (v, 3) points (the scene
+    model guarantees a task hull of nonzero volume)."""
+    return np.asarray(ConvexHull(vertices).simplices, dtype=int)
 
 
 def _obstacle_primitive(obstacle) -> tuple[str, tuple[float, ...]]:

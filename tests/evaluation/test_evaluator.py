@@ -1,0 +1,86 @@
+"""Cascade behaviour: early discard, batch path, registry contract, output."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from viewplan.errors import ViewplanValueError
+from viewplan.evaluation.evaluator import REGISTRY, Evaluator
+from viewplan.geometry.transforms import look_at, make_transform
+from viewplan.scene.model import TEST_NAMES, Robot, Task
+
+CHEAP = ("kinematics", "workspace", "focus", "resolution", "axis_offset", "task_view")
+
+
+def test_registry_covers_every_test_in_cost_order():
+    assert tuple(REGISTRY) == TEST_NAMES
+    ranks = [test.rank for test in REGISTRY.values()]
+    assert ranks == sorted(ranks)
+    for test in REGISTRY.values():
+        doc = test.__doc__
+        assert "0:" in doc and ("1:" in doc or "infeasible" in doc), test.name
+    assert tuple(name for name, test in REGISTRY.items() if test.vectorised) == CHEAP
+
+
+def test_pose_under_the_table_stops_at_workspace(scene_builder, evaluator_for, monkeypatch):
+    scene = scene_builder(workspace=[{"normal": (0, 0, 1), "offset": 0.0}])
+    evaluator = evaluator_for(scene)
+    collision = next(t for t in evaluator.tests if t.name == "collision")
+    calls = []
+    monkeypatch.setattr(type(collision), "__call__", lambda self, ctx: calls.append(ctx))
+    evaluation = evaluator.evaluate(make_transform(None, (0.0, 0.0, -0.5)))
+    assert evaluation.discarded_at == "workspace"
+    assert list(evaluation.breakdown) == ["kinematics", "workspace"]
+    assert calls == []
+    assert evaluation.badness > scene.evaluator.cutoff and not evaluation.feasible
+
+
+def test_batch_equals_single_on_the_cheap_stages(scene_builder):
+    # The puma (closed-form IK, several branches, some poses out of reach) in a scene
+    # with a clipping plane; candidates look at the task from random places.
+    task = Task(box=(0.1, 0.1, 0.1), frame={"xyz": (0.5, 0.2, 0.3)})
+    scene = scene_builder(
+        task=task,
+        robots=(Robot(name="pointer", model="puma560"),),
+        workspace=[{"normal": (0, 0, 1), "offset": 0.05}],
+        weights={"axis_offset": 2.0, "focus": 0.5},
+    )
+    evaluator = Evaluator(scene)
+    rng = np.random.default_rng(7)
+    eyes = rng.uniform([-1.0, -1.0, -0.2], [1.5, 1.5, 1.5], (60, 3))
+    targets = np.array([0.5, 0.2, 0.3]) + rng.normal(0.0, 0.1, (60, 3))
+    cam2world = look_at(eyes, targets)
+    batch = evaluator.evaluate_batch(cam2world)
+    single = [evaluator.evaluate(c, full=True).breakdown for c in cam2world]
+    expected = np.array([sum(b[name] for name in CHEAP) for b in single])
+    np.testing.assert_allclose(batch, expected, rtol=1e-9, atol=1e-9)
+    reachable = np.array([b["kinematics"] == 0 for b in single])
+    assert 0 < reachable.sum() < len(reachable)  # both kinds present
+
+
+def test_weights_scale_the_breakdown(scene_builder, evaluator_for):
+    task = Task(box=(0.1, 0.1, 0.1), frame={"xyz": (0.0, 0.5, 2.0)})
+    plain = evaluator_for(scene_builder(task=task)).evaluate(np.eye(4), full=True)
+    weighted = evaluator_for(scene_builder(task=task, weights={"axis_offset": 3.0}))
+    evaluation = weighted.evaluate(np.eye(4), full=True)
+    assert evaluation.breakdown["axis_offset"] == pytest.approx(3 * plain.breakdown["axis_offset"])
+    assert evaluation.badness == pytest.approx(sum(evaluation.breakdown.values()))
+
+
+def test_to_dict_is_json_and_inputs_are_checked(scene_builder, evaluator_for, obstacle):
+    wall = obstacle("wall", (0.25, 0.0, 1.0), (0.5, 1.0, 0.02))
+    evaluator = evaluator_for(scene_builder(obstacles=[wall]))
+    evaluation = evaluator.evaluate(np.eye(4), full=True)
+    data = json.loads(json.dumps(evaluation.to_dict()))
+    assert data["worst_occluder"] == "wall"
+    assert data["breakdown"].keys() == set(TEST_NAMES)
+    assert data["details"]["occlusion"]["occluded_polygon"]["type"] == "Polygon"
+    with pytest.raises(ViewplanValueError):
+        evaluator.evaluate()
+    with pytest.raises(ViewplanValueError):
+        evaluator.evaluate(np.eye(4), joints=np.zeros(6))
+    many = evaluator.evaluate_many([np.eye(4), np.eye(4)], full=True)
+    assert [e.badness for e in many] == [evaluation.badness] * 2

@@ -1,0 +1,87 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+
+from viewplan.geometry.projection import (
+    clip_to_image,
+    clip_to_near_plane,
+    image_polygon,
+    project_points,
+    silhouette,
+)
+from viewplan.geometry.transforms import invert, look_at
+
+K = np.array([[500.0, 0.0, 320.0], [0.0, 500.0, 240.0], [0.0, 0.0, 1.0]])
+
+
+def test_camera_at_origin_projects_by_hand():
+    points = np.array([[0.1, -0.2, 2.0], [0.0, 0.0, 1.0], [-0.3, 0.3, 3.0]])
+    pixels, depths = project_points(points, K, np.eye(4))
+    # u = fx x / z + cx, v = fy y / z + cy
+    expected = [
+        [500 * 0.05 + 320, 500 * -0.1 + 240],
+        [320, 240],
+        [500 * -0.1 + 320, 500 * 0.1 + 240],
+    ]
+    np.testing.assert_allclose(pixels, expected)
+    np.testing.assert_allclose(depths, [2.0, 1.0, 3.0])
+
+
+def test_look_at_camera_projects_by_hand():
+    # Camera 2 m along world +x from the origin, looking back at it, world z up:
+    # image right = world +y, image down = world -z.
+    cam2world = look_at([2.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+    points = np.array([[0.0, 0.0, 0.0], [0.0, 0.2, 0.0], [0.0, 0.0, 0.4], [1.0, 0.0, 0.0]])
+    pixels, depths = project_points(points, K, invert(cam2world))
+    np.testing.assert_allclose(depths, [2.0, 2.0, 2.0, 1.0])
+    np.testing.assert_allclose(
+        pixels, [[320, 240], [320 + 500 * 0.1, 240], [320, 240 - 500 * 0.2], [320, 240]], atol=1e-9
+    )
+
+
+def test_silhouette_of_square_in_front():
+    square = np.array([[-0.1, -0.1, 1.0], [0.1, -0.1, 1.0], [0.1, 0.1, 1.0], [-0.1, 0.1, 1.0]])
+    outline = silhouette(square, K)
+    assert outline.area == pytest.approx(100.0 * 100.0)
+    assert outline.bounds == pytest.approx((270.0, 190.0, 370.0, 290.0))
+
+
+def test_wholly_behind_is_empty():
+    cube = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-3.0, -2.0)])
+    assert silhouette(cube, K).is_empty
+    assert len(clip_to_near_plane(cube, 0.01)) == 0
+
+
+def test_partly_behind_gives_the_clipped_part():
+    # A square in the plane x = 0.5 spanning z in [-1, 1]: only z >= 0.25 is kept,
+    # which projects to u from 320 + 500*0.5/1 = 570 to 320 + 500*0.5/0.25 = 1320.
+    square = np.array([[0.5, -0.1, -1.0], [0.5, 0.1, -1.0], [0.5, 0.1, 1.0], [0.5, -0.1, 1.0]])
+    clipped = clip_to_near_plane(square, 0.25)
+    assert clipped[:, 2].min() == pytest.approx(0.25)
+    outline = silhouette(square, K, z_near=0.25)
+    assert outline.bounds == pytest.approx((570.0, 240 - 200.0, 1320.0, 240 + 200.0))
+    # A trapezoid: edges at u = 570 (half height 50) and u = 1320 (half height 200).
+    assert outline.area == pytest.approx(0.5 * (100.0 + 400.0) * 750.0)
+
+
+def test_clip_keeps_the_hull_of_a_crossing_cube():
+    rng = np.random.default_rng(0)
+    cube = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1.0, 1.0)])
+    clipped = clip_to_near_plane(cube, 0.0)
+    # The kept part is the half cube z in [0, 1]: its hull has volume 4.
+    from scipy.spatial import ConvexHull
+
+    assert ConvexHull(clipped).volume == pytest.approx(4.0)
+    # Every point of the half cube is inside: random samples lie in the clipped hull.
+    samples = rng.uniform([-1, -1, 0], [1, 1, 1], (200, 3))
+    hull = ConvexHull(clipped)
+    assert np.all(samples @ hull.equations[:, :3].T + hull.equations[:, 3] <= 1e-9)
+
+
+def test_clip_to_image_half_outside():
+    image = image_polygon((640, 480))
+    assert image.area == 640 * 480
+    straddling = shapely.box(600.0, 100.0, 680.0, 200.0)
+    assert clip_to_image(straddling, (640, 480)).area == pytest.approx(0.5 * straddling.area)
