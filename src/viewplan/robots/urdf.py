@@ -264,6 +264,8 @@ class UrdfRobot(RobotModel):
     def ik_batch(self, flange2world, reference=None) -> tuple[np.ndarray, np.ndarray]:
         """Numerical IK from ``ik_seeds`` (``reference`` (dof,) replaces the home seed).
 
+        Poses beyond the reach sphere (:meth:`reach_deficit` > 0) are not attempted.
+
         Returns (n, n_seeds, dof) solutions and (n, n_seeds) valid; see
         :meth:`RobotModel.ik_batch`.
         """
@@ -272,7 +274,14 @@ class UrdfRobot(RobotModel):
         if reference is not None:
             seeds = np.concatenate([np.asarray(reference, float)[None], seeds[1:]])
         restarts = np.random.default_rng(self.restart_seed)  # same pose, same answer
-        return numerical_ik_batch(self, flange2world, seeds, self.ik_settings, restarts)
+        solutions = np.full((len(flange2world), len(seeds), self.dof), np.nan)
+        valid = np.zeros(solutions.shape[:2], dtype=bool)
+        in_reach = self.reach_deficit(flange2world) == 0.0  # skip hopeless poses
+        if in_reach.any():
+            solutions[in_reach], valid[in_reach] = numerical_ik_batch(
+                self, flange2world[in_reach], seeds, self.ik_settings, restarts
+            )
+        return solutions, valid
 
     def reach_deficit(self, flange2world) -> np.ndarray:
         """Distance (m) of the flange beyond a sphere that bounds the reachable set.
