@@ -209,10 +209,12 @@ class RobotModel(ABC):
         home = np.asarray(home, dtype=float)
         if home.shape != (self.dof,):
             raise ViewplanValueError(f"home must have {self.dof} values, got {home.size}")
-        self.joint_limits = limits
-        if not self.within_limits(home):
-            raise ViewplanValueError("home is outside the joint limits")
-        self.home = home
+        outside = (home < limits[:, 0] - LIMIT_TOLERANCE) | (home > limits[:, 1] + LIMIT_TOLERANCE)
+        if outside.any():
+            raise ViewplanValueError(
+                f"home is outside the joint limits at joint(s) {np.flatnonzero(outside).tolist()}"
+            )
+        self.joint_limits, self.home = limits, home
 
     def within_limits(self, joints) -> np.ndarray:
         """True where every joint is inside its limits (tolerance ``LIMIT_TOLERANCE``).

@@ -12,10 +12,14 @@ folded into d1 and the flange offset in d6::
       6     0.0762    0         0      (0.0562 wrist centre -> flange + 0.02 tool plate)
 
 At q = 0 the upper arm points along base +x, the forearm straight up.
-Joint limits (degrees), Corke's Puma limits made symmetric about the mechanical
-middle of each joint: q1 +-160, q2 -45..225 (symmetric about 90, the arm up),
-q3 -225..45 (symmetric about -90, the arm straight), q4 +-170, q5 +-100, q6 +-266.
-Home: q = (0, 45, -180, 0, 45, 0) degrees, elbow up, the flange ahead and low.
+Joint limits (degrees), Corke's Puma limits, each symmetric about the middle of
+its joint's travel: q1 +-160, q2 -45..225 (about 90, the upper arm up), q3 -225..45
+(about -90, the arm straight), q4 +-170 (Corke: -110..170), q5 +-100, q6 +-266.
+Flipping the shoulder maps q2 -> 180 - q2 (with the elbow mirrored), and the two
+elbow branches mirror q3 about -90 + atan(a3/d4), so these ranges keep most
+branches admissible.
+Home: q = (0, 45, -180, 0, 45, 0) degrees: elbow up, the flange 0.67 m ahead of the
+waist axis at 0.66 m height, its z axis (the camera axis) pointing along base +x.
 """
 
 from __future__ import annotations
