@@ -14,16 +14,6 @@ from matplotlib.figure import Figure
 from matplotlib.patches import PathPatch
 from matplotlib.path import Path as MplPath
 
-#: Face colours of the drawn groups (obstacles, camera robot, other robots, task).
-COLOURS = {
-    "obstacle": "#9aa3ad",
-    "camera robot": "#e08a2c",
-    "robot": "#4f7fc0",
-    "task": "#2e9e4f",
-    "occluded": "#d62728",
-    "clipped": "#8c564b",
-}
-
 
 def new_figure(width: float, height: float):
     """A fresh (figure, axes) pair not tracked by pyplot's global state."""

@@ -6,6 +6,7 @@ place only once every file exists, so an error leaves no half-written result.
 
 from __future__ import annotations
 
+import json
 import shutil
 import tempfile
 from pathlib import Path
@@ -33,16 +34,18 @@ def task_world_vertices(scene):
     return task_vertices(scene.task)
 
 
-def write_pictures(scene, cam2world, joints, directory, *, worst_occluder=None, plan=None):
-    """Write predicted.png, scene.png (and convergence.png if ``plan``) into ``directory``."""
+def write_pictures(scene, evaluation, directory, *, plan=None):
+    """Write predicted.png, scene.png (and convergence.png if ``plan``) into ``directory``
+    for a full ``evaluation``."""
     directory = Path(directory)
-    solids = scene_solids(scene, scene_robots(scene), joints)
+    solids = scene_solids(scene, scene_robots(scene), evaluation.joints)
     task_world = task_world_vertices(scene)
-    figure, _ = render_predicted(
-        scene, cam2world, solids, task_world, worst_occluder=worst_occluder
+    save_figure(
+        render_predicted(scene, evaluation, solids, task_world), directory / "predicted.png"
     )
-    save_figure(figure, directory / "predicted.png")
-    save_figure(render_scene(scene, cam2world, solids, task_world), directory / "scene.png")
+    save_figure(
+        render_scene(scene, evaluation.cam2world, solids, task_world), directory / "scene.png"
+    )
     if plan is not None:
         runs = {f"{plan.method} (seed {plan.seed})": (plan.history_f, plan.history_seconds)}
         title = f"Search convergence: {plan.space} space, scene '{plan.scene_name}'"
@@ -54,45 +57,33 @@ def write_plan(plan, scene, out) -> list[Path]:
 
     Raises OSError if ``out`` cannot be created or written; nothing is left behind.
     """
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=".viewplan-", dir=out))
-    try:
+
+    def write(staging: Path) -> None:
         (staging / "result.json").write_text(plan.to_json() + "\n")
-        write_pictures(
-            scene,
-            plan.cam2world,
-            plan.joints,
-            staging,
-            worst_occluder=plan.worst_occluder,
-            plan=plan,
-        )
-        for name in OUTPUT_FILES:
-            (staging / name).replace(out / name)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
-    return [out / name for name in OUTPUT_FILES]
+        write_pictures(scene, plan.evaluation, staging, plan=plan)
+
+    return _publish(out, OUTPUT_FILES, write)
 
 
 def write_evaluation(evaluation, scene, out) -> list[Path]:
-    """Write evaluation.json, predicted.png and scene.png for one evaluated pose."""
-    import json
+    """Write evaluation.json, predicted.png and scene.png for one full evaluation."""
 
+    def write(staging: Path) -> None:
+        text = json.dumps(evaluation.to_dict(), indent=2, default=float)
+        (staging / "evaluation.json").write_text(text + "\n")
+        write_pictures(scene, evaluation, staging)
+
+    return _publish(out, ("evaluation.json", "predicted.png", "scene.png"), write)
+
+
+def _publish(out, names, write) -> list[Path]:
+    """Run ``write(staging)`` in a fresh hidden directory inside ``out``, then move
+    ``names`` into ``out``; the staging directory is always removed."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=".viewplan-", dir=out))
-    names = ("evaluation.json", "predicted.png", "scene.png")
     try:
-        (staging / "evaluation.json").write_text(
-            json.dumps(evaluation.to_dict(), indent=2, default=float) + "\n"
-        )
-        write_pictures(
-            scene,
-            evaluation.cam2world,
-            evaluation.joints,
-            staging,
-            worst_occluder=evaluation.worst_occluder,
-        )
+        write(staging)
         for name in names:
             (staging / name).replace(out / name)
     finally:

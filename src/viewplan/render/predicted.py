@@ -1,9 +1,10 @@
 """The predicted camera image (the paper's Fig. 1 inset).
 
 Every solid is drawn as its projected convex silhouette, filled, in painter's order
-(farthest first). The task silhouette is outlined on top; the part of it hidden by
-solids nearer the camera than the task is hatched red, and the part falling outside
-the image border is hatched brown. The worst occluder is labelled.
+(farthest first). The task silhouette is outlined on top; the part the evaluator found
+hidden by objects in front of it (its occlusion test's ``occluded_polygon``) is
+hatched red, and the part falling outside the image border is hatched brown. The
+worst occluder is labelled.
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ from matplotlib.patches import Patch
 
 from viewplan.geometry.projection import image_polygon, silhouette
 from viewplan.geometry.transforms import invert, transform_points
-from viewplan.render.figures import COLOURS, new_figure, polygon_patch
+from viewplan.render.colours import COLOURS
+from viewplan.render.figures import new_figure, polygon_patch
 
 #: Extra border (fraction of the image size) drawn around the image to show clipping.
 MARGIN = 0.25
@@ -27,55 +29,47 @@ class ImageRegion:
     """One solid's silhouette in the predicted image.
 
     polygon : convex silhouette (pixels).  far : depth of its farthest point (m),
-    the painter's key.  mean : mean vertex depth (m), compared with the task's to
-    decide in front / behind.
+    the painter's key.  colour : face colour.
     """
 
     name: str
-    group: str
+    colour: str
     polygon: shapely.Polygon
     far: float
-    mean: float
 
 
-def project_solid(vertices_world, world2cam, camera_matrix, name="", group=""):
+def project_solid(vertices_world, world2cam, camera_matrix, name="", colour=""):
     """:class:`ImageRegion` of a solid (its vertices (n, 3), metres), or None if unseen."""
     points_cam = transform_points(world2cam, np.asarray(vertices_world, dtype=float))
     polygon = silhouette(points_cam, camera_matrix)
     if polygon.is_empty:
         return None
-    depth = points_cam[:, 2]
-    return ImageRegion(name, group, polygon, float(depth.max()), float(depth.mean()))
+    return ImageRegion(name, colour, polygon, float(points_cam[:, 2].max()))
 
 
-def draw_predicted(ax, scene, cam2world, solids, task_world, *, worst_occluder=None) -> dict:
-    """Draw the predicted image of ``scene`` from ``cam2world`` on ``ax``.
+def draw_predicted(ax, scene, evaluation, solids, task_world) -> None:
+    """Draw the predicted image of ``scene`` for a full ``evaluation`` on ``ax``.
 
     Parameters
     ----------
     ax : matplotlib axes.
     scene : the Scene (camera intrinsics and image size).
-    cam2world : (4, 4) camera pose.
+    evaluation : an ``Evaluation`` made with ``full=True`` (its ``cam2world``, the
+        occlusion test's ``occluded_polygon`` and ``worst_occluder`` are drawn).
     solids : :class:`viewplan.render.solids.Solid` list (world meshes).
     task_world : (n, 3) task region vertices in the world (metres).
-    worst_occluder : name to label, e.g. the evaluation's ``worst_occluder``.
-
-    Returns
-    -------
-    dict with the task's ``visible``, ``occluded`` and ``clipped`` fractions of its
-    silhouette area (0..1) as drawn.
     """
     camera_matrix = scene.camera.matrix()
     width, height = scene.camera.image_size
-    world2cam = invert(np.asarray(cam2world, dtype=float))
+    world2cam = invert(np.asarray(evaluation.cam2world, dtype=float))
     image = image_polygon((width, height))
-    task = project_solid(task_world, world2cam, camera_matrix, "task", "task")
+    task = project_solid(task_world, world2cam, camera_matrix, "task", COLOURS["task"])
     regions = [
         region
         for solid in solids
         if (
             region := project_solid(
-                solid.mesh.vertices, world2cam, camera_matrix, solid.name, solid.group
+                solid.mesh.vertices, world2cam, camera_matrix, solid.name, solid.colour
             )
         )
         is not None
@@ -90,17 +84,15 @@ def draw_predicted(ax, scene, cam2world, solids, task_world, *, worst_occluder=N
         shade = 0.35 + 0.65 * _depth_shade(region.far, regions)
         patch = polygon_patch(
             region.polygon.intersection(window),
-            facecolor=_shaded(COLOURS[region.group], shade),
+            facecolor=_shaded(region.colour, shade),
             edgecolor="#333333",
             linewidth=0.5,
         )
         if patch is not None:
             ax.add_patch(patch)
 
-    fractions = {"visible": 0.0, "occluded": 0.0, "clipped": 0.0}
     if task is not None:
-        in_front = [r.polygon for r in regions if r.mean < task.mean]
-        hidden = task.polygon.intersection(shapely.union_all(in_front)) if in_front else None
+        hidden = evaluation.details.get("occlusion", {}).get("occluded_polygon")
         clipped = task.polygon.difference(image)
         for geometry, colour, hatch in (
             (hidden, COLOURS["occluded"], "xxx"),
@@ -119,18 +111,10 @@ def draw_predicted(ax, scene, cam2world, solids, task_world, *, worst_occluder=N
         ax.add_patch(
             polygon_patch(task.polygon, facecolor="none", edgecolor=COLOURS["task"], linewidth=2.2)
         )
-        area = task.polygon.area
-        if area > 0:
-            fractions["occluded"] = 0.0 if hidden is None else hidden.area / area
-            fractions["clipped"] = clipped.area / area
-            visible = task.polygon.intersection(image)
-            if hidden is not None:
-                visible = visible.difference(hidden)
-            fractions["visible"] = visible.area / area
     ax.add_patch(polygon_patch(image, facecolor="none", edgecolor="black", linewidth=1.5))
 
-    if worst_occluder:
-        _label_occluder(ax, regions, worst_occluder, window)
+    if evaluation.worst_occluder:
+        _label_occluder(ax, regions, evaluation.worst_occluder, window)
     ax.set_xlim(-mx, width + mx)
     ax.set_ylim(height + my, -my)  # image v axis points down
     ax.set_aspect("equal")
@@ -143,22 +127,24 @@ def draw_predicted(ax, scene, cam2world, solids, task_world, *, worst_occluder=N
         fontsize=8,
         frameon=False,
     )
-    return fractions
 
 
-def render_predicted(scene, cam2world, solids, task_world, *, worst_occluder=None, title=None):
-    """A new figure holding :func:`draw_predicted`; returns ``(figure, fractions)``."""
+def render_predicted(scene, evaluation, solids, task_world, *, title=None):
+    """A new figure holding :func:`draw_predicted`, titled with the evaluator's
+    clipped and occluded fractions of the task and the total badness."""
     width, height = scene.camera.image_size
     figure, ax = new_figure(7.5, 7.5 * height / width * 0.9 + 0.6)
-    fractions = draw_predicted(
-        ax, scene, cam2world, solids, task_world, worst_occluder=worst_occluder
-    )
+    draw_predicted(ax, scene, evaluation, solids, task_world)
+    details = evaluation.details
+    clipped = details.get("visibility", {}).get("clipped_fraction", 0.0)
+    occluded = details.get("occlusion", {}).get("occluded_fraction", 0.0)
+    verdict = "feasible" if evaluation.feasible else "INFEASIBLE"
     summary = (
-        f"task visible {100 * fractions['visible']:.0f} %, occluded "
-        f"{100 * fractions['occluded']:.0f} %, clipped {100 * fractions['clipped']:.0f} %"
+        f"task clipped {100 * clipped:.0f} %, occluded {100 * occluded:.0f} %; "
+        f"badness {evaluation.badness:.3g} ({verdict})"
     )
     ax.set_title(f"{title or 'Predicted camera image'}\n{summary}", fontsize=10)
-    return figure, fractions
+    return figure
 
 
 def _depth_shade(far: float, regions) -> float:

@@ -4,12 +4,14 @@ the task (the paper's Fig. 1 main panel), drawn with matplotlib's 3D axes."""
 from __future__ import annotations
 
 import numpy as np
+import trimesh
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
 from viewplan.geometry.transforms import transform_points
-from viewplan.render.figures import COLOURS, new_figure
+from viewplan.render.colours import COLOURS
+from viewplan.render.figures import new_figure
 from viewplan.render.solids import camera_body_mesh
 
 #: Direction of the light used to shade faces (world frame, unit length).
@@ -29,9 +31,26 @@ def frustum_segments(scene, cam2world, depth: float) -> np.ndarray:
     return np.array(edges + sides)
 
 
-def _shaded_faces(mesh, colour: str) -> tuple[np.ndarray, np.ndarray]:
-    triangles = mesh.vertices[mesh.faces]
-    light = np.clip(mesh.face_normals @ LIGHT, -1.0, 1.0)
+#: Faces are split until no edge is longer than this (m), so that matplotlib's
+#: per-face depth sort (by centroid) does not draw big table faces over small parts.
+MAX_EDGE = 0.12
+
+
+def view_direction(elev: float, azim: float) -> np.ndarray:
+    """(3,) unit vector from the scene toward a viewer at ``elev``, ``azim`` degrees."""
+    e, a = np.radians(elev), np.radians(azim)
+    return np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+
+
+def _shaded_faces(mesh, colour: str, toward_viewer) -> tuple[np.ndarray, np.ndarray]:
+    """Front-facing triangles (k, 3, 3) of ``mesh`` and their shaded RGB (k, 3)."""
+    vertices, faces = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, MAX_EDGE)
+    triangles = vertices[faces]
+    normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+    front = normals @ toward_viewer > 0.0
+    triangles, normals = triangles[front], normals[front]
+    light = np.clip(normals @ LIGHT, -1.0, 1.0)
     rgb = np.array([int(colour[i : i + 2], 16) for i in (1, 3, 5)]) / 255.0
     shade = 0.55 + 0.45 * (0.5 * (light + 1.0))
     return triangles, np.clip(rgb[None, :] * shade[:, None], 0.0, 1.0)
@@ -50,22 +69,24 @@ def render_scene(scene, cam2world, solids, task_world, *, title=None, elev=28.0,
     """
     figure = new_figure(8.0, 6.5)[0]
     figure.clear()
-    ax = figure.add_subplot(1, 1, 1, projection="3d")
+    ax = figure.add_subplot(1, 1, 1, projection="3d", computed_zorder=False)
+    toward_viewer = view_direction(elev, azim)
     triangles, colours = [], []
     for solid in solids:
-        faces, shades = _shaded_faces(solid.mesh, COLOURS[solid.group])
+        faces, shades = _shaded_faces(solid.mesh, solid.colour, toward_viewer)
         triangles.append(faces)
         colours.append(shades)
     body = camera_body_mesh(scene, cam2world)
-    faces, shades = _shaded_faces(body, "#222222")
+    faces, shades = _shaded_faces(body, "#222222", toward_viewer)
     triangles.append(faces)
     colours.append(shades)
     ax.add_collection3d(
         Poly3DCollection(
             np.concatenate(triangles),
             facecolors=np.concatenate(colours),
-            edgecolors="none",
-            linewidths=0.0,
+            edgecolors=np.concatenate(colours),  # hides the seams between split faces
+            linewidths=0.3,
+            zorder=1,
         )
     )
 
@@ -78,12 +99,13 @@ def render_scene(scene, cam2world, solids, task_world, *, title=None, elev=28.0,
             colors="#111111",
             linewidths=0.9,
             linestyles="--",
+            zorder=3,
         )
     )
     ax.add_collection3d(
-        Line3DCollection(_hull_edges(task_world), colors=COLOURS["task"], linewidths=2.0)
+        Line3DCollection(_hull_edges(task_world), colors=COLOURS["task"], linewidths=2.0, zorder=4)
     )
-    ax.scatter(*np.asarray(cam2world)[:3, 3], color="black", s=25, depthshade=False)
+    ax.scatter(*np.asarray(cam2world)[:3, 3], color="black", s=25, depthshade=False, zorder=5)
 
     everything = np.concatenate([t.reshape(-1, 3) for t in triangles] + [task_world])
     low, high = everything.min(axis=0), everything.max(axis=0)
@@ -112,8 +134,6 @@ def render_scene(scene, cam2world, solids, task_world, *, title=None, elev=28.0,
 
 def _hull_edges(points: np.ndarray) -> np.ndarray:
     """(m, 2, 3) edges of the convex hull of ``points`` (n, 3), coplanar facets merged."""
-    import trimesh
-
     hull = trimesh.convex.convex_hull(points)
     return hull.vertices[hull.face_adjacency_edges[~_coplanar(hull)]]
 

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
+from viewplan.render.colours import COLOURS, OBSTACLE_PALETTE
+
 CAMERA_ROBOT = "camera robot"
 OTHER_ROBOT = "robot"
 OBSTACLE = "obstacle"
@@ -25,11 +27,13 @@ class Solid:
     name : obstacle name, or ``"<robot>.link<i>"``.
     group : :data:`OBSTACLE`, :data:`CAMERA_ROBOT` or :data:`OTHER_ROBOT`.
     mesh : the solid in world coordinates (metres).
+    colour : ``"#rrggbb"`` face colour.
     """
 
     name: str
     group: str
     mesh: trimesh.Trimesh
+    colour: str
 
 
 def shape_mesh(shape) -> trimesh.Trimesh:
@@ -57,7 +61,7 @@ def robot_solids(robot, joints, group: str) -> list[Solid]:
     for shape in robot.shapes:
         mesh = shape_mesh(shape)
         mesh.apply_transform(link2world[shape.link])
-        solids.append(Solid(f"{robot.name}.link{shape.link}", group, mesh))
+        solids.append(Solid(f"{robot.name}.link{shape.link}", group, mesh, COLOURS[group]))
     return solids
 
 
@@ -72,7 +76,16 @@ def scene_solids(scene, robots: dict, camera_joints) -> list[Solid]:
     """
     from viewplan.scene.shapes import obstacle_world_mesh
 
-    solids = [Solid(o.name, OBSTACLE, obstacle_world_mesh(o, scene)) for o in scene.obstacles]
+    prefixes = list(dict.fromkeys(o.name.split(".")[0] for o in scene.obstacles))
+    solids = [
+        Solid(
+            o.name,
+            OBSTACLE,
+            obstacle_world_mesh(o, scene),
+            OBSTACLE_PALETTE[prefixes.index(o.name.split(".")[0]) % len(OBSTACLE_PALETTE)],
+        )
+        for o in scene.obstacles
+    ]
     for spec in scene.robots:
         robot = robots[spec.name]
         if spec.name == scene.camera.robot:

@@ -1,6 +1,7 @@
 # The paper's Fig. 1 workcell (Triggs & Laugier 1995, section 6): two Puma-560-like
 # arms on a table. The left arm carries the camera; the right arm stands still, its
-# gripper lowered over the right-hand box. Two open boxes (four thin walls and a
+# gripper lowered over the near (-x) wall of the right-hand box, so its forearm cuts
+# the camera arm's views of the peg in two. Two open boxes (four thin walls and a
 # bottom each); the task is a clear view of the peg standing in the right-hand box.
 # World frame: z up, the table top at z = 0, x from the camera arm toward the other.
 name: demo
@@ -18,10 +19,10 @@ robots:
     base: {xyz: [-0.6, -0.05, 0.0]}
   - name: right
     model: puma560
-    base: {xyz: [0.8, -0.15, 0.0]}
-    joints: [-2.6827, 0.6213, -3.5640, 0.0, -0.1990, -1.1118]
+    base: {xyz: [0.75, -0.6, 0.0]}
+    joints: [2.7783, 0.1437, -2.4595, 0.0, -0.8259, -0.3633]
 obstacles:
-  - {name: table, pose: {xyz: [0.0, 0.0, -0.025]}, box: {size: [2.0, 1.2, 0.05]}}
+  - {name: table, pose: {xyz: [0.0, 0.0, -0.025]}, box: {size: [2.0, 1.5, 0.05]}}
   - {name: left_box.bottom, pose: {xyz: [-0.100, 0.150, 0.005]}, box: {size: [0.32, 0.32, 0.01]}}
   - {name: left_box.wall_-x, pose: {xyz: [-0.255, 0.150, 0.090]}, box: {size: [0.01, 0.32, 0.16]}}
   - {name: left_box.wall_+x, pose: {xyz: [0.055, 0.150, 0.090]}, box: {size: [0.01, 0.32, 0.16]}}
@@ -39,5 +40,7 @@ task:
   type: inspection
   frame: {xyz: [0.3, -0.2, 0.08]}
   box: [0.05, 0.05, 0.15]
-  view: {cone: 0.8, distance: [0.35, 0.8], fill: [0.02, 0.4]}
+  # Inspect the peg's front (-y) face from 45 degrees up: the preferred views lie at
+  # the edge of the camera arm's reach, past the other arm's forearm.
+  view: {direction: [0.0, -0.7, 0.7], cone: 0.6, distance: [0.35, 0.8], fill: [0.02, 0.4]}
 
