@@ -268,9 +268,9 @@ def wrap_into_limits(angles: np.ndarray, joint_limits: np.ndarray, home: np.ndar
 
     Parameters
     ----------
-    angles : (..., dof) radians.
+    angles : (..., dof) radians, any range.
     joint_limits : (dof, 2) radians.
-    home : (dof,) radians, the preferred configuration.
+    home : (dof,) radians, within the limits.
 
     Returns
     -------
@@ -279,12 +279,11 @@ def wrap_into_limits(angles: np.ndarray, joint_limits: np.ndarray, home: np.ndar
     inside : (...) bool, True where every joint could be wrapped inside its limits.
     """
     two_pi = 2.0 * np.pi
+    low = joint_limits[:, 0] - LIMIT_TOLERANCE
+    high = joint_limits[:, 1] + LIMIT_TOLERANCE
     nearest_home = angles + two_pi * np.round((home - angles) / two_pi)
-    candidates = nearest_home[..., None] + two_pi * np.array([0.0, -1.0, 1.0])
-    low = joint_limits[:, 0, None] - LIMIT_TOLERANCE
-    high = joint_limits[:, 1, None] + LIMIT_TOLERANCE
-    candidate_ok = (candidates >= low) & (candidates <= high)
-    # The nearest-home candidate comes first, so argmax picks it whenever it is inside.
-    pick = np.argmax(candidate_ok, axis=-1)
-    wrapped = np.take_along_axis(candidates, pick[..., None], axis=-1)[..., 0]
-    return wrapped, np.all(np.any(candidate_ok, axis=-1), axis=-1)
+    # nearest_home is within pi of home, itself within the limits: if it overshoots
+    # one limit, only one turn back the other way can land inside.
+    turned = nearest_home - two_pi * (nearest_home > high) + two_pi * (nearest_home < low)
+    turned_ok = (turned >= low) & (turned <= high)
+    return np.where(turned_ok, turned, nearest_home), np.all(turned_ok, axis=-1)

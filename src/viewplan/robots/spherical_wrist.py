@@ -33,7 +33,7 @@ import numpy as np
 from viewplan.errors import ViewplanValueError
 from viewplan.geometry.transforms import invert
 from viewplan.robots.base import RobotModel, as_batch, wrap_into_limits
-from viewplan.robots.dh import DHTable, dh_joint_transforms, dh_link_frames
+from viewplan.robots.dh import DHTable, dh_link_frames
 
 N_BRANCHES = 8
 SPHERICAL_WRIST_ALPHA = np.array([np.pi / 2, 0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, 0.0])
@@ -116,8 +116,8 @@ def spherical_wrist_ik(
 
     Returns
     -------
-    joints : (n, 8, 6) radians, branch index = 4 * shoulder + 2 * elbow + flip,
-        angles in (-pi, pi] before any wrapping into limits; finite everywhere.
+    joints : (n, 8, 6) radians, branch index = 4 * shoulder + 2 * elbow + flip;
+        angles are not reduced to one turn (see :func:`wrap_into_limits`); finite.
     reachable : (n, 8) bool, False where the branch's equations have no real root.
     """
     n = flange2base.shape[0]
@@ -149,11 +149,14 @@ def spherical_wrist_ik(
     )
     q1 = np.broadcast_to(q1[..., None], q2.shape)
 
-    # Wrist: R36 = R03^T R06 from the 4 arm solutions.
-    arm = np.stack([q1, q2, q3], axis=-1).reshape(n * 4, 3)
-    arm_table = DHTable(table.d[:3], table.a[:3], table.alpha[:3], table.offset[:3])
-    joint2prev = dh_joint_transforms(arm_table, arm)[..., :3, :3]
-    link3_rot = joint2prev[:, 0] @ joint2prev[:, 1] @ joint2prev[:, 2]
+    # Wrist: R36 = R03^T R06 from the 4 arm solutions, with (from the DH table)
+    # R03 = [[c1 c23, -s1, -c1 s23], [s1 c23, c1, -s1 s23], [s23, 0, c23]].
+    c1, s1 = np.cos(q1), np.sin(q1)
+    c23, s23 = np.cos(q2 + q3), np.sin(q2 + q3)
+    zero = np.zeros_like(c1)
+    link3_rot = np.stack(
+        [c1 * c23, -s1, -c1 * s23, s1 * c23, c1, -s1 * s23, s23, zero, c23], axis=-1
+    ).reshape(n * 4, 3, 3)
     flange_rot = np.repeat(flange2base[:, :3, :3], 4, axis=0)
     wrist_rot = np.swapaxes(link3_rot, 1, 2) @ flange_rot  # R36, (4n, 3, 3)
     approach = wrist_rot[:, :, 2]
@@ -164,18 +167,18 @@ def spherical_wrist_ik(
     q5_up = np.arctan2(sin_q5, approach[:, 2])
     q4 = np.stack([q4_up, q4_up + np.pi], axis=1)  # (4n, 2 flip)
     q5 = np.stack([q5_up, -q5_up], axis=1)
-    # q6 from R56 = (R34 R45)^T R36, exact whatever q4 was chosen.
+    # q6 from R56 = R35^T R36, exact whatever q4 was chosen; the columns of
+    # R35 = Rz(q4) Rx(pi/2) Rz(q5) Rx(-pi/2) are (c4 c5, s4 c5, s5) and (-s4, c4, 0).
     c4, s4, c5, s5 = np.cos(q4), np.sin(q4), np.cos(q5), np.sin(q5)
-    link5_rot = np.empty(q4.shape + (3, 3))  # R35 = Rz(q4) Rx(pi/2) Rz(q5) Rx(-pi/2)
-    link5_rot[..., 0, :] = np.stack([c4 * c5, -s4, -c4 * s5], axis=-1)
-    link5_rot[..., 1, :] = np.stack([s4 * c5, c4, -s4 * s5], axis=-1)
-    link5_rot[..., 2, :] = np.stack([s5, np.zeros_like(s5), c5], axis=-1)
-    flange_in_5 = np.einsum("bfji,bjk->bfik", link5_rot, wrist_rot)
-    q6 = np.arctan2(flange_in_5[..., 1, 0], flange_in_5[..., 0, 0])
+    x6 = wrist_rot[:, None, :, 0]  # first column of R36
+    cos_q6 = c4 * c5 * x6[..., 0] + s4 * c5 * x6[..., 1] + s5 * x6[..., 2]
+    sin_q6 = -s4 * x6[..., 0] + c4 * x6[..., 1]
+    q6 = np.arctan2(sin_q6, cos_q6)
 
-    arm_rep = np.repeat(arm[:, None, :], 2, axis=1)
+    arm = np.stack([q1, q2, q3], axis=-1).reshape(n * 4, 1, 3)
+    arm_rep = np.broadcast_to(arm, (n * 4, 2, 3))
     joints = np.concatenate([arm_rep, np.stack([q4, q5, q6], axis=-1)], axis=-1)
-    joints = np.arctan2(np.sin(joints), np.cos(joints)).reshape(n, N_BRANCHES, 6)
+    joints = joints.reshape(n, N_BRANCHES, 6)
     reachable = np.broadcast_to(waist_ok[:, None, None] & elbow_ok[..., None], (n, 2, 2))
     reachable = reachable.reshape(n, 4)
     return joints, np.repeat(reachable, 2, axis=1)
