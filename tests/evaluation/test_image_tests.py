@@ -92,3 +92,14 @@ def test_non_occluding_obstacle_is_ignored(scene_builder, evaluator_for, obstacl
     wall = obstacle("glass", (0.25, 0.0, 1.0), (0.5, 1.0, 0.02), occludes=False)
     evaluation = evaluator_for(scene_builder(obstacles=[wall])).evaluate(LOOK_UP, full=True)
     assert evaluation.breakdown["occlusion"] == 0.0
+
+
+def test_wall_reaching_behind_the_camera_is_clipped_and_occludes(
+    scene_builder, evaluator_for, obstacle
+):
+    # The wall spans z in [-1, 1.5] (through the camera plane) and x in [0, 0.5]: its
+    # clipped image covers u >= 320, the right half of the task.
+    wall = obstacle("wall", (0.25, 0.0, 0.25), (0.5, 1.0, 2.5))
+    evaluation = evaluator_for(scene_builder(obstacles=[wall])).evaluate(LOOK_UP, full=True)
+    assert evaluation.details["occlusion"]["occluded_fraction"] == pytest.approx(0.5)
+    assert evaluation.worst_occluder == "wall"

@@ -14,7 +14,7 @@ from __future__ import annotations
 import shapely
 
 from viewplan.evaluation.base import Context, TestResult, ViewTest
-from viewplan.evaluation.overlap import image_overlap
+from viewplan.evaluation.overlap import image_overlap, union_area
 
 
 class Clutter(ViewTest):
@@ -28,14 +28,11 @@ class Clutter(ViewTest):
         if not analysis.names:
             return TestResult(0.0, {"clutter_fraction": 0.0, "clutter": []})
         touching = analysis.overlap_areas > 0
-        behind = touching & ~analysis.in_front
-        behind_area = shapely.union_all(analysis.overlaps[behind]).area if behind.any() else 0.0
+        behind_area = union_area(analysis.overlaps[touching & ~analysis.in_front])
         surround = shapely.buffer(analysis.task, analysis.margin, join_style="mitre")
-        near_parts = shapely.intersection(analysis.silhouettes, surround)
-        near = shapely.area(near_parts) > 0
-        around_area = shapely.union_all(near_parts[near]).area if near.any() else 0.0
-        if touching.any():
-            around_area -= shapely.union_all(analysis.overlaps[touching]).area
+        near = shapely.intersects(analysis.silhouettes, surround)
+        near_parts = shapely.intersection(analysis.silhouettes[near], surround)
+        around_area = union_area(near_parts) - union_area(analysis.overlaps[touching])
         fraction = (behind_area + max(around_area, 0.0)) / analysis.task_area
         detail = {
             "clutter_fraction": fraction,

@@ -10,8 +10,7 @@ of that plane: every line of sight then meets the object's half-space first. Oth
 it lies behind the task and counts as clutter. For convex, disjoint shapes this is exact.
 
 Only objects whose projected bounding box comes within the clutter margin of the
-task's visible silhouette get polygons built, all in one vectorised shapely call
-(objects reaching behind the near plane are clipped one by one).
+task's visible silhouette get polygons built, all in one vectorised shapely call.
 """
 
 from __future__ import annotations
@@ -23,7 +22,7 @@ import shapely
 
 from viewplan.evaluation.base import Context
 from viewplan.evaluation.workcell import ImageObjects
-from viewplan.geometry.projection import silhouette
+from viewplan.geometry.projection import EMPTY
 
 
 @dataclass
@@ -72,7 +71,9 @@ def image_overlap(context: Context) -> ImageOverlap:
         side_sets.append([(i, link2world) for i in own_index])
     analysis.names = names
     analysis.silhouettes = np.concatenate(outline_sets)
-    analysis.overlaps = shapely.intersection(analysis.silhouettes, task)
+    analysis.overlaps = np.full(len(names), EMPTY, dtype=object)
+    touching = shapely.intersects(analysis.silhouettes, task)
+    analysis.overlaps[touching] = shapely.intersection(analysis.silhouettes[touching], task)
     analysis.overlap_areas = shapely.area(analysis.overlaps)
     sides = [side for side_set in side_sets for side in side_set]
     analysis.in_front = np.array(
@@ -85,6 +86,15 @@ def image_overlap(context: Context) -> ImageOverlap:
     return analysis
 
 
+def union_area(geometries: np.ndarray) -> float:
+    """Area of the union of an array of geometries (pixels^2); 0 for none."""
+    if len(geometries) == 0:
+        return 0.0
+    if len(geometries) == 1:
+        return float(geometries[0].area)
+    return float(shapely.union_all(geometries).area)
+
+
 def _camera_on_object_side(context: Context, side) -> bool:
     """``side`` is a precomputed bool, or (own link index, link2world) to compute it."""
     if isinstance(side, bool):
@@ -95,32 +105,40 @@ def _camera_on_object_side(context: Context, side) -> bool:
 
 def _near_silhouettes(context: Context, objects: ImageObjects, vertices_world, bounds):
     """Indices (k,) and silhouettes (k,) of objects whose image box nears ``bounds``
-    (xmin, ymin, xmax, ymax pixels) and that reach in front of the near plane."""
+    (xmin, ymin, xmax, ymax pixels) and that reach in front of the near plane.
+
+    Hulls crossing the near plane are cut by it: their vertices in front plus the
+    crossing points of their hull edges, all objects at once."""
     if len(objects.names) == 0:
         return np.empty(0, int), np.empty(0, object)
     world2cam, workcell = context.world2cam, context.workcell
+    z_near, camera_matrix = workcell.z_near, workcell.camera_matrix
     points_cam = vertices_world @ world2cam[:3, :3].T + world2cam[:3, 3]
     depth = points_cam[:, 2]
-    nearest = np.minimum.reduceat(depth, objects.starts)
-    farthest = np.maximum.reduceat(depth, objects.starts)
-    camera_matrix = workcell.camera_matrix
-    safe_depth = np.maximum(depth, workcell.z_near)
-    pixels = points_cam[:, :2] / safe_depth[:, None] * camera_matrix[[0, 1], [0, 1]]
-    pixels += camera_matrix[:2, 2]
+    in_front = depth >= z_near
+    pixels = points_cam[:, :2] / np.maximum(depth, z_near)[:, None]
+    pixels = pixels * camera_matrix[[0, 1], [0, 1]] + camera_matrix[:2, 2]
     low = np.minimum.reduceat(pixels, objects.starts)
     high = np.maximum.reduceat(pixels, objects.starts)
     in_box = np.all((high >= bounds[:2]) & (low <= bounds[2:]), axis=1)
-    crossing = nearest < workcell.z_near
-    candidate = np.flatnonzero((farthest >= workcell.z_near) & (in_box | crossing))
-    outlines = np.empty(len(candidate), dtype=object)
-    whole = ~crossing[candidate]
-    if whole.any():
-        object_of_vertex = np.repeat(np.arange(len(objects.starts)), objects.sizes)
-        chosen = np.isin(object_of_vertex, candidate[whole])
-        _, compact = np.unique(object_of_vertex[chosen], return_inverse=True)
-        points = shapely.multipoints(pixels[chosen], indices=compact)
-        outlines[whole] = shapely.convex_hull(points)
-    for slot in np.flatnonzero(~whole):
-        own_points = objects.object_vertices(points_cam, candidate[slot])
-        outlines[slot] = silhouette(own_points, camera_matrix, workcell.z_near)
+    any_front = np.logical_or.reduceat(in_front, objects.starts)
+    crossing = ~np.logical_and.reduceat(in_front, objects.starts)
+    chosen = any_front & (in_box | crossing)
+    candidate = np.flatnonzero(chosen)
+    if len(candidate) == 0:
+        return candidate, np.empty(0, object)
+    keep = chosen[objects.owner] & in_front
+    start, end = objects.edges[:, 0], objects.edges[:, 1]
+    cut = chosen[objects.edge_owner] & (in_front[start] != in_front[end])
+    a, b = points_cam[start[cut]], points_cam[end[cut]]
+    t = (z_near - a[:, 2]) / (b[:, 2] - a[:, 2])
+    crossings = a[:, :2] + t[:, None] * (b[:, :2] - a[:, :2])
+    crossing_pixels = crossings / z_near * camera_matrix[[0, 1], [0, 1]] + camera_matrix[:2, 2]
+    owners = np.concatenate([objects.owner[keep], objects.edge_owner[cut]])
+    order = np.argsort(owners, kind="stable")
+    points = np.concatenate([pixels[keep], crossing_pixels])[order]
+    compact = np.searchsorted(candidate, owners[order])
+    # A line string through the points in any order has their convex hull, and is far
+    # cheaper for GEOS to build than a multipoint.
+    outlines = shapely.convex_hull(shapely.linestrings(points, indices=compact))
     return candidate, outlines

@@ -43,36 +43,42 @@ CAMERA_BODY = "camera body"
 class ImageObjects:
     """Convex objects to project, stacked for vectorised projection.
 
-    names : one per object.
+    names : one per object (k objects).
     vertices : (N, 3) hull vertices of all objects, object after object.
     starts : (k,) index of each object's first vertex in ``vertices``.
+    owner : (N,) object index of each vertex.
+    edges : (E, 2) hull edges as indices into ``vertices``; edge_owner : (E,).
     """
 
     names: tuple[str, ...]
     vertices: np.ndarray
     starts: np.ndarray
-
-    @property
-    def sizes(self) -> np.ndarray:
-        """(k,) number of vertices of each object."""
-        return np.diff(np.append(self.starts, len(self.vertices)))
+    owner: np.ndarray
+    edges: np.ndarray
+    edge_owner: np.ndarray
 
     @classmethod
-    def stack(cls, names, vertex_sets) -> ImageObjects:
-        sizes = [len(v) for v in vertex_sets]
+    def stack(cls, names, hulls: list[trimesh.Trimesh], frames=None) -> ImageObjects:
+        """From convex hull meshes, each moved by its (4, 4) frame if ``frames`` given."""
+        vertex_sets = [np.asarray(hull.vertices, dtype=float) for hull in hulls]
+        if frames is not None:
+            vertex_sets = [transform_points(f, v) for f, v in zip(frames, vertex_sets, strict=True)]
+        sizes = np.array([len(v) for v in vertex_sets], dtype=int)
         starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(int)
-        vertices = np.concatenate(vertex_sets) if vertex_sets else np.empty((0, 3))
-        return cls(tuple(names), vertices, starts if sizes else np.empty(0, int))
+        edge_sets = [hull.edges_unique + start for hull, start in zip(hulls, starts, strict=False)]
+        return cls(
+            names=tuple(names),
+            vertices=np.concatenate(vertex_sets) if hulls else np.empty((0, 3)),
+            starts=starts[: len(hulls)],
+            owner=np.repeat(np.arange(len(hulls)), sizes),
+            edges=np.concatenate(edge_sets) if hulls else np.empty((0, 2), int),
+            edge_owner=np.repeat(np.arange(len(hulls)), [len(e) for e in edge_sets]),
+        )
 
     def object_vertices(self, vertices: np.ndarray, index: int) -> np.ndarray:
         """Rows of ``vertices`` (same stacking, any frame) belonging to object ``index``."""
         stop = self.starts[index + 1] if index + 1 < len(self.starts) else len(vertices)
         return vertices[self.starts[index] : stop]
-
-
-def hull_vertices(mesh: trimesh.Trimesh) -> np.ndarray:
-    """(v, 3) vertices of the convex hull of a mesh."""
-    return np.asarray(mesh.convex_hull.vertices, dtype=float)
 
 
 class Workcell:
@@ -131,7 +137,7 @@ class Workcell:
 
     # -- environment -----------------------------------------------------------------
     def _init_environment(self) -> None:
-        environment, image_names, image_vertices, image_planes = [], [], [], []
+        environment, image_names, image_hulls, image_frames, image_planes = [], [], [], [], []
         for obstacle in self.scene.obstacles:
             obstacle2world = obstacle.pose.matrix()
             mesh = obstacle_mesh(obstacle, self.scene)
@@ -143,7 +149,8 @@ class Workcell:
             environment.append((obstacle.name, geometry, obstacle2world))
             if obstacle.occludes:
                 image_names.append(obstacle.name)
-                image_vertices.append(transform_points(obstacle2world, hull_vertices(mesh)))
+                image_hulls.append(mesh.convex_hull)
+                image_frames.append(obstacle2world)
                 image_planes.append(self._task_plane(geometry, obstacle2world))
         for robot in self.robots.values():
             if robot is self.camera_robot:
@@ -157,12 +164,11 @@ class Workcell:
                 geometry = shape_geometry(shape.kind, shape.size, shape.mesh)
                 environment.append((name, geometry, shape2world))
                 image_names.append(name)
-                image_vertices.append(
-                    transform_points(link2world[shape.link], hull_vertices(shape_mesh(shape)))
-                )
+                image_hulls.append(shape_mesh(shape).convex_hull)
+                image_frames.append(link2world[shape.link])
                 image_planes.append(self._task_plane(geometry, shape2world))
         self.environment = environment
-        self.static_objects = ImageObjects.stack(image_names, image_vertices)
+        self.static_objects = ImageObjects.stack(image_names, image_hulls, image_frames)
         planes = np.array([np.append(n, o) for n, o in image_planes]).reshape(-1, 4)
         self.static_plane_normals, self.static_plane_offsets = planes[:, :3], planes[:, 3]
 
@@ -184,10 +190,10 @@ class Workcell:
         self.moving_names = [*names, CAMERA_BODY]
         # Own links as image objects, in link frames (the camera body is not projected).
         self.own_objects = ImageObjects.stack(
-            names, [hull_vertices(shape_mesh(s)) for s in moving_shapes]
+            names, [shape_mesh(s).convex_hull for s in moving_shapes]
         )
         self.own_object_links = np.array([s.link for s in moving_shapes], dtype=int)
-        self._own_vertex_links = np.repeat(self.own_object_links, self.own_objects.sizes)
+        self._own_vertex_links = self.own_object_links[self.own_objects.owner]
         candidate_pairs = [
             (i, j)
             for i, j in combinations(range(len(self.moving_links)), 2)

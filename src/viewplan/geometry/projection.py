@@ -13,6 +13,9 @@ import shapely
 Z_NEAR = 1.0e-2
 """Default near clipping distance (m) in front of the camera centre."""
 
+EMPTY = shapely.Polygon()
+"""The empty polygon (shared: building one costs a WKT parse)."""
+
 
 def project_points(points_world, camera_matrix, world2cam) -> tuple[np.ndarray, np.ndarray]:
     """Project world points to pixels.
@@ -88,9 +91,10 @@ def silhouette(points_cam, camera_matrix, z_near: float = Z_NEAR) -> shapely.Pol
     """
     clipped = clip_to_near_plane(points_cam, z_near)
     if len(clipped) < 3:
-        return shapely.Polygon()
-    hull = shapely.convex_hull(shapely.multipoints(project_camera_points(clipped, camera_matrix)))
-    return hull if isinstance(hull, shapely.Polygon) else shapely.Polygon()
+        return EMPTY
+    # The convex hull of a line string through the points is theirs (and cheap to build).
+    hull = shapely.convex_hull(shapely.linestrings(project_camera_points(clipped, camera_matrix)))
+    return hull if isinstance(hull, shapely.Polygon) else EMPTY
 
 
 def image_polygon(image_size) -> shapely.Polygon:
@@ -100,5 +104,10 @@ def image_polygon(image_size) -> shapely.Polygon:
 
 
 def clip_to_image(polygon: shapely.Geometry, image_size) -> shapely.Geometry:
-    """Part of ``polygon`` (pixels) inside the image rectangle."""
+    """Part of ``polygon`` (pixels) inside the image rectangle (``polygon`` itself
+    when it already lies inside)."""
+    width, height = image_size
+    xmin, ymin, xmax, ymax = polygon.bounds
+    if polygon.is_empty or (xmin >= 0 and ymin >= 0 and xmax <= width and ymax <= height):
+        return polygon
     return shapely.intersection(polygon, image_polygon(image_size))

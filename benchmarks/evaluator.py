@@ -1,0 +1,153 @@
+"""Evaluator speed on a realistic workcell: full cascades per second, time per test,
+and the vectorised cheap-stage batch path's candidates per second (one core).
+
+Workcell: two puma560 arms (the camera on one, the other parked over the table), ten
+obstacles (table, a four-walled tray, a fixture, two posts, a sphere, a cylinder and a
+shelf), an inspection task on the table, a floor clipping plane. Candidates are
+upright look-at views of the task from 0.3-1.2 m, so most pass the cheap stages and
+run the image and collision tests.
+
+Rates are per CPU second of this process (``time.process_time``), so other work on a
+shared machine inflates them less than wall-clock rates would; both are printed.
+
+    python benchmarks/evaluator.py [--evaluations N] [--batch N] [--seed S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import defaultdict
+
+import numpy as np
+
+from viewplan.evaluation.evaluator import Evaluator
+from viewplan.geometry.transforms import look_at
+from viewplan.scene.io import scene_from_dict
+
+
+def box(name, xyz, size, **extra):
+    return {"name": name, "pose": {"xyz": xyz}, "box": {"size": size}, **extra}
+
+
+WORKCELL = {
+    "name": "benchmark workcell",
+    "camera": {
+        "robot": "left",
+        "horizontal_fov": 0.8,
+        "image_size": [640, 480],
+        "flange_to_camera": {"xyz": [0.0, 0.0, 0.06]},
+        "lens": {"focus_distance": 0.7},
+    },
+    "robots": [
+        {"name": "left", "model": "puma560", "base": {"xyz": [-0.6, 0.0, 0.0]}},
+        {
+            "name": "right",
+            "model": "puma560",
+            "base": {"xyz": [0.9, 0.0, 0.0]},
+            "joints": [2.6, 1.2, -2.6, 0.0, 0.6, 0.0],
+        },
+    ],
+    "obstacles": [
+        box("table", [0.0, 0.0, -0.025], [2.0, 1.2, 0.05], occludes=False),
+        box("tray.wall_-x", [-0.05, 0.0, 0.06], [0.01, 0.3, 0.12]),
+        box("tray.wall_+x", [0.25, 0.0, 0.06], [0.01, 0.3, 0.12]),
+        box("tray.wall_-y", [0.1, -0.15, 0.06], [0.3, 0.01, 0.12]),
+        box("tray.wall_+y", [0.1, 0.15, 0.06], [0.3, 0.01, 0.12]),
+        box("fixture", [0.3, -0.35, 0.1], [0.15, 0.1, 0.2]),
+        box("post", [-0.1, 0.4, 0.25], [0.04, 0.04, 0.5]),
+        {"name": "lamp", "pose": {"xyz": [0.4, 0.35, 0.6]}, "sphere": {"radius": 0.06}},
+        {
+            "name": "drum",
+            "pose": {"xyz": [-0.3, -0.4, 0.15]},
+            "cylinder": {"radius": 0.1, "length": 0.3},
+        },
+        box("shelf", [0.1, 0.55, 0.45], [0.6, 0.1, 0.02]),
+    ],
+    "workspace": [{"normal": [0.0, 0.0, 1.0], "offset": 0.05}],
+    "task": {"type": "inspection", "frame": {"xyz": [0.1, 0.0, 0.05]}, "box": [0.08, 0.08, 0.06]},
+}
+
+
+def candidates(evaluator: Evaluator, count: int, rng: np.random.Generator) -> np.ndarray:
+    """(count, 4, 4) upright views of the task origin from 0.3-1.2 m, above the table."""
+    origin = evaluator.workcell.task_origin
+    direction = rng.normal(size=(count, 3))
+    direction[:, 2] = np.abs(direction[:, 2]) + 0.3
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    eyes = origin + direction * rng.uniform(0.3, 1.2, (count, 1))
+    return look_at(eyes, np.broadcast_to(origin, eyes.shape))
+
+
+def timed(run):
+    """((CPU seconds, wall seconds), result) of ``run()``."""
+    cpu, wall = time.process_time(), time.perf_counter()
+    result = run()
+    return (time.process_time() - cpu, time.perf_counter() - wall), result
+
+
+def time_per_test(evaluator: Evaluator, cam2world: np.ndarray) -> dict[str, float]:
+    """Mean CPU seconds per call of each test over full evaluations of ``cam2world``."""
+    spent: dict[str, float] = defaultdict(float)
+    tests = evaluator.tests
+    evaluator.tests = [_Timed(test, spent) for test in tests]
+    try:
+        for pose in cam2world:
+            evaluator.evaluate(pose, full=True)
+    finally:
+        evaluator.tests = tests
+    return {name: seconds / len(cam2world) for name, seconds in spent.items()}
+
+
+class _Timed:
+    """A view test that adds the seconds each call takes to ``spent[name]``."""
+
+    def __init__(self, test, spent):
+        self._test, self._spent = test, spent
+        self.name, self.weight = test.name, test.weight
+
+    def __call__(self, context):
+        start = time.process_time()
+        result = self._test(context)
+        self._spent[self.name] += time.process_time() - start
+        return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--evaluations", type=int, default=2000)
+    parser.add_argument("--batch", type=int, default=100_000)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    rng = np.random.default_rng(args.seed)
+    start = time.perf_counter()
+    evaluator = Evaluator(scene_from_dict(WORKCELL))
+    print(f"build: {1e3 * (time.perf_counter() - start):.1f} ms")
+
+    poses = candidates(evaluator, args.evaluations, rng)
+    evaluator.evaluate_many(poses[:50], full=True)  # warm up
+    (cpu, wall), evaluations = timed(lambda: evaluator.evaluate_many(poses, full=True))
+    feasible = sum(e.feasible for e in evaluations)
+    print(
+        f"full cascade (full=True, all 10 tests): {args.evaluations / cpu:,.0f} evaluations/s "
+        f"per CPU second ({1e6 * cpu / args.evaluations:.0f} us each; wall "
+        f"{args.evaluations / wall:,.0f}/s); {feasible} of {args.evaluations} feasible"
+    )
+    (cpu, wall), _ = timed(lambda: evaluator.evaluate_many(poses))
+    print(f"with early discard: {args.evaluations / cpu:,.0f} evaluations/s per CPU second")
+
+    print("time per test (CPU us, mean over 500 full cascades):")
+    for name, mean in time_per_test(evaluator, poses[:500]).items():
+        print(f"  {name:12s} {1e6 * mean:8.1f}")
+
+    batch = candidates(evaluator, args.batch, rng)
+    evaluator.evaluate_batch(batch[:1000])  # warm up
+    (cpu, wall), _ = timed(lambda: evaluator.evaluate_batch(batch))
+    print(
+        f"batch path (cheap stages, {args.batch:,} candidates in one call): "
+        f"{args.batch / cpu:,.0f} candidates/s per CPU second (wall {args.batch / wall:,.0f}/s)"
+    )
+
+
+if __name__ == "__main__":
+    main()
