@@ -10,6 +10,7 @@ from viewplan.robots.numerical_ik import (
     damped_least_squares,
     draw_seeds,
     numerical_ik_batch,
+    rotation_vectors,
 )
 from viewplan.robots.urdf import UrdfRobot
 
@@ -107,3 +108,21 @@ def test_joint_limits_respected_by_clamping():
     assert np.all(np.abs(robot.ik_seeds) <= 0.5)
     # Shoulder pan 1.5 rad is outside +-0.5; no other configuration in the box reaches it.
     assert robot.ik(outside).shape[0] == 0
+
+
+def test_rotation_vectors_match_scipy():
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(14)
+    rotvecs = Rotation.random(500, random_state=1).as_rotvec()
+    # Include tiny angles and angles right at / next to pi.
+    axes = rng.normal(size=(4, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    extra = axes * np.array([[1e-9], [1e-5], [np.pi - 1e-6], [np.pi - 1e-3]])
+    rotvecs = np.concatenate([rotvecs, extra])
+    rotations = Rotation.from_rotvec(rotvecs).as_matrix()
+    found = rotation_vectors(rotations)
+    np.testing.assert_allclose(Rotation.from_rotvec(found).as_matrix(), rotations, atol=1e-12)
+    np.testing.assert_allclose(
+        np.linalg.norm(found, axis=1), np.linalg.norm(rotvecs, axis=1), atol=1e-12
+    )

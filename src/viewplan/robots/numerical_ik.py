@@ -35,8 +35,8 @@ class DlsSettings:
     duplicate_tolerance : solutions closer than this (max-abs, joint units) are one.
     stall_window : every this many iterations, a run whose error norm has not fallen
         below ``stall_ratio`` times its value at the window start is stalled (stuck
-        in a local minimum, often against a limit) and restarts from a random
-        configuration, if an ``rng`` was given.
+        in a local minimum, often against a limit): it restarts from a random
+        configuration or is retired (see :func:`damped_least_squares`).
     stall_ratio : see ``stall_window``.
     """
 
@@ -52,11 +52,36 @@ class DlsSettings:
 DEFAULT_DLS_SETTINGS = DlsSettings()
 
 
+def rotation_vectors(rotations: np.ndarray) -> np.ndarray:
+    """Axis * angle (n, 3), angle in [0, pi], of rotation matrices (n, 3, 3).
+
+    Uses angle = atan2(|v| / 2, (trace - 1) / 2) with v the skew part, accurate near
+    0; within 1e-4 rad of pi (axis ill-defined from v) scipy's quaternion route.
+    """
+    skew = np.stack(
+        [
+            rotations[:, 2, 1] - rotations[:, 1, 2],
+            rotations[:, 0, 2] - rotations[:, 2, 0],
+            rotations[:, 1, 0] - rotations[:, 0, 1],
+        ],
+        axis=1,
+    )
+    skew_norm = np.linalg.norm(skew, axis=1)
+    cos_angle = 0.5 * (np.trace(rotations, axis1=1, axis2=2) - 1.0)
+    angle = np.arctan2(0.5 * skew_norm, cos_angle)
+    scale = np.where(skew_norm > 1e-12, angle / np.where(skew_norm > 1e-12, skew_norm, 1.0), 0.5)
+    rotvec = skew * scale[:, None]
+    near_pi = angle > np.pi - 1e-4
+    if near_pi.any():
+        rotvec[near_pi] = Rotation.from_matrix(rotations[near_pi]).as_rotvec()
+    return rotvec
+
+
 def pose_error(target2world: np.ndarray, flange2world: np.ndarray) -> np.ndarray:
     """(n, 6) error twist: (target - flange position, rotation vector of R* R^T)."""
     position = target2world[:, :3, 3] - flange2world[:, :3, 3]
     rotation = target2world[:, :3, :3] @ np.swapaxes(flange2world[:, :3, :3], 1, 2)
-    return np.concatenate([position, Rotation.from_matrix(rotation).as_rotvec()], axis=1)
+    return np.concatenate([position, rotation_vectors(rotation)], axis=1)
 
 
 def project_into_limits(robot: RobotModel, joints: np.ndarray) -> np.ndarray:
@@ -72,8 +97,13 @@ def damped_least_squares(
     seeds: np.ndarray,
     settings: DlsSettings = DEFAULT_DLS_SETTINGS,
     rng: np.random.Generator | None = None,
+    groups: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Run DLS from each seed toward its target.
+
+    A run that stalls (see :class:`DlsSettings`) restarts from a random configuration
+    if ``rng`` is given and no run of its group has converged yet; otherwise it is
+    retired (left unconverged).
 
     Parameters
     ----------
@@ -81,8 +111,9 @@ def damped_least_squares(
     target2world : (b, 4, 4) desired flange poses.
     seeds : (b, dof) starting joints.
     settings : tolerances, iteration budget and restart rule.
-    rng : draws restart configurations (uniform within the limits) for stalled runs;
-        None disables restarts.
+    rng : draws restart configurations (uniform within the limits); None: no restarts.
+    groups : (b,) int, runs with the same value solve the same pose (default: each
+        run its own group).
 
     Returns
     -------
@@ -90,12 +121,16 @@ def damped_least_squares(
     converged : (b,) bool, True where both tolerances were met.
     """
     joints = project_into_limits(robot, np.array(seeds, dtype=float))
+    groups = np.arange(len(joints)) if groups is None else np.unique(groups, return_inverse=True)[1]
     damping = np.full(len(joints), settings.damping)
     flange2world, jacobian = robot.jacobian(joints)
     error = pose_error(target2world, flange2world)
     window_start = np.linalg.norm(error, axis=1)
+    retired = np.zeros(len(joints), dtype=bool)
+    low, high = robot.joint_limits[:, 0], robot.joint_limits[:, 1]
     for iteration in range(1, settings.max_iterations + 1):
-        active = np.flatnonzero(~within_tolerance(error, settings))
+        converged = within_tolerance(error, settings)
+        active = np.flatnonzero(~converged & ~retired)
         if len(active) == 0:
             break
         jac = jacobian[active]
@@ -114,19 +149,21 @@ def damped_least_squares(
         damping[active] = np.clip(
             np.where(better, damping[active] * 0.3, damping[active] * 5.0), 1e-12, 1e3
         )
-        if rng is not None and iteration % settings.stall_window == 0:
-            norm = np.linalg.norm(error, axis=1)
-            stalled = (norm > settings.stall_ratio * window_start) & ~within_tolerance(
-                error, settings
-            )
-            restart = np.flatnonzero(stalled)
-            if len(restart):
-                low, high = robot.joint_limits[:, 0], robot.joint_limits[:, 1]
-                joints[restart] = rng.uniform(low, high, size=(len(restart), robot.dof))
-                damping[restart] = settings.damping
-                flange2world, jacobian[restart] = robot.jacobian(joints[restart])
-                error[restart] = pose_error(target2world[restart], flange2world)
-            window_start = np.linalg.norm(error, axis=1)
+        if iteration % settings.stall_window:
+            continue
+        norm = np.linalg.norm(error, axis=1)
+        converged = within_tolerance(error, settings)
+        stalled = (norm > settings.stall_ratio * window_start) & ~converged & ~retired
+        group_solved = np.bincount(groups, weights=converged, minlength=groups.max() + 1) > 0
+        restart = stalled & ~group_solved[groups] & (rng is not None)
+        retired |= stalled & ~restart
+        restart = np.flatnonzero(restart)
+        if len(restart):
+            joints[restart] = rng.uniform(low, high, size=(len(restart), robot.dof))
+            damping[restart] = settings.damping
+            flange2world, jacobian[restart] = robot.jacobian(joints[restart])
+            error[restart] = pose_error(target2world[restart], flange2world)
+        window_start = np.linalg.norm(error, axis=1)
     return joints, within_tolerance(error, settings)
 
 
@@ -163,8 +200,9 @@ def numerical_ik_batch(
     seeds = np.broadcast_to(seeds, (n,) + np.shape(seeds)[-2:])
     n_seeds = seeds.shape[1]
     targets = np.repeat(flange2world, n_seeds, axis=0)
+    groups = np.repeat(np.arange(n), n_seeds)
     joints, converged = damped_least_squares(
-        robot, targets, seeds.reshape(n * n_seeds, -1), settings, rng
+        robot, targets, seeds.reshape(n * n_seeds, -1), settings, rng, groups
     )
     joints = joints.reshape(n, n_seeds, -1)
     converged = converged.reshape(n, n_seeds)

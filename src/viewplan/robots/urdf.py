@@ -165,11 +165,12 @@ def load_mesh(mesh_geometry, urdf_dir: Path) -> trimesh.Trimesh:
     return mesh
 
 
-def axis_angle_matrices(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """(n, 3, 3) rotations by ``angles`` (n,) radians about the unit ``axis`` (3,)."""
-    cross = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    sin, cos = np.sin(angles)[:, None, None], np.cos(angles)[:, None, None]
-    return np.eye(3) + sin * cross + (1.0 - cos) * (cross @ cross)
+def cross_matrices(axes: np.ndarray) -> np.ndarray:
+    """(m, 3, 3) skew matrices [a]x of unit axes (m, 3): [a]x v = a x v."""
+    cross = np.zeros((len(axes), 3, 3))
+    cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -axes[:, 2], axes[:, 1], -axes[:, 0]
+    cross[:, 1, 0], cross[:, 2, 0], cross[:, 2, 1] = axes[:, 2], -axes[:, 1], axes[:, 0]
+    return cross
 
 
 class UrdfRobot(RobotModel):
@@ -219,6 +220,14 @@ class UrdfRobot(RobotModel):
         self.ik_seeds = draw_seeds(self, n_seeds, rng)
         self.restart_seed = int(rng.integers(2**63))
         self._is_prismatic = np.array([self.chain[i].kind == "prismatic" for i in self.moving])
+        # Precomputed per-joint data for vectorised FK.
+        self._origins = np.stack([joint.child2joint_zero for joint in self.chain])
+        moving_axes = np.stack([self.chain[i].axis for i in self.moving])
+        self._moving_axes = moving_axes
+        self._revolute = np.flatnonzero(~self._is_prismatic)  # dof indices
+        self._sliding = np.flatnonzero(self._is_prismatic)
+        cross = cross_matrices(moving_axes[self._revolute])
+        self._cross, self._cross_sq = cross, cross @ cross
 
     @property
     def prismatic(self) -> np.ndarray:
@@ -234,22 +243,26 @@ class UrdfRobot(RobotModel):
         self.ik_seeds[0] = self.home
 
     def _joint_frames(self, joints) -> tuple[np.ndarray, np.ndarray]:
-        """Link frames (n, n_links, 4, 4) and joint frames (n, n_chain, 4, 4) -> world."""
+        """Link frames (n, n_links, 4, 4) and joint frames (n, n_chain, 4, 4) -> world.
+
+        Joint i's child -> parent is ``origin_i @ motion_i(q)``: a Rodrigues rotation
+        about the axis (revolute) or a shift along it (prismatic), identity if fixed.
+        """
         joints, _ = as_batch(joints, 1)
         n = joints.shape[0]
-        child2parent = np.empty((n, len(self.chain), 4, 4))
-        for index, joint in enumerate(self.chain):
-            motion = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
-            if joint.kind != "fixed":
-                q = joints[:, self.moving.index(index)]
-                if joint.kind == "revolute":
-                    motion[:, :3, :3] = axis_angle_matrices(joint.axis, q)
-                else:
-                    motion[:, :3, 3] = q[:, None] * joint.axis
-            child2parent[:, index] = joint.child2joint_zero @ motion
+        motion = np.zeros((n, self.dof, 4, 4))
+        motion[..., 3, 3] = 1.0
+        angles = joints[:, self._revolute, None, None]
+        motion[:, self._revolute, :3, :3] = (
+            np.eye(3) + np.sin(angles) * self._cross + (1.0 - np.cos(angles)) * self._cross_sq
+        )
+        motion[:, self._sliding, :3, :3] = np.eye(3)
+        shift = motion[..., :3, 3]  # a view: (n, dof, 3)
+        shift[:, self._sliding] = joints[:, self._sliding, None] * self._moving_axes[self._sliding]
+        child2parent = np.broadcast_to(self._origins, (n,) + self._origins.shape).copy()
+        child2parent[:, self.moving] = self._origins[self.moving] @ motion
         link2world = chain_link_frames(self.base2world, child2parent)
-        joint2world = link2world[:, :-1] @ np.stack([j.child2joint_zero for j in self.chain])
-        return link2world, joint2world
+        return link2world, link2world[:, :-1] @ self._origins
 
     def link_frames(self, joints) -> np.ndarray:
         return self._joint_frames(joints)[0]
@@ -257,8 +270,7 @@ class UrdfRobot(RobotModel):
     def joint_axes(self, joints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         link2world, joint2world = self._joint_frames(joints)
         moving_frames = joint2world[:, self.moving]
-        local_axes = np.stack([self.chain[i].axis for i in self.moving])
-        axes = np.einsum("njab,jb->nja", moving_frames[..., :3, :3], local_axes)
+        axes = np.einsum("njab,jb->nja", moving_frames[..., :3, :3], self._moving_axes)
         return link2world, axes, moving_frames[..., :3, 3]
 
     def ik_batch(self, flange2world, reference=None) -> tuple[np.ndarray, np.ndarray]:
