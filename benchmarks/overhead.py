@@ -17,6 +17,7 @@ import argparse
 import datetime
 import multiprocessing
 import platform
+import shlex
 import sys
 import time
 import tracemalloc
@@ -180,7 +181,7 @@ def main(argv: list[str] | None = None) -> None:
             memory.append(f"| {dim} | {method} | {peak_memory_mb(method, dim, memory_size):.1f} |")
             print(memory[-1], flush=True)
 
-    command = "python benchmarks/overhead.py " + " ".join(argv or sys.argv[1:])
+    command = shlex.join(["python", "benchmarks/overhead.py", *(argv or sys.argv[1:])])
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     text = [
         "# Optimiser overhead per sample",

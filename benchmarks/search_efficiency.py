@@ -18,6 +18,7 @@ import argparse
 import datetime
 import math
 import platform
+import shlex
 import sys
 import time
 from collections.abc import Callable
@@ -154,7 +155,9 @@ def cell(counts: np.ndarray) -> str:
     median = float(np.median(counts))
     text = "fail" if math.isinf(median) else f"{median:.0f}"
     reached = int(np.isfinite(counts).sum())
-    return text if reached == len(counts) else f"{text} ({reached}/{len(counts)})"
+    if reached in (0, len(counts)):
+        return text
+    return f"{text} ({reached}/{len(counts)})"
 
 
 def table(title: str, rows: dict, function_names: list[str], column: int) -> list[str]:
@@ -195,7 +198,7 @@ def main(argv: list[str] | None = None) -> None:
             print(f"{name:30s} {f:16s} {cell(counts[:, 0]):>12s} {cell(counts[:, 1]):>12s}"
                   f" {seconds:7.1f} s", flush=True)  # fmt: skip
 
-    command = "python benchmarks/search_efficiency.py " + " ".join(argv or sys.argv[1:])
+    command = shlex.join(["python", "benchmarks/search_efficiency.py", *(argv or sys.argv[1:])])
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
         "# Search efficiency: evaluations to reach the known minimum",
@@ -208,7 +211,7 @@ def main(argv: list[str] | None = None) -> None:
         f"per run; median over {args.seeds} seeds (0..{args.seeds - 1}) for stochastic "
         "methods, one run for deterministic ones (scipy-direct, nlopt ORIG_DIRECT, scipy "
         'direct, shgo). "fail": the median run did not get there within the budget; '
-        '"(k/n)": k of n seeds did. Driver options: defaults, plus '
+        '"(k/n)": only k of the n seeds did. Driver options: defaults, plus '
         f"{DRIVER_OPTIONS} where registered. Peers: scipy defaults (shgo, dual_annealing, "
         "differential_evolution; direct with len_tol = vol_tol = 0), cma.fmin2 on the unit "
         "cube with sigma0 0.3 and up to 9 IPOP restarts. seconds: wall time of all runs "
