@@ -73,6 +73,8 @@ def test_sequential_driver_hands_out_a_batch_in_pieces():
     probes = whole.ask(3)
     assert probes.shape == (3, 3)
     np.testing.assert_array_equal(np.vstack([pieces.ask(2), pieces.ask(2)]), probes)
+    with pytest.raises(ViewplanValueError, match="tell the values"):
+        pieces.ask(1)
 
 
 def test_reflection_folds_points_into_the_unit_interval():

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from viewplan.errors import ViewplanValueError
-from viewplan.optimize import methods, minimize
+from viewplan.optimize import get_method, methods, minimize
 
 BOUNDS = [(-2.0, 2.0), (-1.0, 3.0)]
 CENTRE = np.array([0.3, -0.7])  # minimiser of the shifted sphere, off-centre in the box
@@ -67,6 +67,27 @@ def test_budget_never_exceeded(method, budget):
     result = minimize(fun, BOUNDS, method, max_evals=budget, rng=1)
     assert 1 <= result.nfev <= budget
     assert len(fun.calls) == result.nfev == len(result.history)
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_ask_tell_by_hand(method):
+    driver = get_method(method)(BOUNDS, rng=8)
+    try:
+        driver.ask(1)
+    except ViewplanValueError as error:  # drivers that only run to completion say so
+        assert "only through run" in str(error)
+        return
+    driver = get_method(method)(BOUNDS, rng=8)
+    box = np.array(BOUNDS)
+    told = 0
+    for n in (1, 4, 3, 1, 2, 5):
+        xs = driver.ask(n)
+        assert xs.ndim == 2 and xs.shape[1] == 2 and 1 <= len(xs) <= n
+        assert np.all(xs >= box[:, 0]) and np.all(xs <= box[:, 1])
+        driver.tell(xs, [sphere(x) for x in xs])
+        told += len(xs)
+    assert len(driver.history) == told
+    assert driver.best_f == min(f for _, f in driver.history)
 
 
 @pytest.mark.parametrize("method", ALL)

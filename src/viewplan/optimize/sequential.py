@@ -57,6 +57,8 @@ class SequentialOptimizer(Optimizer):
 
     def _ask(self, n: int) -> np.ndarray:
         start = self._handed_out
+        if start == len(self._batch):
+            raise ViewplanValueError(f"{self.name}: tell the values of the asked points first")
         self._handed_out = min(start + max(n, 1), len(self._batch))
         return self._batch[start : self._handed_out]
 
