@@ -46,17 +46,17 @@ def variation_scale(dx, F: float, L: float, nu: float) -> np.ndarray:
 
 def _ramp_integral(D: np.ndarray, n: int) -> np.ndarray:
     """``int_0^D (D - v) v**n exp(-v) dv`` for n in {0, 1}, D >= 0, without cancellation."""
-    D = np.asarray(D, dtype=float)
-    closed = D - (n + 1) + (D + n + 1) * np.exp(-D) if n == 1 else D - 1.0 + np.exp(-D)
+    D = np.atleast_1d(np.asarray(D, dtype=float))
+    out = D - (n + 1) + (n * D + n + 1) * np.exp(-D)
     small = D < _SERIES_BELOW
-    if not np.any(small):
-        return closed
-    Ds = np.where(small, D, 0.0)
-    # sum_j (-1)^j D^(j+n+2) / (j! (j+n+1) (j+n+2))
-    series = np.zeros_like(Ds)
-    for j in range(_SERIES_TERMS):
-        series += (-1) ** j * Ds ** (j + n + 2) / (math.factorial(j) * (j + n + 1) * (j + n + 2))
-    return np.where(small, series, closed)
+    if np.any(small):
+        # sum_j (-1)^j D^(j+n+2) / (j! (j+n+1) (j+n+2)), by Horner's rule
+        Ds = D[small]
+        series = np.zeros_like(Ds)
+        for j in reversed(range(_SERIES_TERMS)):
+            series = (-1) ** j / (math.factorial(j) * (j + n + 1) * (j + n + 2)) + Ds * series
+        out[small] = series * Ds ** (n + 2)
+    return out
 
 
 def _laplace_gain(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
@@ -143,6 +143,8 @@ def expected_gain(f_lin, mu, f_best, f_min=-np.inf, density: str = "linexp") -> 
     f_lin, mu, f_best, f_min = np.broadcast_arrays(
         *(np.asarray(v, dtype=float) for v in (f_lin, mu, f_best, f_min))
     )
+    shape = f_lin.shape
+    f_lin, mu, f_best, f_min = (v.ravel() for v in (f_lin, mu, f_best, f_min))
     positive = mu > 0.0
     safe_mu = np.where(positive, mu, 1.0)
     with np.errstate(invalid="ignore"):
@@ -150,15 +152,20 @@ def expected_gain(f_lin, mu, f_best, f_min=-np.inf, density: str = "linexp") -> 
     beta = (f_best - f_lin) / safe_mu
     if density == "linexp":
         finite = np.isfinite(alpha)
-        gain = np.where(
-            finite,
-            _linexp_gain(np.where(finite, alpha, 0.0), beta),
-            _laplace_gain(alpha, beta),
-        )
+        if finite.all():
+            gain = _linexp_gain(alpha, beta)
+        elif not finite.any():
+            gain = _laplace_gain(alpha, beta)
+        else:
+            gain = np.where(
+                finite,
+                _linexp_gain(np.where(finite, alpha, 0.0), beta),
+                _laplace_gain(alpha, beta),
+            )
     else:
         gain = _STANDARD_GAINS[density](alpha, beta)
     certain = np.maximum(f_best - np.maximum(f_lin, f_min), 0.0)
-    return np.where(positive, safe_mu * gain, certain)
+    return np.where(positive, safe_mu * gain, certain).reshape(shape)
 
 
 def robust_scale(values: np.ndarray) -> tuple[float, float]:
@@ -227,6 +234,7 @@ class VariationModel:
         self.F = 0.0 if F is None else float(F)
         self.cap = math.inf
         self.f_min = -math.inf
+        self._count = 0  # number of values at the last move
 
     def refresh(self, values: np.ndarray) -> bool:
         """Re-estimate from all observed ``values`` (n,); True if regions need re-scoring."""
@@ -240,11 +248,10 @@ class VariationModel:
         moved = (
             not (0.8 * self.F <= F <= 1.25 * self.F)
             or f_min != self.f_min
-            or (math.isinf(cap) != math.isinf(self.cap))
-            or (math.isfinite(cap) and abs(cap - self.cap) > 0.25 * max(F, self.F))
+            or values.size >= 2 * self._count
         )
         if moved:
-            self.F, self.cap, self.f_min = F, cap, f_min
+            self.F, self.cap, self.f_min, self._count = F, cap, f_min, values.size
         return moved
 
     def model_values(self, values: np.ndarray) -> np.ndarray:

@@ -53,7 +53,10 @@ class RegionSearch(Optimizer):
         if not (math.isfinite(float(gain_tol)) and float(gain_tol) >= 0):
             raise ViewplanValueError(f"option gain_tol must be a number >= 0, got {gain_tol!r}")
         self.gain_tol = float(gain_tol)
-        self._heap: list[tuple[float, int]] = []
+        self._heap: list[tuple[float, int, int]] = []  # (-gain, region, stamp)
+        self._stamp = 0  # bumped whenever f_best falls or the model moves
+        self._stamped_best = math.inf
+        self._next_check = 0
         self._observed: list[float] = []
         self.max_gain = math.inf
         self.rescorings = 0
@@ -89,23 +92,32 @@ class RegionSearch(Optimizer):
             return
         gains = self._gains(ids)
         keep = gains > self._prune_level()
-        for gain, region in zip(-gains[keep], ids[keep].tolist(), strict=True):
-            heapq.heappush(self._heap, (float(gain), region))
+        for gain, region in zip((-gains[keep]).tolist(), ids[keep].tolist(), strict=True):
+            heapq.heappush(self._heap, (gain, region, self._stamp))
 
     def _rescore_all(self) -> None:
         """Rebuild the queue from every alive region (after a model refresh)."""
         self.rescorings += 1
+        self._stamp += 1
         self._heap = []
-        ids = self._alive_regions()
-        if ids.size:
-            gains = self._gains(ids)
-            keep = gains > self._prune_level()
-            self._heap = list(zip((-gains[keep]).tolist(), ids[keep].tolist(), strict=True))
-            heapq.heapify(self._heap)
+        self._enqueue(self._alive_regions())
 
     def _observe(self, fs: np.ndarray) -> bool:
-        """Record new values; True if the model moved and everything was re-scored."""
+        """Record new values; True if the model moved and everything was re-scored.
+
+        The model is re-estimated when the sample count has grown by 1/32 since the last
+        check (so O(n) checks of O(n) each in all), at once when a value undercuts
+        ``f_min``; it moves (and everything is re-scored) only when
+        :meth:`VariationModel.refresh` says so.
+        """
         self._observed.extend(fs.tolist())
+        n = len(self._observed)
+        if self.best_f < self._stamped_best:  # every stored key is now an upper bound
+            self._stamped_best = self.best_f
+            self._stamp += 1
+        if n < self._next_check and not np.min(fs) < self.model.f_min:
+            return False
+        self._next_check = n + max(1, n // 32)
         if self.model.refresh(np.asarray(self._observed)):
             self._rescore_all()
             return True
@@ -114,21 +126,29 @@ class RegionSearch(Optimizer):
     def _pop_top(self) -> tuple[float, int] | None:
         """Pop the region of largest exact current gain, or None if nothing can matter.
 
-        Keys are upper bounds (gains only fall as f_best falls), so a popped region whose
-        recomputed gain still beats the next key is the true best: the same choice as
-        recomputing every key.
+        Keys are upper bounds (gains only fall as f_best falls); entries computed since
+        f_best last changed are exact. Stale entries at the head are re-scored in small
+        batches until the head is exact; it is then the true best (the choice a
+        recomputation of every key would make).
         """
         prune = self._prune_level()
         while self._heap:
-            _, region = heapq.heappop(self._heap)
-            if not self._is_alive(region):
+            key, region, stamp = self._heap[0]
+            if stamp == self._stamp:
+                heapq.heappop(self._heap)
+                if self._is_alive(region):
+                    return -key, region
                 continue
-            gain = float(self._gains(np.array([region]))[0])
-            if gain <= prune:
-                continue
-            if not self._heap or gain >= -self._heap[0][0]:
-                return gain, region
-            heapq.heappush(self._heap, (-gain, region))
+            stale = []
+            while self._heap and len(stale) < 16 and self._heap[0][2] != self._stamp:
+                region = heapq.heappop(self._heap)[1]
+                if self._is_alive(region):
+                    stale.append(region)
+            if stale:
+                gains = self._gains(np.array(stale))
+                for gain, region in zip(gains.tolist(), stale, strict=True):
+                    if gain > prune:
+                        heapq.heappush(self._heap, (-gain, region, self._stamp))
         return None
 
     def _best_regions(self, n: int) -> list[int]:
@@ -144,7 +164,7 @@ class RegionSearch(Optimizer):
         top = self._pop_top()
         self.max_gain = 0.0 if top is None else top[0]
         if top is not None:
-            heapq.heappush(self._heap, (-top[0], top[1]))
+            heapq.heappush(self._heap, (-top[0], top[1], self._stamp))
         threshold = self.gain_tol * self.model.F
         if self.max_gain <= threshold:
             self.finished_message = (
@@ -194,8 +214,9 @@ class DelaunaySearch(RegionSearch):
     nu, density, f_min, gain_tol, F, L : see :class:`RegionSearch`.
     """
 
-    def _configure_structure(self, **options) -> None:
+    def _configure_structure(self, *, jitter=1e-3, **options) -> None:
         super()._configure_structure(**options)
+        self.jitter = float(jitter)
         from viewplan.optimize.delaunay import DelaunayTriangulation
 
         d = self.dim
@@ -248,17 +269,19 @@ class DelaunaySearch(RegionSearch):
         if not self._ready:
             return self.to_box(self._design[~self._design_told][:n])
         sids = self._best_regions(n)
-        points: list[np.ndarray] = []
-        for sid in sids:
-            cand = self._sx_cand[sid]
-            if any(np.max(np.abs(cand - p)) < 1e-12 for p in points):
-                self._set_aside.append(sid)
-            else:
-                points.append(cand)
         self._set_aside.extend(sids)  # re-queued on tell if they survive it
-        if not points:
+        kept: list[int] = []
+        for sid in sids:
+            if all(np.max(np.abs(self._sx_cand[sid] - self._sx_cand[k])) > 1e-12 for k in kept):
+                kept.append(sid)
+        if not kept:
             return self.to_box(self.rng.random((1, self.dim)))
-        return self.to_box(np.array(points))
+        points = self._sx_cand[kept]
+        if self.jitter:  # off exact co-sphericity; points on box faces stay on them
+            interior = (points > 0.0) & (points < 1.0)
+            shake = self.rng.uniform(-1.0, 1.0, points.shape) * interior
+            points = points + self.jitter * self._sx_dx[kept][:, None] * shake
+        return self.to_box(np.clip(points, 0.0, 1.0))
 
     def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
         units = np.clip(self.to_unit(xs), 0.0, 1.0)
@@ -290,9 +313,9 @@ class DelaunaySearch(RegionSearch):
                 self._rescore_all()
                 self._check_converged()
             return
+        self._add_geometry([s for s in created if self.tri.is_alive(s)])
         fresh = [s for s in created + self._set_aside if self.tri.is_alive(s)]
         self._set_aside = []
-        self._add_geometry([s for s in fresh if s in set(created)])
         if not self._observe(fs):
             self._enqueue(fresh)
         self._check_converged()

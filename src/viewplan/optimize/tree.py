@@ -1,3 +1,147 @@
-"""Probabilistic recursive search over a 2^d-tree of cuboids (paper section 5)."""
+"""Probabilistic recursive search over a 2^d-tree of boxes (paper section 5.1).
+
+Regions are axis-aligned boxes with a sample at each of their 2^d corners. Corners sit
+on a dyadic grid of the unit cube and are keyed by exact integer coordinates
+(multiples of ``2**-GRID_BITS``), so a corner shared by neighbouring boxes is evaluated
+once. A chosen box is *bisected across its longest side* rather than split into 2^d
+children: that needs only the 2^(d-1) corners of the mid-plane (32 in 6D) instead of
+3^d - 2^d (665 in 6D) new samples per refinement, keeps every box's aspect ratio <= 2,
+and d successive bisections give the same 2^d children.
+"""
 
 from __future__ import annotations
+
+from collections import deque
+from itertools import product
+
+import numpy as np
+
+from viewplan.optimize.api import register
+from viewplan.optimize.probabilistic import RegionSearch
+
+GRID_BITS = 40  # corners are integer multiples of 2**-GRID_BITS in the unit cube
+
+
+@register("tree")
+class TreeSearch(RegionSearch):
+    """Probabilistic recursive search on a 2^d-tree (longest-side bisection).
+
+    A box's expected gain uses the multilinear interpolant at its centre (the mean of its
+    corner values) as ``f_lin`` and its half diagonal as ``dx``. The search starts from
+    the 2^d corners of the box, then repeatedly bisects the box of largest expected gain
+    and evaluates its new corners. ``ask(n)`` hands out up to ``n`` new corners, bisecting
+    further boxes while the batch has room. Boxes narrower than one grid step along
+    their longest side are no longer split. After convergence ``ask`` proposes uniform
+    ``rng`` points.
+
+    Options
+    -------
+    nu, density, f_min, gain_tol, F, L : see
+        :class:`~viewplan.optimize.probabilistic.RegionSearch`.
+    """
+
+    def _configure_structure(self, **options) -> None:
+        super()._configure_structure(**options)
+        d = self.dim
+        self._offsets = np.array(list(product((0, 1), repeat=d)), dtype=np.int64)  # (2^d, d)
+        self._vertex_of: dict[tuple[int, ...], int] = {}  # grid key -> vertex id
+        self._vertex_f = np.full(64, np.nan)
+        self._to_ask: deque[tuple[int, ...]] = deque()
+        self._awaiting: set[tuple[int, ...]] = set()
+        self._box_lo = np.zeros((64, d), dtype=np.int64)
+        self._box_hi = np.zeros((64, d), dtype=np.int64)
+        self._box_corners = np.zeros((64, 2**d), dtype=np.int64)  # vertex ids
+        self._box_alive = np.zeros(64, dtype=bool)
+        self._box_complete = np.zeros(64, dtype=bool)
+        self._n_boxes = 0
+        self._waiting: list[int] = []  # boxes whose corners are not all evaluated
+        self._add_box(np.zeros(d, dtype=np.int64), np.full(d, 2**GRID_BITS, dtype=np.int64))
+
+    # -- region structure -------------------------------------------------------
+    def _alive_regions(self) -> np.ndarray:
+        n = self._n_boxes
+        return np.flatnonzero(self._box_alive[:n] & self._box_complete[:n])
+
+    def _is_alive(self, region: int) -> bool:
+        return bool(self._box_alive[region])
+
+    def _region_inputs(self, ids):
+        values = self.model.model_values(self._vertex_f[self._box_corners[ids]])
+        sides = (self._box_hi[ids] - self._box_lo[ids]) / 2.0**GRID_BITS
+        return values.mean(axis=1), 0.5 * np.sqrt(np.sum(sides**2, axis=1))
+
+    def _vertex(self, key: tuple[int, ...]) -> int:
+        """Vertex id of grid corner ``key``, queueing it for evaluation when new."""
+        vertex = self._vertex_of.get(key)
+        if vertex is None:
+            vertex = self._vertex_of[key] = len(self._vertex_of)
+            if vertex >= len(self._vertex_f):
+                self._vertex_f = np.concatenate([self._vertex_f, np.full(vertex + 1, np.nan)])
+            self._to_ask.append(key)
+        return vertex
+
+    def _add_box(self, lo: np.ndarray, hi: np.ndarray) -> None:
+        box = self._n_boxes
+        if box >= len(self._box_alive):
+            for name in ("_box_lo", "_box_hi", "_box_corners", "_box_alive", "_box_complete"):
+                old = getattr(self, name)
+                setattr(self, name, np.concatenate([old, np.zeros_like(old)]))
+        corners = lo + self._offsets * (hi - lo)
+        self._box_lo[box], self._box_hi[box] = lo, hi
+        self._box_corners[box] = [self._vertex(tuple(c)) for c in corners.tolist()]
+        self._box_alive[box] = True
+        self._n_boxes += 1
+        self._waiting.append(box)
+
+    def _bisect(self, box: int) -> None:
+        """Replace ``box`` by its two halves across its longest side (if it has room)."""
+        self._box_alive[box] = False
+        lo, hi = self._box_lo[box], self._box_hi[box]
+        axis = int(np.argmax(hi - lo))
+        if hi[axis] - lo[axis] < 2:
+            return
+        middle = (lo[axis] + hi[axis]) // 2
+        upper_lo, lower_hi = lo.copy(), hi.copy()
+        upper_lo[axis] = lower_hi[axis] = middle
+        self._add_box(lo, lower_hi)
+        self._add_box(upper_lo, hi)
+
+    # -- ask / tell -------------------------------------------------------------
+    def _ask(self, n: int) -> np.ndarray:
+        keys: list[tuple[int, ...]] = []
+        while len(keys) < n:
+            if self._to_ask:
+                key = self._to_ask.popleft()
+                self._awaiting.add(key)
+                keys.append(key)
+                continue
+            best = self._best_regions(1)
+            if not best:
+                break
+            self._bisect(best[0])
+            self._enqueue(self._collect_complete())
+        if not keys:
+            return self.to_box(self.rng.random((1, self.dim)))
+        return self.to_box(np.array(keys, dtype=float) / 2.0**GRID_BITS)
+
+    def _collect_complete(self) -> list[int]:
+        """Mark and queue waiting boxes whose corners are all known; return them."""
+        known = [
+            b for b in self._waiting if not np.isnan(self._vertex_f[self._box_corners[b]]).any()
+        ]
+        if known:
+            self._waiting = [b for b in self._waiting if b not in set(known)]
+            self._box_complete[known] = True
+        return known
+
+    def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
+        keys = np.rint(np.clip(self.to_unit(xs), 0.0, 1.0) * 2.0**GRID_BITS).astype(np.int64)
+        for key, value in zip(map(tuple, keys.tolist()), fs.tolist(), strict=True):
+            if key in self._awaiting:  # points the tree did not ask for are only recorded
+                self._awaiting.discard(key)
+                self._vertex_f[self._vertex_of[key]] = value
+        complete = self._collect_complete()
+        if not self._observe(fs):
+            self._enqueue(complete)
+        if not self._waiting:
+            self._check_converged()
