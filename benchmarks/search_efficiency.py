@@ -139,14 +139,16 @@ PEERS: dict[str, Callable[[Recorder, int], None]] = {
 
 
 def measure(run, function: BenchmarkFunction, seeds: int, budget: int, stop: bool):
-    """(first-hit counts per seed, (seeds, thresholds) float with inf = never), seconds."""
+    """Per seed, the first-hit count of each threshold (inf = never) and the evaluations
+    spent: (seeds, thresholds + 1) float; and the seconds taken."""
     counts = []
     start = time.perf_counter()
     for seed in range(seeds):
         recorder = Recorder(function, budget, stop=stop)
         with contextlib.suppress(Done):
             run(recorder, seed)
-        counts.append([math.inf if n is None else n for n in recorder.first])
+        first = [math.inf if n is None else n for n in recorder.first]
+        counts.append([*first, min(recorder.count, budget)])
     return np.array(counts, dtype=float), time.perf_counter() - start
 
 
@@ -220,6 +222,8 @@ def main(argv: list[str] | None = None) -> None:
     ]
     for column, threshold in enumerate(THRESHOLDS):
         lines += table(f"Evaluations to within {threshold:.2%}", rows, args.functions, column)
+    spent = "Evaluations spent (median; below the budget: the method stopped by itself or hit"
+    lines += table(f"{spent} the 0.01 % target)", rows, args.functions, len(THRESHOLDS))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines))
     print(f"wrote {args.out}")
