@@ -17,7 +17,7 @@ robots:
   - name: gripper
     model: puma560
     base: {xyz: [0.6, 0.0, 0.0]}
-    joints: [3.1416, 0.5236, -3.6652, 0.0, -0.5236, 0.0]
+    joints: [-0.2617, 2.9452, -0.0785, 0.0, 0.2749, 1.3091]
 obstacles:
   - {name: table, pose: {xyz: [0.0, 0.0, -0.025]}, box: {size: [2.0, 1.2, 0.05]}}
   - {name: tray.bottom, pose: {xyz: [0.0, 0.0, 0.005]}, box: {size: [0.4, 0.3, 0.01]}}

@@ -27,6 +27,8 @@ DEFAULT_MAX_EVALS = 400
 PROBE_SAMPLES = 2048
 #: Reachable probe samples given a full evaluation to check the task can be seen at all.
 VISIBILITY_PROBES = 48
+#: Visible fraction of the task silhouette below which it counts as not seen (round-off).
+VISIBLE_AT_ALL = 1e-6
 
 RESULT_KEYS = (
     "camera_to_world",
@@ -250,37 +252,51 @@ def probe_points(search_space: SearchSpace, n: int = PROBE_SAMPLES) -> np.ndarra
 def check_space(scene, evaluator, search_space: SearchSpace) -> None:
     """Refuse problems no search can solve, with one clear line.
 
+    Probes :data:`PROBE_SAMPLES` Sobol points of the space in chunks through the
+    vectorised cheap tests, stopping at the first chunk with a reachable point; then
+    gives reachable points full evaluations until one sees some of the task (at most
+    :data:`VISIBILITY_PROBES`). A solvable problem usually costs one chunk and one
+    full evaluation.
+
     Raises SceneError (naming the scene file and ``camera.robot`` or ``task``) if no
-    probe sample of the space is reachable by the camera robot inside the workspace,
-    or if none of the reachable samples sees any of the task.
+    probe point is reachable by the camera robot inside the workspace, or if none of
+    the reachable ones sees any of the task.
     """
     file = scene_file(scene)
     points = probe_points(search_space)
-    if search_space.name == "joints":
-        reachable = points
-    else:
-        cheap = evaluator.evaluate_batch(search_space.to_cam2world(points))
-        reachable = points[cheap < scene.evaluator.infeasible]
-        if len(reachable) == 0:
-            raise SceneError(
-                f"camera robot {scene.camera.robot!r} can reach none of {len(points)} "
-                f"probe poses of the {search_space.name} space inside the workspace "
-                f"(box {np.round(search_space.bounds, 3).tolist()})",
-                file=file,
-                field="camera.robot",
-            )
+    reachable = _reachable_probes(scene, evaluator, search_space, points)
+    if len(reachable) == 0:
+        raise SceneError(
+            f"camera robot {scene.camera.robot!r} can reach none of {len(points)} "
+            f"probe poses of the {search_space.name} space inside the workspace "
+            f"(box {np.round(search_space.bounds, 3).tolist()})",
+            file=file,
+            field="camera.robot",
+        )
     step = max(1, len(reachable) // VISIBILITY_PROBES)
-    for params in reachable[::step][:VISIBILITY_PROBES]:
+    tried = reachable[::step][:VISIBILITY_PROBES]
+    for params in tried:
         evaluation = evaluator.evaluate(**search_space.to_candidate(params), full=True)
-        if visible_fraction(evaluation) > 0.0:
+        if visible_fraction(evaluation) > VISIBLE_AT_ALL:
             return
     raise SceneError(
-        f"the task is visible from none of {min(len(reachable), VISIBILITY_PROBES)} "
-        f"reachable probe poses of the {search_space.name} space "
-        "(is it enclosed by an obstacle?)",
+        f"the task is visible from none of {len(tried)} reachable probe poses of the "
+        f"{search_space.name} space (is it enclosed by an obstacle?)",
         file=file,
         field="task",
     )
+
+
+def _reachable_probes(scene, evaluator, search_space, points, chunk: int = 128) -> np.ndarray:
+    """The first chunk of ``points`` (k, d) holding reachable ones, or (0, d)."""
+    if search_space.name == "joints":
+        return points[:chunk]
+    for start in range(0, len(points), chunk):
+        block = points[start : start + chunk]
+        cheap = evaluator.evaluate_batch(search_space.to_cam2world(block))
+        if np.any(cheap < scene.evaluator.infeasible):
+            return block[cheap < scene.evaluator.infeasible]
+    return points[:0]
 
 
 def visible_fraction(evaluation) -> float:

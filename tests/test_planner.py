@@ -1,0 +1,151 @@
+"""plan(): the result contract, reproducibility, Ctrl-C, sanity errors, the demo's
+difficulty (local drivers get stuck where the global search does not)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import viewplan
+from viewplan.errors import SceneError, ViewplanValueError
+from viewplan.evaluation.evaluator import Evaluator
+from viewplan.planner import RESULT_KEYS, plan
+from viewplan.scene.io import scene_from_dict
+from viewplan.spaces import make_space
+
+
+@pytest.fixture(scope="module")
+def demo():
+    return viewplan.demo_scene()
+
+
+@pytest.fixture(scope="module")
+def sobol_plan(demo):
+    return plan(demo, method="sobol", max_evals=60, seed=0)
+
+
+def demo_dict(demo) -> dict:
+    return demo.model_dump(mode="json", by_alias=True, exclude_defaults=True)
+
+
+def test_result_json_has_exactly_the_contract_keys_and_plain_types(sobol_plan):
+    data = json.loads(sobol_plan.to_json())
+    assert tuple(data) == RESULT_KEYS
+    assert np.asarray(data["camera_to_world"]).shape == (4, 4)
+    assert len(data["joints"]) == 6
+    assert data["evaluations"] == 60 and data["method"] == "sobol" and data["seed"] == 0
+    assert data["space"] == "upright" and data["scene"]["name"] == "demo"
+    assert data["scene"]["file"].endswith("demo.yaml")
+    assert data["feasible"] is True
+
+
+def test_reported_pose_is_the_best_evaluated_point_re_evaluated_in_full(demo, sobol_plan):
+    best = int(np.argmin(sobol_plan.history_f))
+    assert sobol_plan.badness <= sobol_plan.history_f.min() + 1e-9  # full run can only add
+    space = make_space("upright", demo, Evaluator(demo).workcell.camera_robot)
+    expected = space.to_candidate(sobol_plan.history_params[best])["cam2world"]
+    np.testing.assert_allclose(sobol_plan.cam2world, expected)
+    assert set(sobol_plan.breakdown) == set(viewplan.scene.model.TEST_NAMES)
+    assert sum(sobol_plan.breakdown.values()) == pytest.approx(sobol_plan.badness)
+    # The joints really put the camera there.
+    evaluator = Evaluator(demo)
+    flange2world = evaluator.workcell.camera_robot.flange2world(sobol_plan.joints)
+    np.testing.assert_allclose(
+        flange2world @ evaluator.workcell.cam2flange, sobol_plan.cam2world, atol=1e-8
+    )
+
+
+def test_same_seed_same_plan_and_another_seed_another_search(demo):
+    first = plan(demo, method="random", max_evals=25, seed=7)
+    again = plan(demo, method="random", max_evals=25, seed=7)
+    other = plan(demo, method="random", max_evals=25, seed=8)
+    np.testing.assert_array_equal(first.history_params, again.history_params)
+    np.testing.assert_array_equal(first.history_f, again.history_f)
+    np.testing.assert_array_equal(first.cam2world, again.cam2world)
+    assert not np.array_equal(first.history_params, other.history_params)
+
+
+def test_ctrl_c_during_the_search_returns_the_best_so_far(demo):
+    def interrupt_after_ten(result):
+        if result.nfev >= 10:
+            raise KeyboardInterrupt
+
+    result = plan(demo, method="sobol", max_evals=100, callback=interrupt_after_ten)
+    assert result.interrupted and result.message.startswith("interrupted")
+    assert result.evaluations == 10
+    assert result.badness <= result.history_f.min() + 1e-9
+
+
+def test_ctrl_c_before_any_evaluation_propagates(demo, monkeypatch):
+    def interrupted(self, params):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("viewplan.planner._RecordingObjective.__call__", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        plan(demo, method="sobol", max_evals=10, check=False)
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"method": "hillclimb"}, "unknown method 'hillclimb'"),
+        ({"space": "sphere"}, "unknown search space 'sphere'"),
+        ({"max_evals": 0}, "max_evals must be a positive integer"),
+        ({"max_evals": -5}, "max_evals must be a positive integer"),
+        ({"time_limit": -1.0}, "time_limit must be positive"),
+    ],
+)
+def test_bad_options_raise_one_clear_error(demo, options, message):
+    with pytest.raises(ViewplanValueError, match=message):
+        plan(demo, **options)
+
+
+def test_a_box_the_camera_robot_cannot_reach_is_refused_naming_the_field(demo):
+    far_away = [[3.0, 3.5], [3.0, 3.5], [0.5, 1.0]]
+    with pytest.raises(SceneError, match="can reach none of 2048 probe poses") as error:
+        plan(demo, bounds=far_away)
+    assert error.value.field == "camera.robot" and error.value.file.endswith("demo.yaml")
+
+
+def test_a_task_sealed_in_a_closed_box_is_refused_as_visible_nowhere(demo):
+    data = demo_dict(demo)
+    data["obstacles"].append(
+        {"name": "lid", "pose": {"xyz": [0.3, -0.2, 0.175]}, "box": {"size": [0.32, 0.32, 0.01]}}
+    )
+    sealed = scene_from_dict(data, source="sealed.yaml")
+    with pytest.raises(SceneError, match="task is visible from none") as error:
+        plan(sealed, max_evals=10)
+    assert error.value.field == "task" and error.value.file.endswith("sealed.yaml")
+
+
+def test_joint_space_plans_return_the_searched_joints(demo):
+    result = plan(demo, space="joints", method="sobol", max_evals=30)
+    best = result.history_params[int(np.argmin(result.history_f))]
+    np.testing.assert_allclose(result.joints, best)
+    assert result.space == "joints"
+
+
+# The demo is hard in the paper's way: from these start points (unit-cube coordinates of
+# the upright box) a local driver slides into the basin behind the other arm's forearm
+# or onto an occluded plateau, while the best views (badness ~1.8) lie at the far side
+# of that ridge, at the edge of the camera arm's reach.
+STUCK_STARTS = [(0.5, 0.5, 0.5), (0.2, 0.8, 0.3)]
+GOOD_ENOUGH = 3.0
+
+
+@pytest.mark.parametrize("method", ["gradient", "neldermead"])
+@pytest.mark.parametrize("start", STUCK_STARTS)
+def test_local_drivers_get_stuck_on_the_demo(demo, method, start):
+    box = make_space("upright", demo, Evaluator(demo).workcell.camera_robot).bounds
+    x0 = box[:, 0] + np.asarray(start) * (box[:, 1] - box[:, 0])
+    result = plan(demo, method=method, max_evals=150, method_options={"x0": x0}, check=False)
+    assert result.badness > GOOD_ENOUGH
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_probabilistic_search_does_not(demo, seed):
+    result = plan(demo, method="probabilistic", max_evals=150, seed=seed)
+    assert result.feasible
+    assert result.badness < GOOD_ENOUGH

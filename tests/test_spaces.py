@@ -1,0 +1,125 @@
+"""Search spaces: bounds derived from the scene, params -> camera poses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import viewplan
+from viewplan.errors import ViewplanValueError
+from viewplan.robots import build_robot
+from viewplan.scene.io import scene_from_dict
+from viewplan.scene.presets import view_preference
+from viewplan.spaces import camera_reach_box, make_space, space_names, task_origin
+
+
+@pytest.fixture(scope="module")
+def demo():
+    scene = viewplan.demo_scene()
+    return scene, build_robot(scene.camera_robot(), scene)
+
+
+def test_registry_lists_the_three_spaces_and_refuses_unknown_names(demo):
+    assert space_names() == ["joints", "pose", "upright"]
+    with pytest.raises(ViewplanValueError, match="unknown search space 'cube'"):
+        make_space("cube", *demo)
+
+
+def test_upright_poses_look_at_the_task_origin_with_world_up_at_the_image_top(demo):
+    space = make_space("upright", *demo)
+    rng = np.random.default_rng(1)
+    params = rng.uniform(space.bounds[:, 0], space.bounds[:, 1], size=(50, 3))
+    cam2world = space.to_cam2world(params)
+    target = task_origin(demo[0])
+    expected_axis = (target - params) / np.linalg.norm(target - params, axis=1, keepdims=True)
+    np.testing.assert_allclose(cam2world[:, :3, 2], expected_axis, atol=1e-12)
+    np.testing.assert_allclose(cam2world[:, :3, 3], params)
+    rotations = cam2world[:, :3, :3]
+    np.testing.assert_allclose(
+        rotations @ rotations.transpose(0, 2, 1), np.tile(np.eye(3), (50, 1, 1)), atol=1e-12
+    )
+    np.testing.assert_allclose(np.linalg.det(rotations), 1.0)
+    # Image x (right) is horizontal and image y (down) points downward in the world.
+    np.testing.assert_allclose(cam2world[:, 2, 0], 0.0, atol=1e-12)
+    assert np.all(cam2world[:, 2, 1] < 0)
+
+
+def test_to_candidate_is_the_vectorised_map_of_one_point(demo):
+    space = make_space("upright", *demo)
+    x = space.bounds.mean(axis=1)
+    np.testing.assert_array_equal(
+        space.to_candidate(x)["cam2world"], space.to_cam2world(x[None])[0]
+    )
+
+
+def test_upright_box_is_cut_by_task_distance_reach_and_the_workspace_floor(demo):
+    scene, robot = demo
+    space = make_space("upright", scene, robot, distance_margin=1.25)
+    far = view_preference(scene.task).distance[1] * 1.25
+    centre = task_origin(scene)
+    assert np.all(space.bounds[:, 0] >= centre - far - 1e-12)
+    assert np.all(space.bounds[:, 1] <= centre + far + 1e-12)
+    floor = next(p for p in scene.workspace if p.normal == (0.0, 0.0, 1.0)).offset
+    assert space.bounds[2, 0] == pytest.approx(floor)
+    reach = camera_reach_box(scene, robot)
+    assert np.all(space.bounds[:, 0] >= reach[:, 0]) and np.all(space.bounds[:, 1] <= reach[:, 1])
+
+
+def test_reach_box_holds_the_camera_for_joints_it_never_sampled(demo):
+    scene, robot = demo
+    reach = camera_reach_box(scene, robot)
+    limits = robot.joint_limits
+    joints = np.random.default_rng(99).uniform(limits[:, 0], limits[:, 1], size=(3000, 6))
+    cam2flange = scene.camera.flange_to_camera.matrix()
+    cam2world = robot.flange2world(joints) @ cam2flange
+    positions = cam2world[:, :3, 3]
+    assert np.all(positions >= reach[:, 0]) and np.all(positions <= reach[:, 1])
+
+
+def test_bounds_override_and_its_shape_check(demo):
+    box = [[0.0, 0.1], [-0.4, -0.3], [0.5, 0.6]]
+    np.testing.assert_array_equal(make_space("upright", *demo, bounds=box).bounds, box)
+    with pytest.raises(ViewplanValueError, match=r"shape \(3, 2\)"):
+        make_space("upright", *demo, bounds=[[0, 1], [0, 1]])
+    with pytest.raises(ViewplanValueError, match="low < high"):
+        make_space("upright", *demo, bounds=[[0, 1], [0, 1], [1, 0]])
+
+
+def test_pose_space_rotates_the_look_at_frame_in_camera_coordinates(demo):
+    upright = make_space("upright", *demo)
+    pose = make_space("pose", *demo, max_rotation=0.4)
+    assert pose.names == ("x", "y", "z", "rx", "ry", "rz")
+    np.testing.assert_allclose(pose.bounds[3:], [[-0.4, 0.4]] * 3)
+    position = upright.bounds.mean(axis=1)
+    np.testing.assert_allclose(
+        pose.to_cam2world(np.r_[position, 0, 0, 0][None])[0],
+        upright.to_candidate(position)["cam2world"],
+    )
+    # A roll of 0.3 rad about the optical axis keeps the axis and turns image x by 0.3 rad.
+    rolled = pose.to_cam2world(np.r_[position, 0, 0, 0.3][None])[0]
+    level = upright.to_candidate(position)["cam2world"]
+    np.testing.assert_allclose(rolled[:3, 2], level[:3, 2], atol=1e-12)
+    assert np.arccos(np.clip(rolled[:3, 0] @ level[:3, 0], -1, 1)) == pytest.approx(0.3)
+    # A pan (rotation about camera y) of 0.2 rad tilts the optical axis 0.2 rad off the task.
+    panned = pose.to_cam2world(np.r_[position, 0, 0.2, 0][None])[0]
+    assert np.arccos(panned[:3, 2] @ level[:3, 2]) == pytest.approx(0.2)
+
+
+def test_joint_space_uses_the_limits_cut_to_one_turn(demo):
+    scene, robot = demo
+    space = make_space("joints", scene, robot)
+    expected = np.clip(robot.joint_limits, -np.pi, np.pi)
+    np.testing.assert_allclose(space.bounds, expected)
+    assert space.names == tuple(f"q{i}" for i in range(1, 7))
+    q = space.bounds.mean(axis=1)
+    np.testing.assert_array_equal(space.to_candidate(q)["joints"], q)
+    with pytest.raises(NotImplementedError):
+        space.to_cam2world(q[None])
+
+
+def test_a_workspace_that_excludes_every_reachable_height_is_an_error(demo):
+    data = viewplan.demo_scene().model_dump(mode="json", by_alias=True, exclude_defaults=True)
+    data["workspace"] = [{"normal": [0.0, 0.0, 1.0], "offset": 3.0}]
+    scene = scene_from_dict(data)
+    with pytest.raises(ViewplanValueError, match="cannot bring the camera within"):
+        make_space("upright", scene, build_robot(scene.camera_robot(), scene))
