@@ -31,8 +31,9 @@ class ScipyAdapter(Optimizer):
 
     Subclasses set ``defaults`` (every accepted option and its default value) and
     implement :meth:`_solve`. Only :meth:`run` (and so :func:`minimize`) works; ``ask``
-    and ``tell`` raise :class:`ViewplanValueError`. A scipy run that ends by itself
-    before the budget is spent ends the driver's run (its message says why).
+    raises :class:`ViewplanValueError`. The stopping rules are the base class's, checked
+    around every evaluation. A scipy run that ends by itself before the budget is spent
+    ends the driver's run (its message says why). ``nit`` counts evaluations.
     """
 
     defaults: ClassVar[dict[str, Any]] = {}
@@ -63,20 +64,13 @@ class ScipyAdapter(Optimizer):
         start = time.perf_counter()
 
         def objective(x: np.ndarray) -> float:
-            if len(self.history) >= max_evals:
-                raise _Stop(f"reached max_evals={max_evals}")
-            if time_limit is not None and time.perf_counter() - start >= time_limit:
-                raise _Stop(f"reached time_limit={time_limit} s")
+            if (message := self.stop_before_evaluating(max_evals, time_limit, start)) is not None:
+                raise _Stop(message)
             x = np.clip(np.asarray(x, dtype=float), self.bounds[:, 0], self.bounds[:, 1])
             self.nit += 1
             self.tell(x[None], [float(fun(x.copy()))])
-            if target is not None and self.best_f <= target:
-                raise _Stop(f"reached target={target}")
-            if callback is not None:
-                try:
-                    callback(self.result("running", time.perf_counter() - start))
-                except StopIteration:
-                    raise _Stop("stopped by callback") from None
+            if (message := self.stop_after_telling(target, callback, start)) is not None:
+                raise _Stop(message)
             return self.history[-1][1]
 
         try:

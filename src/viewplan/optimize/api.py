@@ -223,28 +223,38 @@ class Optimizer:
         """Minimise ``fun`` until budget, target, time limit, convergence or callback stop."""
         max_evals = check_max_evals(max_evals)
         start = time.perf_counter()
-        message = f"reached max_evals={max_evals}"
-        while len(self.history) < max_evals:
-            if self.finished_message is not None:
-                message = self.finished_message
+        while (message := self.stop_before_evaluating(max_evals, time_limit, start)) is None:
+            room = max_evals - len(self.history)
+            xs = self.ask(min(batch, room))[:room]
+            self.tell(xs, [float(fun(x.copy())) for x in xs])
+            if (message := self.stop_after_telling(target, callback, start)) is not None:
                 break
-            if time_limit is not None and time.perf_counter() - start >= time_limit:
-                message = f"reached time_limit={time_limit} s"
-                break
-            xs = self.ask(min(batch, max_evals - len(self.history)))
-            xs = xs[: max_evals - len(self.history)]
-            fs = np.array([float(fun(x.copy())) for x in xs])
-            self.tell(xs, fs)
-            if target is not None and self.best_f <= target:
-                message = f"reached target={target}"
-                break
-            if callback is not None:
-                try:
-                    callback(self.result("running", time.perf_counter() - start))
-                except StopIteration:
-                    message = "stopped by callback"
-                    break
         return self.result(message, time.perf_counter() - start)
+
+    # -- stopping rules, shared by every run loop -------------------------------
+    def stop_before_evaluating(self, max_evals: int, time_limit, start: float) -> str | None:
+        """Why no further evaluation may start (budget, convergence, time), or None."""
+        if len(self.history) >= max_evals:
+            return f"reached max_evals={max_evals}"
+        if self.finished_message is not None:
+            return self.finished_message
+        if time_limit is not None and time.perf_counter() - start >= time_limit:
+            return f"reached time_limit={time_limit} s"
+        return None
+
+    def stop_after_telling(self, target, callback, start: float) -> str | None:
+        """Why to stop after the latest tell (target reached, callback), or None.
+
+        Calls ``callback`` with the intermediate result; its StopIteration means stop.
+        """
+        if target is not None and self.best_f <= target:
+            return f"reached target={target}"
+        if callback is not None:
+            try:
+                callback(self.result("running", time.perf_counter() - start))
+            except StopIteration:
+                return "stopped by callback"
+        return None
 
 
 def minimize(
