@@ -24,8 +24,6 @@ from viewplan.scene.model import (
     Task,
 )
 
-K = np.array([[500.0, 0.0, 320.0], [0.0, 500.0, 240.0], [0.0, 0.0, 1.0]])
-
 
 class PointerRobot(RobotModel):
     def __init__(self, name="pointer", reach=3.0, shapes=()):

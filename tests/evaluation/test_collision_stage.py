@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from viewplan.evaluation.evaluator import Evaluator
+from viewplan.geometry.transforms import look_at
 from viewplan.robots import puma560
-from viewplan.scene.model import Robot
+from viewplan.scene.model import Robot, Task
 
 WIDE = np.tile([-np.pi, np.pi], (6, 1))
 POSE = np.radians([20.0, 60.0, -150.0, 10.0, 40.0, 0.0])
@@ -45,6 +46,9 @@ def test_collision_stage_picks_a_free_branch(scene_builder, obstacle):
     chosen_elbow = wide.link_frames(chosen.joints)[0, 3, :3, 3]
     assert np.linalg.norm(chosen_elbow - home_elbow) > 0.1
     np.testing.assert_allclose(wide.flange2world(chosen.joints), cam2world, atol=1e-9)
+    # The image tests describe the chosen branch, as if it had been given directly.
+    direct = Evaluator(puma_scene(scene_builder, [crate])).evaluate(joints=chosen.joints, full=True)
+    assert chosen.breakdown == pytest.approx(direct.breakdown)
 
 
 def test_clearance_term_when_close(scene_builder, evaluator_for, obstacle, flange_sphere):
@@ -59,3 +63,24 @@ def test_clearance_term_when_close(scene_builder, evaluator_for, obstacle, flang
     assert far.breakdown["collision"] == 0.0
     inside = evaluator.evaluate(joints=[1.1, 0, 0, 0, 0, 0], full=True)
     assert inside.details["collision"]["colliding_pair"] == ("pointer.link1.0", "crate")
+
+
+def test_image_tests_follow_the_branch_collision_chose(scene_builder, obstacle):
+    # Looking down past the arm at a task by its base: the home branch's links hide part
+    # of the task. A crate at that branch's elbow makes the collision stage take another
+    # branch, whose links hide a different part; occlusion must describe that branch.
+    wide = puma560(joint_limits=WIDE, home=np.zeros(6))
+    arm = Robot(name="pointer", model="puma560", joint_limits=WIDE, home=np.zeros(6))
+    task = Task(box=(0.1, 0.1, 0.1), frame={"xyz": (0.0, 0.0, 0.2)})
+    cam2world = look_at([-0.18297581, -0.08543444, 1.00458507], [0.0, 0.0, 0.2])
+    home_branch = wide.ik(cam2world)[0]
+    elbow = wide.link_frames(home_branch)[0, 3, :3, 3]
+    crate = obstacle("crate", elbow, (0.1, 0.1, 0.1), occludes=False)
+    evaluator = Evaluator(scene_builder(robots=(arm,), task=task, obstacles=[crate]))
+    chosen = evaluator.evaluate(cam2world, full=True)
+    assert chosen.feasible and chosen.details["collision"]["branch"] > 0
+    seen_from_home = evaluator.evaluate(joints=home_branch, full=True).breakdown["occlusion"]
+    direct = evaluator.evaluate(joints=chosen.joints, full=True)
+    assert chosen.breakdown["occlusion"] == pytest.approx(direct.breakdown["occlusion"])
+    assert abs(chosen.breakdown["occlusion"] - seen_from_home) > 1.0
+    assert chosen.badness == pytest.approx(sum(chosen.breakdown.values()))

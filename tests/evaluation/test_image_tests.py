@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from viewplan.geometry.transforms import make_transform, rpy_to_matrix
+from viewplan.robots.base import LinkShape
 
 LOOK_UP = np.eye(4)
 
@@ -103,3 +104,18 @@ def test_wall_reaching_behind_the_camera_is_clipped_and_occludes(
     evaluation = evaluator_for(scene_builder(obstacles=[wall])).evaluate(LOOK_UP, full=True)
     assert evaluation.details["occlusion"]["occluded_fraction"] == pytest.approx(0.5)
     assert evaluation.worst_occluder == "wall"
+
+
+def test_own_link_in_front_occludes(scene_builder, evaluator_for):
+    # A sphere (r = 0.025) carried 0.5 m ahead of the camera on its axis images as a
+    # disc of radius 500 * 0.025 / sqrt(0.25 - 0.025^2) ~ 25 px in the middle of the
+    # task's ~100 x 100 px square: it hides about pi 25^2 / 100.5^2 of it.
+    ahead = LinkShape(1, "sphere", (0.025,), make_transform(None, (0.0, 0.0, 0.5)))
+    evaluator = evaluator_for(scene_builder(), shapes=[ahead])
+    evaluation = evaluator.evaluate(joints=np.zeros(6), full=True)
+    assert evaluation.worst_occluder == "pointer.link1.0"
+    radius = 500 * 0.025 / np.sqrt(0.25 - 0.025**2)
+    expected = np.pi * radius**2 / (200 / 1.99) ** 2
+    # The icosphere hull is inscribed in the sphere: slightly less, never more.
+    fraction = evaluation.details["occlusion"]["occluded_fraction"]
+    assert 0.95 * expected < fraction <= expected

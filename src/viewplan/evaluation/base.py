@@ -47,6 +47,9 @@ class ViewTest:
     name: ClassVar[str]
     rank: ClassVar[int]
     vectorised: ClassVar[bool] = False
+    uses_joints: ClassVar[bool] = False
+    """True for tests that look at the camera robot's links (rerun if the collision
+    stage settles on another IK branch than the one they saw)."""
 
     def __init__(self, workcell: Workcell):
         self.workcell = workcell
@@ -125,10 +128,23 @@ class Context:
         self._shared: dict[str, Any] = {}
 
     def shared(self, key: str, compute: Callable[[Context], Any]) -> Any:
-        """``compute(self)``, computed once per candidate and shared between tests."""
+        """``compute(self)``, computed once per candidate (and per joints) and shared
+        between tests."""
         if key not in self._shared:
             self._shared[key] = compute(self)
+            self._shared_joints = self.joints
         return self._shared[key]
+
+    def joints_changed(self) -> bool:
+        """Whether :attr:`joints` changed since the shared results were computed."""
+        seen = getattr(self, "_shared_joints", None)
+        if not self._shared or (seen is None and self.joints is None):
+            return False
+        return seen is None or self.joints is None or not np.array_equal(seen, self.joints)
+
+    def forget_shared(self) -> None:
+        """Drop the shared results (after the joints changed)."""
+        self._shared.clear()
 
     @cached_property
     def batch(self) -> CandidateBatch:

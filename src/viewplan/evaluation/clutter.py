@@ -22,6 +22,7 @@ class Clutter(ViewTest):
 
     name = "clutter"
     rank = 8
+    uses_joints = True
 
     def __call__(self, context: Context) -> TestResult:
         analysis = context.shared("overlap", image_overlap)

@@ -136,6 +136,17 @@ class Evaluator:
             if not full and total > self.settings.cutoff:
                 discarded_at = test.name
                 break
+        if context.joints_changed():
+            # The collision stage chose another IK branch: the camera robot's own links
+            # moved, so the image tests that saw them look again.
+            context.forget_shared()
+            for test in self.tests:
+                if test.uses_joints and test.name in breakdown:
+                    result = test(context)
+                    raw[test.name] = result.badness
+                    breakdown[test.name] = test.weight * result.badness
+                    details[test.name] = result.detail
+            total = sum(breakdown.values())
         fired = any(badness >= self.settings.infeasible for badness in raw.values())
         return Evaluation(
             badness=total,

@@ -22,6 +22,7 @@ class Occlusion(ViewTest):
 
     name = "occlusion"
     rank = 7
+    uses_joints = True
 
     def __call__(self, context: Context) -> TestResult:
         analysis = context.shared("overlap", image_overlap)

@@ -55,34 +55,31 @@ def image_overlap(context: Context) -> ImageOverlap:
     analysis.margin = workcell.settings.clutter_margin * np.sqrt(analysis.task_area)
     bounds = np.asarray(task.bounds) + analysis.margin * np.array([-1.0, -1.0, 1.0, 1.0])
     camera_position = context.cam2world[:3, 3]
-    static = workcell.static_objects
-    index, outlines = _near_silhouettes(context, static, static.vertices, bounds)
-    names = [static.names[i] for i in index]
-    normals, offsets = workcell.static_plane_normals[index], workcell.static_plane_offsets[index]
-    side_sets = [(normals @ camera_position > offsets).tolist()]
-    outline_sets = [outlines]
-    link2world = context.link2world()
-    if link2world is not None:
-        own = workcell.own_objects
+    static, link2world = workcell.static_objects, context.link2world()
+    if link2world is None:
+        objects, vertices = static, static.vertices
+    else:
+        objects = workcell.all_objects
         own_world = workcell.own_vertices_world(link2world)
-        own_index, own_outlines = _near_silhouettes(context, own, own_world, bounds)
-        names += [own.names[i] for i in own_index]
-        outline_sets.append(own_outlines)
-        side_sets.append([(i, link2world) for i in own_index])
-    analysis.names = names
-    analysis.silhouettes = np.concatenate(outline_sets)
-    analysis.overlaps = np.full(len(names), EMPTY, dtype=object)
-    touching = shapely.intersects(analysis.silhouettes, task)
-    analysis.overlaps[touching] = shapely.intersection(analysis.silhouettes[touching], task)
+        vertices = np.concatenate([static.vertices, own_world])
+    index, outlines = _near_silhouettes(context, objects, vertices, bounds)
+    analysis.names = [objects.names[i] for i in index]
+    analysis.silhouettes = outlines
+    analysis.overlaps = np.full(len(index), EMPTY, dtype=object)
+    touching = shapely.intersects(outlines, task)
+    analysis.overlaps[touching] = shapely.intersection(outlines[touching], task)
     analysis.overlap_areas = shapely.area(analysis.overlaps)
-    sides = [side for side_set in side_sets for side in side_set]
-    analysis.in_front = np.array(
-        [
-            area > 0 and _camera_on_object_side(context, side)
-            for side, area in zip(sides, analysis.overlap_areas, strict=True)
-        ],
-        dtype=bool,
+    covering = analysis.overlap_areas > 0
+    own = index >= len(static.names)
+    analysis.in_front = np.zeros(len(index), dtype=bool)
+    hit = np.flatnonzero(covering & ~own)
+    analysis.in_front[hit] = (
+        workcell.static_plane_normals[index[hit]] @ camera_position
+        > workcell.static_plane_offsets[index[hit]]
     )
+    for slot in np.flatnonzero(covering & own):
+        normal, offset = workcell.own_task_plane(index[slot] - len(static.names), link2world)
+        analysis.in_front[slot] = normal @ camera_position > offset
     return analysis
 
 
@@ -93,14 +90,6 @@ def union_area(geometries: np.ndarray) -> float:
     if len(geometries) == 1:
         return float(geometries[0].area)
     return float(shapely.union_all(geometries).area)
-
-
-def _camera_on_object_side(context: Context, side) -> bool:
-    """``side`` is a precomputed bool, or (own link index, link2world) to compute it."""
-    if isinstance(side, bool):
-        return side
-    normal, offset = context.workcell.own_task_plane(*side)
-    return bool(normal @ context.cam2world[:3, 3] > offset)
 
 
 def _near_silhouettes(context: Context, objects: ImageObjects, vertices_world, bounds):

@@ -30,8 +30,7 @@ from viewplan.geometry.collision import (
 )
 from viewplan.geometry.projection import Z_NEAR
 from viewplan.geometry.transforms import invert, transform_points
-from viewplan.render.solids import shape_mesh
-from viewplan.robots.base import RobotModel
+from viewplan.robots.base import LinkShape, RobotModel
 from viewplan.scene.model import Scene
 from viewplan.scene.presets import task_hull_vertices, view_preference
 from viewplan.scene.shapes import obstacle_mesh
@@ -75,10 +74,40 @@ class ImageObjects:
             edge_owner=np.repeat(np.arange(len(hulls)), [len(e) for e in edge_sets]),
         )
 
-    def object_vertices(self, vertices: np.ndarray, index: int) -> np.ndarray:
-        """Rows of ``vertices`` (same stacking, any frame) belonging to object ``index``."""
-        stop = self.starts[index + 1] if index + 1 < len(self.starts) else len(vertices)
-        return vertices[self.starts[index] : stop]
+    def __add__(self, other: ImageObjects) -> ImageObjects:
+        """Both object sets, ``self``'s first."""
+        vertices, objects = len(self.vertices), len(self.names)
+        return ImageObjects(
+            names=self.names + other.names,
+            vertices=np.concatenate([self.vertices, other.vertices]),
+            starts=np.concatenate([self.starts, other.starts + vertices]),
+            owner=np.concatenate([self.owner, other.owner + objects]),
+            edges=np.concatenate([self.edges, other.edges + vertices]),
+            edge_owner=np.concatenate([self.edge_owner, other.edge_owner + objects]),
+        )
+
+
+ROUND_SECTIONS = 12
+"""Facets around cylinders and capsules of robot links for projection (an inscribed
+12-gon: silhouettes at most 1 - cos(pi / 12) = 3.4 % narrow)."""
+
+
+def link_hull(shape: LinkShape) -> trimesh.Trimesh:
+    """Convex hull (link frame, m) of a robot link shape, for projection."""
+    if shape.kind == "box":
+        mesh = trimesh.creation.box(extents=shape.size)
+    elif shape.kind == "sphere":
+        mesh = trimesh.creation.icosphere(subdivisions=2, radius=shape.size[0])
+    elif shape.kind == "capsule":
+        radius, length = shape.size
+        mesh = trimesh.creation.capsule(height=length, radius=radius, count=[ROUND_SECTIONS, 4])
+    elif shape.kind == "cylinder":
+        radius, length = shape.size
+        mesh = trimesh.creation.cylinder(radius=radius, height=length, sections=ROUND_SECTIONS)
+    else:
+        mesh = shape.mesh.copy()
+    mesh.apply_transform(np.asarray(shape.shape2link, dtype=float))
+    return mesh.convex_hull
 
 
 class Workcell:
@@ -164,7 +193,7 @@ class Workcell:
                 geometry = shape_geometry(shape.kind, shape.size, shape.mesh)
                 environment.append((name, geometry, shape2world))
                 image_names.append(name)
-                image_hulls.append(shape_mesh(shape).convex_hull)
+                image_hulls.append(link_hull(shape))
                 image_frames.append(link2world[shape.link])
                 image_planes.append(self._task_plane(geometry, shape2world))
         self.environment = environment
@@ -189,9 +218,8 @@ class Workcell:
         self.moving_geometries = [*geometries, body]
         self.moving_names = [*names, CAMERA_BODY]
         # Own links as image objects, in link frames (the camera body is not projected).
-        self.own_objects = ImageObjects.stack(
-            names, [shape_mesh(s).convex_hull for s in moving_shapes]
-        )
+        self.own_objects = ImageObjects.stack(names, [link_hull(s) for s in moving_shapes])
+        self.all_objects = self.static_objects + self.own_objects
         self.own_object_links = np.array([s.link for s in moving_shapes], dtype=int)
         self._own_vertex_links = self.own_object_links[self.own_objects.owner]
         candidate_pairs = [
