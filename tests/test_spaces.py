@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import viewplan
-from viewplan.errors import ViewplanValueError
+from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.robots import build_robot
 from viewplan.scene.io import scene_from_dict
 from viewplan.scene.presets import view_preference
@@ -121,5 +121,6 @@ def test_a_workspace_that_excludes_every_reachable_height_is_an_error(demo):
     data = viewplan.demo_scene().model_dump(mode="json", by_alias=True, exclude_defaults=True)
     data["workspace"] = [{"normal": [0.0, 0.0, 1.0], "offset": 3.0}]
     scene = scene_from_dict(data)
-    with pytest.raises(ViewplanValueError, match="cannot bring the camera within"):
+    with pytest.raises(SceneError, match="cannot bring the camera within") as error:
         make_space("upright", scene, build_robot(scene.camera_robot(), scene))
+    assert error.value.field == "camera.robot"

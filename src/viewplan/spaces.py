@@ -33,7 +33,7 @@ from typing import ClassVar
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from viewplan.errors import ViewplanValueError
+from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.geometry.transforms import look_at
 
 _SPACES: dict[str, type[SearchSpace]] = {}
@@ -172,9 +172,11 @@ def position_box(scene, robot, *, distance_margin: float = 1.25) -> np.ndarray:
         else:
             box[axis, 1] = min(box[axis, 1], bound)
     if np.any(box[:, 1] <= box[:, 0]):
-        raise ViewplanValueError(
+        raise SceneError(
             f"camera robot {scene.camera.robot!r} cannot bring the camera within "
-            f"{far:.2f} m of the task inside the workspace planes"
+            f"{far:.2f} m of the task inside the workspace planes",
+            file=None if scene.source is None else str(scene.source),
+            field="camera.robot",
         )
     return box
 

@@ -1,0 +1,171 @@
+"""The command line end to end: outputs, summaries, and one-line errors for bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+import viewplan
+from viewplan.cli import main
+from viewplan.planner import RESULT_KEYS
+from viewplan.render.outputs import OUTPUT_FILES
+from viewplan.scene.io import dump_scene
+from viewplan.scene.model import TEST_NAMES
+
+FAST = ["--method", "sobol", "--max-evals", "20"]
+
+
+def demo_data() -> dict:
+    return yaml.safe_load(dump_scene(viewplan.demo_scene()))
+
+
+def write_scene(path: Path, data) -> Path:
+    path.write_text(data if isinstance(data, str) else yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def test_demo_writes_the_four_outputs_and_a_contract_result(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["demo", "--out", str(out), *FAST]) == 0
+    assert sorted(p.name for p in out.iterdir()) == sorted(OUTPUT_FILES)  # nothing staged left
+    result = json.loads((out / "result.json").read_text())
+    assert tuple(result) == RESULT_KEYS
+    assert result["evaluations"] == 20 and result["method"] == "sobol"
+    for picture in ("predicted.png", "scene.png", "convergence.png"):
+        assert (out / picture).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    printed = capsys.readouterr().out
+    assert "camera position" in printed and "joints (rad)" in printed
+    assert all(name in printed for name in TEST_NAMES)
+
+
+def test_python_dash_m_runs_the_demo_in_a_fresh_process(tmp_path):
+    out = tmp_path / "out"
+    run = subprocess.run(
+        [sys.executable, "-m", "viewplan", "demo", "--out", str(out), *FAST],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    assert run.returncode == 0, run.stderr
+    assert json.loads((out / "result.json").read_text())["feasible"] is True
+    assert "\r" not in run.stderr  # no progress line when stderr is not a terminal
+
+
+def test_plan_reads_a_scene_file(tmp_path, capsys):
+    scene = write_scene(tmp_path / "cell.yaml", demo_data())
+    assert main(["plan", str(scene), *FAST, "--seed", "3"]) == 0
+    assert "seed 3" in capsys.readouterr().out
+
+
+def test_evaluate_prints_the_breakdown_and_json(tmp_path, capsys):
+    assert main(["evaluate", "demo", "--camera", "0.1", "-0.5", "0.6"]) == 0
+    printed = capsys.readouterr().out
+    assert all(name in printed for name in TEST_NAMES) and "total" in printed
+    assert main(["evaluate", "demo", "--camera", "0.1", "-0.5", "0.6", "--json"]) == 0
+    evaluation = json.loads(capsys.readouterr().out)
+    assert set(evaluation["breakdown"]) == set(TEST_NAMES)
+    assert evaluation["cam2world"][0][3] == pytest.approx(0.1)
+    out = tmp_path / "eval"
+    assert main(["evaluate", "demo", "--camera", "0.1", "-0.5", "0.6", "--out", str(out)]) == 0
+    assert {p.name for p in out.iterdir()} == {"evaluation.json", "predicted.png", "scene.png"}
+
+
+def test_methods_schema_and_version(capsys):
+    assert main(["methods"]) == 0
+    listing = capsys.readouterr().out
+    assert "probabilistic" in listing and "upright" in listing and "joints" in listing
+    assert main(["schema"]) == 0
+    schema = json.loads(capsys.readouterr().out)
+    assert "camera" in schema["properties"]
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0 and viewplan.__version__ in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("command", [[], ["demo"], ["plan"], ["evaluate"], ["methods"], ["schema"]])
+def test_help_everywhere(command, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main([*command, "--help"])
+    assert exit_.value.code == 0
+    assert "usage: viewplan" in capsys.readouterr().out
+
+
+def _sealed(data):
+    data["obstacles"].append(
+        {"name": "lid", "pose": {"xyz": [0.3, -0.2, 0.175]}, "box": {"size": [0.32, 0.32, 0.01]}}
+    )
+    return data
+
+
+def _far_robot(data):
+    data["robots"][0]["base"] = {"xyz": [-4.0, 0.0, 0.0]}
+    return data
+
+
+def _unknown_key(data):
+    data["colour"] = "red"
+    return data
+
+
+def _wrong_type(data):
+    data["camera"]["horizontal_fov"] = "wide"
+    return data
+
+
+# (scene content or editor, extra options, words the one error line must contain)
+BAD_INPUTS = {
+    "missing file": (None, [], ["missing.yaml", "not found"]),
+    "malformed yaml": ("camera: [unclosed\n", [], ["cell.yaml"]),
+    "unknown key": (_unknown_key, [], ["cell.yaml", "colour"]),
+    "wrong type": (_wrong_type, [], ["cell.yaml", "camera.horizontal_fov"]),
+    "unknown method": (lambda d: d, ["--method", "hillclimb"], ["--method", "hillclimb"]),
+    "unknown space": (lambda d: d, ["--space", "sphere"], ["--space", "sphere"]),
+    "negative max-evals": (lambda d: d, ["--max-evals", "-5"], ["--max-evals", "positive"]),
+    "task nowhere visible": (_sealed, [], ["cell.yaml", "task", "visible from none"]),
+    "unreachable camera robot": (_far_robot, [], ["cell.yaml", "camera.robot"]),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_INPUTS))
+def test_bad_input_exits_2_with_one_line_and_no_result(case, tmp_path):
+    content, options, words = BAD_INPUTS[case]
+    scene = tmp_path / ("missing.yaml" if content is None else "cell.yaml")
+    if content is not None:
+        write_scene(scene, content if isinstance(content, str) else content(demo_data()))
+    out = tmp_path / "out"
+    run = subprocess.run(
+        [sys.executable, "-m", "viewplan", "plan", str(scene), "--out", str(out), *options],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 2
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1, run.stderr
+    assert "Traceback" not in run.stderr
+    assert all(word in lines[0] for word in words), lines[0]
+    assert not (out / "result.json").exists()
+
+
+def test_unwritable_out_is_one_line_exit_2(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    assert main(["demo", "--out", str(blocker / "out"), *FAST]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and str(blocker) in error[0]
+
+
+def test_ctrl_c_before_any_result_exits_130(monkeypatch, capsys):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("viewplan.planner.plan", interrupted)
+    assert main(["demo", *FAST]) == 130
+    assert "interrupted" in capsys.readouterr().err
