@@ -62,7 +62,7 @@ def test_clearance_term_when_close(scene_builder, evaluator_for, obstacle, flang
     far = evaluator.evaluate(joints=[0.5, 0, 0, 0, 0, 0], full=True)
     assert far.breakdown["collision"] == 0.0
     inside = evaluator.evaluate(joints=[1.1, 0, 0, 0, 0, 0], full=True)
-    assert inside.details["collision"]["colliding_pair"] == ("pointer.link1.0", "crate")
+    assert inside.details["collision"]["colliding_pair"] == ("pointer.link1", "crate")
 
 
 def test_image_tests_follow_the_branch_collision_chose(scene_builder, obstacle):

@@ -113,7 +113,7 @@ def test_own_link_in_front_occludes(scene_builder, evaluator_for):
     ahead = LinkShape(1, "sphere", (0.025,), make_transform(None, (0.0, 0.0, 0.5)))
     evaluator = evaluator_for(scene_builder(), shapes=[ahead])
     evaluation = evaluator.evaluate(joints=np.zeros(6), full=True)
-    assert evaluation.worst_occluder == "pointer.link1.0"
+    assert evaluation.worst_occluder == "pointer.link1"
     radius = 500 * 0.025 / np.sqrt(0.25 - 0.025**2)
     expected = np.pi * radius**2 / (200 / 1.99) ** 2
     # The icosphere hull is inscribed in the sphere: slightly less, never more.

@@ -126,6 +126,7 @@ class Context:
         self.joints = None if joints is None else np.asarray(joints, dtype=float)
         self.branches = np.empty((0, workcell.camera_robot.dof))
         self._shared: dict[str, Any] = {}
+        self._shared_joints: np.ndarray | None = None
 
     def shared(self, key: str, compute: Callable[[Context], Any]) -> Any:
         """``compute(self)``, computed once per candidate (and per joints) and shared
@@ -137,7 +138,7 @@ class Context:
 
     def joints_changed(self) -> bool:
         """Whether :attr:`joints` changed since the shared results were computed."""
-        seen = getattr(self, "_shared_joints", None)
+        seen = self._shared_joints
         if not self._shared or (seen is None and self.joints is None):
             return False
         return seen is None or self.joints is None or not np.array_equal(seen, self.joints)
@@ -170,17 +171,8 @@ class Context:
         """The part of :attr:`task_polygon` inside the image (pixels)."""
         return clip_to_image(self.task_polygon, self.workcell.image_size)
 
-    def link2world(self, joints: np.ndarray | None = None) -> np.ndarray | None:
-        """(n_links, 4, 4) camera-robot link frames at ``joints`` (default: chosen)."""
-        joints = self.joints if joints is None else joints
-        if joints is None:
+    def link2world(self) -> np.ndarray | None:
+        """(n_links, 4, 4) camera-robot link frames at :attr:`joints`, or None."""
+        if self.joints is None:
             return None
-        return self.workcell.camera_robot.link_frames(joints)[0]
-
-    @cached_property
-    def own_links_world(self) -> np.ndarray | None:
-        """(v, 3) hull vertices of the camera robot's moving links (world, m), or None."""
-        link2world = self.link2world()
-        if link2world is None:
-            return None
-        return self.workcell.own_vertices_world(link2world)
+        return self.workcell.camera_robot.link_frames(self.joints)[0]

@@ -9,7 +9,8 @@ moving pairs on links more than one apart that do not already touch at home.
 
 Image objects (for occlusion and clutter) are the obstacles with ``occludes``, the
 other robots' link shapes and the camera robot's moving links (not the camera body),
-each as the convex hull of its mesh vertices.
+each as the convex hull of its mesh (a non-convex mesh obstacle images as its hull,
+as in the paper). Robot shapes are named ``"<robot>.link<i>"``.
 """
 
 from __future__ import annotations
@@ -158,11 +159,9 @@ class Workcell:
     def _init_workspace(self) -> None:
         planes = self.scene.workspace
         normals = np.array([p.normal for p in planes], dtype=float).reshape(-1, 3)
-        lengths = np.linalg.norm(normals, axis=1)
-        self.plane_normals = normals / np.where(lengths > 0, lengths, 1.0)[:, None]
-        self.plane_offsets = np.array([p.offset for p in planes], dtype=float) / np.where(
-            lengths > 0, lengths, 1.0
-        )
+        lengths = np.linalg.norm(normals, axis=1)  # nonzero: the scene model checks
+        self.plane_normals = normals / lengths[:, None]
+        self.plane_offsets = np.array([p.offset for p in planes], dtype=float) / lengths
 
     # -- environment -----------------------------------------------------------------
     def _init_environment(self) -> None:
@@ -187,8 +186,8 @@ class Workcell:
             spec = next(r for r in self.scene.robots if r.name == robot.name)
             joints = robot.home if spec.joints is None else np.asarray(spec.joints, float)
             link2world = robot.link_frames(joints)[0]
-            for index, shape in enumerate(robot.shapes):
-                name = f"{robot.name}.link{shape.link}.{index}"
+            for shape in robot.shapes:
+                name = f"{robot.name}.link{shape.link}"
                 shape2world = link2world[shape.link] @ shape.shape2link
                 geometry = shape_geometry(shape.kind, shape.size, shape.mesh)
                 environment.append((name, geometry, shape2world))
@@ -210,7 +209,7 @@ class Workcell:
         robot = self.camera_robot
         flange_link = robot.n_links - 1
         moving_shapes = [s for s in robot.shapes if s.link >= 1]
-        names = [f"{robot.name}.link{s.link}.{i}" for i, s in enumerate(moving_shapes)]
+        names = [f"{robot.name}.link{s.link}" for s in moving_shapes]
         self.moving_links = np.array([s.link for s in moving_shapes] + [flange_link], dtype=int)
         self.moving_shape2link = np.array([s.shape2link for s in moving_shapes] + [self.cam2flange])
         geometries = [shape_geometry(s.kind, s.size, s.mesh) for s in moving_shapes]

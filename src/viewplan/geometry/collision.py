@@ -100,6 +100,7 @@ class CollisionWorld:
         self._environment.registerObjects(self._env_objects)
         self._environment.setup()
         self._moving_names = [name for name, _ in moving]
+        self._moving_ids = {id(geometry) for _, geometry in moving}
         self._moving_objects = []
         for name, geometry in moving:
             self._names[id(geometry)] = name
@@ -152,9 +153,8 @@ class CollisionWorld:
 
     def _ordered_pair(self, geometry_a, geometry_b) -> tuple[str, str]:
         """(moving name, environment name) of two fcl geometries."""
-        name_a = self._names.get(id(geometry_a), "?")
-        name_b = self._names.get(id(geometry_b), "?")
-        return (name_a, name_b) if name_a in self._moving_names else (name_b, name_a)
+        name_a, name_b = self._names[id(geometry_a)], self._names[id(geometry_b)]
+        return (name_a, name_b) if id(geometry_a) in self._moving_ids else (name_b, name_a)
 
 
 def separating_plane(
