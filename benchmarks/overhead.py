@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy
-from scipy.spatial import Delaunay
+from scipy.spatial import Delaunay, QhullError
 
 from viewplan.optimize import get_method
 
@@ -33,7 +33,8 @@ SIZES = (100, 500, 1000, 2000, 5000)
 DIMS = (2, 3, 6)
 METHODS = ("probabilistic", "tree", "random")
 OPTIONS = {"probabilistic": {"gain_tol": 0.0}, "tree": {"gain_tol": 0.0}}
-SCIPY_TIME_CAP = 60.0  # seconds; the qhull run stops at the first size past this
+SCIPY_TIME_CAP = 60.0  # seconds; the qhull run stops once past this
+DRIVER_TIME_CAP = 300.0  # seconds; a driver run stops once past this
 
 
 def bumpy(x: np.ndarray) -> float:
@@ -50,38 +51,63 @@ def seconds_per_call(fun, dim: int, calls: int = 2000) -> float:
 
 
 def driver_times(method: str, dim: int, sizes, seed: int = 0):
-    """Cumulative driver seconds at each size reached, and the points evaluated."""
+    """Cumulative driver seconds at each size reached, the points, and a stop note.
+
+    Stops at the first size the driver cannot reach: it converged, or its run passed
+    ``DRIVER_TIME_CAP`` seconds.
+    """
     driver = get_method(method)([(0.0, 1.0)] * dim, rng=seed, **OPTIONS.get(method, {}))
     fun_cost = seconds_per_call(bumpy, dim)
-    checkpoints, points = {}, []
+    checkpoints, points, note = {}, [], ""
     start = time.perf_counter()
     for size in sizes:
-        while len(driver.history) < size and driver.finished_message is None:
+        while len(driver.history) < size and not note:
             xs = driver.ask(1)
             driver.tell(xs, [bumpy(x) for x in xs])
             points.extend(xs)
+            if driver.finished_message is not None:
+                note = f"stopped by itself after {len(driver.history)} samples"
+            elif time.perf_counter() - start > DRIVER_TIME_CAP:
+                note = f"stopped past {DRIVER_TIME_CAP:.0f} s after {len(driver.history)} samples"
         if len(driver.history) < size:
             break
         checkpoints[size] = time.perf_counter() - start - fun_cost * len(driver.history)
-    return checkpoints, np.array(points)
+    return checkpoints, np.array(points), note
+
+
+def _initial_simplex_rows(points: np.ndarray) -> list[int]:
+    """Rows of d + 2 points in general position to start qhull from.
+
+    The region searches begin with the 2^d box corners, which are cospherical; take the
+    origin corner, its d neighbours and the first point off the corners.
+    """
+    dim = points.shape[1]
+    on_corner = np.all((points == 0.0) | (points == 1.0), axis=1)
+    wanted = np.vstack([np.zeros(dim), np.eye(dim)])
+    rows = [np.flatnonzero(np.all(points == corner, axis=1)) for corner in wanted]
+    inner = np.flatnonzero(~on_corner)
+    if all(len(r) for r in rows) and len(inner):
+        return [int(r[0]) for r in rows] + [int(inner[0])]
+    return list(range(dim + 2))
 
 
 def _qhull_worker(points: np.ndarray, sizes, connection) -> None:
-    dim = points.shape[1]
+    """Send (size, seconds) at each size, then a final (size, note) when stopping early."""
     start = time.perf_counter()
-    # qhull needs d + 2 points in general position to start; the probabilistic search
-    # begins with the 2^d box corners (cospherical), so start from the corner at the
-    # origin, its d neighbours and the first non-corner point, then add the rest in order.
-    first = [0, *(2 ** (dim - 1 - axis) for axis in range(dim)), 2**dim]
+    first = _initial_simplex_rows(points)
     rest = np.delete(np.arange(len(points)), first)
     triangulation = Delaunay(points[first], incremental=True)
     for added, index in enumerate(rest, start=len(first) + 1):
-        triangulation.add_points(points[index][None])
+        try:
+            triangulation.add_points(points[index][None])
+        except QhullError as error:
+            connection.send((added, f"{str(error).splitlines()[0][:90]}... at point {added}"))
+            break
         elapsed = time.perf_counter() - start
         if added in sizes:
             connection.send((added, elapsed))
         if elapsed > SCIPY_TIME_CAP:
-            connection.send((added, None))
+            connection.send((added, f"stopped past {SCIPY_TIME_CAP:.0f} s after {added} points"))
             break
     connection.close()
 
@@ -89,7 +115,7 @@ def _qhull_worker(points: np.ndarray, sizes, connection) -> None:
 def qhull_times(points: np.ndarray, sizes) -> tuple[dict[int, float], str]:
     """Cumulative seconds of incremental qhull adding ``points`` one at a time.
 
-    Runs in a child process: qhull can exit the process on precision trouble.
+    Runs in a child process: qhull can also exit the whole process on precision trouble.
     """
     receiver, sender = multiprocessing.Pipe(duplex=False)
     child = multiprocessing.Process(target=_qhull_worker, args=(points, sizes, sender))
@@ -98,13 +124,13 @@ def qhull_times(points: np.ndarray, sizes) -> tuple[dict[int, float], str]:
     checkpoints, note = {}, ""
     while True:
         try:
-            size, elapsed = receiver.recv()
+            size, outcome = receiver.recv()
         except EOFError:
             break
-        if elapsed is None:
-            note = f"stopped past {SCIPY_TIME_CAP:.0f} s after {size} points"
+        if isinstance(outcome, str):
+            note = outcome
         else:
-            checkpoints[size] = elapsed
+            checkpoints[size] = outcome
     child.join()
     if child.exitcode != 0:
         note = f"qhull exited the process (status {child.exitcode})"
@@ -123,12 +149,13 @@ def per_sample_ms(checkpoints: dict[int, float], sizes) -> list[str]:
     return cells
 
 
-def peak_memory_mb(method: str, dim: int, size: int) -> float:
+def peak_memory(method: str, dim: int, size: int) -> tuple[float, str]:
+    """Peak traced MB of a run to ``size`` samples, and its stop note."""
     tracemalloc.start()
-    driver_times(method, dim, (size,))
+    _, _, note = driver_times(method, dim, (size,))
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    return peak / 2**20
+    return peak / 2**20, note
 
 
 def crossover(tree: dict[int, float], probabilistic: dict[int, float], sizes) -> str:
@@ -158,7 +185,9 @@ def main(argv: list[str] | None = None) -> None:
     for dim in dims:
         results = {}
         for method in METHODS:
-            results[method], points = driver_times(method, dim, sizes)
+            results[method], points, note = driver_times(method, dim, sizes)
+            if note:
+                notes.append(f"- {dim}D {method}: {note}.")
             if method == "probabilistic":
                 probabilistic_points = points
             row = per_sample_ms(results[method], sizes)
@@ -175,10 +204,11 @@ def main(argv: list[str] | None = None) -> None:
             + crossover(results["tree"], results["probabilistic"], sizes)
         )
 
-    memory = ["| dim | method | peak MB |", "|---|---|---|"]
+    memory = ["| dim | method | peak MB | note |", "|---|---|---|---|"]
     for dim in memory_dims:
         for method in METHODS:
-            memory.append(f"| {dim} | {method} | {peak_memory_mb(method, dim, memory_size):.1f} |")
+            megabytes, note = peak_memory(method, dim, memory_size)
+            memory.append(f"| {dim} | {method} | {megabytes:.1f} | {note} |")
             print(memory[-1], flush=True)
 
     command = shlex.join(["python", "benchmarks/overhead.py", *(argv or sys.argv[1:])])
@@ -195,8 +225,8 @@ def main(argv: list[str] | None = None) -> None:
         "samples 501..1000), one run, seed 0, unit cube, options "
         f"{OPTIONS}. qhull add_points: scipy's incremental Delaunay adding the "
         "probabilistic run's points one at a time (stopped once past "
-        f"{SCIPY_TIME_CAP:.0f} s in total; — = not reached). A driver that stopped before a "
-        "size also shows —.",
+        f"{SCIPY_TIME_CAP:.0f} s in total; — = not reached). A driver run stops once past "
+        f"{DRIVER_TIME_CAP:.0f} s, or when it converges; later sizes show —.",
         "",
         *lines,
         "",
