@@ -171,8 +171,16 @@ class Context:
         """The part of :attr:`task_polygon` inside the image (pixels)."""
         return clip_to_image(self.task_polygon, self.workcell.image_size)
 
+    @cached_property
+    def branch_link2world(self) -> np.ndarray:
+        """(k, n_links, 4, 4) camera-robot link frames of every IK branch."""
+        return self.workcell.camera_robot.link_frames(self.branches)
+
     def link2world(self) -> np.ndarray | None:
         """(n_links, 4, 4) camera-robot link frames at :attr:`joints`, or None."""
         if self.joints is None:
             return None
+        for branch, link2world in zip(self.branches, self.branch_link2world, strict=True):
+            if np.array_equal(branch, self.joints):
+                return link2world
         return self.workcell.camera_robot.link_frames(self.joints)[0]

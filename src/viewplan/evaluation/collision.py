@@ -22,8 +22,7 @@ class Collision(ViewTest):
         workcell, settings = self.workcell, self.workcell.settings
         if len(context.branches) == 0:
             return TestResult(0.0, {"skipped": "no joints (unreachable)"})
-        robot, world = workcell.camera_robot, workcell.collision_world
-        link2world = robot.link_frames(context.branches)
+        world, link2world = workcell.collision_world, context.branch_link2world
         first_report = None
         for index, frames in enumerate(link2world):
             moving2world = workcell.moving2world(frames)

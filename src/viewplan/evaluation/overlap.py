@@ -22,7 +22,6 @@ import shapely
 
 from viewplan.evaluation.base import Context
 from viewplan.evaluation.workcell import ImageObjects
-from viewplan.geometry.projection import EMPTY
 
 
 @dataclass
@@ -65,9 +64,7 @@ def image_overlap(context: Context) -> ImageOverlap:
     index, outlines = _near_silhouettes(context, objects, vertices, bounds)
     analysis.names = [objects.names[i] for i in index]
     analysis.silhouettes = outlines
-    analysis.overlaps = np.full(len(index), EMPTY, dtype=object)
-    touching = shapely.intersects(outlines, task)
-    analysis.overlaps[touching] = shapely.intersection(outlines[touching], task)
+    analysis.overlaps = shapely.intersection(outlines, task)
     analysis.overlap_areas = shapely.area(analysis.overlaps)
     covering = analysis.overlap_areas > 0
     own = index >= len(static.names)
@@ -117,16 +114,18 @@ def _near_silhouettes(context: Context, objects: ImageObjects, vertices_world, b
     if len(candidate) == 0:
         return candidate, np.empty(0, object)
     keep = chosen[objects.owner] & in_front
-    start, end = objects.edges[:, 0], objects.edges[:, 1]
-    cut = chosen[objects.edge_owner] & (in_front[start] != in_front[end])
-    a, b = points_cam[start[cut]], points_cam[end[cut]]
-    t = (z_near - a[:, 2]) / (b[:, 2] - a[:, 2])
-    crossings = a[:, :2] + t[:, None] * (b[:, :2] - a[:, :2])
-    crossing_pixels = crossings / z_near * camera_matrix[[0, 1], [0, 1]] + camera_matrix[:2, 2]
-    owners = np.concatenate([objects.owner[keep], objects.edge_owner[cut]])
-    order = np.argsort(owners, kind="stable")
-    points = np.concatenate([pixels[keep], crossing_pixels])[order]
-    compact = np.searchsorted(candidate, owners[order])
+    points, owners = pixels[keep], objects.owner[keep]
+    if crossing[candidate].any():
+        start, end = objects.edges[:, 0], objects.edges[:, 1]
+        cut = chosen[objects.edge_owner] & (in_front[start] != in_front[end])
+        a, b = points_cam[start[cut]], points_cam[end[cut]]
+        t = (z_near - a[:, 2]) / (b[:, 2] - a[:, 2])
+        crossings = a[:, :2] + t[:, None] * (b[:, :2] - a[:, :2])
+        crossings = crossings / z_near * camera_matrix[[0, 1], [0, 1]] + camera_matrix[:2, 2]
+        owners = np.concatenate([owners, objects.edge_owner[cut]])
+        order = np.argsort(owners, kind="stable")
+        points, owners = np.concatenate([points, crossings])[order], owners[order]
+    compact = np.searchsorted(candidate, owners)
     # A line string through the points in any order has their convex hull, and is far
     # cheaper for GEOS to build than a multipoint.
     outlines = shapely.convex_hull(shapely.linestrings(points, indices=compact))
