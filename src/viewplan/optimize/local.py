@@ -20,16 +20,18 @@ class GradientDescent(SequentialOptimizer):
 
     Each iteration spends ``d`` evaluations on a forward-difference gradient (a backward
     difference on a coordinate whose forward probe would leave the box), then a
-    backtracking (Armijo) line search along the normalised negative gradient, projected
-    onto the box. The trial step doubles after an accepted move and halves after a
-    rejected one; when the projected move falls below ``min_step`` (or the gradient is
-    zero or not finite) the descent has converged and restarts from a uniform ``rng`` point.
+    backtracking (Armijo) line search along the negative gradient, projected onto the
+    box. The first trial step is the Barzilai–Borwein step ``|s|^2 / (s . y)`` (s, y:
+    the last move and the change of gradient; at most 1) when the curvature ``s . y`` is
+    positive, else twice the last accepted step; a rejected trial halves it. When the
+    projected move falls below ``min_step`` (or the gradient is zero or not finite) the
+    descent has converged and restarts from a uniform ``rng`` point.
 
     Options
     -------
     x0 : (d,) start of the first descent (default: a uniform ``rng`` point).
     fd_step : difference step as a fraction of each box side (default 1e-7).
-    initial_step : first trial step length, unit-cube units (default 0.1).
+    initial_step : first trial step length of a descent, unit-cube units (default 0.1).
     min_step : convergence threshold on the move length, unit-cube units (default 1e-9).
     armijo : sufficient-decrease constant in (0, 1) (default 1e-4).
     """
@@ -57,6 +59,7 @@ class GradientDescent(SequentialOptimizer):
     def _descend(self, point: np.ndarray) -> Search:
         (value,) = yield point[None]
         step = self.initial_step
+        previous = None  # (point, gradient) before the last accepted move
         while True:
             sign = np.where(point + self.fd_step <= 1.0, 1.0, -1.0)
             increments = sign * self.fd_step
@@ -66,6 +69,12 @@ class GradientDescent(SequentialOptimizer):
             norm = np.linalg.norm(gradient)
             if not np.isfinite(norm) or norm == 0:
                 return
+            if previous is not None:
+                moved, turned = point - previous[0], gradient - previous[1]
+                curvature = moved @ turned
+                if curvature > 0:  # Barzilai-Borwein: the move a secant model suggests
+                    step = min(norm * (moved @ moved) / curvature, 1.0)
+            previous = (point, gradient)
             direction = -gradient / norm
             while True:
                 trial = np.clip(point + step * direction, 0.0, 1.0)
