@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
-from viewplan.optimize.api import Optimizer, register
+from viewplan.optimize.api import Optimizer, get_method, register
+from viewplan.optimize.delaunay import DelaunayTriangulation
 from viewplan.optimize.models import VariationModel
 
 PRUNE_FRACTION = 1e-3  # regions whose gain < this * gain_tol * F are dropped from the queue
@@ -40,14 +41,36 @@ class RegionSearch(Optimizer):
     f_min : lower bound on f; ``None`` (default) means 0 while all values are >= 0 (the
         paper's nonnegative badness) and no bound once a negative value is seen; ``-inf``
         for none.
-    gain_tol : stop when the largest expected gain < gain_tol * F (default 1e-4).
+    gain_tol : stop when the largest expected gain <= gain_tol * F (default 0: only when no
+        region can gain at all; the model's gains can be tiny long before the search is
+        done, e.g. ~1e-80 F on Shubert's function, so a positive tolerance trades
+        thoroughness for a 'diminishing returns' stop).
     F, L : fixed function and length (unit-cube) scales; default estimated / diameter.
+    polish : hybridise with a local search (default True). When the best value has not
+        improved by more than 1e-3 F for ``polish_patience`` samples (default 4 (d+1)),
+        or the search has converged, a bounded Nelder–Mead (``"neldermead"``) starts
+        from the best point for at most ``polish_evals`` samples (default 30 d). Its
+        evaluations go through the same ask/tell (they count in nfev and history); only
+        its final best point joins the region structure, and its values do not enter
+        the estimate of F. A point is polished again only after the region search
+        beats the last polished value.
     Values above a robust cap (:func:`~viewplan.optimize.models.robust_scale`; e.g.
     infeasible poses scoring 1e4, or inf) are clipped to it for the model only.
     """
 
     def _configure(
-        self, *, nu=1.0, density="linexp", f_min=None, gain_tol=1e-4, F=None, L=None, **rest
+        self,
+        *,
+        nu=1.0,
+        density="linexp",
+        f_min=None,
+        gain_tol=0.0,
+        F=None,
+        L=None,
+        polish=True,
+        polish_patience=None,
+        polish_evals=None,
+        **rest,
     ):
         self.model = VariationModel(self.dim, nu=nu, density=density, f_min=f_min, F=F, L=L)
         if not (math.isfinite(float(gain_tol)) and float(gain_tol) >= 0):
@@ -60,6 +83,16 @@ class RegionSearch(Optimizer):
         self._observed: list[float] = []
         self.max_gain = math.inf
         self.rescorings = 0
+        self.polish = bool(polish)
+        self.polish_patience = (
+            4 * (self.dim + 1) if polish_patience is None else int(polish_patience)
+        )
+        self.polish_evals = 30 * self.dim if polish_evals is None else int(polish_evals)
+        self.polishes = 0
+        self._polisher: Optimizer | None = None
+        self._polish_spent = 0
+        self._polished_f = math.inf
+        self._stall, self._stall_ref = 0, math.inf
         self._configure_structure(**rest)
 
     # -- what a region structure writes ----------------------------------------
@@ -76,6 +109,50 @@ class RegionSearch(Optimizer):
 
     def _is_alive(self, region: int) -> bool:
         raise NotImplementedError
+
+    def _ask_regions(self, n: int) -> np.ndarray:
+        raise NotImplementedError
+
+    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray) -> None:
+        raise NotImplementedError
+
+    # -- ask / tell with the optional local polish ----------------------------------
+    def _ask(self, n: int) -> np.ndarray:
+        if self._polisher is not None:
+            return self._polisher.ask(n)
+        return self._ask_regions(n)
+
+    def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
+        if self._polisher is not None:
+            self._polisher.tell(xs, fs)
+            self._polish_spent += len(fs)
+            done = self._polisher.diagnostics().get("restarts", 0) > 0
+            if done or self._polish_spent >= self.polish_evals:
+                self._polisher = None
+                self._polished_f = self.best_f
+                self._stall, self._stall_ref = 0, self.best_f
+                self._tell_regions(self.best_x[None], np.array([self.best_f]))
+            return
+        self._tell_regions(xs, fs)
+        if not self.polish or self.best_f >= self._polished_f or self.model.F == 0.0:
+            return
+        if self.best_f < self._stall_ref - 1e-3 * self.model.F:
+            self._stall, self._stall_ref = 0, self.best_f
+        else:
+            self._stall += len(fs)
+        if self._stall >= self.polish_patience or self.finished_message is not None:
+            self._start_polish()
+
+    def _start_polish(self) -> None:
+        self.polishes += 1
+        self.finished_message = None
+        self._polish_spent = 0
+        self._polisher = get_method("neldermead")(
+            self.bounds, rng=self.rng, x0=self.best_x, initial_size=0.02, xtol=1e-8
+        )
+        start = self._polisher.ask(1)  # Nelder–Mead's first point is x0: its value is known
+        if np.allclose(start[0], self.best_x, rtol=0.0, atol=1e-12 * np.ptp(self.bounds)):
+            self._polisher.tell(start, [self.best_f])
 
     # -- model and queue --------------------------------------------------------
     def _gains(self, ids: np.ndarray) -> np.ndarray:
@@ -180,18 +257,8 @@ class RegionSearch(Optimizer):
             "cap": self.model.cap,
             "f_min": self.model.f_min,
             "rescorings": self.rescorings,
+            "polishes": self.polishes,
         }
-
-    # -- coordinates ------------------------------------------------------------
-    def to_box(self, unit_points: np.ndarray) -> np.ndarray:
-        """Map (..., d) unit-cube points to the box."""
-        low, high = self.bounds[:, 0], self.bounds[:, 1]
-        return low + np.asarray(unit_points) * (high - low)
-
-    def to_unit(self, points: np.ndarray) -> np.ndarray:
-        """Map (..., d) box points to the unit cube."""
-        low, high = self.bounds[:, 0], self.bounds[:, 1]
-        return (np.asarray(points, dtype=float) - low) / (high - low)
 
 
 @register("probabilistic")
@@ -211,14 +278,15 @@ class DelaunaySearch(RegionSearch):
 
     Options
     -------
-    nu, density, f_min, gain_tol, F, L : see :class:`RegionSearch`.
+    nu, density, f_min, gain_tol, F, L, polish, polish_patience, polish_evals : see
+        :class:`RegionSearch`.
+    jitter : candidates move by up to ``jitter * dx`` (uniform ``rng``, within their box
+        face) so that insertions avoid exactly co-spherical sets (default 1e-3; 0: off).
     """
 
     def _configure_structure(self, *, jitter=1e-3, **options) -> None:
         super()._configure_structure(**options)
         self.jitter = float(jitter)
-        from viewplan.optimize.delaunay import DelaunayTriangulation
-
         d = self.dim
         self.tri = DelaunayTriangulation(np.zeros(d), np.ones(d))
         n_corners = 2**d
@@ -265,7 +333,7 @@ class DelaunaySearch(RegionSearch):
         self._sx_dx[sids], self._sx_cand[sids] = dx, cand
 
     # -- ask / tell -------------------------------------------------------------
-    def _ask(self, n: int) -> np.ndarray:
+    def _ask_regions(self, n: int) -> np.ndarray:
         if not self._ready:
             return self.to_box(self._design[~self._design_told][:n])
         sids = self._best_regions(n)
@@ -283,7 +351,7 @@ class DelaunaySearch(RegionSearch):
             points = points + self.jitter * self._sx_dx[kept][:, None] * shake
         return self.to_box(np.clip(points, 0.0, 1.0))
 
-    def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
+    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray) -> None:
         units = np.clip(self.to_unit(xs), 0.0, 1.0)
         created: list[int] = []
         for unit, value in zip(units, fs, strict=True):

@@ -36,7 +36,7 @@ class TreeSearch(RegionSearch):
 
     Options
     -------
-    nu, density, f_min, gain_tol, F, L : see
+    nu, density, f_min, gain_tol, F, L, polish, polish_patience, polish_evals : see
         :class:`~viewplan.optimize.probabilistic.RegionSearch`.
     """
 
@@ -107,7 +107,7 @@ class TreeSearch(RegionSearch):
         self._add_box(upper_lo, hi)
 
     # -- ask / tell -------------------------------------------------------------
-    def _ask(self, n: int) -> np.ndarray:
+    def _ask_regions(self, n: int) -> np.ndarray:
         keys: list[tuple[int, ...]] = []
         while len(keys) < n:
             if self._to_ask:
@@ -134,7 +134,7 @@ class TreeSearch(RegionSearch):
             self._box_complete[known] = True
         return known
 
-    def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
+    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray) -> None:
         keys = np.rint(np.clip(self.to_unit(xs), 0.0, 1.0) * 2.0**GRID_BITS).astype(np.int64)
         for key, value in zip(map(tuple, keys.tolist()), fs.tolist(), strict=True):
             if key in self._awaiting:  # points the tree did not ask for are only recorded

@@ -1,0 +1,156 @@
+"""Closed-form expected gains against quadrature, limits and monotonicity; scale estimates."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import quad
+
+from viewplan.errors import ViewplanValueError
+from viewplan.optimize.models import (
+    DENSITIES,
+    VariationModel,
+    expected_gain,
+    robust_scale,
+    variation_scale,
+)
+
+
+def unnormalised_density(density, f_lin, mu, f_min):
+    if density == "linexp" and np.isfinite(f_min):
+        return lambda f: (f - f_min) * math.exp(-abs(f - f_lin) / mu)
+    if density in ("linexp", "exponential"):
+        return lambda f: math.exp(-abs(f - f_lin) / mu)
+    return lambda f: math.exp(-0.5 * ((f - f_lin) / mu) ** 2)
+
+
+def gain_by_quadrature(density, f_lin, mu, f_best, f_min):
+    """E[max(f_best - f, 0)] by numerical integration of the normalised density."""
+    p = unnormalised_density(density, f_lin, mu, f_min)
+    low = f_min if np.isfinite(f_min) else -np.inf
+    if f_best <= low:
+        return 0.0
+    kinks = [f_lin] if low < f_lin < f_best else None
+    opts = dict(epsabs=0.0, epsrel=1e-12, limit=200)
+    mass = quad(p, low, max(f_lin, low), **opts)[0] + quad(p, max(f_lin, low), np.inf, **opts)[0]
+    if np.isfinite(low):
+        gain = quad(lambda f: (f_best - f) * p(f), low, f_best, points=kinks, **opts)[0]
+    else:
+        split = min(f_lin, f_best)
+        gain = quad(lambda f: (f_best - f) * p(f), -np.inf, split, **opts)[0]
+        gain += quad(lambda f: (f_best - f) * p(f), split, f_best, **opts)[0]
+    return gain / mass
+
+
+GRID = [
+    (f_lin, mu, f_best)
+    for f_lin in (-3.0, 0.0, 0.01, 0.7, 2.0, 6.0)  # includes f_lin < f_min = 0
+    for mu in (0.1, 1.0, 4.0)
+    for f_best in (-1.0, 1e-3, 0.3, 1.0, 2.5, 12.0)  # includes f_best > f_lin
+]
+
+
+@pytest.mark.parametrize("density", DENSITIES)
+@pytest.mark.parametrize("f_min", [-np.inf, 0.0])
+def test_closed_forms_match_quadrature(density, f_min):
+    f_lin, mu, f_best = map(np.array, zip(*GRID, strict=True))
+    closed = expected_gain(f_lin, mu, f_best, f_min, density)
+    reference = np.array([gain_by_quadrature(density, *row, f_min) for row in GRID])
+    np.testing.assert_allclose(closed, reference, rtol=1e-7, atol=1e-300)
+    assert np.all(closed >= 0.0)
+
+
+def test_gain_below_the_bound_is_zero_and_mu_zero_is_certain():
+    assert expected_gain(1.0, 1.0, -0.5, 0.0, "linexp") == 0.0
+    np.testing.assert_array_equal(expected_gain([1.0, 2.0], 0.0, 1.5, 0.0), [0.5, 0.0])
+
+
+@pytest.mark.parametrize("density", DENSITIES)
+def test_gain_is_stable_far_from_the_interpolant(density):
+    # f_best far below f_lin: a tiny (possibly underflowing) but never negative or NaN gain.
+    far_above = expected_gain([50.0, 1e3, 1e6], 1.0, 0.0, -np.inf, density)
+    assert np.all(np.isfinite(far_above)) and np.all(far_above >= 0.0)
+    # f_best far above f_lin: the gain tends to f_best - E[f] = f_best - f_lin (symmetric).
+    far_below = expected_gain(0.0, 1.0, 1e6, -np.inf, density)
+    np.testing.assert_allclose(far_below, 1e6, rtol=1e-12)
+
+
+def test_laplace_tail_is_exact_far_out():
+    # untruncated Laplace, f_best < f_lin: gain = mu exp(-(f_lin - f_best) / mu) / 2
+    gain = expected_gain(500.0, 1.0, 0.0, -np.inf, "exponential")
+    np.testing.assert_allclose(gain, 0.5 * math.exp(-500.0), rtol=1e-12)
+    # the paper's linear-exponential with no bound is its Laplace limit
+    unbounded = expected_gain(30.0, 1.0, 0.0, -np.inf, "linexp")
+    np.testing.assert_allclose(unbounded, 0.5 * math.exp(-30.0), rtol=1e-12)
+
+
+@pytest.mark.parametrize("density", DENSITIES)
+def test_interpolant_far_below_the_bound_matches_quadrature(density):
+    # f_lin << f_min: the density piles up just above f_min (alpha = 20)
+    closed = float(expected_gain(-20.0, 1.0, 0.5, 0.0, density))
+    np.testing.assert_allclose(closed, gain_by_quadrature(density, -20.0, 1.0, 0.5, 0.0), rtol=1e-6)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    density=st.sampled_from(DENSITIES),
+    f_lin=st.floats(-20, 20),
+    mu=st.floats(1e-3, 10),
+    f_min=st.sampled_from([-np.inf, -25.0, 0.0]),
+    f_best=st.floats(-20, 20),
+    drop=st.floats(0, 10),
+)
+def test_gain_never_grows_as_f_best_falls(density, f_lin, mu, f_min, f_best, drop):
+    high, low = expected_gain(f_lin, mu, [f_best, f_best - drop], f_min, density)
+    assert low <= high * (1 + 1e-9) + 1e-300
+
+
+def test_unknown_density_is_a_user_error():
+    with pytest.raises(ViewplanValueError):
+        expected_gain(0.0, 1.0, 0.0, density="cauchy")
+
+
+def test_variation_scale_is_the_power_law():
+    np.testing.assert_allclose(variation_scale([0.0, 0.5, 1.0], F=2.0, L=0.5, nu=2.0), [0, 2, 8])
+
+
+def test_robust_scale_by_hand():
+    F, cap = robust_scale(np.array([0.0, 1.0, 2.0, 3.0, 4.0, np.inf]))
+    # finite values 0..4: q25 = 1, q75 = 3 -> cap = 3 + 3 * 2, F = max(2 / 1.349, 0.4)
+    assert cap == 9.0
+    assert pytest.approx(2 / 1.349) == F
+    assert robust_scale(np.full(5, 7.0)) == (0.0, 7.0)
+    # tied penalties make the IQR 0; the range floor keeps F positive
+    F, cap = robust_scale(np.array([1.0, 1e4, 1e4, 1e4, 1e4]))
+    assert cap == 1e4 and pytest.approx(0.1 * (1e4 - 1.0)) == F
+
+
+def test_model_lower_bound_follows_the_data():
+    model = VariationModel(2)
+    model.refresh(np.array([0.5, 1.0, 3.0]))
+    assert model.f_min == 0.0  # the paper's nonnegative badness
+    assert model.refresh(np.array([0.5, 1.0, 3.0, -2.0]))  # a negative value drops it
+    assert model.f_min == -np.inf
+    explicit = VariationModel(2, f_min=1.0)
+    explicit.refresh(np.array([2.0, 3.0]))
+    assert explicit.f_min == 1.0
+    explicit.refresh(np.array([2.0, 3.0, 0.5]))
+    assert explicit.f_min == -np.inf
+
+
+def test_model_refreshes_only_when_scale_moves():
+    model = VariationModel(2)
+    values = np.arange(20.0)
+    assert model.refresh(values)
+    assert not model.refresh(np.append(values, 10.0))  # F barely moves, count not doubled
+    assert model.refresh(np.append(values, np.arange(20.0) * 3))  # spread triples
+
+
+@pytest.mark.parametrize("bad", [dict(nu=0), dict(F=-1.0), dict(density="x"), dict(f_min=np.inf)])
+def test_bad_model_options(bad):
+    with pytest.raises(ViewplanValueError):
+        VariationModel(2, **bad)

@@ -1,0 +1,187 @@
+"""The region searches ("probabilistic" over Delaunay simplices, "tree" over boxes)."""
+
+from __future__ import annotations
+
+import heapq
+
+import numpy as np
+import pytest
+
+from viewplan.errors import ViewplanValueError
+from viewplan.optimize import get_method, minimize
+from viewplan.optimize.probabilistic import simplex_candidates
+
+REGION_SEARCHES = ["probabilistic", "tree"]
+BRANIN_BOX = [(-5.0, 10.0), (0.0, 15.0)]
+BRANIN_MIN = 0.397887357729739
+HARTMANN3_MIN = -3.862782147820756
+
+
+def branin(x):
+    b, c, t = 5.1 / (4 * np.pi**2), 5 / np.pi, 1 / (8 * np.pi)
+    return (x[1] - b * x[0] ** 2 + c * x[0] - 6) ** 2 + 10 * (1 - t) * np.cos(x[0]) + 10
+
+
+_H3_A = np.array([[3.0, 10, 30], [0.1, 10, 35], [3.0, 10, 30], [0.1, 10, 35]])
+_H3_P = 1e-4 * np.array(
+    [[3689, 1170, 2673], [4699, 4387, 7470], [1091, 8732, 5547], [381, 5743, 8828]]
+)
+_H3_C = np.array([1.0, 1.2, 3.0, 3.2])
+
+
+def hartmann3(x):
+    return -float(np.sum(_H3_C * np.exp(-np.sum(_H3_A * (x - _H3_P) ** 2, axis=1))))
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_finds_a_global_minimum_of_branin(method):
+    result = minimize(
+        branin, BRANIN_BOX, method, max_evals=300, rng=0, target=BRANIN_MIN * (1 + 1e-3)
+    )
+    assert result.fun <= BRANIN_MIN * (1 + 1e-3)
+    assert result.nfev < 300 and "target" in result.message
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_finds_the_minimum_of_hartmann3(method):
+    target = HARTMANN3_MIN + 1e-3 * abs(HARTMANN3_MIN)
+    result = minimize(
+        hartmann3, [(0, 1)] * 3, method, max_evals=500, rng=0, target=target, f_min=-np.inf
+    )
+    assert result.fun <= target
+    np.testing.assert_allclose(result.x, [0.114614, 0.555649, 0.852547], atol=0.1)  # shallow in x0
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_default_lower_bound_copes_with_negative_values(method):
+    # f_min defaults to 0 (nonnegative badness) and must drop once values go negative.
+    result = minimize(lambda x: branin(x) - 10.0, BRANIN_BOX, method, max_evals=300, rng=0)
+    assert result.fun <= BRANIN_MIN - 10.0 + 1e-3
+    assert result.info["f_min"] == -np.inf
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_same_seed_same_history_and_budget_and_bounds(method):
+    runs = [minimize(branin, BRANIN_BOX, method, max_evals=57, rng=3) for _ in range(2)]
+    assert runs[0].nfev == runs[1].nfev == 57
+    for (x0, f0), (x1, f1) in zip(runs[0].history, runs[1].history, strict=True):
+        np.testing.assert_array_equal(x0, x1)
+        assert f0 == f1
+    xs = np.array([x for x, _ in runs[0].history])
+    box = np.array(BRANIN_BOX)
+    assert np.all(xs >= box[:, 0]) and np.all(xs <= box[:, 1])
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_polish_keeps_to_the_budget(method):
+    for budget in (9, 23, 40):
+        result = minimize(branin, BRANIN_BOX, method, max_evals=budget, rng=1, polish=True)
+        assert result.nfev == budget
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_target_stops_early(method):
+    result = minimize(branin, BRANIN_BOX, method, max_evals=300, rng=0, target=20.0)
+    assert result.fun <= 20.0 and result.nfev < 20 and "target" in result.message
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_flat_function_stops_on_gain_tol(method):
+    result = minimize(lambda x: 2.5, [(0, 1)] * 3, method, max_evals=500, rng=0)
+    assert "gain" in result.message
+    # a constant has zero spread, so nothing beyond the initial design is worth a sample
+    assert result.nfev == {"probabilistic": 9, "tree": 8}[method]
+    assert result.info["max_gain"] == 0.0
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_linear_function_converges_by_gain_tol(method):
+    # the interpolant is exact, so expected gains shrink with the regions near the corner
+    result = minimize(
+        lambda x: x[0] + 2 * x[1], [(0, 1)] * 2, method, max_evals=3000, gain_tol=1e-3
+    )
+    assert "gain" in result.message and result.nfev < 3000
+    assert result.fun == 0.0
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_batch_ask_returns_distinct_points_in_the_box(method):
+    driver = get_method(method)([(-1, 1), (2, 3), (0, 5)], rng=0)
+    values = lambda xs: [float(np.sum(np.sin(3 * x))) for x in xs]  # noqa: E731
+    for _ in range(6):
+        xs = driver.ask(8)
+        assert 1 <= len(xs) <= 8
+        assert len(np.unique(xs, axis=0)) == len(xs)
+        assert np.all(xs >= driver.bounds[:, 0]) and np.all(xs <= driver.bounds[:, 1])
+        driver.tell(xs, values(xs))
+    seen = np.array([x for x, _ in driver.history])
+    assert len(np.unique(seen, axis=0)) == len(seen)
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_lazy_queue_picks_what_brute_force_picks(method):
+    driver = get_method(method)(BRANIN_BOX, rng=0, polish=False)
+    checked = 0
+    while len(driver.history) < 80:
+        regions = driver._alive_regions()
+        if regions.size:
+            brute = driver._gains(regions)  # every key recomputed at the current f_best
+            gain, region = driver._pop_top()
+            assert gain == pytest.approx(brute.max(), rel=1e-12)
+            assert brute[regions == region][0] == pytest.approx(brute.max(), rel=1e-12)
+            heapq.heappush(driver._heap, (-gain, region, driver._stamp))
+            checked += 1
+        xs = driver.ask(1)
+        driver.tell(xs, [branin(x) for x in xs])
+    assert checked > 40
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_infeasible_values_do_not_poison_the_search(method):
+    def half_infeasible(x):
+        return np.inf if x[0] > 2.5 else branin(x)
+
+    result = minimize(half_infeasible, BRANIN_BOX, method, max_evals=300, rng=0)
+    assert result.fun <= BRANIN_MIN * (1 + 1e-3)  # (-pi, 12.275) lies in the feasible part
+    assert np.isfinite(result.info["F"]) and np.isfinite(result.info["cap"])
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_bad_options_are_user_errors(method):
+    with pytest.raises(ViewplanValueError):
+        get_method(method)(BRANIN_BOX, colour="red")
+    with pytest.raises(ViewplanValueError):
+        get_method(method)(BRANIN_BOX, density="cauchy")
+    with pytest.raises(ViewplanValueError):
+        get_method(method)(BRANIN_BOX, gain_tol=-1)
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_diagnostics(method):
+    info = minimize(branin, BRANIN_BOX, method, max_evals=30, rng=0).info
+    assert {"max_gain", "regions", "F"} <= set(info)
+    assert info["regions"] > 0 and info["F"] > 0
+
+
+def test_candidates_of_simple_triangles():
+    right = np.array([[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]])  # circumcentre on the hypotenuse
+    equilateral = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, np.sqrt(3) / 2]])
+    obtuse = np.array([[0.0, 0.0], [4.0, 0.0], [2.0, 0.5]])  # circumcentre outside
+    cand, weights, dx = simplex_candidates(np.array([right, equilateral, obtuse]))
+    np.testing.assert_allclose(cand, [[1, 1], [0.5, np.sqrt(3) / 6], [2, 0]], atol=1e-12)
+    np.testing.assert_allclose(dx, [np.sqrt(2), 1 / np.sqrt(3), 0.5], rtol=1e-12)
+    np.testing.assert_allclose(weights[1], [1 / 3] * 3, rtol=1e-12)
+    np.testing.assert_allclose(weights[2], [0.5, 0.5, 0.0], atol=1e-12)
+    np.testing.assert_allclose(
+        np.einsum("ij,ijk->ik", weights, np.array([right, equilateral, obtuse])), cand, atol=1e-12
+    )
+
+
+def test_probabilistic_starts_with_corners_and_centre():
+    driver = get_method("probabilistic")([(0, 2), (0, 4), (1, 3)], rng=0)
+    first = driver.ask(100)
+    assert len(first) == 9
+    np.testing.assert_array_equal(first[-1], [1, 2, 2])
+    assert {tuple(x) for x in first[:8]} == {
+        (a, b, c) for a in (0, 2) for b in (0, 4) for c in (1, 3)
+    }

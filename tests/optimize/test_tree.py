@@ -1,0 +1,51 @@
+"""The 2^d-tree region search: exact shared corners, bisection, 6D scaling."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from viewplan.optimize import get_method, minimize
+from viewplan.optimize.tree import GRID_BITS
+
+
+def sphere(x):
+    return float(np.sum((x - 0.3) ** 2))
+
+
+def test_corners_are_evaluated_once_and_lie_on_the_dyadic_grid():
+    result = minimize(sphere, [(0, 1)] * 3, "tree", max_evals=200, rng=0, polish=False)
+    xs = np.array([x for x, _ in result.history])
+    assert len(np.unique(xs, axis=0)) == len(xs)
+    scaled = xs * 2.0**GRID_BITS
+    np.testing.assert_array_equal(scaled, np.rint(scaled))
+
+
+def test_first_bisection_halves_the_longest_side():
+    driver = get_method("tree")([(0, 4), (0, 1)], rng=0, polish=False)
+    corners = driver.ask(10)
+    assert {tuple(c) for c in corners} == {(0, 0), (0, 1), (4, 0), (4, 1)}
+    driver.tell(corners, [1.0, 2.0, 3.0, 4.0])
+    new = driver.ask(10)
+    # 2^(d-1) = 2 new corners on the mid-plane across the long (first) side
+    assert {tuple(c) for c in new} == {(2, 0), (2, 1)}
+
+
+def test_box_keys_are_mean_of_corners_and_half_diagonal():
+    driver = get_method("tree")([(0, 1), (0, 1)], rng=0, polish=False)
+    corners = driver.ask(4)
+    driver.tell(corners, [0.0, 1.0, 2.0, 5.0])
+    f_lin, dx = driver._region_inputs(driver._alive_regions())
+    np.testing.assert_allclose(f_lin, [2.0])
+    np.testing.assert_allclose(dx, [np.sqrt(2) / 2])
+
+
+def test_six_dimensions_spend_32_samples_per_refinement():
+    driver = get_method("tree")([(0, 1)] * 6, rng=0, polish=False)
+    first = driver.ask(1000)
+    assert len(first) == 64
+    driver.tell(first, [sphere(x) for x in first])
+    second = driver.ask(1000)
+    # the batch is filled by further bisections; every one adds at most 32 corners
+    assert 32 <= len(second) <= 1000
+    result = minimize(sphere, [(0, 1)] * 6, "tree", max_evals=600, rng=0)
+    assert result.fun < sphere(np.full(6, 0.5))
