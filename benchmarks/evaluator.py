@@ -104,7 +104,9 @@ class _Timed:
 
     def __init__(self, test, spent):
         self._test, self._spent = test, spent
-        self.name, self.weight = test.name, test.weight
+
+    def __getattr__(self, attribute):
+        return getattr(self._test, attribute)
 
     def __call__(self, context):
         start = time.process_time()

@@ -82,5 +82,9 @@ def test_to_dict_is_json_and_inputs_are_checked(scene_builder, evaluator_for, ob
         evaluator.evaluate()
     with pytest.raises(ViewplanValueError):
         evaluator.evaluate(np.eye(4), joints=np.zeros(6))
+    with pytest.raises(ViewplanValueError, match="joints"):
+        evaluator.evaluate(joints=np.zeros(5))
+    with pytest.raises(ViewplanValueError, match="cam2world"):
+        evaluator.evaluate(np.full((4, 4), np.nan))
     many = evaluator.evaluate_many([np.eye(4), np.eye(4)], full=True)
     assert [e.badness for e in many] == [evaluation.badness] * 2

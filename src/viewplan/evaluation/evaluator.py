@@ -119,9 +119,14 @@ class Evaluator:
         """Evaluate one candidate given in task (``cam2world``), end-effector
         (``flange2world``) or joint space (``joints``); give exactly one.
         ``full=True`` runs every test even past the cut-off."""
-        given = [value is not None for value in (cam2world, flange2world, joints)]
-        if sum(given) != 1:
+        candidates = {"cam2world": cam2world, "flange2world": flange2world, "joints": joints}
+        given = {name: value for name, value in candidates.items() if value is not None}
+        if len(given) != 1:
             raise ViewplanValueError("give exactly one of cam2world, flange2world, joints")
+        ((name, value),) = given.items()
+        shape = (self.workcell.camera_robot.dof,) if name == "joints" else (4, 4)
+        if np.shape(value) != shape or not np.all(np.isfinite(value)):
+            raise ViewplanValueError(f"{name} must be finite with shape {shape}")
         context = Context(self.workcell, cam2world, flange2world, joints)
         breakdown: dict[str, float] = {}
         raw: dict[str, float] = {}
