@@ -22,6 +22,7 @@ import shapely
 
 from viewplan.evaluation.base import Context
 from viewplan.evaluation.workcell import ImageObjects
+from viewplan.geometry.projection import EMPTY
 
 
 @dataclass
@@ -64,7 +65,10 @@ def image_overlap(context: Context) -> ImageOverlap:
     index, outlines = _near_silhouettes(context, objects, vertices, bounds)
     analysis.names = [objects.names[i] for i in index]
     analysis.silhouettes = outlines
-    analysis.overlaps = shapely.intersection(outlines, task)
+    # The predicate is far cheaper than an overlay; only touching pairs get one.
+    analysis.overlaps = np.full(len(index), EMPTY, dtype=object)
+    touching = shapely.intersects(outlines, task)
+    analysis.overlaps[touching] = shapely.intersection(outlines[touching], task)
     analysis.overlap_areas = shapely.area(analysis.overlaps)
     covering = analysis.overlap_areas > 0
     own = index >= len(static.names)
