@@ -84,16 +84,13 @@ def test_methods_schema_and_version(capsys):
     assert main(["schema"]) == 0
     schema = json.loads(capsys.readouterr().out)
     assert "camera" in schema["properties"]
-    with pytest.raises(SystemExit) as exit_:
-        main(["--version"])
-    assert exit_.value.code == 0 and viewplan.__version__ in capsys.readouterr().out
+    assert main(["--version"]) == 0
+    assert viewplan.__version__ in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("command", [[], ["demo"], ["plan"], ["evaluate"], ["methods"], ["schema"]])
 def test_help_everywhere(command, capsys):
-    with pytest.raises(SystemExit) as exit_:
-        main([*command, "--help"])
-    assert exit_.value.code == 0
+    assert main([*command, "--help"]) == 0
     assert "usage: viewplan" in capsys.readouterr().out
 
 
@@ -133,25 +130,38 @@ BAD_INPUTS = {
 }
 
 
-@pytest.mark.parametrize("case", list(BAD_INPUTS))
-def test_bad_input_exits_2_with_one_line_and_no_result(case, tmp_path):
+def _bad_scene(case, tmp_path) -> tuple[Path, list[str], list[str]]:
     content, options, words = BAD_INPUTS[case]
     scene = tmp_path / ("missing.yaml" if content is None else "cell.yaml")
     if content is not None:
         write_scene(scene, content if isinstance(content, str) else content(demo_data()))
+    return scene, options, words
+
+
+@pytest.mark.parametrize("case", list(BAD_INPUTS))
+def test_bad_input_exits_2_with_one_line_and_no_result(case, tmp_path, capsys):
+    scene, options, words = _bad_scene(case, tmp_path)
     out = tmp_path / "out"
+    assert main(["plan", str(scene), "--out", str(out), *options]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert all(word in lines[0] for word in words), lines[0]
+    assert not (out / "result.json").exists()
+
+
+@pytest.mark.parametrize("case", ["missing file", "task nowhere visible"])
+def test_bad_input_in_a_fresh_process_shows_no_traceback(case, tmp_path):
+    scene, options, words = _bad_scene(case, tmp_path)
     run = subprocess.run(
-        [sys.executable, "-m", "viewplan", "plan", str(scene), "--out", str(out), *options],
+        [sys.executable, "-m", "viewplan", "plan", str(scene), *options],
         capture_output=True,
         text=True,
         timeout=300,
     )
     assert run.returncode == 2
-    lines = run.stderr.strip().splitlines()
-    assert len(lines) == 1, run.stderr
     assert "Traceback" not in run.stderr
-    assert all(word in lines[0] for word in words), lines[0]
-    assert not (out / "result.json").exists()
+    (line,) = run.stderr.strip().splitlines()
+    assert all(word in line for word in words), line
 
 
 def test_unwritable_out_is_one_line_exit_2(tmp_path, capsys):

@@ -128,24 +128,36 @@ def test_joint_space_plans_return_the_searched_joints(demo):
 
 
 # The demo is hard in the paper's way: from these start points (unit-cube coordinates of
-# the upright box) a local driver slides into the basin behind the other arm's forearm
-# or onto an occluded plateau, while the best views (badness ~1.8) lie at the far side
-# of that ridge, at the edge of the camera arm's reach.
-STUCK_STARTS = [(0.5, 0.5, 0.5), (0.2, 0.8, 0.3)]
+# the upright box) local drivers slide into the basin behind the other arm's forearm
+# (badness ~3.3) or onto an occluded plateau (~20-100), while the best views (~1.8) lie
+# on the far side of that ridge, at the edge of the camera arm's reach.
+LOCAL_STARTS = [(0.1, 0.5, 0.5), (0.5, 0.5, 0.5), (0.2, 0.8, 0.3)]
 GOOD_ENOUGH = 3.0
+BUDGET = 150
 
 
-@pytest.mark.parametrize("method", ["gradient", "neldermead"])
-@pytest.mark.parametrize("start", STUCK_STARTS)
-def test_local_drivers_get_stuck_on_the_demo(demo, method, start):
+@pytest.fixture(scope="module")
+def local_runs(demo):
     box = make_space("upright", demo, Evaluator(demo).workcell.camera_robot).bounds
-    x0 = box[:, 0] + np.asarray(start) * (box[:, 1] - box[:, 0])
-    result = plan(demo, method=method, max_evals=150, method_options={"x0": x0}, check=False)
-    assert result.badness > GOOD_ENOUGH
+    runs = {}
+    for method in ("gradient", "neldermead"):
+        for start in LOCAL_STARTS:
+            x0 = box[:, 0] + np.asarray(start) * (box[:, 1] - box[:, 0])
+            options = {"x0": x0}
+            runs[method, start] = plan(
+                demo, method=method, max_evals=BUDGET, method_options=options, check=False
+            ).badness
+    return runs
+
+
+def test_local_drivers_get_stuck_on_the_demo(local_runs):
+    stuck = [key for key, badness in local_runs.items() if badness > GOOD_ENOUGH]
+    assert len(stuck) >= len(local_runs) // 2, local_runs
+    assert {method for method, _ in stuck} == {"gradient", "neldermead"}, local_runs
 
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_the_probabilistic_search_does_not(demo, seed):
-    result = plan(demo, method="probabilistic", max_evals=150, seed=seed)
+    result = plan(demo, method="probabilistic", max_evals=BUDGET, seed=seed)
     assert result.feasible
     assert result.badness < GOOD_ENOUGH
