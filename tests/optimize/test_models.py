@@ -120,13 +120,13 @@ def test_variation_scale_is_the_power_law():
 
 def test_robust_scale_by_hand():
     F, cap = robust_scale(np.array([0.0, 1.0, 2.0, 3.0, 4.0, np.inf]))
-    # finite values 0..4: q25 = 1, q75 = 3 -> cap = 3 + 3 * 2, F = max(2 / 1.349, 0.4)
+    # finite values 0..4: q25 = 1, q75 = 3 -> cap = 3 + 3 * 2, F = max(2 / 1.349, 4 / 4)
     assert cap == 9.0
     assert pytest.approx(2 / 1.349) == F
     assert robust_scale(np.full(5, 7.0)) == (0.0, 7.0)
     # tied penalties make the IQR 0; the range floor keeps F positive
     F, cap = robust_scale(np.array([1.0, 1e4, 1e4, 1e4, 1e4]))
-    assert cap == 1e4 and pytest.approx(0.1 * (1e4 - 1.0)) == F
+    assert cap == 1e4 and pytest.approx((1e4 - 1.0) / 4) == F
 
 
 def test_model_lower_bound_follows_the_data():

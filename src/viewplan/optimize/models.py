@@ -101,7 +101,7 @@ def _gaussian_gain(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
     D = np.maximum(beta - alpha, 0.0)
     a = np.where(np.isfinite(alpha), alpha, 0.0)
     b = np.where(np.isfinite(alpha), beta, 0.0)
-    with np.errstate(over="ignore", invalid="ignore"):
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         # alpha < 0: mass above alpha >= 1/2, subtract in absolute terms.
         phi_a = np.exp(-0.5 * a * a) * _INV_SQRT_2PI
         direct = (_psi(b) - _psi(a) - D * ndtr(a)) / ndtr(-a)
@@ -173,9 +173,11 @@ def robust_scale(values: np.ndarray) -> tuple[float, float]:
 
     ``cap = q75 + 3 * IQR`` (Tukey's far-out fence; infinities and huge penalties are
     clipped to it so they do not poison the interpolant). ``F = max(IQR / 1.349,
-    0.1 * (max - min))`` of the capped values: a Gaussian-consistent spread, floored so
-    that it is positive whenever the values are not all equal (ties among penalties make
-    the IQR 0). All values equal: ``F = 0`` (no variation is expected).
+    (max - min) / 4)`` of the capped values: a Gaussian-consistent spread, floored by
+    the range so that it is positive whenever the values are not all equal (ties among
+    penalties make the IQR 0) and does not collapse as samples crowd into one basin (on
+    Shubert's function the floor halves the evaluations needed). All values equal:
+    ``F = 0`` (no variation is expected).
 
     Parameters
     ----------
@@ -191,7 +193,7 @@ def robust_scale(values: np.ndarray) -> tuple[float, float]:
     q25, q75 = np.quantile(finite, [0.25, 0.75])
     cap = float(q75 + 3.0 * (q75 - q25))
     capped = np.minimum(finite, cap)
-    F = max((q75 - q25) / 1.349, 0.1 * float(capped.max() - capped.min()))
+    F = max((q75 - q25) / 1.349, 0.25 * float(capped.max() - capped.min()))
     return float(F), cap
 
 

@@ -46,14 +46,16 @@ class RegionSearch(Optimizer):
         done, e.g. ~1e-80 F on Shubert's function, so a positive tolerance trades
         thoroughness for a 'diminishing returns' stop).
     F, L : fixed function and length (unit-cube) scales; default estimated / diameter.
-    polish : hybridise with a local search (default True). When the best value has not
-        improved by more than 1e-3 F for ``polish_patience`` samples (default 4 (d+1)),
-        or the search has converged, a bounded Nelder–Mead (``"neldermead"``) starts
-        from the best point for at most ``polish_evals`` samples (default 30 d). Its
-        evaluations go through the same ask/tell (they count in nfev and history); only
-        its final best point joins the region structure, and its values do not enter
-        the estimate of F. A point is polished again only after the region search
-        beats the last polished value.
+    polish : hybridise with a local search (default True). When the best sample of the
+        region search itself has not fallen by more than 1e-3 F for ``polish_patience``
+        samples (default 4 (d+1)), or the search has converged, and that sample is a
+        new record since the last polish, a bounded Nelder–Mead (``"neldermead"``)
+        starts from it for at most ``polish_evals`` samples (default 30 d). A record
+        worse than an earlier polished value may lie in a deeper basin, so it is
+        polished too. Polish evaluations go through the same ask/tell (they count in
+        nfev and history) but stay out of the region structure and the model: expected
+        gains are measured against the best region-search sample, so a deep polished
+        minimum does not stop the global search from finding better basins.
     Values above a robust cap (:func:`~viewplan.optimize.models.robust_scale`; e.g.
     infeasible poses scoring 1e4, or inf) are clipped to it for the model only.
     """
@@ -91,8 +93,9 @@ class RegionSearch(Optimizer):
         self.polishes = 0
         self._polisher: Optimizer | None = None
         self._polish_spent = 0
-        self._polished_f = math.inf
-        self._stall, self._stall_ref = 0, math.inf
+        self._region_best, self._region_best_x = math.inf, None  # best region-search sample
+        self._polished_record = math.inf  # _region_best when the last polish started
+        self._stall = 0  # samples since _region_best last fell by more than 1e-3 F
         self._configure_structure(**rest)
 
     # -- what a region structure writes ----------------------------------------
@@ -129,35 +132,36 @@ class RegionSearch(Optimizer):
             done = self._polisher.diagnostics().get("restarts", 0) > 0
             if done or self._polish_spent >= self.polish_evals:
                 self._polisher = None
-                self._polished_f = self.best_f
-                self._stall, self._stall_ref = 0, self.best_f
-                self._tell_regions(self.best_x[None], np.array([self.best_f]))
             return
+        best = int(np.argmin(fs))
+        if fs[best] < self._region_best:
+            if fs[best] < self._region_best - 1e-3 * self.model.F:
+                self._stall = 0
+            self._region_best, self._region_best_x = float(fs[best]), xs[best].copy()
+        self._stall += len(fs)
         self._tell_regions(xs, fs)
-        if not self.polish or self.best_f >= self._polished_f or self.model.F == 0.0:
-            return
-        if self.best_f < self._stall_ref - 1e-3 * self.model.F:
-            self._stall, self._stall_ref = 0, self.best_f
-        else:
-            self._stall += len(fs)
-        if self._stall >= self.polish_patience or self.finished_message is not None:
+        stalled = self._stall >= self.polish_patience or self.finished_message is not None
+        fresh = self._region_best < self._polished_record
+        if self.polish and stalled and fresh and self.model.F > 0.0:
             self._start_polish()
 
     def _start_polish(self) -> None:
+        """Start Nelder–Mead from the best region-search sample not polished yet."""
         self.polishes += 1
         self.finished_message = None
         self._polish_spent = 0
+        self._polished_record = self._region_best
         self._polisher = get_method("neldermead")(
-            self.bounds, rng=self.rng, x0=self.best_x, initial_size=0.02, xtol=1e-8
+            self.bounds, rng=self.rng, x0=self._region_best_x, initial_size=0.02, xtol=1e-8
         )
         start = self._polisher.ask(1)  # Nelder–Mead's first point is x0: its value is known
-        if np.allclose(start[0], self.best_x, rtol=0.0, atol=1e-12 * np.ptp(self.bounds)):
-            self._polisher.tell(start, [self.best_f])
+        if np.allclose(start[0], self._region_best_x, rtol=0.0, atol=1e-12 * np.ptp(self.bounds)):
+            self._polisher.tell(start, [self._region_best])
 
     # -- model and queue --------------------------------------------------------
     def _gains(self, ids: np.ndarray) -> np.ndarray:
         f_lin, dx = self._region_inputs(ids)
-        return self.model.gain(f_lin, dx, self.best_f)
+        return self.model.gain(f_lin, dx, self._region_best)
 
     def _prune_level(self) -> float:
         return PRUNE_FRACTION * self.gain_tol * self.model.F
@@ -189,8 +193,8 @@ class RegionSearch(Optimizer):
         """
         self._observed.extend(fs.tolist())
         n = len(self._observed)
-        if self.best_f < self._stamped_best:  # every stored key is now an upper bound
-            self._stamped_best = self.best_f
+        if self._region_best < self._stamped_best:  # every stored key is an upper bound now
+            self._stamped_best = self._region_best
             self._stamp += 1
         if n < self._next_check and not np.min(fs) < self.model.f_min:
             return False
