@@ -95,7 +95,7 @@ class CandidateBatch:
     def task_cam(self) -> np.ndarray:
         """(n, v, 3) task vertices in each camera frame (m)."""
         offsets = self.workcell.task_vertices[None] - self.camera_position[:, None]
-        return np.einsum("nvi,nij->nvj", offsets, self.cam2world[:, :3, :3])
+        return offsets @ self.cam2world[:, :3, :3]
 
     @cached_property
     def task_depth_range(self) -> tuple[np.ndarray, np.ndarray]:
