@@ -8,9 +8,10 @@ upright look-at views of the task from 0.3-1.2 m, so most pass the cheap stages 
 run the image and collision tests.
 
 Rates are per CPU second of this process (``time.process_time``), so other work on a
-shared machine inflates them less than wall-clock rates would; both are printed.
+shared machine inflates them less than wall-clock rates would; each is the best of
+``--repeat`` runs (as timeit does), and the wall-clock rate of that run is printed too.
 
-    python benchmarks/evaluator.py [--evaluations N] [--batch N] [--seed S]
+    python benchmarks/evaluator.py [--evaluations N] [--batch N] [--repeat R] [--seed S]
 """
 
 from __future__ import annotations
@@ -79,11 +80,15 @@ def candidates(evaluator: Evaluator, count: int, rng: np.random.Generator) -> np
     return look_at(eyes, np.broadcast_to(origin, eyes.shape))
 
 
-def timed(run):
-    """((CPU seconds, wall seconds), result) of ``run()``."""
-    cpu, wall = time.process_time(), time.perf_counter()
-    result = run()
-    return (time.process_time() - cpu, time.perf_counter() - wall), result
+def timed(run, repeat: int = 1):
+    """((CPU seconds, wall seconds), result) of the fastest of ``repeat`` ``run()``s."""
+    best = None
+    for _ in range(repeat):
+        cpu, wall = time.process_time(), time.perf_counter()
+        result = run()
+        seconds = (time.process_time() - cpu, time.perf_counter() - wall)
+        best = seconds if best is None or seconds[0] < best[0] else best
+    return best, result
 
 
 def time_per_test(evaluator: Evaluator, cam2world: np.ndarray) -> dict[str, float]:
@@ -119,6 +124,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--evaluations", type=int, default=2000)
     parser.add_argument("--batch", type=int, default=100_000)
+    parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
@@ -128,23 +134,25 @@ def main() -> None:
 
     poses = candidates(evaluator, args.evaluations, rng)
     evaluator.evaluate_many(poses[:50], full=True)  # warm up
-    (cpu, wall), evaluations = timed(lambda: evaluator.evaluate_many(poses, full=True))
+    (cpu, wall), evaluations = timed(lambda: evaluator.evaluate_many(poses, full=True), args.repeat)
     feasible = sum(e.feasible for e in evaluations)
     print(
         f"full cascade (full=True, all 10 tests): {args.evaluations / cpu:,.0f} evaluations/s "
         f"per CPU second ({1e6 * cpu / args.evaluations:.0f} us each; wall "
         f"{args.evaluations / wall:,.0f}/s); {feasible} of {args.evaluations} feasible"
     )
-    (cpu, wall), _ = timed(lambda: evaluator.evaluate_many(poses))
+    (cpu, wall), _ = timed(lambda: evaluator.evaluate_many(poses), args.repeat)
     print(f"with early discard: {args.evaluations / cpu:,.0f} evaluations/s per CPU second")
 
-    print("time per test (CPU us, mean over 500 full cascades):")
-    for name, mean in time_per_test(evaluator, poses[:500]).items():
+    print("time per test (CPU us per call, mean over 500 full cascades, best run):")
+    runs = [time_per_test(evaluator, poses[:500]) for _ in range(args.repeat)]
+    for name in runs[0]:
+        mean = min(run[name] for run in runs)
         print(f"  {name:12s} {1e6 * mean:8.1f}")
 
     batch = candidates(evaluator, args.batch, rng)
     evaluator.evaluate_batch(batch[:1000])  # warm up
-    (cpu, wall), _ = timed(lambda: evaluator.evaluate_batch(batch))
+    (cpu, wall), _ = timed(lambda: evaluator.evaluate_batch(batch), args.repeat)
     print(
         f"batch path (cheap stages, {args.batch:,} candidates in one call): "
         f"{args.batch / cpu:,.0f} candidates/s per CPU second (wall {args.batch / wall:,.0f}/s)"
