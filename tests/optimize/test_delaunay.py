@@ -223,7 +223,9 @@ def test_random_insertions_stay_valid_after_every_step(d):
 
 
 def assert_valid_insertion(dt: DelaunayTriangulation, point: np.ndarray) -> None:
-    before = set(dt.alive_simplices().tolist())
+    alive = dt.alive_simplices()
+    volume_before = dict(zip(alive.tolist(), dt.volumes(alive).tolist(), strict=True))
+    before = set(volume_before)
     next_sid = max(before) + 1
     insertion = dt.insert(point)
     assert insertion.vertex == dt.n_points - 1
@@ -235,9 +237,10 @@ def assert_valid_insertion(dt: DelaunayTriangulation, point: np.ndarray) -> None
         insertion.created
     )
     assert all(insertion.vertex in dt.simplex_vertices(s) for s in insertion.created)
-    assert math.isclose(
-        dt.volumes(insertion.removed).sum(), dt.volumes(insertion.created).sum(), rel_tol=1e-9
-    )
+    removed_volume = sum(volume_before[s] for s in insertion.removed)
+    assert math.isclose(removed_volume, dt.volumes(insertion.created).sum(), rel_tol=1e-9)
+    with pytest.raises(ViewplanValueError, match="no alive simplex"):
+        dt.circumsphere(insertion.removed[0])
 
 
 def test_matches_scipy_exactly_in_2d_with_points_on_edges():

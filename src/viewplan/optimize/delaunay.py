@@ -4,12 +4,15 @@ Data layout
 -----------
 Everything lives in preallocated numpy arrays that double when full; nothing is a Python
 object per simplex.  Vertices: ``_points[v]``, the box corners first (corner ``v`` has
-coordinate ``j`` at the upper bound iff bit ``j`` of ``v`` is set).  Simplices: row ``s`` of
-``_vertices`` (d+1 vertex ids, ordered so the simplex is positively oriented),
-``_neighbors`` (the simplex across the facet opposite each vertex, -1 on the box surface),
-``_centres`` / ``_radii2`` / ``_centre_err`` (the cached circumsphere and its error bound,
-see :mod:`viewplan.optimize.predicates`) and ``_alive``.  Simplex ids are never reused: a
-removed simplex stays dead, so ids a caller holds stay meaningful.
+coordinate ``j`` at the upper bound iff bit ``j`` of ``v`` is set).  A simplex occupies a
+storage *row*: ``_vertices`` (d+1 vertex ids, ordered so the simplex is positively
+oriented), ``_neighbors`` (the row across the facet opposite each vertex, -1 on the box
+surface), ``_spheres`` (the cached circumcentre, squared radius and a bound on the
+centre's error, see :mod:`viewplan.optimize.predicates`) and ``_to_barycentric`` (for
+walking).  Callers see simplex *ids*: ids are never reused, so an id a caller holds stays
+meaningful (``is_alive`` turns False), while the rows of removed simplices are recycled
+(``_row_of[id]``, -1 once removed; ``_id_of[row]``).  Dead ids cost 4 bytes, which matters
+in 6D, where each insertion replaces thousands of simplices.
 
 Robustness rule
 ---------------
@@ -66,14 +69,8 @@ class DelaunayTriangulation:
     lower, upper : (d,) float, the box; ``lower < upper`` componentwise.
     """
 
-    _FLOAT_ROWS = (
-        "_vertices",
-        "_neighbors",
-        "_centres",
-        "_radii2",
-        "_centre_err",
-        "_to_barycentric",
-    )
+    _ROW_ARRAYS = ("_vertices", "_neighbors", "_spheres", "_to_barycentric", "_id_of")
+    _ROW_FLAGS = ("_row_alive", "_mark", "_slot")
 
     def __init__(self, lower, upper):
         lower = np.asarray(lower, dtype=float).ravel()
@@ -102,18 +99,22 @@ class DelaunayTriangulation:
         capacity = max(256, 4 * len(kuhn))
         self._vertices = np.empty((capacity, d + 1), dtype=np.int32)
         self._neighbors = np.empty((capacity, d + 1), dtype=np.int32)
-        self._centres = np.empty((capacity, d))
-        self._radii2 = np.empty(capacity)
-        self._centre_err = np.empty(capacity)
+        self._spheres = np.empty((capacity, d + 2))  # centre, radius^2, centre error bound
         self._to_barycentric = np.empty((capacity, d, d))
-        self._alive = np.zeros(capacity, dtype=bool)
+        self._id_of = np.empty(capacity, dtype=np.int64)
+        self._row_alive = np.zeros(capacity, dtype=bool)
         self._mark = np.zeros(capacity, dtype=np.int64)
         self._slot = np.zeros(capacity, dtype=np.int64)  # scratch for de-duplication
+        self._free = np.empty(0, dtype=np.int64)  # rows of removed simplices
+        self._n_rows = 0  # rows ever used
+        self._row_of = np.full(capacity, -1, dtype=np.int32)  # by simplex id
+        self._n_ids = 0
         self._stamp = 0
-        self._n_simplices = 0
         self._n_alive = 0
-        ids = self._store(kuhn, self._match_facets(kuhn, skip=None))
-        self._last = int(ids[-1])
+        rows = self._allocate(len(kuhn))
+        local = self._match_facets(kuhn, skip=None)
+        self._write(rows, kuhn, np.where(local >= 0, rows[local], -1))
+        self._last = int(rows[-1])
 
     # ----------------------------------------------------------------- accessors
     @property
@@ -130,41 +131,42 @@ class DelaunayTriangulation:
 
     def simplex_vertices(self, sid: int) -> np.ndarray:
         """(d+1,) int, vertex ids of simplex ``sid`` (positively oriented order)."""
-        return self._vertices[self._check_sid(sid)].astype(np.int64)
+        return self._vertices[self._rows([sid])[0]].astype(np.int64)
 
     def is_alive(self, sid: int) -> bool:
         """Whether simplex ``sid`` is still part of the triangulation."""
-        return 0 <= sid < self._n_simplices and bool(self._alive[sid])
+        return 0 <= sid < self._n_ids and bool(self._row_of[sid] >= 0)
 
     def alive_simplices(self) -> np.ndarray:
         """(m,) int, ids of all alive simplices, increasing."""
-        return np.flatnonzero(self._alive[: self._n_simplices])
+        return np.flatnonzero(self._row_of[: self._n_ids] >= 0)
 
     def simplices(self) -> np.ndarray:
         """(m, d+1) int, vertex ids of the alive simplices (rows match ``alive_simplices``)."""
-        return self._vertices[self.alive_simplices()].astype(np.int64)
+        return self._vertices[self._row_of[self.alive_simplices()]].astype(np.int64)
 
     def circumsphere(self, sid: int) -> tuple[np.ndarray, float]:
-        """Circumcentre (d,) and squared circumradius of simplex ``sid``."""
-        sid = self._check_sid(sid)
-        return self._centres[sid].copy(), float(self._radii2[sid])
+        """Circumcentre (d,) and squared circumradius of alive simplex ``sid``."""
+        row = self._rows([sid])[0]
+        return self._spheres[row, : self.dim].copy(), float(self._spheres[row, self.dim])
 
     def circumspheres(self, sids) -> tuple[np.ndarray, np.ndarray]:
-        """Circumcentres (k, d) and squared circumradii (k,) of simplices ``sids``."""
-        sids = np.asarray(sids, dtype=np.int64)
-        return self._centres[sids], self._radii2[sids]
+        """Circumcentres (k, d) and squared circumradii (k,) of alive simplices ``sids``."""
+        spheres = self._spheres[self._rows(sids)]
+        return spheres[:, : self.dim], spheres[:, self.dim]
 
     def neighbors(self, sid: int) -> np.ndarray:
         """(d+1,) int, the simplex across the facet opposite vertex i; -1 on the box surface."""
-        return self._neighbors[self._check_sid(sid)].astype(np.int64)
+        rows = self._neighbors[self._rows([sid])[0]]
+        return np.where(rows >= 0, self._id_of[rows], -1)
 
     def volume(self, sid: int) -> float:
-        """Volume of simplex ``sid`` (units of the box coordinates to the power d)."""
-        return float(self.volumes([self._check_sid(sid)])[0])
+        """Volume of alive simplex ``sid`` (units of the box coordinates to the power d)."""
+        return float(self.volumes([sid])[0])
 
     def volumes(self, sids) -> np.ndarray:
-        """(k,) float, volumes of simplices ``sids``."""
-        corners = self._points[self._vertices[np.asarray(sids, dtype=np.int64)]]
+        """(k,) float, volumes of alive simplices ``sids``."""
+        corners = self._points[self._vertices[self._rows(sids)]]
         edges = corners[:, 1:] - corners[:, :1]
         return np.abs(np.linalg.det(edges)) / math.factorial(self.dim)
 
@@ -174,12 +176,12 @@ class DelaunayTriangulation:
         With ``tol == 0`` the answer is exact; ``tol > 0`` accepts barycentric coordinates
         down to ``-tol``.
         """
-        sid = self._check_sid(sid)
+        row = self._rows([sid])[0]
         point = np.asarray(point, dtype=float)
-        lowest = float(self._barycentric(sid, point).min())
+        lowest = float(self._barycentric(row, point).min())
         if math.isfinite(lowest) and (tol > 0 or abs(lowest) > 1e-6):
             return lowest >= -tol
-        return min(self._barycentric_exact(sid, point)) >= 0
+        return min(self._barycentric_exact(row, point)) >= 0
 
     # ----------------------------------------------------------------- location
     def locate(self, point, start: int | None = None) -> int:
@@ -191,7 +193,13 @@ class DelaunayTriangulation:
         evenly spaced vertices (jump-and-walk).
         """
         point = np.asarray(point, dtype=float)
-        sid = start if start is not None and self.is_alive(start) else self._jump(point)
+        return int(self._id_of[self._locate_row(point, start)])
+
+    def _locate_row(self, point: np.ndarray, start: int | None) -> int:
+        if start is not None and self.is_alive(start):
+            sid = int(self._row_of[start])
+        else:
+            sid = self._jump(point)
         limit = 100 + 20 * int(round(self._n_alive ** (1.0 / self.dim)))
         vertices, to_barycentric, points = self._vertices, self._to_barycentric, self._points
         for _ in range(limit):
@@ -232,11 +240,11 @@ class DelaunayTriangulation:
         sample = np.append(sample, self._vertices[self._last, 0])
         gaps = ((self._points[sample] - point) ** 2).sum(axis=1)
         sid = int(self._vertex_simplex[sample[np.argmin(gaps)]])
-        return sid if self._alive[sid] else self._last
+        return sid if self._row_alive[sid] else self._last
 
     def _locate_by_scan(self, point: np.ndarray) -> int:
         # Fallback when a float walk fails to settle: test every alive simplex at once.
-        sids = self.alive_simplices()
+        sids = self._row_of[self.alive_simplices()]
         origins = self._points[self._vertices[sids, 0]]
         coords = (self._to_barycentric[sids] @ (point - origins)[:, :, None])[:, :, 0]
         lowest = np.minimum(1.0 - coords.sum(axis=1), coords.min(axis=1))
@@ -270,7 +278,7 @@ class DelaunayTriangulation:
             raise ViewplanValueError(f"point must be {self.dim} finite numbers, got {point!r}")
         if np.any(p < self.lower) or np.any(p > self.upper):
             raise ViewplanValueError(f"point {p.tolist()} lies outside the box")
-        start = self.locate(p, hint)
+        start = self._locate_row(p, hint)
         self._refuse_duplicate(p, self._vertices[start])
         seed = self._conflict_seed(p, start)
         cavity = self._grow_cavity(p, seed)
@@ -293,19 +301,26 @@ class DelaunayTriangulation:
 
         new_vertices = self._vertices[source]
         new_vertices[np.arange(len(source)), pos] = vid
-        new_neighbors = self._match_facets(new_vertices, skip=pos)
-        new_neighbors[np.arange(len(source)), pos] = outer
-        self._alive[cavity] = False
-        self._n_alive -= len(cavity)
-        created = self._store(new_vertices, new_neighbors)
-
+        local = self._match_facets(new_vertices, skip=pos)
         inward = outer >= 0
-        if inward.any():
-            targets = outer[inward]
-            slots = np.argmax(self._neighbors[targets] == source[inward, None], axis=1)
-            self._neighbors[targets, slots] = created[inward]
+        # which slot of each outer simplex pointed at the cavity (before rows are reused)
+        targets = outer[inward]
+        slots = np.argmax(self._neighbors[targets] == source[inward, None], axis=1)
+
+        removed = self._id_of[cavity]
+        self._row_of[removed] = -1
+        self._row_alive[cavity] = False
+        self._free = np.concatenate([self._free, cavity])
+        self._n_alive -= len(cavity)
+        created = self._allocate(len(source))
+        new_neighbors = np.where(local >= 0, created[local], -1)
+        new_neighbors[np.arange(len(source)), pos] = outer
+        self._write(created, new_vertices, new_neighbors)
+        self._neighbors[targets, slots] = created[inward]
         self._last = int(created[-1])
-        return Insertion(vertex=vid, removed=cavity.tolist(), created=created.tolist())
+        return Insertion(
+            vertex=vid, removed=removed.tolist(), created=self._id_of[created].tolist()
+        )
 
     def _refuse_duplicate(self, p: np.ndarray, vertex_ids: np.ndarray) -> None:
         gaps = self._points[vertex_ids] - p
@@ -319,10 +334,10 @@ class DelaunayTriangulation:
 
     def _in_conflict(self, p: np.ndarray, sids: np.ndarray) -> np.ndarray:
         """(k,) bool: ``p`` strictly inside the exact circumsphere of each simplex."""
+        spheres = self._spheres[sids]
+        d = self.dim
         with np.errstate(invalid="ignore"):
-            inside, unsure = insphere_filter(
-                p, self._centres[sids], self._radii2[sids], self._centre_err[sids]
-            )
+            inside, unsure = insphere_filter(p, spheres[:, :d], spheres[:, d], spheres[:, d + 1])
         if unsure.any():
             for k in np.flatnonzero(unsure):
                 inside[k] = insphere_exact(self._points[self._vertices[sids[k]]], p) > 0
@@ -340,7 +355,7 @@ class DelaunayTriangulation:
             ring = self._neighbors[frontier].ravel()
             frontier = np.setdiff1d(ring[ring >= 0], seen)
             seen = np.union1d(seen, frontier)
-        sids = self.alive_simplices()
+        sids = self._row_of[self.alive_simplices()].astype(np.int64)
         hits = sids[self._in_conflict(p, sids)]
         if hits.size:
             return int(hits[0])
@@ -388,38 +403,53 @@ class DelaunayTriangulation:
         self.n_points += 1
         return self.n_points - 1
 
-    def _store(self, vertex_rows: np.ndarray, neighbor_rows: np.ndarray) -> np.ndarray:
-        """Append simplices, caching their circumspheres; return their ids."""
-        k = len(vertex_rows)
-        first = self._n_simplices
-        need = first + k
-        if need > len(self._alive):
-            capacity = max(need, 2 * len(self._alive))
-            for name in self._FLOAT_ROWS:
-                old = getattr(self, name)
-                grown = np.empty((capacity, *old.shape[1:]), dtype=old.dtype)
-                grown[:first] = old[:first]
-                setattr(self, name, grown)
-            for name in ("_alive", "_mark", "_slot"):
-                old = getattr(self, name)
-                grown = np.zeros(capacity, dtype=old.dtype)
-                grown[:first] = old[:first]
-                setattr(self, name, grown)
-        ids = np.arange(first, need)
-        self._vertices[first:need] = vertex_rows
-        self._neighbors[first:need] = neighbor_rows
+    def _allocate(self, k: int) -> np.ndarray:
+        """Rows for k new simplices (recycled first) and ids for them; returns the rows."""
+        reused = self._free[max(0, len(self._free) - k) :]
+        self._free = self._free[: len(self._free) - len(reused)]
+        fresh = np.arange(self._n_rows, self._n_rows + k - len(reused))
+        self._n_rows += len(fresh)
+        if self._n_rows > len(self._row_alive):
+            self._grow_rows(max(self._n_rows, 2 * len(self._row_alive)))
+        rows = np.concatenate([reused, fresh])
+        ids = np.arange(self._n_ids, self._n_ids + k)
+        self._n_ids += k
+        if self._n_ids > len(self._row_of):
+            grown = np.full(max(self._n_ids, 2 * len(self._row_of)), -1, dtype=np.int32)
+            grown[: len(self._row_of)] = self._row_of
+            self._row_of = grown
+        self._row_of[ids] = rows
+        self._id_of[rows] = ids
+        return rows
+
+    def _grow_rows(self, capacity: int) -> None:
+        used = len(self._row_alive)
+        for name in self._ROW_ARRAYS:
+            old = getattr(self, name)
+            grown = np.empty((capacity, *old.shape[1:]), dtype=old.dtype)
+            grown[:used] = old
+            setattr(self, name, grown)
+        for name in self._ROW_FLAGS:
+            old = getattr(self, name)
+            grown = np.zeros(capacity, dtype=old.dtype)
+            grown[:used] = old
+            setattr(self, name, grown)
+
+    def _write(self, rows: np.ndarray, vertex_rows: np.ndarray, neighbor_rows: np.ndarray):
+        """Fill allocated rows with simplices, caching their circumspheres."""
+        d = self.dim
+        self._vertices[rows] = vertex_rows
+        self._neighbors[rows] = neighbor_rows
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # slivers
             centres, radii2, err, to_barycentric = circumspheres(self._points[vertex_rows])
-        self._centres[first:need] = centres
-        self._radii2[first:need] = radii2
-        self._centre_err[first:need] = err
-        self._to_barycentric[first:need] = to_barycentric
-        self._vertex_simplex[vertex_rows.ravel()] = np.repeat(ids, self.dim + 1)
-        self._alive[first:need] = True
-        self._mark[first:need] = 0
-        self._n_simplices = need
-        self._n_alive += k
-        return ids
+        self._spheres[rows, :d] = centres
+        self._spheres[rows, d] = radii2
+        self._spheres[rows, d + 1] = err
+        self._to_barycentric[rows] = to_barycentric
+        self._row_alive[rows] = True
+        self._mark[rows] = 0
+        self._vertex_simplex[vertex_rows.ravel()] = np.repeat(rows, d + 1)
+        self._n_alive += len(rows)
 
     def _match_facets(self, vertex_rows: np.ndarray, skip: np.ndarray | None) -> np.ndarray:
         """Neighbours among a batch of simplices by pairing equal facets.
@@ -431,8 +461,7 @@ class DelaunayTriangulation:
 
         Returns
         -------
-        (k, d+1) int64, local indices into the batch offset to the ids the batch will get
-        from :meth:`_store`; -1 where a facet has no partner.
+        (k, d+1) int64, the partner's index within the batch; -1 where a facet has none.
         """
         k, width = vertex_rows.shape
         facets = np.sort(vertex_rows[:, self._facet_cols], axis=2).reshape(k * width, -1)
@@ -446,16 +475,19 @@ class DelaunayTriangulation:
         pair = np.flatnonzero((ranked[1:] == ranked[:-1]).all(axis=1))
         first, second = flat[order[pair]], flat[order[pair + 1]]
         neighbors = np.full(k * width, -1, dtype=np.int64)
-        base = self._n_simplices
-        neighbors[first] = second // width + base
-        neighbors[second] = first // width + base
+        neighbors[first] = second // width
+        neighbors[second] = first // width
         return neighbors.reshape(k, width)
 
-    def _check_sid(self, sid) -> int:
-        sid = int(sid)
-        if not 0 <= sid < self._n_simplices:
-            raise ViewplanValueError(f"no simplex with id {sid}")
-        return sid
+    def _rows(self, sids) -> np.ndarray:
+        """Storage rows of alive simplex ids; ViewplanValueError for unknown or removed."""
+        sids = np.asarray(sids, dtype=np.int64).ravel()
+        bad = (sids < 0) | (sids >= self._n_ids)
+        rows = self._row_of[np.where(bad, 0, sids)].astype(np.int64)
+        bad |= rows < 0
+        if bad.any():
+            raise ViewplanValueError(f"no alive simplex with id {int(sids[bad][0])}")
+        return rows
 
 
 def _kuhn_simplices(d: int) -> np.ndarray:
