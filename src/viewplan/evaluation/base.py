@@ -32,6 +32,8 @@ class TestResult:
     """badness : >= 0, unweighted (0 ideal, 1 marginal). detail : JSON-ready facts,
     except for shapely geometries, which :meth:`Evaluation.to_dict` converts."""
 
+    __test__ = False  # not a pytest test class
+
     badness: float
     detail: dict[str, Any] = field(default_factory=dict)
 
