@@ -336,8 +336,7 @@ class DelaunayTriangulation:
         """(k,) bool: ``p`` strictly inside the exact circumsphere of each simplex."""
         spheres = self._spheres[sids]
         d = self.dim
-        with np.errstate(invalid="ignore"):
-            inside, unsure = insphere_filter(p, spheres[:, :d], spheres[:, d], spheres[:, d + 1])
+        inside, unsure = insphere_filter(p, spheres[:, :d], spheres[:, d], spheres[:, d + 1])
         if unsure.any():
             for k in np.flatnonzero(unsure):
                 inside[k] = insphere_exact(self._points[self._vertices[sids[k]]], p) > 0
@@ -440,8 +439,14 @@ class DelaunayTriangulation:
         d = self.dim
         self._vertices[rows] = vertex_rows
         self._neighbors[rows] = neighbor_rows
+        corners = self._points[vertex_rows]
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # slivers
-            centres, radii2, err, to_barycentric = circumspheres(self._points[vertex_rows])
+            centres, radii2, err, to_barycentric = circumspheres(corners)
+        overflow = ~(np.isfinite(centres).all(axis=1) & np.isfinite(radii2))
+        if overflow.any():  # a finite stand-in; the infinite error bound forces exact tests
+            centres[overflow] = corners[overflow, 0]
+            radii2[overflow] = 1.0
+            err[overflow] = np.inf
         self._spheres[rows, :d] = centres
         self._spheres[rows, d] = radii2
         self._spheres[rows, d + 1] = err

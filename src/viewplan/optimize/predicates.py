@@ -47,10 +47,7 @@ def circumspheres(vertices: np.ndarray) -> tuple[np.ndarray, ...]:
     v0 = vertices[:, 0]
     edges = vertices[:, 1:] - v0[:, None, :]  # (k, d, d): rows v_i - v_0
     rhs = np.einsum("kij,kij->ki", edges, edges)  # 2 edges @ (c - v0) = rhs
-    try:
-        inverse = np.linalg.inv(edges)
-    except np.linalg.LinAlgError:  # a float-singular sliver somewhere in the batch
-        inverse = np.linalg.pinv(edges)
+    inverse = _inverse(edges)
     centres = v0 + 0.5 * (inverse @ rhs[:, :, None])[:, :, 0]
     offset = centres - v0
     radii2 = np.einsum("ki,ki->k", offset, offset)
@@ -78,6 +75,39 @@ def circumspheres(vertices: np.ndarray) -> tuple[np.ndarray, ...]:
         )
     centre_err[~np.isfinite(centre_err)] = np.inf
     return centres, radii2, centre_err, np.swapaxes(inverse, 1, 2)
+
+
+def _inverse(matrices: np.ndarray) -> np.ndarray:
+    """(k, d, d) inverses; closed form (adjugate) for d <= 3, where LAPACK's call overhead
+    dominates.  Singular matrices give non-finite entries (callers pass ``np.errstate``)."""
+    d = matrices.shape[1]
+    if d == 1:
+        return 1.0 / matrices
+    if d == 2:
+        (a, b), (c, e) = matrices[:, 0].T, matrices[:, 1].T
+        adjugate = np.stack([np.stack([e, -b], axis=1), np.stack([-c, a], axis=1)], axis=1)
+        return adjugate / (a * e - b * c)[:, None, None]
+    if d == 3:
+        r0, r1, r2 = matrices[:, 0], matrices[:, 1], matrices[:, 2]
+        columns = np.stack([_cross(r1, r2), _cross(r2, r0), _cross(r0, r1)], axis=2)
+        det = np.einsum("ki,ki->k", r0, columns[:, :, 0])
+        return columns / det[:, None, None]
+    try:
+        return np.linalg.inv(matrices)
+    except np.linalg.LinAlgError:  # a float-singular sliver somewhere in the batch
+        return np.linalg.pinv(matrices)
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Row-wise cross products of (k, 3) arrays (np.cross is slower for small k)."""
+    return np.stack(
+        [
+            u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1],
+            u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2],
+            u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0],
+        ],
+        axis=1,
+    )
 
 
 def insphere_filter(
