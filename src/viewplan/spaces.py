@@ -7,9 +7,11 @@ means. Three spaces are registered by name (``viewplan.spaces.space_names()``):
     camera position ``(x, y, z)`` in world metres; the camera looks at the task origin
     with world +z "up" in the image (:func:`viewplan.geometry.transforms.look_at`).
     A Cartesian box was chosen over spherical (azimuth, elevation, distance) about the
-    task: the box maps straight onto the arm's reach and the workspace planes, has no
-    azimuth seam for the drivers to trip over, and the Delaunay search's regions stay
-    well shaped (spherical cells shrink to slivers near the pole above the task).
+    task by measurement: on the demo (150 evaluations, seeds 0-4) the probabilistic
+    search's median final badness was 1.78 in the Cartesian box against 4.40 in a
+    spherical box (azimuth +-pi, elevation 0..pi/2, distance 0.5 near..1.25 far), and
+    Nelder-Mead's 1.76 against 3.29. The box maps straight onto the arm's reach and the
+    workspace planes, and has no azimuth seam or pole for the drivers to trip over.
 ``pose`` (6D)
     position ``(x, y, z)`` as in ``upright`` plus a rotation vector ``(rx, ry, rz)``
     (radians, camera frame) applied to the look-at orientation:
