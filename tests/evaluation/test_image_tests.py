@@ -13,6 +13,7 @@ import pytest
 
 from viewplan.geometry.transforms import make_transform, rpy_to_matrix
 from viewplan.robots.base import LinkShape
+from viewplan.scene.model import Obstacle
 
 LOOK_UP = np.eye(4)
 
@@ -119,3 +120,15 @@ def test_own_link_in_front_occludes(scene_builder, evaluator_for):
     # The icosphere hull is inscribed in the sphere: slightly less, never more.
     fraction = evaluation.details["occlusion"]["occluded_fraction"]
     assert 0.95 * expected < fraction <= expected
+
+
+def test_mesh_obstacle_occludes_like_the_same_box(scene_builder, evaluator_for, tmp_path):
+    # The wall of test_wall_in_front_hides_exactly_half, as an STL mesh file.
+    import trimesh
+
+    path = tmp_path / "wall.stl"
+    trimesh.creation.box(extents=(0.5, 1.0, 0.02)).export(path)
+    wall = Obstacle(name="wall", pose={"xyz": (0.25, 0.0, 1.0)}, mesh={"file": str(path)})
+    evaluation = evaluator_for(scene_builder(obstacles=[wall])).evaluate(LOOK_UP, full=True)
+    assert evaluation.details["occlusion"]["occluded_fraction"] == pytest.approx(0.5)
+    assert evaluation.worst_occluder == "wall"

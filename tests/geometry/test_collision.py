@@ -3,8 +3,14 @@ from __future__ import annotations
 import fcl
 import numpy as np
 import pytest
+import trimesh
 
-from viewplan.geometry.collision import CollisionWorld, separating_plane, shape_geometry
+from viewplan.geometry.collision import (
+    CollisionWorld,
+    mesh_geometry,
+    separating_plane,
+    shape_geometry,
+)
 from viewplan.geometry.transforms import make_transform
 
 
@@ -44,10 +50,13 @@ def test_self_pairs_only_when_listed():
     assert report.colliding and report.pair == ("a", "b")
 
 
-def test_separating_plane_disjoint_and_touching():
-    normal, offset = separating_plane(fcl.Box(1, 1, 1), at(0), fcl.Box(1, 1, 1), at(0, 0, 2.0))
+@pytest.mark.parametrize("b_is_mesh", [False, True])
+def test_separating_plane_disjoint_and_touching(b_is_mesh):
+    unit = mesh_geometry(trimesh.creation.box()) if b_is_mesh else fcl.Box(1, 1, 1)
+    a = (fcl.Box(1, 1, 1), at(0), unit)
+    normal, offset = separating_plane(a[0], a[1], a[2], at(0, 0, 2.0), (0, 0, 0))
     np.testing.assert_allclose(normal, [0, 0, 1], atol=1e-9)
     assert offset == pytest.approx(1.0)  # midway between z = 0.5 and z = 1.5
-    normal, offset = separating_plane(fcl.Box(1, 1, 1), at(0), fcl.Box(1, 1, 1), at(0, 0, 1.0))
-    np.testing.assert_allclose(normal, [0, 0, 1], atol=1e-9)
-    assert offset == pytest.approx(0.5)  # the shared face
+    normal, offset = separating_plane(a[0], a[1], a[2], at(0, 0, -1.0), (0, 0, 0))
+    np.testing.assert_allclose(normal, [0, 0, -1], atol=1e-9)
+    assert offset == pytest.approx(0.5)  # the shared face z = -0.5

@@ -148,6 +148,7 @@ class Workcell:
         self.view = view_preference(task)
         self.view_direction = self.task2world[:3, :3] @ np.asarray(self.view.direction)
         self.task_triangles = closed_hull_triangles(self.task_vertices)
+        self.task_centre = self.task_vertices.mean(axis=0)
         if task.box is not None:
             self.task_geometry = fcl.Box(*task.box)
             self.task_geometry2world = self.task2world
@@ -202,7 +203,9 @@ class Workcell:
 
     def _task_plane(self, geometry, shape2world) -> tuple[np.ndarray, float]:
         """Plane separating the task (negative side) from a shape (positive side)."""
-        return separating_plane(self.task_geometry, self.task_geometry2world, geometry, shape2world)
+        return separating_plane(
+            self.task_geometry, self.task_geometry2world, geometry, shape2world, self.task_centre
+        )
 
     # -- the moving camera robot ------------------------------------------------------
     def _init_moving(self) -> None:

@@ -158,13 +158,16 @@ class CollisionWorld:
 
 
 def separating_plane(
-    geometry_a, a2world: np.ndarray, geometry_b, b2world: np.ndarray
+    geometry_a, a2world: np.ndarray, geometry_b, b2world: np.ndarray, inside_a
 ) -> tuple[np.ndarray, float]:
     """A plane ``normal . x = offset`` with shape a on its negative side, b on its positive.
 
-    Disjoint convex shapes: the perpendicular bisector of the nearest points. Touching
-    or overlapping shapes: the plane through fcl's contact point with its contact normal
-    (for two boxes resting on each other this is the shared face).
+    Disjoint shapes: the perpendicular bisector of the nearest points. Touching or
+    overlapping shapes: the plane through fcl's contact point with its contact normal
+    (for two boxes resting on each other this is the shared face), or, when fcl gives
+    no contact normal (mesh pairs), the bisector of ``inside_a`` and b's frame origin.
+    The plane is turned so that ``inside_a`` (a point inside shape a, world frame, m) is
+    on the negative side: fcl reports mesh-primitive nearest points in either order.
 
     Returns
     -------
@@ -175,20 +178,21 @@ def separating_plane(
     object_b = fcl.CollisionObject(geometry_b, fcl_transform(b2world))
     result = fcl.DistanceResult()
     gap = fcl.distance(object_a, object_b, fcl.DistanceRequest(enable_nearest_points=True), result)
+    inside_a = np.asarray(inside_a, dtype=float)
+    # Fallback (fcl gives no usable contact normal for some mesh pairs): centre to centre.
+    normal, point = b2world[:3, 3] - inside_a, 0.5 * (inside_a + b2world[:3, 3])
+    contacts = fcl.CollisionResult()
     if gap > 1e-9:
         point_a, point_b = (np.asarray(p, dtype=float) for p in result.nearest_points)
-        normal = point_b - point_a
-        normal /= np.linalg.norm(normal)
-        return normal, float(normal @ (0.5 * (point_a + point_b)))
-    contacts = fcl.CollisionResult()
-    fcl.collide(
+        normal, point = point_b - point_a, 0.5 * (point_a + point_b)
+    elif fcl.collide(
         object_a, object_b, fcl.CollisionRequest(num_max_contacts=1, enable_contact=True), contacts
-    )
-    if contacts.contacts:
+    ):
         contact = contacts.contacts[0]
-        normal = np.asarray(contact.normal, dtype=float)
-        normal /= np.linalg.norm(normal)
-        return normal, float(normal @ np.asarray(contact.pos, dtype=float))
-    centre_gap = b2world[:3, 3] - a2world[:3, 3]
-    normal = centre_gap / max(np.linalg.norm(centre_gap), 1e-12)
-    return normal, float(normal @ (0.5 * (a2world[:3, 3] + b2world[:3, 3])))
+        if np.linalg.norm(contact.normal) > 1e-9:
+            normal, point = np.asarray(contact.normal, float), np.asarray(contact.pos, float)
+    normal = normal / max(np.linalg.norm(normal), 1e-12)
+    offset = float(normal @ point)
+    if normal @ inside_a > offset:
+        normal, offset = -normal, -offset
+    return normal, offset
