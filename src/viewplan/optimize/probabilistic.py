@@ -408,16 +408,20 @@ def simplex_candidates(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
     dx : (m,) distance from each candidate to its nearest vertex.
     """
     m, k, d = vertices.shape
-    edges = vertices[:, 1:] - vertices[:, :1]  # (m, d, d)
-    lengths2 = np.sum((vertices[:, :, None] - vertices[:, None]) ** 2, axis=-1)  # (m, k, k)
+    edges = vertices[:, 1:] - vertices[:, :1]  # (m, d, d), rows v_i - v0
+    gram = np.einsum("mik,mjk->mij", edges, edges)
+    norms2 = np.einsum("mii->mi", gram)
+    lengths2 = np.zeros((m, k, k))  # squared edge lengths, from the Gram matrix
+    lengths2[:, 0, 1:] = norms2
+    lengths2[:, 1:, 1:] = norms2[:, :, None] + norms2[:, None, :] - 2.0 * gram
     longest = lengths2.reshape(m, -1).argmax(axis=1)
     i, j = np.divmod(longest, k)
     scale = np.sqrt(lengths2.reshape(m, -1).max(axis=1))
     flat = np.abs(np.linalg.det(edges)) <= 1e-12 * scale**d
-    solvable = np.where(flat[:, None, None], np.eye(d), edges)
-    # circumcentre c = v0 + y with (v_i - v0) . y = |v_i - v0|^2 / 2; y = edges^T lam
-    offset = np.linalg.solve(solvable, 0.5 * np.sum(edges**2, axis=2)[..., None])[..., 0]
-    lam = np.linalg.solve(solvable.transpose(0, 2, 1), offset[..., None])[..., 0]
+    # circumcentre c = v0 + edges^T lam with (v_i - v0) . (c - v0) = |v_i - v0|^2 / 2
+    solvable = np.where(flat[:, None, None], np.eye(d), gram)
+    lam = np.linalg.solve(solvable, 0.5 * norms2[..., None])[..., 0]
+    offset = np.einsum("mi,mik->mk", lam, edges)
     bary = np.concatenate([1.0 - lam.sum(axis=1, keepdims=True), lam], axis=1)
     inside = ~flat & np.all(bary >= -1e-12, axis=1)
     rows = np.arange(m)
