@@ -62,7 +62,8 @@ class DelaunayTriangulation:
     """Incremental Delaunay triangulation of points in a d-dimensional box, d >= 1.
 
     Starts with the 2^d box corners triangulated by the Kuhn (Freudenthal) triangulation,
-    d! simplices.  Points inserted later must lie in the closed box.
+    d! simplices.  Points inserted later must lie in the closed box.  Methods taking a
+    simplex id need an alive one (ViewplanValueError otherwise); check :meth:`is_alive`.
 
     Parameters
     ----------
@@ -197,13 +198,13 @@ class DelaunayTriangulation:
 
     def _locate_row(self, point: np.ndarray, start: int | None) -> int:
         if start is not None and self.is_alive(start):
-            sid = int(self._row_of[start])
+            row = int(self._row_of[start])
         else:
-            sid = self._jump(point)
+            row = self._jump(point)
         limit = 100 + 20 * int(round(self._n_alive ** (1.0 / self.dim)))
         vertices, to_barycentric, points = self._vertices, self._to_barycentric, self._points
         for _ in range(limit):
-            lam = to_barycentric[sid] @ (point - points[vertices[sid, 0]])
+            lam = to_barycentric[row] @ (point - points[vertices[row, 0]])
             if np.isfinite(lam).all():
                 pos = int(lam.argmin())
                 lowest = lam[pos]
@@ -213,25 +214,25 @@ class DelaunayTriangulation:
                 else:
                     pos += 1
             else:  # an overflowing sliver: decide with exact coordinates
-                exact = self._barycentric_exact(sid, point)
+                exact = self._barycentric_exact(row, point)
                 pos = min(range(len(exact)), key=exact.__getitem__)
                 lowest = 0.0 if exact[pos] >= 0 else -math.inf
             if lowest >= -_WALK_TOL:
-                return sid
-            ahead = int(self._neighbors[sid, pos])
+                return row
+            ahead = int(self._neighbors[row, pos])
             if ahead < 0:  # leaving the box: rounding; try the other negative coordinates
-                full = self._barycentric(sid, point)
+                full = self._barycentric(row, point)
                 ahead = next(
                     (
-                        int(self._neighbors[sid, j])
+                        int(self._neighbors[row, j])
                         for j in np.argsort(full)
-                        if full[j] < -_WALK_TOL and self._neighbors[sid, j] >= 0
+                        if full[j] < -_WALK_TOL and self._neighbors[row, j] >= 0
                     ),
                     -1,
                 )
                 if ahead < 0:
-                    return sid
-            sid = ahead
+                    return row
+            row = ahead
         return self._locate_by_scan(point)
 
     def _jump(self, point: np.ndarray) -> int:
@@ -239,23 +240,23 @@ class DelaunayTriangulation:
         sample = np.arange(n - 1, -1, -max(1, int(math.sqrt(n))))
         sample = np.append(sample, self._vertices[self._last, 0])
         gaps = ((self._points[sample] - point) ** 2).sum(axis=1)
-        sid = int(self._vertex_simplex[sample[np.argmin(gaps)]])
-        return sid if self._row_alive[sid] else self._last
+        row = int(self._vertex_simplex[sample[np.argmin(gaps)]])
+        return row if self._row_alive[row] else self._last
 
     def _locate_by_scan(self, point: np.ndarray) -> int:
         # Fallback when a float walk fails to settle: test every alive simplex at once.
-        sids = self._row_of[self.alive_simplices()]
-        origins = self._points[self._vertices[sids, 0]]
-        coords = (self._to_barycentric[sids] @ (point - origins)[:, :, None])[:, :, 0]
+        rows = self._row_of[self.alive_simplices()]
+        origins = self._points[self._vertices[rows, 0]]
+        coords = (self._to_barycentric[rows] @ (point - origins)[:, :, None])[:, :, 0]
         lowest = np.minimum(1.0 - coords.sum(axis=1), coords.min(axis=1))
-        return int(sids[np.nanargmax(np.where(np.isfinite(lowest), lowest, -np.inf))])
+        return int(rows[np.nanargmax(np.where(np.isfinite(lowest), lowest, -np.inf))])
 
-    def _barycentric_exact(self, sid: int, point: np.ndarray) -> list:
-        return barycentric_exact(self._points[self._vertices[sid]], point)
+    def _barycentric_exact(self, row: int, point: np.ndarray) -> list:
+        return barycentric_exact(self._points[self._vertices[row]], point)
 
-    def _barycentric(self, sid: int, point: np.ndarray) -> np.ndarray:
-        """(d+1,) float barycentric coordinates of ``point`` in simplex ``sid``."""
-        coords = self._to_barycentric[sid] @ (point - self._points[self._vertices[sid, 0]])
+    def _barycentric(self, row: int, point: np.ndarray) -> np.ndarray:
+        """(d+1,) float barycentric coordinates of ``point`` in simplex ``row``."""
+        coords = self._to_barycentric[row] @ (point - self._points[self._vertices[row, 0]])
         return np.concatenate(([1.0 - coords.sum()], coords))
 
     # ----------------------------------------------------------------- insertion
@@ -332,14 +333,14 @@ class DelaunayTriangulation:
                 f"{self._points[vertex_ids[nearest]].tolist()}"
             )
 
-    def _in_conflict(self, p: np.ndarray, sids: np.ndarray) -> np.ndarray:
+    def _in_conflict(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """(k,) bool: ``p`` strictly inside the exact circumsphere of each simplex."""
-        spheres = self._spheres[sids]
+        spheres = self._spheres[rows]
         d = self.dim
         inside, unsure = insphere_filter(p, spheres[:, :d], spheres[:, d], spheres[:, d + 1])
         if unsure.any():
             for k in np.flatnonzero(unsure):
-                inside[k] = insphere_exact(self._points[self._vertices[sids[k]]], p) > 0
+                inside[k] = insphere_exact(self._points[self._vertices[rows[k]]], p) > 0
         return inside
 
     def _conflict_seed(self, p: np.ndarray, start: int) -> int:
@@ -354,8 +355,8 @@ class DelaunayTriangulation:
             ring = self._neighbors[frontier].ravel()
             frontier = np.setdiff1d(ring[ring >= 0], seen)
             seen = np.union1d(seen, frontier)
-        sids = self._row_of[self.alive_simplices()].astype(np.int64)
-        hits = sids[self._in_conflict(p, sids)]
+        rows = self._row_of[self.alive_simplices()].astype(np.int64)
+        hits = rows[self._in_conflict(p, rows)]
         if hits.size:
             return int(hits[0])
         raise RuntimeError(f"no simplex in conflict with {p.tolist()}: triangulation corrupt")
