@@ -185,3 +185,15 @@ def test_probabilistic_starts_with_corners_and_centre():
     assert {tuple(x) for x in first[:8]} == {
         (a, b, c) for a in (0, 2) for b in (0, 4) for c in (1, 3)
     }
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_polish_refines_a_smooth_basin(method):
+    def bowl(x):
+        return float(np.sum((x - 0.3) ** 2))
+
+    polished = minimize(bowl, [(0, 1)] * 3, method, max_evals=200, rng=0)
+    assert polished.info["polishes"] >= 1
+    assert polished.fun < 1e-8  # Nelder-Mead to xtol 1e-8 around (0.3, 0.3, 0.3)
+    coarse = minimize(bowl, [(0, 1)] * 3, method, max_evals=200, rng=0, polish=False)
+    assert coarse.info["polishes"] == 0

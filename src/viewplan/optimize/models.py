@@ -61,6 +61,10 @@ def _ramp_integral(D: np.ndarray, n: int) -> np.ndarray:
 
 def _laplace_gain(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
     """Standardised gain for the Laplace density truncated at ``alpha`` (may be -inf)."""
+    if np.all(alpha == -np.inf):  # untruncated: E[max(beta - t, 0)] for t ~ Laplace(0, 1)
+        return np.where(
+            beta <= 0.0, 0.5 * np.exp(np.minimum(beta, 0.0)), beta + 0.5 * np.exp(-np.abs(beta))
+        )
     D = np.maximum(beta - alpha, 0.0)
     A = np.maximum(-alpha, 0.0)  # 0 when alpha >= 0
     Z = 2.0 - np.exp(-A)  # int exp(-|t|) dt over t >= alpha
