@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -179,3 +180,26 @@ def test_ctrl_c_before_any_result_exits_130(monkeypatch, capsys):
     monkeypatch.setattr("viewplan.planner.plan", interrupted)
     assert main(["demo", *FAST]) == 130
     assert "interrupted" in capsys.readouterr().err
+
+
+def test_progress_line_shows_evaluations_best_and_expected_gain(capsys):
+    from viewplan.cli import _Progress
+    from viewplan.optimize import OptimizeResult
+
+    progress = _Progress(max_evals=100)
+    result = OptimizeResult(
+        x=np.zeros(3),
+        fun=2.5,
+        nfev=5,
+        nit=5,
+        success=True,
+        message="running",
+        seconds=0.2,
+        info={"max_gain": 0.0123},
+    )
+    progress(result)
+    progress.close()
+    line = capsys.readouterr().err
+    assert line.startswith("\r") and line.endswith("\n")
+    assert "evaluations 5/100" in line and "best badness 2.5" in line
+    assert "max expected gain 0.0123" in line

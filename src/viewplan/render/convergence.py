@@ -10,13 +10,16 @@ from viewplan.render.figures import new_figure
 FLOOR = 1.0e-3
 
 
-def render_convergence(runs: dict[str, tuple[np.ndarray, np.ndarray]], *, title=None):
+def render_convergence(
+    runs: dict[str, tuple[np.ndarray, np.ndarray]], *, infeasible=None, title=None
+):
     """A new figure with best-so-far badness vs evaluations and vs seconds (log y).
 
     Parameters
     ----------
     runs : label -> (values (n,), seconds (n,)), each run's evaluated badness in
         order and the time since its start at each evaluation (s).
+    infeasible : badness from which a pose is infeasible, drawn as a dashed line.
     """
     figure = new_figure(10.0, 4.2)[0]
     figure.clear()
@@ -42,6 +45,14 @@ def render_convergence(runs: dict[str, tuple[np.ndarray, np.ndarray]], *, title=
     by_time.set_xlabel("seconds")
     by_time.set_title("vs wall time", fontsize=10)
     for ax in (by_count, by_time):
+        if infeasible is not None:
+            ax.axhline(
+                infeasible,
+                color="#b22222",
+                linestyle="--",
+                linewidth=1.0,
+                label=f"infeasible (>= {infeasible:g})",
+            )
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
     figure.suptitle(title or "Search convergence", fontsize=11)

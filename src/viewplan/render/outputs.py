@@ -49,7 +49,8 @@ def write_pictures(scene, evaluation, directory, *, plan=None):
     if plan is not None:
         runs = {f"{plan.method} (seed {plan.seed})": (plan.history_f, plan.history_seconds)}
         title = f"Search convergence: {plan.space} space, scene '{plan.scene_name}'"
-        save_figure(render_convergence(runs, title=title), directory / "convergence.png")
+        figure = render_convergence(runs, infeasible=scene.evaluator.infeasible, title=title)
+        save_figure(figure, directory / "convergence.png")
 
 
 def write_plan(plan, scene, out) -> list[Path]:

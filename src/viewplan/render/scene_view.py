@@ -56,7 +56,7 @@ def _shaded_faces(mesh, colour: str, toward_viewer) -> tuple[np.ndarray, np.ndar
     return triangles, np.clip(rgb[None, :] * shade[:, None], 0.0, 1.0)
 
 
-def render_scene(scene, cam2world, solids, task_world, *, title=None, elev=28.0, azim=-62.0):
+def render_scene(scene, cam2world, solids, task_world, *, title=None, elev=30.0, azim=-115.0):
     """A new figure of the workcell; returns it.
 
     Parameters
