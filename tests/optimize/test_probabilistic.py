@@ -154,6 +154,8 @@ def test_bad_options_are_user_errors(method):
         get_method(method)(BRANIN_BOX, density="cauchy")
     with pytest.raises(ViewplanValueError):
         get_method(method)(BRANIN_BOX, gain_tol=-1)
+    with pytest.raises(ViewplanValueError):
+        get_method(method)(BRANIN_BOX, polish_evals=0)
 
 
 @pytest.mark.parametrize("method", REGION_SEARCHES)

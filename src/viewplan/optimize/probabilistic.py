@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
-from viewplan.optimize.api import Optimizer, get_method, register
+from viewplan.optimize.api import Optimizer, check_positive, get_method, register
 from viewplan.optimize.delaunay import DelaunayTriangulation
 from viewplan.optimize.models import VariationModel
 
@@ -57,7 +57,9 @@ class RegionSearch(Optimizer):
         gains are measured against the best region-search sample, so a deep polished
         minimum does not stop the global search from finding better basins.
     Values above a robust cap (:func:`~viewplan.optimize.models.robust_scale`; e.g.
-    infeasible poses scoring 1e4, or inf) are clipped to it for the model only.
+    infeasible poses scoring 1e4, or inf) are clipped to it for the model only. Regions
+    whose gain is <= ``PRUNE_FRACTION * gain_tol * F`` leave the queue (their gain can
+    only fall until the model moves; a model refresh re-scores every region).
     """
 
     def _configure(
@@ -79,7 +81,7 @@ class RegionSearch(Optimizer):
             raise ViewplanValueError(f"option gain_tol must be a number >= 0, got {gain_tol!r}")
         self.gain_tol = float(gain_tol)
         self._heap: list[tuple[float, int, int]] = []  # (-gain, region, stamp)
-        self._stamp = 0  # bumped whenever f_best falls or the model moves
+        self._stamp = 0  # bumped whenever the reference best falls or the model moves
         self._stamped_best = math.inf
         self._next_check = 0
         self._observed: list[float] = []
@@ -87,9 +89,15 @@ class RegionSearch(Optimizer):
         self.rescorings = 0
         self.polish = bool(polish)
         self.polish_patience = (
-            4 * (self.dim + 1) if polish_patience is None else int(polish_patience)
+            4 * (self.dim + 1)
+            if polish_patience is None
+            else int(check_positive("polish_patience", polish_patience))
         )
-        self.polish_evals = 30 * self.dim if polish_evals is None else int(polish_evals)
+        self.polish_evals = (
+            30 * self.dim
+            if polish_evals is None
+            else int(check_positive("polish_evals", polish_evals))
+        )
         self.polishes = 0
         self._polisher: Optimizer | None = None
         self._polish_spent = 0
@@ -207,8 +215,8 @@ class RegionSearch(Optimizer):
     def _pop_top(self) -> tuple[float, int] | None:
         """Pop the region of largest exact current gain, or None if nothing can matter.
 
-        Keys are upper bounds (gains only fall as f_best falls); entries computed since
-        f_best last changed are exact. Stale entries at the head are re-scored in small
+        Keys are upper bounds (gains only fall as the reference best falls); entries
+        computed since it last changed are exact. Stale entries at the head are re-scored in small
         batches until the head is exact; it is then the true best (the choice a
         recomputation of every key would make).
         """
@@ -290,6 +298,8 @@ class DelaunaySearch(RegionSearch):
 
     def _configure_structure(self, *, jitter=1e-3, **options) -> None:
         super()._configure_structure(**options)
+        if not (math.isfinite(float(jitter)) and 0.0 <= float(jitter) < 0.5):
+            raise ViewplanValueError(f"option jitter must lie in [0, 0.5), got {jitter!r}")
         self.jitter = float(jitter)
         d = self.dim
         self.tri = DelaunayTriangulation(np.zeros(d), np.ones(d))
