@@ -237,6 +237,10 @@ def assert_valid_insertion(dt: DelaunayTriangulation, point: np.ndarray) -> None
         insertion.created
     )
     assert all(insertion.vertex in dt.simplex_vertices(s) for s in insertion.created)
+    np.testing.assert_array_equal(
+        dt.vertices_of(insertion.created),
+        np.array([dt.simplex_vertices(s) for s in insertion.created]),
+    )
     removed_volume = sum(volume_before[s] for s in insertion.removed)
     assert math.isclose(removed_volume, dt.volumes(insertion.created).sum(), rel_tol=1e-9)
     with pytest.raises(ViewplanValueError, match="no alive simplex"):

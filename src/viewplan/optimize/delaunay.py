@@ -134,6 +134,11 @@ class DelaunayTriangulation:
         """(d+1,) int, vertex ids of simplex ``sid`` (positively oriented order)."""
         return self._vertices[self._rows([sid])[0]].astype(np.int64)
 
+    def vertices_of(self, sids) -> np.ndarray:
+        """(k, d+1) int, vertex ids of alive simplices ``sids`` (vectorised
+        :meth:`simplex_vertices`)."""
+        return self._vertices[self._rows(sids)].astype(np.int64)
+
     def is_alive(self, sid: int) -> bool:
         """Whether simplex ``sid`` is still part of the triangulation."""
         return 0 <= sid < self._n_ids and bool(self._row_of[sid] >= 0)
