@@ -66,13 +66,13 @@ def test_clearance_term_when_close(scene_builder, evaluator_for, obstacle, flang
 
 
 def test_image_tests_follow_the_branch_collision_chose(scene_builder, obstacle):
-    # Looking down past the arm at a task by its base: the home branch's links hide part
-    # of the task. A crate at that branch's elbow makes the collision stage take another
-    # branch, whose links hide a different part; occlusion must describe that branch.
+    # Looking down past the arm at a task near its base: the home branch's links hide
+    # the task. A crate at that branch's elbow makes the collision stage take another
+    # branch, whose links hide less of it; occlusion must describe that branch.
     wide = puma560(joint_limits=WIDE, home=np.zeros(6))
     arm = Robot(name="pointer", model="puma560", joint_limits=WIDE, home=np.zeros(6))
-    task = Task(box=(0.1, 0.1, 0.1), frame={"xyz": (0.0, 0.0, 0.2)})
-    cam2world = look_at([-0.18297581, -0.08543444, 1.00458507], [0.0, 0.0, 0.2])
+    task = Task(box=(0.1, 0.1, 0.1), frame={"xyz": (0.35, 0.0, 0.1)})
+    cam2world = look_at([-0.19287024, -0.17337449, 0.92845748], [0.35, 0.0, 0.1])
     home_branch = wide.ik(cam2world)[0]
     elbow = wide.link_frames(home_branch)[0, 3, :3, 3]
     crate = obstacle("crate", elbow, (0.1, 0.1, 0.1), occludes=False)

@@ -132,3 +132,15 @@ def test_mesh_obstacle_occludes_like_the_same_box(scene_builder, evaluator_for, 
     evaluation = evaluator_for(scene_builder(obstacles=[wall])).evaluate(LOOK_UP, full=True)
     assert evaluation.details["occlusion"]["occluded_fraction"] == pytest.approx(0.5)
     assert evaluation.worst_occluder == "wall"
+
+
+def test_camera_robot_base_occludes_but_never_collides(scene_builder, evaluator_for):
+    # The wall of test_wall_in_front_hides_exactly_half, bolted to the robot's base link.
+    base_wall = LinkShape(0, "box", (0.5, 1.0, 0.02), make_transform(None, (0.25, 0.0, 1.0)))
+    evaluator = evaluator_for(scene_builder(), shapes=[base_wall])
+    evaluation = evaluator.evaluate(LOOK_UP, full=True)
+    assert evaluation.details["occlusion"]["occluded_fraction"] == pytest.approx(0.5)
+    assert evaluation.worst_occluder == "pointer.link0"
+    # The camera inside its own robot's base: not a collision (link 0 is mounted).
+    inside = evaluator.evaluate(joints=[0.25, 0.0, 1.0, 0.0, 0.0, 0.0], full=True)
+    assert inside.breakdown["collision"] == 0.0

@@ -102,12 +102,11 @@ def _near_silhouettes(context: Context, objects: ImageObjects, vertices_world, b
     if len(objects.names) == 0:
         return np.empty(0, int), np.empty(0, object)
     world2cam, workcell = context.world2cam, context.workcell
-    z_near, camera_matrix = workcell.z_near, workcell.camera_matrix
+    z_near, focal, principal = workcell.z_near, workcell.focal, workcell.principal
     points_cam = vertices_world @ world2cam[:3, :3].T + world2cam[:3, 3]
     depth = points_cam[:, 2]
     in_front = depth >= z_near
-    pixels = points_cam[:, :2] / np.maximum(depth, z_near)[:, None]
-    pixels = pixels * camera_matrix[[0, 1], [0, 1]] + camera_matrix[:2, 2]
+    pixels = points_cam[:, :2] / np.maximum(depth, z_near)[:, None] * focal + principal
     low = np.minimum.reduceat(pixels, objects.starts)
     high = np.maximum.reduceat(pixels, objects.starts)
     in_box = np.all((high >= bounds[:2]) & (low <= bounds[2:]), axis=1)
@@ -125,7 +124,7 @@ def _near_silhouettes(context: Context, objects: ImageObjects, vertices_world, b
         a, b = points_cam[start[cut]], points_cam[end[cut]]
         t = (z_near - a[:, 2]) / (b[:, 2] - a[:, 2])
         crossings = a[:, :2] + t[:, None] * (b[:, :2] - a[:, :2])
-        crossings = crossings / z_near * camera_matrix[[0, 1], [0, 1]] + camera_matrix[:2, 2]
+        crossings = crossings / z_near * focal + principal
         owners = np.concatenate([owners, objects.edge_owner[cut]])
         order = np.argsort(owners, kind="stable")
         points, owners = np.concatenate([points, crossings])[order], owners[order]

@@ -8,7 +8,8 @@ every link of the other robots at their scene ``joints`` (default home). Self pa
 moving pairs on links more than one apart that do not already touch at home.
 
 Image objects (for occlusion and clutter) are the obstacles with ``occludes``, the
-other robots' link shapes and the camera robot's moving links (not the camera body),
+other robots' link shapes and all the camera robot's link shapes (its base as a static
+object; not the camera body),
 each as the convex hull of its mesh (a non-convex mesh obstacle images as its hull,
 as in the paper). Robot shapes are named ``"<robot>.link<i>"``.
 """
@@ -127,6 +128,8 @@ class Workcell:
         self.z_near = z_near
         camera = scene.camera
         self.camera_matrix = camera.matrix()
+        self.focal = self.camera_matrix[[0, 1], [0, 1]]  # (fx, fy) pixels
+        self.principal = self.camera_matrix[:2, 2]  # (cx, cy) pixels
         self.image_size = tuple(camera.image_size)
         self.lens = camera.lens
         self.min_resolution = camera.min_resolution
@@ -182,16 +185,18 @@ class Workcell:
                 image_frames.append(obstacle2world)
                 image_planes.append(self._task_plane(geometry, obstacle2world))
         for robot in self.robots.values():
-            if robot is self.camera_robot:
-                continue
+            carries_camera = robot is self.camera_robot
             spec = next(r for r in self.scene.robots if r.name == robot.name)
             joints = robot.home if spec.joints is None else np.asarray(spec.joints, float)
             link2world = robot.link_frames(joints)[0]
             for shape in robot.shapes:
+                if carries_camera and shape.link > 0:
+                    continue  # moving: see _init_moving
                 name = f"{robot.name}.link{shape.link}"
                 shape2world = link2world[shape.link] @ shape.shape2link
                 geometry = shape_geometry(shape.kind, shape.size, shape.mesh)
-                environment.append((name, geometry, shape2world))
+                if not carries_camera:  # the camera robot's base is in no collision test
+                    environment.append((name, geometry, shape2world))
                 image_names.append(name)
                 image_hulls.append(link_hull(shape))
                 image_frames.append(link2world[shape.link])
