@@ -87,6 +87,16 @@ def test_ctrl_c_before_any_evaluation_propagates(demo, monkeypatch):
         plan(demo, method="sobol", max_evals=10, check=False)
 
 
+def test_a_time_limit_too_short_for_one_evaluation_is_an_error(demo):
+    with pytest.raises(ViewplanValueError, match="stopped before any evaluation"):
+        plan(demo, method="sobol", time_limit=1e-12, check=False)
+
+
+def test_a_time_limit_stops_the_search_early(demo):
+    result = plan(demo, method="sobol", max_evals=100_000, time_limit=0.3, check=False)
+    assert result.message.startswith("reached time_limit") and result.evaluations < 100_000
+
+
 @pytest.mark.parametrize(
     ("options", "message"),
     [

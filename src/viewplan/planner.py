@@ -208,6 +208,8 @@ def plan(
         if not objective.values:
             raise
         result = driver.result("interrupted by user", time.perf_counter() - objective.start)
+    if not objective.values:
+        raise ViewplanValueError(f"the search stopped before any evaluation ({result.message})")
     return _make_plan(scene, evaluator, search_space, objective, result, method, seed)
 
 
