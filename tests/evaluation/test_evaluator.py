@@ -88,3 +88,22 @@ def test_to_dict_is_json_and_inputs_are_checked(scene_builder, evaluator_for, ob
         evaluator.evaluate(np.full((4, 4), np.nan))
     many = evaluator.evaluate_many([np.eye(4), np.eye(4)], full=True)
     assert [e.badness for e in many] == [evaluation.badness] * 2
+
+
+def test_fill_area_matches_the_task_polygon(scene_builder, evaluator_for):
+    # Two independent silhouette areas: task_view's (half the projected triangle areas
+    # of the closed hull) and visibility's (shapely convex hull of the projected points).
+    task = Task(box=(0.3, 0.2, 0.1), frame={"xyz": (0.0, 0.0, 2.0), "rpy": (0.3, -0.2, 0.5)})
+    evaluator = evaluator_for(scene_builder(task=task))
+    rng = np.random.default_rng(3)
+    eyes = np.array([0.0, 0.0, 2.0]) + rng.normal(0.0, 1.0, (40, 3))
+    checked = 0
+    for cam2world in look_at(eyes, rng.normal([0.0, 0.0, 2.0], 0.05, (40, 3))):
+        evaluation = evaluator.evaluate(cam2world, full=True)
+        visibility = evaluation.details["visibility"]
+        if visibility["clipped_fraction"] > 0 or evaluation.details["task_view"]["fill"] >= 1:
+            continue
+        area = evaluation.details["task_view"]["fill"] * 640 * 480
+        assert area == pytest.approx(visibility["task_polygon"].area, rel=1e-9)
+        checked += 1
+    assert checked > 10
