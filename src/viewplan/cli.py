@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 
@@ -170,6 +171,10 @@ def main(argv: list[str] | None = None) -> int:
         return args.run(args)
     except ViewplanError as error:
         return _fail(str(error))
+    except BrokenPipeError:
+        # stdout closed early (e.g. piped into `head`): stop quietly, as Unix tools do.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except OSError as error:
         where = error.filename or getattr(args, "out", None) or ""
         return _fail(f"{where}: {error.strerror or error}")
@@ -229,6 +234,8 @@ def _run_plan(args) -> int:
         print("wrote " + ", ".join(str(path) for path in written))
     if result.interrupted:
         print("viewplan: search interrupted; reported the best pose found", file=sys.stderr)
+    if not result.feasible:
+        print("viewplan: warning: no feasible pose found; reported the least bad", file=sys.stderr)
     return 0
 
 
