@@ -137,14 +137,23 @@ def main() -> None:
     (cpu, wall), evaluations = timed(lambda: evaluator.evaluate_many(poses, full=True), args.repeat)
     feasible = sum(e.feasible for e in evaluations)
     print(
-        f"full cascade (full=True, all 10 tests): {args.evaluations / cpu:,.0f} evaluations/s "
-        f"per CPU second ({1e6 * cpu / args.evaluations:.0f} us each; wall "
+        f"evaluate_many, full cascade (full=True, all 10 tests): {args.evaluations / cpu:,.0f} "
+        f"evaluations/s per CPU second ({1e6 * cpu / args.evaluations:.0f} us each; wall "
         f"{args.evaluations / wall:,.0f}/s); {feasible} of {args.evaluations} feasible"
     )
+    (cpu, wall), _ = timed(
+        lambda: [evaluator.evaluate(pose, full=True) for pose in poses], args.repeat
+    )
+    print(
+        f"evaluate one at a time, full cascade: {args.evaluations / cpu:,.0f} evaluations/s "
+        f"per CPU second ({1e6 * cpu / args.evaluations:.0f} us each; wall "
+        f"{args.evaluations / wall:,.0f}/s)"
+    )
     (cpu, wall), _ = timed(lambda: evaluator.evaluate_many(poses), args.repeat)
-    print(f"with early discard: {args.evaluations / cpu:,.0f} evaluations/s per CPU second")
+    rate = args.evaluations / cpu
+    print(f"evaluate_many with early discard: {rate:,.0f} evaluations/s per CPU second")
 
-    print("time per test (CPU us per call, mean over 500 full cascades, best run):")
+    print("time per test in evaluate (CPU us per call, mean over 500 full cascades, best run):")
     runs = [time_per_test(evaluator, poses[:500]) for _ in range(args.repeat)]
     for name in runs[0]:
         mean = min(run[name] for run in runs)

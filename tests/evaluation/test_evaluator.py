@@ -107,3 +107,32 @@ def test_fill_area_matches_the_task_polygon(scene_builder, evaluator_for):
         assert area == pytest.approx(visibility["task_polygon"].area, rel=1e-9)
         checked += 1
     assert checked > 10
+
+
+@pytest.mark.parametrize("full", [False, True])
+def test_evaluate_many_equals_evaluate(scene_builder, obstacle, full):
+    # Vectorised kinematics and cheap stages first, then each cascade: same results,
+    # including unreachable, discarded and occluded candidates.
+    wall = obstacle("wall", (0.45, 0.25, 0.6), (0.3, 0.02, 0.3))
+    scene = scene_builder(
+        task=Task(box=(0.1, 0.1, 0.1), frame={"xyz": (0.5, 0.2, 0.3)}),
+        robots=(Robot(name="pointer", model="puma560"),),
+        workspace=[{"normal": (0, 0, 1), "offset": 0.05}],
+        obstacles=[wall],
+    )
+    evaluator = Evaluator(scene)
+    rng = np.random.default_rng(11)
+    eyes = rng.uniform([-1.0, -1.0, -0.2], [1.5, 1.5, 1.5], (40, 3))
+    cam2world = look_at(eyes, np.broadcast_to([0.5, 0.2, 0.3], eyes.shape))
+    many = evaluator.evaluate_many(cam2world, full=full)
+    for pose, batched in zip(cam2world, many, strict=True):
+        single = evaluator.evaluate(pose, full=full)
+        assert batched.breakdown == pytest.approx(single.breakdown, rel=1e-9, abs=1e-9)
+        assert batched.discarded_at == single.discarded_at
+        assert batched.feasible == single.feasible
+        assert (batched.joints is None) == (single.joints is None)
+        if single.joints is not None:
+            np.testing.assert_allclose(batched.joints, single.joints)
+    assert {e.discarded_at for e in many} >= ({None, "kinematics"} if not full else {None})
+    with pytest.raises(ViewplanValueError):
+        evaluator.evaluate_many([np.eye(3)])

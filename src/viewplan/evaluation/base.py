@@ -62,9 +62,13 @@ class ViewTest:
         raise NotImplementedError
 
     def __call__(self, context: Context) -> TestResult:
-        measured = self.measure(context.batch)
-        detail = {key: float(values[0]) for key, values in measured.items() if key != "badness"}
-        return TestResult(float(measured["badness"][0]), detail)
+        return self.result_at(self.measure(context.batch), 0)
+
+    @staticmethod
+    def result_at(measured: dict[str, np.ndarray], index: int) -> TestResult:
+        """Candidate ``index``'s :class:`TestResult` from :meth:`measure` arrays."""
+        detail = {key: float(values[index]) for key, values in measured.items()}
+        return TestResult(detail.pop("badness"), detail)
 
 
 class CandidateBatch:

@@ -17,7 +17,7 @@ import shapely
 
 from viewplan.errors import ViewplanValueError
 from viewplan.evaluation.axis_offset import AxisOffset
-from viewplan.evaluation.base import CandidateBatch, Context, ViewTest
+from viewplan.evaluation.base import CandidateBatch, Context, TestResult, ViewTest
 from viewplan.evaluation.clutter import Clutter
 from viewplan.evaluation.collision import Collision
 from viewplan.evaluation.focus import Focus
@@ -127,13 +127,39 @@ class Evaluator:
         shape = (self.workcell.camera_robot.dof,) if name == "joints" else (4, 4)
         if np.shape(value) != shape or not np.all(np.isfinite(value)):
             raise ViewplanValueError(f"{name} must be finite with shape {shape}")
-        context = Context(self.workcell, cam2world, flange2world, joints)
+        return self._cascade(Context(self.workcell, cam2world, flange2world, joints), full, {})
+
+    def evaluate_many(self, candidates: Iterable, *, full: bool = False) -> list[Evaluation]:
+        """Evaluations of many ``cam2world`` (4, 4) candidates, in order, each equal to
+        :meth:`evaluate` of it. Kinematics and the other cheap tests run vectorised over
+        all candidates first (one IK call), then each candidate's cascade goes on."""
+        cam2world = np.asarray(list(candidates), dtype=float)
+        if cam2world.shape[1:] != (4, 4) or not np.all(np.isfinite(cam2world)):
+            raise ViewplanValueError("each cam2world must be finite with shape (4, 4)")
+        batch = CandidateBatch(self.workcell, cam2world)
+        kinematics = next(test for test in self.tests if isinstance(test, Kinematics))
+        settled = kinematics.settle_batch(batch)
+        measured = {
+            test.name: test.measure(batch) for test in self.cheap_tests if test is not kinematics
+        }
+        evaluations = []
+        for index, pose in enumerate(cam2world):
+            context = Context(self.workcell, pose)
+            known = {kinematics.name: settled(context, index)}
+            for name, values in measured.items():
+                known[name] = ViewTest.result_at(values, index)
+            evaluations.append(self._cascade(context, full, known))
+        return evaluations
+
+    def _cascade(self, context: Context, full: bool, known: dict[str, TestResult]) -> Evaluation:
+        """Run the tests in order on ``context`` (taking results already ``known``),
+        discarding past the cut-off unless ``full``."""
         breakdown: dict[str, float] = {}
         raw: dict[str, float] = {}
         details: dict[str, dict[str, Any]] = {}
         total, discarded_at = 0.0, None
         for test in self.tests:
-            result = test(context)
+            result = known[test.name] if test.name in known else test(context)
             raw[test.name] = result.badness
             breakdown[test.name] = test.weight * result.badness
             details[test.name] = result.detail
@@ -164,10 +190,6 @@ class Evaluator:
             worst_occluder=details.get("occlusion", {}).get("worst_occluder"),
             details=details,
         )
-
-    def evaluate_many(self, candidates: Iterable, *, full: bool = False) -> list[Evaluation]:
-        """Full evaluations of many ``cam2world`` (4, 4) candidates, in order."""
-        return [self.evaluate(cam2world, full=full) for cam2world in candidates]
 
     def evaluate_batch(self, cam2world) -> np.ndarray:
         """Weighted badness (n,) of the vectorised cheap tests (kinematics, workspace,

@@ -12,6 +12,8 @@ measure the violation on.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from viewplan.evaluation.base import CandidateBatch, Context, TestResult, ViewTest
@@ -43,22 +45,46 @@ class Kinematics(ViewTest):
 
     def __call__(self, context: Context) -> TestResult:
         """Fill in the missing cam2world / flange2world / joints of ``context``."""
-        workcell, robot = self.workcell, self.workcell.camera_robot
+        workcell = self.workcell
         if context.joints is not None:
             return self._from_joints(context)
         if context.flange2world is None:
             context.flange2world = context.cam2world @ workcell.flange2cam
         elif context.cam2world is None:
             context.cam2world = context.flange2world @ workcell.cam2flange
-        solutions, valid = robot.ik_batch(context.flange2world[None])
-        context.branches = solutions[0][valid[0]]
+        solutions, valid = workcell.camera_robot.ik_batch(context.flange2world[None])
+        return self._settle(context, solutions[0], valid[0], None)
+
+    def settle_batch(self, batch: CandidateBatch) -> Callable[[Context, int], TestResult]:
+        """IK for every candidate of ``batch`` at once; returns ``settle(context, i)``,
+        which fills candidate i's ``context`` (made from ``batch.cam2world[i]``) and
+        gives the result :meth:`__call__` would."""
+        robot = self.workcell.camera_robot
+        flange2world = batch.cam2world @ self.workcell.flange2cam
+        solutions, valid = robot.ik_batch(flange2world)
+        deficit = np.zeros(len(batch))
+        unreachable = ~valid.any(axis=1)
+        if unreachable.any():
+            deficit[unreachable] = robot.reach_deficit(flange2world[unreachable])
+
+        def settle(context: Context, index: int) -> TestResult:
+            context.flange2world = flange2world[index]
+            return self._settle(context, solutions[index], valid[index], deficit[index])
+
+        return settle
+
+    def _settle(self, context: Context, solutions, valid, deficit) -> TestResult:
+        """Set ``context``'s branches and joints from one pose's IK; ``deficit`` (m) is
+        computed when None and needed."""
+        context.branches = solutions[valid]
         if len(context.branches):
             context.joints = context.branches[0]
             return TestResult(0.0, {"branches": len(context.branches)})
-        deficit = float(robot.reach_deficit(context.flange2world[None])[0])
-        badness = float(unreachable_badness(np.array(deficit), workcell.settings))
+        if deficit is None:
+            deficit = self.workcell.camera_robot.reach_deficit(context.flange2world[None])[0]
+        badness = float(unreachable_badness(np.array(deficit), self.workcell.settings))
         reason = "out of reach" if deficit > 0 else "joint limits"
-        return TestResult(badness, {"reach_deficit": deficit, "reason": reason})
+        return TestResult(badness, {"reach_deficit": float(deficit), "reason": reason})
 
     def _from_joints(self, context: Context) -> TestResult:
         workcell, robot = self.workcell, self.workcell.camera_robot
