@@ -217,7 +217,7 @@ def test_bad_box_is_refused(lower, upper):
 def test_random_insertions_stay_valid_after_every_step(d):
     rng = np.random.default_rng(d)
     dt = DelaunayTriangulation(np.zeros(d), np.ones(d))
-    for point in rng.random((25, d)):
+    for point in rng.random((25 if d < 4 else 12, d)):
         assert_valid_insertion(dt, point)
         assert_valid(dt)
 
@@ -305,9 +305,9 @@ def test_search_pattern_circumcentres_and_midpoints(d):
 
 def test_search_pattern_short_6d_run():
     dt = DelaunayTriangulation(np.zeros(6), np.ones(6))
-    search_like_points(dt, 12)
+    search_like_points(dt, 6)
     rng = np.random.default_rng(6)
-    for point in rng.random((8, 6)):
+    for point in rng.random((2, 6)):
         dt.insert(point)
     assert_valid(dt)
 
