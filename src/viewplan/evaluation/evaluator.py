@@ -3,6 +3,16 @@
 Tests run in rank order (cheapest first); weighted badnesses are summed like
 chi-square terms. As soon as the running sum exceeds ``settings.cutoff`` the candidate
 is discarded (unless ``full=True``), and the evaluation says at which test.
+
+IK branches: the image tests see the camera robot at the branch nearest home; the
+collision stage tries branches in that order and keeps the first collision-free one.
+If that is another branch, occlusion and clutter are re-run for it, so an evaluation
+always describes the joints it reports.
+
+Three entry points: :meth:`Evaluator.evaluate` (one candidate, any space),
+:meth:`Evaluator.evaluate_many` (many ``cam2world``; the cheap stages and IK run
+vectorised first, results equal to ``evaluate``) and :meth:`Evaluator.evaluate_batch`
+(the cheap stages only, fully vectorised, for screening).
 """
 
 from __future__ import annotations
