@@ -10,7 +10,7 @@ strictly inside the exact circumsphere iff ``s(c) = |v0 - c|^2 - |p - c|^2 > 0``
 with ``q~ = fl(|p - c~|^2)``, because ``s`` is affine in the centre with slope
 ``2 (p - v0)``.  :func:`insphere_filter` decides every test whose float value clears the
 bound; the rest (co-spherical and near-co-spherical points) go to :func:`insphere_exact`,
-which works in rational arithmetic on the exact dyadic values of the floats.
+which works in integer arithmetic on the exact dyadic values of the floats.
 
 The bound on ``|c~ - c|`` is a posteriori: with ``X~`` the float inverse of the system
 matrix ``M`` and the residual ``rho = M c~ - b``, ``|c~ - c| <= |X~| |rho| / (1 - |I - X~ M|)``
@@ -22,6 +22,7 @@ are always decided exactly.
 from __future__ import annotations
 
 from fractions import Fraction
+from functools import cache
 
 import numpy as np
 
@@ -138,6 +139,10 @@ def insphere_filter(
 def insphere_exact(vertices: np.ndarray, point: np.ndarray) -> int:
     """Exact sign of ``r^2 - |point - c|^2`` for the circumsphere of a simplex.
 
+    Integer arithmetic on the floats scaled by a common power of two: the sign of the
+    lifted determinant ``det[v_i - p, |v_i - p|^2]`` times the simplex's orientation,
+    times a dimension-dependent constant fixed on a reference configuration.
+
     Parameters
     ----------
     vertices : (d+1, d) float, a non-degenerate simplex.  point : (d,) float.
@@ -146,15 +151,53 @@ def insphere_exact(vertices: np.ndarray, point: np.ndarray) -> int:
     -------
     +1 if ``point`` is strictly inside the circumsphere, 0 on it, -1 outside.
     """
-    rows = [[Fraction(x) for x in row] for row in vertices.tolist()]
-    v0 = rows[0]
-    edges = [[a - b for a, b in zip(row, v0, strict=True)] for row in rows[1:]]
-    system = [[2 * e for e in row] for row in edges]
-    rhs = [sum(e * e for e in row) for row in edges]
-    offset = solve_exact(system, rhs)  # centre - v0
-    rel = [Fraction(x) - a - w for x, a, w in zip(point.tolist(), v0, offset, strict=True)]
-    power = sum(w * w for w in offset) - sum(u * u for u in rel)
-    return (power > 0) - (power < 0)
+    *corners, origin = _common_integers([*vertices.tolist(), point.tolist()])
+    return _lifted_sign(corners, origin) * _lift_convention(len(origin))
+
+
+def _common_integers(rows: list[list[float]]) -> list[list[int]]:
+    """The exact dyadic values of float rows, all scaled by one power of two to ints."""
+    ratios = [[x.as_integer_ratio() for x in row] for row in rows]
+    scale = max(den for row in ratios for _, den in row)
+    return [[num * (scale // den) for num, den in row] for row in ratios]
+
+
+def _lifted_sign(corners: list[list[int]], origin: list[int]) -> int:
+    lifted = []
+    for corner in corners:
+        rel = [a - b for a, b in zip(corner, origin, strict=True)]
+        lifted.append([*rel, sum(x * x for x in rel)])
+    base = corners[0]
+    edges = [[a - b for a, b in zip(c, base, strict=True)] for c in corners[1:]]
+    return _det_sign(lifted) * _det_sign(edges)
+
+
+@cache
+def _lift_convention(d: int) -> int:
+    # reference: the simplex 0, 4 e_1, ..., 4 e_d and the point (1, ..., 1) inside its sphere
+    corners = [[0] * d] + [[4 * (i == j) for j in range(d)] for i in range(d)]
+    return _lifted_sign(corners, [1] * d)
+
+
+def _det_sign(matrix: list[list[int]]) -> int:
+    """Sign of an integer determinant (Bareiss fraction-free elimination)."""
+    rows = [list(row) for row in matrix]
+    n, sign, previous = len(rows), 1, 1
+    for k in range(n - 1):
+        if rows[k][k] == 0:
+            swap = next((i for i in range(k + 1, n) if rows[i][k] != 0), None)
+            if swap is None:
+                return 0
+            rows[k], rows[swap] = rows[swap], rows[k]
+            sign = -sign
+        pivot = rows[k][k]
+        for i in range(k + 1, n):
+            row, lead = rows[i], rows[i][k]
+            for j in range(k + 1, n):
+                row[j] = (row[j] * pivot - lead * rows[k][j]) // previous
+        previous = pivot
+    last = rows[n - 1][n - 1]
+    return sign * ((last > 0) - (last < 0))
 
 
 def barycentric_exact(vertices: np.ndarray, point: np.ndarray) -> list[Fraction]:
