@@ -45,6 +45,15 @@ def test_demo_writes_the_four_outputs_and_a_contract_result(tmp_path, capsys):
     assert all(name in printed for name in TEST_NAMES)
 
 
+def test_html_report_names_the_pictures_and_every_test(tmp_path):
+    out = tmp_path / "out"
+    assert main(["demo", "--out", str(out), "--html", *FAST]) == 0
+    page = (out / "report.html").read_text()
+    for picture in ("predicted.png", "scene.png", "convergence.png"):
+        assert f'src="{picture}"' in page and (out / picture).exists()
+    assert all(f"<td>{name}</td>" in page for name in TEST_NAMES)
+
+
 def test_python_dash_m_runs_the_demo_in_a_fresh_process(tmp_path):
     out = tmp_path / "out"
     run = subprocess.run(

@@ -83,6 +83,7 @@ def _add_search_options(parser: argparse.ArgumentParser) -> None:
         help="stop the search after S seconds",
     )
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--html", action="store_true", help="also write report.html in --out")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
 
 
@@ -230,7 +231,7 @@ def _run_plan(args) -> int:
         progress.close()
     print(format_plan(result))
     if args.out is not None:
-        written = write_plan(result, scene, args.out)
+        written = write_plan(result, scene, args.out, html=args.html)
         print("wrote " + ", ".join(str(path) for path in written))
     if result.interrupted:
         print("viewplan: search interrupted; reported the best pose found", file=sys.stderr)

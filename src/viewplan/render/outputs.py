@@ -14,6 +14,7 @@ from pathlib import Path
 from viewplan.render.convergence import render_convergence
 from viewplan.render.figures import save_figure
 from viewplan.render.predicted import render_predicted
+from viewplan.render.report import report_html
 from viewplan.render.scene_view import render_scene
 from viewplan.render.solids import scene_solids
 
@@ -53,8 +54,9 @@ def write_pictures(scene, evaluation, directory, *, plan=None):
         save_figure(figure, directory / "convergence.png")
 
 
-def write_plan(plan, scene, out) -> list[Path]:
-    """Write :data:`OUTPUT_FILES` for ``plan`` into ``out`` (created if missing).
+def write_plan(plan, scene, out, *, html: bool = False) -> list[Path]:
+    """Write :data:`OUTPUT_FILES` for ``plan`` into ``out`` (created if missing), and
+    ``report.html`` beside them if ``html``.
 
     Raises OSError if ``out`` cannot be created or written; nothing is left behind.
     """
@@ -62,8 +64,10 @@ def write_plan(plan, scene, out) -> list[Path]:
     def write(staging: Path) -> None:
         (staging / "result.json").write_text(plan.to_json() + "\n")
         write_pictures(scene, plan.evaluation, staging, plan=plan)
+        if html:
+            (staging / "report.html").write_text(report_html(plan))
 
-    return _publish(out, OUTPUT_FILES, write)
+    return _publish(out, OUTPUT_FILES + (("report.html",) if html else ()), write)
 
 
 def write_evaluation(evaluation, scene, out) -> list[Path]:
