@@ -149,6 +149,24 @@ def test_insphere_exact_on_unit_square():
 
 
 @settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), d=st.integers(1, 5), flip=st.booleans())
+def test_insphere_exact_matches_rational_circumcentre(seed, d, flip):
+    rng = np.random.default_rng(seed)
+    vertices = rng.integers(0, 8, size=(d + 1, d)) / 8.0  # small dyadics: often co-spherical
+    if flip:
+        vertices = vertices[::-1].copy()  # either orientation
+    if exact_det(vertices[1:] - vertices[0]) == 0:
+        return
+    centre = exact_circumcentre(vertices)
+    radius2 = sum((Fraction(a) - c) ** 2 for a, c in zip(vertices[0].tolist(), centre, strict=True))
+    for point in rng.integers(0, 8, size=(6, d)) / 8.0:
+        gap = radius2 - sum(
+            (Fraction(a) - c) ** 2 for a, c in zip(point.tolist(), centre, strict=True)
+        )
+        assert insphere_exact(vertices, point) == (gap > 0) - (gap < 0)
+
+
+@settings(max_examples=60, deadline=None)
 @given(
     seed=st.integers(0, 2**32 - 1),
     d=st.integers(2, 5),
