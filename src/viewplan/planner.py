@@ -18,7 +18,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from viewplan.errors import SceneError, ViewplanValueError
-from viewplan.optimize.api import OptimizeResult, get_method
+from viewplan.optimize.api import OptimizeResult, check_max_evals, get_method
 from viewplan.spaces import SearchSpace, make_space
 
 #: Default evaluation budget, chosen by measurement on the demo (benchmarks/plan_demo.py):
@@ -173,15 +173,18 @@ def plan(
     bounds : (d, 2) box overriding the space's derived bounds.
     method_options, space_options : extra keyword options for the driver / space.
     check : probe the space first and refuse hopeless problems (unreachable
-        everywhere, task visible nowhere) with a :class:`ViewplanValueError`.
+        everywhere, task visible nowhere) with a :class:`SceneError` (see
+        :func:`check_space`).
+
+    Raises ViewplanValueError for an unknown method or space, a bad budget, time limit,
+    bounds or option; SceneError for a hopeless problem.
 
     Ctrl-C during the search stops it and returns the best plan so far (its
     ``message`` starts with "interrupted"); with nothing evaluated yet it re-raises.
     """
     from viewplan.evaluation.evaluator import Evaluator
 
-    if max_evals is None or int(max_evals) < 1:
-        raise ViewplanValueError(f"max_evals must be a positive integer, got {max_evals}")
+    max_evals = check_max_evals(max_evals)
     if time_limit is not None and not time_limit > 0:
         raise ViewplanValueError(f"time_limit must be positive seconds, got {time_limit}")
     driver_cls = get_method(method)
@@ -199,7 +202,7 @@ def plan(
     try:
         result = driver.run(
             objective,
-            max_evals=int(max_evals),
+            max_evals=max_evals,
             time_limit=time_limit,
             callback=callback,
             batch=batch,
