@@ -3,6 +3,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from viewplan.geometry.projection import (
     clip_to_image,
@@ -85,3 +88,27 @@ def test_clip_to_image_half_outside():
     assert image.area == 640 * 480
     straddling = shapely.box(600.0, 100.0, 680.0, 200.0)
     assert clip_to_image(straddling, (640, 480)).area == pytest.approx(0.5 * straddling.area)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    points=arrays(np.float64, (10, 3), elements=st.floats(-1.0, 1.0)),
+    z_near=st.floats(-0.5, 0.5),
+)
+def test_clip_volume_matches_halfspace_intersection(points, z_near):
+    # Second method: scipy's half-space intersection of the hull with z >= z_near.
+    from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
+
+    try:
+        hull = ConvexHull(points)
+    except QhullError:
+        return  # degenerate sample
+    clipped = clip_to_near_plane(points, z_near)
+    halfspaces = np.vstack([hull.equations, [0.0, 0.0, -1.0, z_near]])
+    inside = np.mean(clipped, axis=0) if len(clipped) else None
+    try:
+        expected = ConvexHull(HalfspaceIntersection(halfspaces, inside).intersections).volume
+        got = ConvexHull(clipped).volume
+    except (QhullError, ValueError, TypeError):
+        return  # empty or flat clipped part: nothing to compare
+    assert got == pytest.approx(expected, rel=1e-6, abs=1e-9)
