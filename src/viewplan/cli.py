@@ -264,14 +264,14 @@ def _run_evaluate(args) -> int:
 
 def _run_methods(args) -> int:
     from viewplan.optimize import get_method, methods
-    from viewplan.spaces import _SPACES
+    from viewplan.spaces import get_space, space_names
 
     print("search drivers (--method):")
     for name in methods():
         print(f"  {name:<16} {_first_line(get_method(name).__doc__)}")
     print("search spaces (--space):")
-    for name, cls in sorted(_SPACES.items()):
-        print(f"  {name:<16} {_first_line(cls.__doc__)}")
+    for name in space_names():
+        print(f"  {name:<16} {_first_line(get_space(name).__doc__)}")
     return 0
 
 

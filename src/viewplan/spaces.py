@@ -72,12 +72,16 @@ def make_space(name: str, scene, robot, **options) -> SearchSpace:
     robot : the camera robot's ``RobotModel``.
     options : space options, e.g. ``bounds`` (d, 2) to override the derived box.
     """
+    return get_space(name)(scene, robot, **options)
+
+
+def get_space(name: str) -> type[SearchSpace]:
+    """The search space class registered as ``name``; ViewplanValueError if unknown."""
     try:
-        cls = _SPACES[name]
+        return _SPACES[name]
     except KeyError:
         known = ", ".join(space_names())
         raise ViewplanValueError(f"unknown search space {name!r}; known: {known}") from None
-    return cls(scene, robot, **options)
 
 
 class SearchSpace:
@@ -207,8 +211,11 @@ class UprightSpace(SearchSpace):
 
 @register_space("pose")
 class PoseSpace(UprightSpace):
-    """Camera position (x, y, z) m plus rotation vector (rx, ry, rz) rad in the camera
-    frame applied to the look-at orientation, each within +-``max_rotation``."""
+    """Camera position (x, y, z) plus a small rotation offset from the look-at orientation.
+
+    The offset is a rotation vector (rx, ry, rz) in radians in the camera frame,
+    ``cam2world = look_at(...) @ rot(r)``, each component within +-``max_rotation``.
+    """
 
     names = ("x", "y", "z", "rx", "ry", "rz")
 
