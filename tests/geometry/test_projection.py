@@ -90,7 +90,7 @@ def test_clip_to_image_half_outside():
     assert clip_to_image(straddling, (640, 480)).area == pytest.approx(0.5 * straddling.area)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(
     points=arrays(np.float64, (10, 3), elements=st.floats(-1.0, 1.0)),
     z_near=st.floats(-0.5, 0.5),
@@ -104,8 +104,10 @@ def test_clip_volume_matches_halfspace_intersection(points, z_near):
     except QhullError:
         return  # degenerate sample
     clipped = clip_to_near_plane(points, z_near)
+    if len(clipped) < 4:
+        return  # nothing (or no volume) in front
     halfspaces = np.vstack([hull.equations, [0.0, 0.0, -1.0, z_near]])
-    inside = np.mean(clipped, axis=0) if len(clipped) else None
+    inside = np.mean(clipped, axis=0)
     try:
         expected = ConvexHull(HalfspaceIntersection(halfspaces, inside).intersections).volume
         got = ConvexHull(clipped).volume
