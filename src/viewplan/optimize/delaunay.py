@@ -8,11 +8,13 @@ coordinate ``j`` at the upper bound iff bit ``j`` of ``v`` is set).  A simplex o
 storage *row*: ``_vertices`` (d+1 vertex ids, ordered so the simplex is positively
 oriented), ``_neighbors`` (the row across the facet opposite each vertex, -1 on the box
 surface), ``_spheres`` (the cached circumcentre, squared radius and a bound on the
-centre's error, see :mod:`viewplan.optimize.predicates`) and ``_to_barycentric`` (for
-walking).  Callers see simplex *ids*: ids are never reused, so an id a caller holds stays
-meaningful (``is_alive`` turns False), while the rows of removed simplices are recycled
-(``_row_of[id]``, -1 once removed; ``_id_of[row]``).  Dead ids cost 4 bytes, which matters
-in 6D, where each insertion replaces thousands of simplices.
+centre's error, see :mod:`viewplan.optimize.predicates`) and, for d <= 4,
+``_to_barycentric`` (for walking; in higher dimensions it would dominate memory and the
+walk solves a small system instead).  Callers see simplex *ids*: ids are never reused,
+so an id a caller holds stays meaningful (``is_alive`` turns False), while the rows of
+removed simplices are recycled (``_row_of[id]``, -1 once removed; ``_id_of[row]``).  Dead
+ids cost 4 bytes, which matters in 6D, where each insertion replaces thousands of
+simplices.
 
 Robustness rule
 ---------------
@@ -47,6 +49,7 @@ from viewplan.optimize.predicates import (
 
 _DUPLICATE_RTOL = 1e-12  # relative to the box diagonal
 _WALK_TOL = 1e-10  # barycentric slack accepted by the walk
+_CACHE_BARYCENTRIC_DIM = 4  # highest dimension caching the barycentric transforms
 
 
 @dataclass(frozen=True)
@@ -101,7 +104,10 @@ class DelaunayTriangulation:
         self._vertices = np.empty((capacity, d + 1), dtype=np.int32)
         self._neighbors = np.empty((capacity, d + 1), dtype=np.int32)
         self._spheres = np.empty((capacity, d + 2))  # centre, radius^2, centre error bound
-        self._to_barycentric = np.empty((capacity, d, d))
+        # cached walking transforms only where they are cheap to keep (d*d floats a row)
+        self._cache_barycentric = d <= _CACHE_BARYCENTRIC_DIM
+        side = d if self._cache_barycentric else 0
+        self._to_barycentric = np.empty((capacity, side, side))
         self._id_of = np.empty(capacity, dtype=np.int64)
         self._row_alive = np.zeros(capacity, dtype=bool)
         self._mark = np.zeros(capacity, dtype=np.int64)
@@ -207,9 +213,8 @@ class DelaunayTriangulation:
         else:
             row = self._jump(point)
         limit = 100 + 20 * int(round(self._n_alive ** (1.0 / self.dim)))
-        vertices, to_barycentric, points = self._vertices, self._to_barycentric, self._points
         for _ in range(limit):
-            lam = to_barycentric[row] @ (point - points[vertices[row, 0]])
+            lam = self._edge_coordinates(row, point)
             if np.isfinite(lam).all():
                 pos = int(lam.argmin())
                 lowest = lam[pos]
@@ -252,7 +257,12 @@ class DelaunayTriangulation:
         # Fallback when a float walk fails to settle: test every alive simplex at once.
         rows = self._row_of[self.alive_simplices()]
         origins = self._points[self._vertices[rows, 0]]
-        coords = (self._to_barycentric[rows] @ (point - origins)[:, :, None])[:, :, 0]
+        if self._cache_barycentric:
+            coords = (self._to_barycentric[rows] @ (point - origins)[:, :, None])[:, :, 0]
+        else:
+            corners = self._points[self._vertices[rows]]
+            edges = np.swapaxes(corners[:, 1:] - corners[:, :1], 1, 2)
+            coords = (np.linalg.pinv(edges) @ (point - origins)[:, :, None])[:, :, 0]
         lowest = np.minimum(1.0 - coords.sum(axis=1), coords.min(axis=1))
         return int(rows[np.nanargmax(np.where(np.isfinite(lowest), lowest, -np.inf))])
 
@@ -261,8 +271,18 @@ class DelaunayTriangulation:
 
     def _barycentric(self, row: int, point: np.ndarray) -> np.ndarray:
         """(d+1,) float barycentric coordinates of ``point`` in simplex ``row``."""
-        coords = self._to_barycentric[row] @ (point - self._points[self._vertices[row, 0]])
+        coords = self._edge_coordinates(row, point)
         return np.concatenate(([1.0 - coords.sum()], coords))
+
+    def _edge_coordinates(self, row: int, point: np.ndarray) -> np.ndarray:
+        """(d,) float barycentric coordinates 1..d (non-finite for a float-singular sliver)."""
+        corners = self._points[self._vertices[row]]
+        if self._cache_barycentric:
+            return self._to_barycentric[row] @ (point - corners[0])
+        try:
+            return np.linalg.solve((corners[1:] - corners[0]).T, point - corners[0])
+        except np.linalg.LinAlgError:
+            return np.full(self.dim, np.nan)
 
     # ----------------------------------------------------------------- insertion
     def insert(self, point, hint: int | None = None) -> Insertion:
@@ -456,7 +476,8 @@ class DelaunayTriangulation:
         self._spheres[rows, :d] = centres
         self._spheres[rows, d] = radii2
         self._spheres[rows, d + 1] = err
-        self._to_barycentric[rows] = to_barycentric
+        if self._cache_barycentric:
+            self._to_barycentric[rows] = to_barycentric
         self._row_alive[rows] = True
         self._mark[rows] = 0
         self._vertex_simplex[vertex_rows.ravel()] = np.repeat(rows, d + 1)
