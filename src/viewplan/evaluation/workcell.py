@@ -154,11 +154,9 @@ class Workcell:
         self.task_centre = self.task_vertices.mean(axis=0)
         if task.box is not None:
             self.task_geometry = fcl.Box(*task.box)
-            self.task_geometry2world = self.task2world
         else:
             local = transform_points(invert(self.task2world), self.task_vertices)
             self.task_geometry = mesh_geometry(trimesh.convex.convex_hull(local))
-            self.task_geometry2world = self.task2world
 
     def _init_workspace(self) -> None:
         planes = self.scene.workspace
@@ -209,7 +207,7 @@ class Workcell:
     def _task_plane(self, geometry, shape2world) -> tuple[np.ndarray, float]:
         """Plane separating the task (negative side) from a shape (positive side)."""
         return separating_plane(
-            self.task_geometry, self.task_geometry2world, geometry, shape2world, self.task_centre
+            self.task_geometry, self.task2world, geometry, shape2world, self.task_centre
         )
 
     # -- the moving camera robot ------------------------------------------------------

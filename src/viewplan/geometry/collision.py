@@ -15,8 +15,6 @@ import fcl
 import numpy as np
 import trimesh
 
-PRIMITIVE_KINDS = ("box", "cylinder", "capsule", "sphere")
-
 
 def shape_geometry(kind: str, size: Sequence[float], mesh: trimesh.Trimesh | None = None):
     """fcl geometry for a primitive or a mesh, in its own shape frame.
@@ -110,10 +108,6 @@ class CollisionWorld:
         self._moving.setup()
         self.self_pairs = tuple((int(i), int(j)) for i, j in self_pairs)
         self._request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=True)
-
-    @property
-    def moving_names(self) -> list[str]:
-        return list(self._moving_names)
 
     def set_poses(self, moving2world: np.ndarray) -> None:
         """Place the moving shapes: (m, 4, 4) shape -> world, in ``moving`` order."""
