@@ -212,3 +212,20 @@ def test_progress_line_shows_evaluations_best_and_expected_gain(capsys):
     assert line.startswith("\r") and line.endswith("\n")
     assert "evaluations 5/100" in line and "best badness 2.5" in line
     assert "max expected gain 0.0123" in line
+
+
+def test_ctrl_c_mid_search_still_writes_the_best_so_far(tmp_path, monkeypatch, capsys):
+    from viewplan.planner import _RecordingObjective
+
+    evaluate = _RecordingObjective.__call__
+
+    def interrupt_at_the_eighth(self, params):
+        if len(self.values) == 7:
+            raise KeyboardInterrupt
+        return evaluate(self, params)
+
+    monkeypatch.setattr(_RecordingObjective, "__call__", interrupt_at_the_eighth)
+    out = tmp_path / "out"
+    assert main(["demo", "--out", str(out), *FAST]) == 0
+    assert json.loads((out / "result.json").read_text())["evaluations"] == 7
+    assert "interrupted" in capsys.readouterr().err

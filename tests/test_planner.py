@@ -171,3 +171,28 @@ def test_the_probabilistic_search_does_not(demo, seed):
     result = plan(demo, method="probabilistic", max_evals=BUDGET, seed=seed)
     assert result.feasible
     assert result.badness < GOOD_ENOUGH
+
+
+def test_demo_best_view_is_at_the_edge_of_the_camera_arm_reach(demo):
+    result = plan(demo, method="probabilistic", max_evals=BUDGET, seed=0)
+    evaluator = Evaluator(demo)
+    robot = evaluator.workcell.camera_robot
+    shoulder = robot.link_frames(robot.home)[0][1][:3, 3]
+    farthest = robot.flange2world(result.joints)[:3, 3]
+    # Puma-560 wrist centre reaches at most sqrt((a2 + d4)^2 + d3^2) = 0.877 m from the
+    # shoulder; the plan uses over 90 % of it.
+    wrist = farthest - robot.flange2world(result.joints)[:3, 2] * 0.0762
+    reach = np.hypot(0.4318 + 0.4318, 0.15005)
+    assert np.linalg.norm(wrist - shoulder) > 0.9 * reach
+
+
+def test_demo_views_from_behind_the_other_arm_form_a_worse_separate_basin(demo):
+    box = make_space("upright", demo, Evaluator(demo).workcell.camera_robot).bounds
+    peg_y = -0.2
+    behind = box.copy()
+    behind[1, 0] = peg_y  # camera on the +y side of the peg
+    front = box.copy()
+    front[1, 1] = peg_y
+    best_behind = plan(demo, method="sobol", max_evals=120, bounds=behind).badness
+    best_front = plan(demo, method="sobol", max_evals=120, bounds=front).badness
+    assert best_front < 2.5 < 3.0 < best_behind
