@@ -136,3 +136,7 @@ def test_evaluate_many_equals_evaluate(scene_builder, obstacle, full):
     assert {e.discarded_at for e in many} >= ({None, "kinematics"} if not full else {None})
     with pytest.raises(ViewplanValueError):
         evaluator.evaluate_many([np.eye(3)])
+    with pytest.raises(ViewplanValueError):
+        evaluator.evaluate_batch(np.zeros((2, 3, 4)))
+    assert evaluator.evaluate_many([]) == []
+    assert evaluator.evaluate_batch(np.empty((0, 4, 4))).shape == (0,)

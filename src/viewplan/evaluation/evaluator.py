@@ -143,9 +143,9 @@ class Evaluator:
         """Evaluations of many ``cam2world`` (4, 4) candidates, in order, each equal to
         :meth:`evaluate` of it. Kinematics and the other cheap tests run vectorised over
         all candidates first (one IK call), then each candidate's cascade goes on."""
-        cam2world = np.asarray(list(candidates), dtype=float)
-        if cam2world.shape[1:] != (4, 4) or not np.all(np.isfinite(cam2world)):
-            raise ViewplanValueError("each cam2world must be finite with shape (4, 4)")
+        cam2world = _pose_stack(list(candidates))
+        if len(cam2world) == 0:
+            return []
         batch = CandidateBatch(self.workcell, cam2world)
         kinematics = next(test for test in self.tests if isinstance(test, Kinematics))
         settled = kinematics.settle_batch(batch)
@@ -205,11 +205,21 @@ class Evaluator:
         """Weighted badness (n,) of the vectorised cheap tests (kinematics, workspace,
         focus, resolution, axis_offset, task_view) for (n, 4, 4) candidates, without
         early discard; equal to the sum of those tests in :meth:`evaluate`."""
-        batch = CandidateBatch(self.workcell, cam2world)
+        batch = CandidateBatch(self.workcell, _pose_stack(cam2world))
         total = np.zeros(len(batch))
         for test in self.cheap_tests:
             total += test.weight * test.measure(batch)["badness"]
         return total
+
+
+def _pose_stack(cam2world) -> np.ndarray:
+    """(n, 4, 4) float array of candidate poses, checked (ViewplanValueError)."""
+    poses = np.asarray(cam2world, dtype=float)
+    if poses.size == 0:
+        return poses.reshape(0, 4, 4)
+    if poses.ndim != 3 or poses.shape[1:] != (4, 4) or not np.all(np.isfinite(poses)):
+        raise ViewplanValueError("cam2world candidates must be finite (n, 4, 4) poses")
+    return poses
 
 
 def _json_ready(value: Any) -> Any:
