@@ -341,7 +341,7 @@ class DelaunaySearch(RegionSearch):
                 new = np.zeros((grow, *old.shape[1:]), dtype=old.dtype)
                 new[: len(old)] = old
                 setattr(self, name, new)
-        verts = np.array([self.tri.simplex_vertices(s) for s in sids.tolist()], dtype=int)
+        verts = self.tri.vertices_of(sids)
         cand, weights, dx = simplex_candidates(self.tri.points[verts])
         self._sx_verts[sids], self._sx_weights[sids] = verts, weights
         self._sx_dx[sids], self._sx_cand[sids] = dx, cand
