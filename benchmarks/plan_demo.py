@@ -5,8 +5,8 @@ the same budget in this one process. Reported per method, as the median over the
 the final plan's badness, the wall time of ``plan()`` (evaluator set-up, the space probe,
 the search and the full re-evaluation of the winner), the evaluations used, the
 evaluations until the run first reached its own final value, and the evaluations until it
-first reached the *probabilistic search's* median final value ("fail" when the median run
-never did within the budget; "(k/n)" counts the seeds that did).
+first came within 1 % of the best badness any run of any method found ("fail" when the
+median run never did within the budget; "(k/n)" counts the seeds that did).
 
     python benchmarks/plan_demo.py [--seeds 5] [--max-evals 300] [--methods ...]
         [--out benchmarks/results/plan_demo.md]
@@ -33,6 +33,7 @@ from viewplan.optimize import methods
 from viewplan.planner import DEFAULT_MAX_EVALS, plan
 
 REFERENCE = "probabilistic"
+TOLERANCE = 0.01  # "reached the target": within 1 % of the best badness of any run
 
 
 def first_reaching(values: np.ndarray, level: float) -> float:
@@ -83,11 +84,8 @@ def main(argv=None) -> int:
     for name in names:
         results[name] = run(name, seeds, args.max_evals, scene)
         print(f"{name}: done", file=sys.stderr)
-    target = (
-        float(np.median([r["badness"] for r in results[REFERENCE]]))
-        if REFERENCE in results
-        else math.nan
-    )
+    best = min(r["badness"] for rows in results.values() for r in rows)
+    target = best * (1 + TOLERANCE)
     lines = [
         "# Planning the demo workcell: every driver, same budget",
         "",
@@ -95,7 +93,8 @@ def main(argv=None) -> int:
         f"Date: {datetime.date.today()}, Python {platform.python_version()}, "
         f"{platform.machine()}; budget {args.max_evals} evaluations, seeds 0..{args.seeds - 1}, "
         "medians over the seeds.  ",
-        f"Target for the last column: the {REFERENCE} search's median final badness {target:.4g}.",
+        f"Target for the last column: within {TOLERANCE:.0%} of the best badness any run "
+        f"found ({best:.4g}), i.e. <= {target:.4g}.",
         "",
         "| method | final badness | feasible | wall time (s) | evaluations | "
         "evals to own final | evals to target |",
