@@ -199,3 +199,14 @@ def test_polish_refines_a_smooth_basin(method):
     assert polished.fun < 1e-8  # Nelder-Mead to xtol 1e-8 around (0.3, 0.3, 0.3)
     coarse = minimize(bowl, [(0, 1)] * 3, method, max_evals=200, rng=0, polish=False)
     assert coarse.info["polishes"] == 0
+
+
+def test_probabilistic_scales_to_six_dimensions():
+    def bowl(x):
+        return float(np.sum((x - 0.3) ** 2))
+
+    driver = get_method("probabilistic")([(0, 1)] * 6, rng=0)
+    design = driver.ask(1000)
+    assert len(design) == 2**6 + 1  # corners and centre
+    result = minimize(bowl, [(0, 1)] * 6, "probabilistic", max_evals=200, rng=0)
+    assert result.nfev == 200 and result.fun < 1e-3  # the centre alone scores 0.24
