@@ -34,7 +34,8 @@ DIMS = (2, 3, 6)
 METHODS = ("probabilistic", "tree", "random")
 OPTIONS = {"probabilistic": {"gain_tol": 0.0}, "tree": {"gain_tol": 0.0}}
 SCIPY_TIME_CAP = 60.0  # seconds; the qhull run stops once past this
-DRIVER_TIME_CAP = 300.0  # seconds; a driver run stops once past this
+DRIVER_TIME_CAP = 300.0  # seconds; a timed driver run stops once past this
+MEMORY_TIME_CAP = 900.0  # seconds; the same under tracemalloc, which slows allocation
 
 
 def bumpy(x: np.ndarray) -> float:
@@ -50,11 +51,11 @@ def seconds_per_call(fun, dim: int, calls: int = 2000) -> float:
     return (time.perf_counter() - start) / calls
 
 
-def driver_times(method: str, dim: int, sizes, seed: int = 0):
+def driver_times(method: str, dim: int, sizes, seed: int = 0, cap: float = DRIVER_TIME_CAP):
     """Cumulative driver seconds at each size reached, the points, and a stop note.
 
     Stops at the first size the driver cannot reach: it converged, or its run passed
-    ``DRIVER_TIME_CAP`` seconds.
+    ``cap`` seconds.
     """
     driver = get_method(method)([(0.0, 1.0)] * dim, rng=seed, **OPTIONS.get(method, {}))
     fun_cost = seconds_per_call(bumpy, dim)
@@ -67,8 +68,8 @@ def driver_times(method: str, dim: int, sizes, seed: int = 0):
             points.extend(xs)
             if driver.finished_message is not None:
                 note = f"stopped by itself after {len(driver.history)} samples"
-            elif time.perf_counter() - start > DRIVER_TIME_CAP:
-                note = f"stopped past {DRIVER_TIME_CAP:.0f} s after {len(driver.history)} samples"
+            elif time.perf_counter() - start > cap:
+                note = f"stopped past {cap:.0f} s after {len(driver.history)} samples"
         if len(driver.history) < size:
             break
         checkpoints[size] = time.perf_counter() - start - fun_cost * len(driver.history)
@@ -152,19 +153,23 @@ def per_sample_ms(checkpoints: dict[int, float], sizes) -> list[str]:
 def peak_memory(method: str, dim: int, size: int) -> tuple[float, str]:
     """Peak traced MB of a run to ``size`` samples, and its stop note."""
     tracemalloc.start()
-    _, _, note = driver_times(method, dim, (size,))
+    _, _, note = driver_times(method, dim, (size,), cap=MEMORY_TIME_CAP)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     return peak / 2**20, note
 
 
 def crossover(tree: dict[int, float], probabilistic: dict[int, float], sizes) -> str:
-    """First size whose interval cost per sample is lower for tree than probabilistic."""
+    """Where tree's cost per sample drops below probabilistic's, in words."""
     tree_ms, prob_ms = per_sample_ms(tree, sizes), per_sample_ms(probabilistic, sizes)
-    for size, t, p in zip(sizes, tree_ms, prob_ms, strict=True):
-        if t != "—" and p != "—" and float(t) < float(p):
-            return f"first in the interval ending at n = {size}"
-    return "not within the sizes measured"
+    both = [(n, float(t), float(p)) for n, t, p in zip(sizes, tree_ms, prob_ms, strict=True)
+            if "—" not in (t, p)]  # fmt: skip
+    cheaper = [n for n, t, p in both if t < p]
+    if not cheaper:
+        return "tree is never cheaper per sample within the sizes measured"
+    if len(cheaper) == len(both):
+        return f"tree is cheaper per sample at every size measured (n ≤ {both[-1][0]})"
+    return f"tree is first cheaper per sample in the interval ending at n = {cheaper[0]}"
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -200,8 +205,7 @@ def main(argv: list[str] | None = None) -> None:
         if note:
             notes.append(f"- {dim}D qhull: {note}.")
         crossovers.append(
-            f"- {dim}D: tree is cheaper per sample than probabilistic "
-            + crossover(results["tree"], results["probabilistic"], sizes)
+            f"- {dim}D: " + crossover(results["tree"], results["probabilistic"], sizes)
         )
 
     memory = ["| dim | method | peak MB | note |", "|---|---|---|---|"]
@@ -236,7 +240,9 @@ def main(argv: list[str] | None = None) -> None:
         "",
         *crossovers,
         "",
-        f"## Peak traced memory at {memory_size} samples (tracemalloc, Python allocations)",
+        f"## Peak traced memory at {memory_size} samples",
+        "",
+        "tracemalloc peak (Python and numpy allocations) of one run to that size.",
         "",
         *memory,
         "",
