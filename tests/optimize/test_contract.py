@@ -28,6 +28,8 @@ TOLERANCE = {
     "cma": 1e-8,
     "scipy-direct": 1e-8,
     "scipy-da": 1e-8,
+    "probabilistic": 1e-6,  # region searches finish with a bounded local polish
+    "tree": 1e-6,
     "scipy-de": 1e-3,
     "annealing": 5e-2,  # still warm after 300 steps: T = 0.99**300 = 5 % of the spread
     "random": 0.1,
