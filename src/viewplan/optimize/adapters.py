@@ -59,7 +59,11 @@ class ScipyAdapter(Optimizer):
         pass  # the history and best point are all the bookkeeping an adapter needs
 
     def run(self, fun, *, max_evals, target=None, time_limit=None, callback=None, batch=1):
-        """Minimise ``fun`` with the scipy optimiser; same stopping rules as the base."""
+        """Minimise ``fun`` with the scipy optimiser; same stopping rules as the base.
+
+        ``batch`` is accepted for interface compatibility and ignored (scipy evaluates
+        one point at a time here).
+        """
         max_evals = check_max_evals(max_evals)
         start = time.perf_counter()
 
