@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
+from viewplan.geometry.transforms import invert
 
 if TYPE_CHECKING:
     import trimesh
@@ -72,7 +73,8 @@ class RobotModel(ABC):
     dof : number of joints.
     joint_limits : (dof, 2) lower and upper limit per joint (rad, or m if prismatic).
     home : (dof,) the configuration IK prefers.
-    base2world : (4, 4) robot base -> world.
+    base2world : (4, 4) robot base -> world; setting it also sets ``world2base``.
+    world2base : (4, 4) its inverse.
     shapes : collision primitives attached to links.
     """
 
@@ -80,8 +82,16 @@ class RobotModel(ABC):
     dof: int
     joint_limits: np.ndarray
     home: np.ndarray
-    base2world: np.ndarray
     shapes: tuple[LinkShape, ...]
+
+    @property
+    def base2world(self) -> np.ndarray:
+        return self._base2world
+
+    @base2world.setter
+    def base2world(self, base2world) -> None:
+        self._base2world = np.asarray(base2world, dtype=float)
+        self.world2base = invert(self._base2world)
 
     @abstractmethod
     def link_frames(self, joints) -> np.ndarray:
@@ -239,7 +249,8 @@ class RobotModel(ABC):
         limits), so no wrapping happens here: IK already chose, per joint, the
         2*pi-equivalent value nearest home within the limits.
         """
-        return np.linalg.norm(np.asarray(joints, dtype=float) - self.home, axis=-1)
+        offset = np.asarray(joints, dtype=float) - self.home
+        return np.sqrt(np.einsum("...i,...i->...", offset, offset))
 
     def sort_solutions(
         self, solutions: np.ndarray, valid: np.ndarray
@@ -254,13 +265,12 @@ class RobotModel(ABC):
         -------
         The same arrays reordered along axis 1; invalid entries set to NaN.
         """
-        distance = np.where(
-            valid, self.joint_distance(np.where(valid[..., None], solutions, 0)), np.inf
-        )
-        order = np.argsort(distance, axis=1, kind="stable")
-        solutions = np.take_along_axis(solutions, order[..., None], axis=1)
-        valid = np.take_along_axis(valid, order, axis=1)
-        return np.where(valid[..., None], solutions, np.nan), valid
+        distance = np.where(valid, self.joint_distance(solutions), np.inf)
+        order = distance.argsort(axis=1, kind="stable")
+        rows = np.arange(len(order))[:, None]
+        solutions, valid = solutions[rows, order], valid[rows, order]
+        solutions[~valid] = np.nan
+        return solutions, valid
 
 
 def wrap_into_limits(angles: np.ndarray, joint_limits: np.ndarray, home: np.ndarray):
@@ -281,9 +291,9 @@ def wrap_into_limits(angles: np.ndarray, joint_limits: np.ndarray, home: np.ndar
     two_pi = 2.0 * np.pi
     low = joint_limits[:, 0] - LIMIT_TOLERANCE
     high = joint_limits[:, 1] + LIMIT_TOLERANCE
-    nearest_home = angles + two_pi * np.round((home - angles) / two_pi)
+    nearest_home = angles + two_pi * np.rint((home - angles) * (1.0 / two_pi))
     # nearest_home is within pi of home, itself within the limits: if it overshoots
     # one limit, only one turn back the other way can land inside.
     turned = nearest_home - two_pi * (nearest_home > high) + two_pi * (nearest_home < low)
     turned_ok = (turned >= low) & (turned <= high)
-    return np.where(turned_ok, turned, nearest_home), np.all(turned_ok, axis=-1)
+    return np.where(turned_ok, turned, nearest_home), turned_ok.all(axis=-1)

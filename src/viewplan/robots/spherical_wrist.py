@@ -28,10 +28,11 @@ shoulder point (0, 0, d1), radii ``sqrt(d3^2 + (a2 -+ L3)^2)`` with
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
-from viewplan.geometry.transforms import invert
 from viewplan.robots.base import RobotModel, as_batch, wrap_into_limits
 from viewplan.robots.dh import DHTable, dh_link_frames
 
@@ -58,21 +59,44 @@ def check_spherical_wrist_table(table: DHTable) -> None:
         )
 
 
-def shell_radii(table: DHTable) -> tuple[float, float]:
-    """Inner and outer radius (m) of the wrist-centre shell about the shoulder point."""
-    forearm = np.hypot(table.a[2], table.d[3])
-    offset_sq = table.d[2] ** 2
-    inner = np.sqrt(offset_sq + (table.a[1] - forearm) ** 2)
-    outer = np.sqrt(offset_sq + (table.a[1] + forearm) ** 2)
-    return float(inner), float(outer)
+class WristArmGeometry(NamedTuple):
+    """The lengths (m) and angle (rad) of a Puma-shape table the solver uses."""
+
+    shoulder_height: float  # d1
+    upper_arm: float  # a2
+    shoulder_offset: float  # d3
+    flange_offset: float  # d6, wrist centre -> flange along z6
+    forearm: float  # hypot(a3, d4), elbow -> wrist centre
+    elbow_angle: float  # atan2(d4, a3), gamma = q3 + elbow_angle
+    inner: float  # inner radius of the wrist-centre shell about the shoulder point
+    outer: float  # outer radius of the shell
+
+    @classmethod
+    def from_table(cls, table: DHTable) -> WristArmGeometry:
+        """Check ``table`` (:func:`check_spherical_wrist_table`) and extract its geometry."""
+        check_spherical_wrist_table(table)
+        d1, a2, d3, d6 = (
+            float(value) for value in (table.d[0], table.a[1], table.d[2], table.d[5])
+        )
+        forearm = float(np.hypot(table.a[2], table.d[3]))
+        return cls(
+            shoulder_height=d1,
+            upper_arm=a2,
+            shoulder_offset=d3,
+            flange_offset=d6,
+            forearm=forearm,
+            elbow_angle=float(np.arctan2(table.d[3], table.a[2])),
+            inner=float(np.hypot(d3, a2 - forearm)),
+            outer=float(np.hypot(d3, a2 + forearm)),
+        )
 
 
-def wrist_centres(table: DHTable, flange2base: np.ndarray) -> np.ndarray:
+def wrist_centres(geometry: WristArmGeometry, flange2base: np.ndarray) -> np.ndarray:
     """Wrist centre positions (n, 3) in the base frame for flange poses (n, 4, 4)."""
-    return flange2base[:, :3, 3] - table.d[5] * flange2base[:, :3, 2]
+    return flange2base[:, :3, 3] - geometry.flange_offset * flange2base[:, :3, 2]
 
 
-def wrist_centre_deficit(table: DHTable, centres: np.ndarray) -> np.ndarray:
+def wrist_centre_deficit(geometry: WristArmGeometry, centres: np.ndarray) -> np.ndarray:
     """Euclidean distance (m) from wrist centres (n, 3) to the reachable set.
 
     The set is rotationally symmetric about the waist axis, so the distance is
@@ -80,39 +104,51 @@ def wrist_centre_deficit(table: DHTable, centres: np.ndarray) -> np.ndarray:
     onto a shell sphere, the horizontal foot on the cylinder ``rho = |d3|``, or one
     of the corners where they meet; each candidate counts only if it lies in the set.
     """
-    inner, outer = shell_radii(table)
-    offset = abs(table.d[2])
-    rho = np.hypot(centres[:, 0], centres[:, 1])
-    z = centres[:, 2] - table.d[0]
+    inner, outer = geometry.inner, geometry.outer
+    offset = abs(geometry.shoulder_offset)
+    shells = np.array([inner, outer])
+    corner_z = np.sqrt(shells**2 - offset**2)
+    corner_z = np.concatenate([corner_z, -corner_z])
+    rho = np.hypot(centres[:, 0], centres[:, 1])[:, None]
+    z = (centres[:, 2] - geometry.shoulder_height)[:, None]
     radius = np.hypot(rho, z)
-    inside = (radius >= inner) & (radius <= outer) & (rho >= offset)
-    best = np.full(len(centres), np.inf)
-    safe_radius = np.where(radius > 0.0, radius, 1.0)
-    for shell in (inner, outer):
-        scale = shell / safe_radius
-        ok = (radius > 0.0) & (rho * scale >= offset)
-        best = np.where(ok, np.minimum(best, np.abs(radius - shell)), best)
-    foot_radius_sq = offset**2 + z**2
+    # Radial projection onto each shell: in the set if it stays outside the cylinder.
+    projection_ok = (rho * shells >= offset * radius) & (radius > 0.0)
+    shell_gap = np.where(projection_ok, np.abs(radius - shells), np.inf).min(axis=1)
+    # Horizontal foot on the cylinder: in the set if it lies between the shells.
+    foot_radius_sq = offset**2 + z[:, 0] ** 2
     foot_ok = (foot_radius_sq >= inner**2) & (foot_radius_sq <= outer**2)
-    best = np.where(foot_ok, np.minimum(best, np.abs(offset - rho)), best)
-    for shell in (inner, outer):
-        corner_z = np.sqrt(shell**2 - offset**2)
-        for sign in (1.0, -1.0):
-            best = np.minimum(best, np.hypot(rho - offset, z - sign * corner_z))
+    foot_gap = np.where(foot_ok, np.abs(offset - rho[:, 0]), np.inf)
+    corner_gap = np.hypot(rho - offset, z - corner_z).min(axis=1)
+    best = np.minimum(np.minimum(shell_gap, foot_gap), corner_gap)
+    inside = (radius[:, 0] >= inner) & (radius[:, 0] <= outer) & (rho[:, 0] >= offset)
     return np.where(inside, 0.0, best)
 
 
+BRANCH_SHAPE = (2, 2, 2)
+"""Branch axes (shoulder, elbow, flip); flattened C-order they give the branch index."""
+SHOULDER_SIGN = np.array([1.0, -1.0]).reshape(2, 1, 1)
+SHOULDER_TURN = np.array([0.0, np.pi]).reshape(2, 1, 1)
+ELBOW_SIGN = np.array([1.0, -1.0]).reshape(2, 1)
+FLIP_SIGN = np.array([1.0, -1.0])
+FLIP_TURN = np.array([0.0, np.pi])
+
+
 def spherical_wrist_ik(
-    table: DHTable, flange2base: np.ndarray, reference: np.ndarray
+    geometry: WristArmGeometry, flange2base: np.ndarray, reference: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """All 8 closed-form branches for many flange poses, joint limits ignored.
 
+    Every quantity lives on the branch axes (n, shoulder, elbow, flip) it depends on
+    (size 1 on the others) and broadcasting fans it out, so the cost is a fixed,
+    small number of array operations whatever n is.
+
     Parameters
     ----------
-    table : a table accepted by :func:`check_spherical_wrist_table`.
+    geometry : the arm's :class:`WristArmGeometry`.
     flange2base : (n, 4, 4) flange -> base (frame 0) poses.
     reference : (n, 6) or (6,) joints whose q4 (and waist angle, if the wrist centre
-        is on the waist axis with d3 = 0) is used at singularities.
+        is on the waist axis) is used at singularities.
 
     Returns
     -------
@@ -121,67 +157,70 @@ def spherical_wrist_ik(
     reachable : (n, 8) bool, False where the branch's equations have no real root.
     """
     n = flange2base.shape[0]
-    reference = np.broadcast_to(reference, (n, 6))
-    d1, a2, a3, d3, d4 = table.d[0], table.a[1], table.a[2], table.d[2], table.d[3]
-    centre = wrist_centres(table, flange2base)
-    px, py, z = centre[:, 0], centre[:, 1], centre[:, 2] - d1
+    a2, d3, forearm = geometry.upper_arm, geometry.shoulder_offset, geometry.forearm
+    # Pose and reference entries as (n, 1, 1, 1): they broadcast over the branch axes.
+    pose = flange2base.reshape(n, 1, 1, 1, 4, 4)
+    rot = pose[..., :3, :3]
+    centre = pose[..., :3, 3] - geometry.flange_offset * pose[..., :3, 2]
+    px, py, z = centre[..., 0], centre[..., 1], centre[..., 2] - geometry.shoulder_height
+    reference = np.asarray(reference, dtype=float).reshape(-1, 1, 1, 1, 6)
 
-    # Waist: rho sin(q1 - phi) = d3.
+    # Waist: rho sin(q1 - phi) = d3; on the waist axis (rho = 0, then only reachable
+    # if d3 = 0) phi is free and taken from the reference.
     rho = np.hypot(px, py)
-    on_axis = rho < 1e-12
-    phi = np.where(on_axis, reference[:, 0], np.arctan2(py, px))
-    sin_ratio = np.where(on_axis, 0.0, d3 / np.where(on_axis, 1.0, rho))
-    waist_ok = (np.abs(sin_ratio) <= 1.0 + REACH_TOLERANCE) & ~(on_axis & (abs(d3) > 0))
-    lean = np.arcsin(np.clip(sin_ratio, -1.0, 1.0))
-    q1 = np.stack([phi + lean, phi + np.pi - lean], axis=1)  # (n, 2)
-    r = px[:, None] * np.cos(q1) + py[:, None] * np.sin(q1)
-
-    # Elbow: law of cosines in the arm plane, gamma = q3 + beta.
-    forearm = np.hypot(a3, d4)
-    beta = np.arctan2(d4, a3)
-    cos_gamma = (r**2 + z[:, None] ** 2 - a2**2 - forearm**2) / (2.0 * a2 * forearm)
-    elbow_ok = np.abs(cos_gamma) <= 1.0 + REACH_TOLERANCE
-    gamma_abs = np.arccos(np.clip(cos_gamma, -1.0, 1.0))
-    gamma = np.stack([gamma_abs, -gamma_abs], axis=2)  # (n, 2 shoulder, 2 elbow)
-    q3 = gamma - beta
-    q2 = np.arctan2(z[:, None, None], r[..., None]) - np.arctan2(
-        forearm * np.sin(gamma), a2 + forearm * np.cos(gamma)
+    phi = np.where(rho < 1e-12, reference[..., 0], np.arctan2(py, px))
+    sin_ratio = d3 / np.maximum(rho, 1e-12)
+    waist_ok = np.abs(sin_ratio) <= 1.0 + REACH_TOLERANCE
+    q1 = (
+        phi
+        + SHOULDER_TURN
+        + SHOULDER_SIGN * np.arcsin(np.minimum(np.maximum(sin_ratio, -1.0), 1.0))
     )
-    q1 = np.broadcast_to(q1[..., None], q2.shape)
+    c1, s1 = np.cos(q1), np.sin(q1)  # (n, 2, 1, 1)
+    r = px * c1 + py * s1
 
-    # Wrist: R36 = R03^T R06 from the 4 arm solutions, with (from the DH table)
-    # R03 = [[c1 c23, -s1, -c1 s23], [s1 c23, c1, -s1 s23], [s23, 0, c23]].
-    c1, s1 = np.cos(q1), np.sin(q1)
+    # Elbow: law of cosines in the arm plane, gamma = q3 + elbow_angle.
+    cos_gamma = (r * r + z * z - (a2 * a2 + forearm * forearm)) / (2.0 * a2 * forearm)
+    elbow_ok = np.abs(cos_gamma) <= 1.0 + REACH_TOLERANCE
+    gamma = ELBOW_SIGN * np.arccos(np.minimum(np.maximum(cos_gamma, -1.0), 1.0))  # (n, 2, 2, 1)
+    q3 = gamma - geometry.elbow_angle
+    q2 = np.arctan2(z, r) - np.arctan2(forearm * np.sin(gamma), a2 + forearm * np.cos(gamma))
     c23, s23 = np.cos(q2 + q3), np.sin(q2 + q3)
-    zero = np.zeros_like(c1)
-    link3_rot = np.stack(
-        [c1 * c23, -s1, -c1 * s23, s1 * c23, c1, -s1 * s23, s23, zero, c23], axis=-1
-    ).reshape(n * 4, 3, 3)
-    flange_rot = np.repeat(flange2base[:, :3, :3], 4, axis=0)
-    wrist_rot = np.swapaxes(link3_rot, 1, 2) @ flange_rot  # R36, (4n, 3, 3)
-    approach = wrist_rot[:, :, 2]
-    sin_q5 = np.hypot(approach[:, 0], approach[:, 1])
-    singular = sin_q5 < SINGULAR_SIN_Q5
-    ref_q4 = np.repeat(reference[:, 3], 4)
-    q4_up = np.where(singular, ref_q4, np.arctan2(-approach[:, 1], -approach[:, 0]))
-    q5_up = np.arctan2(sin_q5, approach[:, 2])
-    q4 = np.stack([q4_up, q4_up + np.pi], axis=1)  # (4n, 2 flip)
-    q5 = np.stack([q5_up, -q5_up], axis=1)
+
+    # Wrist: R36 = R03^T R06 with (from the DH table) the columns of R03
+    # (c1 c23, s1 c23, s23), (-s1, c1, 0), (-c1 s23, -s1 s23, c23). Only R36's first
+    # (x) and third (approach) columns are needed: both at once on a trailing axis.
+    columns = rot[..., ::2]  # (n, 1, 1, 1, 3 rows, 2 columns) of R06: x6 and z6
+    x, y, w = columns[..., 0, :], columns[..., 1, :], columns[..., 2, :]
+    c1, s1, c23, s23 = c1[..., None], s1[..., None], c23[..., None], s23[..., None]
+    along = c1 * x + s1 * y
+    wrist_rot = (c23 * along + s23 * w, c1 * y - s1 * x, c23 * w - s23 * along)
+    x6 = [row[..., 0] for row in wrist_rot]
+    approach = [row[..., 1] for row in wrist_rot]
+    sin_q5 = np.hypot(approach[0], approach[1])
+    q4_up = np.where(
+        sin_q5 < SINGULAR_SIN_Q5,
+        reference[..., 3],
+        np.arctan2(-approach[1], -approach[0]),
+    )
+    q5_up = np.arctan2(sin_q5, approach[2])
     # q6 from R56 = R35^T R36, exact whatever q4 was chosen; the columns of
     # R35 = Rz(q4) Rx(pi/2) Rz(q5) Rx(-pi/2) are (c4 c5, s4 c5, s5) and (-s4, c4, 0).
-    c4, s4, c5, s5 = np.cos(q4), np.sin(q4), np.cos(q5), np.sin(q5)
-    x6 = wrist_rot[:, None, :, 0]  # first column of R36
-    cos_q6 = c4 * c5 * x6[..., 0] + s4 * c5 * x6[..., 1] + s5 * x6[..., 2]
-    sin_q6 = -s4 * x6[..., 0] + c4 * x6[..., 1]
-    q6 = np.arctan2(sin_q6, cos_q6)
+    # The flip (q4 + pi, -q5) negates c4, s4 and s5, hence both q6 terms: q6 + pi.
+    c4, s4, c5, s5 = np.cos(q4_up), np.sin(q4_up), np.cos(q5_up), np.sin(q5_up)
+    cos_q6 = c5 * (c4 * x6[0] + s4 * x6[1]) + s5 * x6[2]
+    sin_q6 = c4 * x6[1] - s4 * x6[0]
 
-    arm = np.stack([q1, q2, q3], axis=-1).reshape(n * 4, 1, 3)
-    arm_rep = np.broadcast_to(arm, (n * 4, 2, 3))
-    joints = np.concatenate([arm_rep, np.stack([q4, q5, q6], axis=-1)], axis=-1)
-    joints = joints.reshape(n, N_BRANCHES, 6)
-    reachable = np.broadcast_to(waist_ok[:, None, None] & elbow_ok[..., None], (n, 2, 2))
-    reachable = reachable.reshape(n, 4)
-    return joints, np.repeat(reachable, 2, axis=1)
+    joints = np.empty((n, *BRANCH_SHAPE, 6))
+    joints[..., 0] = q1
+    joints[..., 1] = q2
+    joints[..., 2] = q3
+    joints[..., 3] = q4_up + FLIP_TURN
+    joints[..., 4] = q5_up * FLIP_SIGN
+    joints[..., 5] = np.arctan2(sin_q6, cos_q6) + FLIP_TURN
+    reachable = np.empty((n, *BRANCH_SHAPE), dtype=bool)
+    reachable[...] = waist_ok & elbow_ok
+    return joints.reshape(n, N_BRANCHES, 6), reachable.reshape(n, N_BRANCHES)
 
 
 class SphericalWristArm(RobotModel):
@@ -198,13 +237,13 @@ class SphericalWristArm(RobotModel):
     """
 
     def __init__(self, name, table, joint_limits, home, base2world, shapes=()):
-        check_spherical_wrist_table(table)
+        self.geometry = WristArmGeometry.from_table(table)
         self.name = name
         self.table = table
         self.dof = 6
         self.joint_limits = np.asarray(joint_limits, dtype=float)
         self.home = np.asarray(home, dtype=float)
-        self.base2world = np.asarray(base2world, dtype=float)
+        self.base2world = base2world
         self.shapes = tuple(shapes)
 
     def link_frames(self, joints) -> np.ndarray:
@@ -222,13 +261,13 @@ class SphericalWristArm(RobotModel):
         singularities (q5 = 0), where q6 then absorbs the whole roll.
         """
         flange2world, _ = as_batch(flange2world, 2)
-        flange2base = invert(self.base2world) @ flange2world
-        reference = self.home if reference is None else np.asarray(reference, dtype=float)
-        joints, reachable = spherical_wrist_ik(self.table, flange2base, reference)
+        flange2base = self.world2base @ flange2world
+        reference = self.home if reference is None else reference
+        joints, reachable = spherical_wrist_ik(self.geometry, flange2base, reference)
         joints, inside = wrap_into_limits(joints, self.joint_limits, self.home)
         return self.sort_solutions(joints, reachable & inside)
 
     def reach_deficit(self, flange2world) -> np.ndarray:
         flange2world, _ = as_batch(flange2world, 2)
-        flange2base = invert(self.base2world) @ flange2world
-        return wrist_centre_deficit(self.table, wrist_centres(self.table, flange2base))
+        flange2base = self.world2base @ flange2world
+        return wrist_centre_deficit(self.geometry, wrist_centres(self.geometry, flange2base))
