@@ -9,7 +9,7 @@ camera:
   intrinsics: {fx: 1000.0, fy: 1000.0, cx: 400.0, cy: 300.0}
   lens: {focal_length: 0.012, f_number: 5.6, focus_distance: 0.5, circle_of_confusion: 1.0e-5}
   min_resolution: 1.5
-  flange_to_camera: {xyz: [0.0, 0.0, 0.04]}
+  camera_to_flange: {xyz: [0.0, 0.0, 0.04]}
   body: [0.05, 0.05, 0.08]
 robots:
   - name: arm

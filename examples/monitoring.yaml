@@ -8,7 +8,7 @@ camera:
   horizontal_fov: 1.0
   lens: {focal_length: 0.006, f_number: 8.0, focus_distance: 1.5, circle_of_confusion: 1.2e-5}
   min_resolution: 0.3
-  flange_to_camera: {xyz: [0.0, 0.0, 0.06]}
+  camera_to_flange: {xyz: [0.0, 0.0, 0.06]}
 robots:
   - name: overseer
     model: puma560

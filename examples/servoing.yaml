@@ -9,7 +9,7 @@ camera:
   horizontal_fov: 0.9
   lens: {focal_length: 0.006, f_number: 4.0, focus_distance: 0.7, circle_of_confusion: 1.0e-5}
   min_resolution: 0.8
-  flange_to_camera: {xyz: [0.0, 0.0, 0.05]}
+  camera_to_flange: {xyz: [0.0, 0.0, 0.05]}
 robots:
   - name: viewer
     model: puma560

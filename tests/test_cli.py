@@ -74,6 +74,29 @@ def test_plan_reads_a_scene_file(tmp_path, capsys):
     assert "seed 3" in capsys.readouterr().out
 
 
+def test_the_scene_search_section_applies_unless_a_flag_overrides_it(tmp_path):
+    data = demo_data()
+    data["search"] = {"method": "random", "max_evals": 6, "seed": 3, "space": "pose"}
+    scene = write_scene(tmp_path / "cell.yaml", data)
+    assert main(["plan", str(scene), "--out", str(tmp_path / "a")]) == 0
+    result = json.loads((tmp_path / "a" / "result.json").read_text())
+    assert (result["method"], result["evaluations"], result["seed"], result["space"]) == (
+        "random",
+        6,
+        3,
+        "pose",
+    )
+    flags = ["--method", "sobol", "--max-evals", "4", "--seed", "0", "--space", "upright"]
+    assert main(["plan", str(scene), "--out", str(tmp_path / "b"), *flags]) == 0
+    result = json.loads((tmp_path / "b" / "result.json").read_text())
+    assert (result["method"], result["evaluations"], result["seed"], result["space"]) == (
+        "sobol",
+        4,
+        0,
+        "upright",
+    )
+
+
 def test_evaluate_prints_the_breakdown_and_json(tmp_path, capsys):
     assert main(["evaluate", "demo", "--camera", "0.1", "-0.5", "0.6"]) == 0
     printed = capsys.readouterr().out
@@ -93,7 +116,8 @@ def test_methods_schema_and_version(capsys):
     assert "probabilistic" in listing and "upright" in listing and "joints" in listing
     assert main(["schema"]) == 0
     schema = json.loads(capsys.readouterr().out)
-    assert "camera" in schema["properties"]
+    assert {"camera", "search"} <= set(schema["properties"])
+    assert "max_evals" in schema["$defs"]["SearchSettings"]["properties"]
     assert main(["--version"]) == 0
     assert viewplan.__version__ in capsys.readouterr().out
 
@@ -126,6 +150,19 @@ def _wrong_type(data):
     return data
 
 
+def _search(**search):
+    def apply(data):
+        data["search"] = search
+        return data
+
+    return apply
+
+
+def _old_mounting_key(data):
+    data["camera"]["flange_to_camera"] = data["camera"].pop("camera_to_flange")
+    return data
+
+
 # (scene content or editor, extra options, words the one error line must contain)
 BAD_INPUTS = {
     "missing file": (None, [], ["missing.yaml", "not found"]),
@@ -137,6 +174,23 @@ BAD_INPUTS = {
     "negative max-evals": (lambda d: d, ["--max-evals", "-5"], ["--max-evals", "positive"]),
     "task nowhere visible": (_sealed, [], ["cell.yaml", "task", "visible from none"]),
     "unreachable camera robot": (_far_robot, [], ["cell.yaml", "camera.robot"]),
+    "negative seed": (lambda d: d, ["--seed", "-1"], ["--seed", "non-negative"]),
+    "old mounting key": (
+        _old_mounting_key,
+        [],
+        ["cell.yaml", "camera.flange_to_camera", "did you mean 'camera_to_flange'?"],
+    ),
+    "unknown method in the scene": (
+        _search(method="hillclimb"),
+        [],
+        ["cell.yaml", "search.method", "unknown method 'hillclimb'"],
+    ),
+    "zero budget in the scene": (_search(max_evals=0), [], ["cell.yaml", "search.max_evals"]),
+    "scene bounds of the wrong length": (
+        _search(bounds=[[0.0, 0.2]]),
+        [],
+        ["cell.yaml", "search.bounds", "upright space has 3 parameters"],
+    ),
 }
 
 
@@ -159,7 +213,9 @@ def test_bad_input_exits_2_with_one_line_and_no_result(case, tmp_path, capsys):
     assert not (out / "result.json").exists()
 
 
-@pytest.mark.parametrize("case", ["missing file", "task nowhere visible"])
+@pytest.mark.parametrize(
+    "case", ["missing file", "task nowhere visible", "unknown method in the scene"]
+)
 def test_bad_input_in_a_fresh_process_shows_no_traceback(case, tmp_path):
     scene, options, words = _bad_scene(case, tmp_path)
     run = subprocess.run(

@@ -11,7 +11,7 @@ import pytest
 import viewplan
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.evaluation.evaluator import Evaluator
-from viewplan.planner import RESULT_KEYS, plan
+from viewplan.planner import DEFAULT_MAX_EVALS, RESULT_KEYS, plan, resolve_search
 from viewplan.scene.io import scene_from_dict
 from viewplan.spaces import make_space
 
@@ -105,6 +105,9 @@ def test_a_time_limit_stops_the_search_early(demo):
         ({"max_evals": 0}, "max_evals must be a positive integer"),
         ({"max_evals": -5}, "max_evals must be a positive integer"),
         ({"time_limit": -1.0}, "time_limit must be positive"),
+        ({"seed": -1}, "seed must be a non-negative integer"),
+        ({"seed": 1.5}, "seed must be a non-negative integer"),
+        ({"space_options": {"distance_margin": 0.0}}, "distance_margin must be a positive"),
     ],
 )
 def test_bad_options_raise_one_clear_error(demo, options, message):
@@ -196,3 +199,133 @@ def test_demo_views_from_behind_the_other_arm_form_a_worse_separate_basin(demo):
     best_behind = plan(demo, method="sobol", max_evals=120, bounds=behind).badness
     best_front = plan(demo, method="sobol", max_evals=120, bounds=front).badness
     assert best_front < 2.5 < 3.0 < best_behind
+
+
+# --- the scene's search section: argument > scene > default ----------------------------
+
+
+def with_search(demo, **search):
+    data = demo_dict(demo)
+    data["search"] = search
+    return scene_from_dict(data, source="cell.yaml")
+
+
+def test_without_arguments_or_section_the_built_in_defaults_apply(demo):
+    choice = resolve_search(demo)
+    assert (choice.method, choice.space, choice.max_evals, choice.seed) == (
+        "probabilistic",
+        "upright",
+        DEFAULT_MAX_EVALS,
+        0,
+    )
+    assert choice.bounds is None and choice.space_options == {} and not choice.from_scene
+
+
+def test_the_scene_search_section_is_used_when_the_caller_gives_nothing(demo):
+    scene = with_search(demo, space="pose", method="random", max_evals=7, seed=5, max_rotation=0.1)
+    result = plan(scene, check=False)
+    assert (result.method, result.space, result.evaluations, result.seed) == (
+        "random",
+        "pose",
+        7,
+        5,
+    )
+    assert np.all(np.abs(result.history_params[:, 3:]) <= 0.1)
+    # The very search the same settings give as arguments.
+    explicit = plan(
+        demo,
+        method="random",
+        space="pose",
+        max_evals=7,
+        seed=5,
+        space_options={"max_rotation": 0.1},
+        check=False,
+    )
+    np.testing.assert_array_equal(result.history_params, explicit.history_params)
+
+
+def test_arguments_win_over_the_scene_search_section(demo):
+    scene = with_search(demo, space="pose", method="random", max_evals=7, seed=5, max_rotation=0.1)
+    result = plan(scene, method="sobol", space="upright", max_evals=4, seed=2, check=False)
+    assert (result.method, result.space, result.evaluations, result.seed) == (
+        "sobol",
+        "upright",
+        4,
+        2,
+    )
+    choice = resolve_search(scene, max_evals=3, space_options={"max_rotation": 0.3})
+    assert (choice.method, choice.space, choice.max_evals, choice.seed) == ("random", "pose", 3, 5)
+    assert choice.space_options == {"max_rotation": 0.3}
+    assert choice.from_scene == {"method", "space", "seed"}
+
+
+def test_the_scene_distance_margin_sizes_the_position_box(demo):
+    robot = Evaluator(demo).workcell.camera_robot
+    scene = with_search(demo, distance_margin=0.5)
+    result = plan(scene, method="sobol", max_evals=16, check=False)
+    box = make_space("upright", demo, robot, distance_margin=0.5).bounds
+    assert np.all(result.history_params >= box[:, 0]) and np.all(result.history_params <= box[:, 1])
+    # 0.5 x the far viewing distance (0.8 m) around the task origin (0.3, -0.2, 0.08), cut
+    # by the floor plane z >= 0.05 and, at +x, by the arm's reach.
+    assert box[0, 0] == pytest.approx(0.3 - 0.4) and box[0, 1] <= 0.3 + 0.4
+    assert box[1].tolist() == pytest.approx([-0.2 - 0.4, -0.2 + 0.4])
+    assert box[2].tolist() == pytest.approx([0.05, 0.08 + 0.4])
+
+
+def test_scene_bounds_are_searched_and_belong_to_the_section_space(demo):
+    box = [[0.0, 0.2], [-0.7, -0.5], [0.3, 0.5]]
+    scene = with_search(demo, bounds=box)
+    result = plan(scene, method="random", max_evals=12, check=False)
+    low, high = np.array(box).T
+    assert np.all(result.history_params >= low) and np.all(result.history_params <= high)
+    assert resolve_search(scene, space="joints").bounds is None  # another space: not used
+    other = [[0.1, 0.2], [-0.6, -0.5], [0.3, 0.4]]
+    np.testing.assert_array_equal(resolve_search(scene, bounds=other).bounds, other)
+
+
+@pytest.mark.parametrize(
+    ("search", "message"),
+    [
+        ({"bounds": [[0, 1], [0, 1]]}, "has 2 [low, high] pair(s) but the upright space has 3"),
+        (
+            {"space": "joints", "bounds": [[0, 1]] * 3},
+            "the joints space has 6 parameters (q1, q2, q3, q4, q5, q6)",
+        ),
+    ],
+)
+def test_scene_bounds_of_the_wrong_length_name_search_bounds(demo, search, message):
+    with pytest.raises(SceneError) as error:
+        plan(with_search(demo, **search), check=False)
+    assert error.value.file.endswith("cell.yaml") and error.value.field == "search.bounds"
+    assert message in error.value.message
+
+
+@pytest.mark.parametrize(
+    ("search", "field", "message"),
+    [
+        ({"method": "hillclimb"}, "search.method", "unknown method 'hillclimb'; known: "),
+        ({"space": "sphere"}, "search.space", "unknown search space 'sphere'; known: "),
+        (
+            {"max_rotation": 0.2},
+            "search.max_rotation",
+            "the upright space takes no max_rotation (it applies to the pose space",
+        ),
+        (
+            {"space": "joints", "distance_margin": 1.5},
+            "search.distance_margin",
+            "the joints space takes no distance_margin (it applies to the pose and upright",
+        ),
+    ],
+)
+def test_bad_names_and_options_in_the_section_name_the_field(demo, search, field, message):
+    with pytest.raises(SceneError) as error:
+        plan(with_search(demo, **search), max_evals=5, check=False)
+    assert error.value.file.endswith("cell.yaml") and error.value.field == field
+    assert message in error.value.message
+
+
+def test_a_caller_choice_overrides_a_bad_or_inapplicable_section_value(demo):
+    assert resolve_search(with_search(demo, method="hillclimb"), method="sobol").method == "sobol"
+    scene = with_search(demo, max_rotation=0.2)
+    assert resolve_search(scene, space="pose").space_options == {"max_rotation": 0.2}
+    assert resolve_search(scene, space="upright").space_options == {}  # caller's space

@@ -10,7 +10,7 @@ from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.robots import build_robot
 from viewplan.scene.io import scene_from_dict
 from viewplan.scene.presets import view_preference
-from viewplan.spaces import camera_reach_box, make_space, space_names, task_origin
+from viewplan.spaces import camera_reach_box, get_space, make_space, space_names, task_origin
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +70,7 @@ def test_reach_box_holds_the_camera_for_joints_it_never_sampled(demo):
     reach = camera_reach_box(scene, robot)
     limits = robot.joint_limits
     joints = np.random.default_rng(99).uniform(limits[:, 0], limits[:, 1], size=(3000, 6))
-    cam2flange = scene.camera.flange_to_camera.matrix()
+    cam2flange = scene.camera.camera_to_flange.matrix()
     cam2world = robot.flange2world(joints) @ cam2flange
     positions = cam2world[:, :3, 3]
     assert np.all(positions >= reach[:, 0]) and np.all(positions <= reach[:, 1])
@@ -124,3 +124,30 @@ def test_a_workspace_that_excludes_every_reachable_height_is_an_error(demo):
     with pytest.raises(SceneError, match="cannot bring the camera within") as error:
         make_space("upright", scene, build_robot(scene.camera_robot(), scene))
     assert error.value.field == "camera.robot"
+
+
+def test_each_space_lists_its_options_and_parameter_names(demo):
+    scene, robot = demo
+    options = {name: get_space(name).option_names() for name in space_names()}
+    assert options == {
+        "upright": ("distance_margin",),
+        "pose": ("distance_margin", "max_rotation"),
+        "joints": (),
+    }
+    for name in space_names():
+        space = make_space(name, scene, robot)
+        assert get_space(name).parameter_names(robot) == space.names
+        assert len(space.names) == space.bounds.shape[0]
+
+
+@pytest.mark.parametrize(
+    ("name", "option", "value"),
+    [
+        ("upright", "distance_margin", 0.0),
+        ("pose", "max_rotation", -0.1),
+        ("pose", "max_rotation", "big"),
+    ],
+)
+def test_space_options_must_be_positive_numbers(demo, name, option, value):
+    with pytest.raises(ViewplanValueError, match=f"{option} must be a positive number"):
+        make_space(name, *demo, **{option: value})

@@ -39,6 +39,16 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _nonnegative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {value}")
+    return value
+
+
 def _positive_float(text: str) -> float:
     try:
         value = float(text)
@@ -49,8 +59,12 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _scene_default(key: str, default) -> str:
+    return f"default: the scene's search.{key}, else {default}"
+
+
 def _add_search_options(parser: argparse.ArgumentParser) -> None:
-    from viewplan.planner import DEFAULT_MAX_EVALS
+    from viewplan.planner import DEFAULT_MAX_EVALS, DEFAULT_METHOD, DEFAULT_SEED, DEFAULT_SPACE
 
     parser.add_argument(
         "--out",
@@ -60,20 +74,21 @@ def _add_search_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--method",
-        default="probabilistic",
-        help="search driver (see `viewplan methods`; default %(default)s)",
+        help="search driver (see `viewplan methods`; "
+        + _scene_default("method", DEFAULT_METHOD)
+        + ")",
     )
     parser.add_argument(
         "--space",
-        default="upright",
-        help="search space: upright (3D look-at), pose (6D) or joints (default %(default)s)",
+        help="search space: upright (3D look-at), pose (6D) or joints ("
+        + _scene_default("space", DEFAULT_SPACE)
+        + ")",
     )
     parser.add_argument(
         "--max-evals",
         type=_positive_int,
-        default=DEFAULT_MAX_EVALS,
         metavar="N",
-        help="evaluation budget (default %(default)s)",
+        help="evaluation budget (" + _scene_default("max_evals", DEFAULT_MAX_EVALS) + ")",
     )
     parser.add_argument(
         "--time-limit",
@@ -82,7 +97,11 @@ def _add_search_options(parser: argparse.ArgumentParser) -> None:
         metavar="S",
         help="stop the search after S seconds",
     )
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument(
+        "--seed",
+        type=_nonnegative_int,
+        help="random seed (" + _scene_default("seed", DEFAULT_SEED) + ")",
+    )
     parser.add_argument("--html", action="store_true", help="also write report.html in --out")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
 
@@ -201,32 +220,28 @@ def _check_names(args) -> None:
     from viewplan.optimize import methods
     from viewplan.spaces import space_names
 
-    if args.method not in methods():
+    if args.method is not None and args.method not in methods():
         raise ViewplanError(
             f"--method: unknown method {args.method!r}; known: {', '.join(methods())}"
         )
-    if args.space not in space_names():
+    if args.space is not None and args.space not in space_names():
         raise ViewplanError(
             f"--space: unknown search space {args.space!r}; known: {', '.join(space_names())}"
         )
 
 
 def _run_plan(args) -> int:
-    from viewplan.planner import plan
+    from viewplan.planner import plan, resolve_search
     from viewplan.render.outputs import write_plan
 
     _check_names(args)
     scene = _load(args.scene)
-    progress = _Progress(args.max_evals) if sys.stderr.isatty() and not args.quiet else None
-    result = plan(
-        scene,
-        method=args.method,
-        space=args.space,
-        max_evals=args.max_evals,
-        time_limit=args.time_limit,
-        seed=args.seed,
-        callback=progress,
-    )
+    # Flags left out are None: the scene's search section, else the defaults, decide.
+    flags = dict(method=args.method, space=args.space, max_evals=args.max_evals, seed=args.seed)
+    progress = None
+    if sys.stderr.isatty() and not args.quiet:
+        progress = _Progress(resolve_search(scene, **flags).max_evals)
+    result = plan(scene, **flags, time_limit=args.time_limit, callback=progress)
     if progress is not None:
         progress.close()
     print(format_plan(result))

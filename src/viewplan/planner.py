@@ -19,8 +19,13 @@ from scipy.stats import qmc
 
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.optimize.api import OptimizeResult, check_max_evals, get_method
-from viewplan.spaces import SearchSpace, make_space
+from viewplan.spaces import SearchSpace, get_space, make_space, space_names
 
+#: Built-in search defaults, used when neither the caller nor the scene's ``search``
+#: section sets a value.
+DEFAULT_METHOD = "probabilistic"
+DEFAULT_SPACE = "upright"
+DEFAULT_SEED = 0
 #: Default evaluation budget, chosen by measurement on the demo (benchmarks/plan_demo.py):
 #: the probabilistic search reaches its final plan after a median 113 evaluations (5
 #: seeds) and 250 evaluations take ~1.2 s on one core.
@@ -119,6 +124,118 @@ def _json_float(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
+@dataclass(frozen=True)
+class SearchChoice:
+    """The search :func:`plan` runs, each setting resolved by :func:`resolve_search`.
+
+    bounds : (d, 2) box overriding the space's derived one, or ``None``.
+    space_options : keyword options for the space (``distance_margin``, ...).
+    from_scene : the settings taken from the scene's ``search`` section.
+    """
+
+    method: str
+    space: str
+    max_evals: int
+    seed: int
+    bounds: np.ndarray | None
+    space_options: dict[str, Any]
+    from_scene: frozenset[str]
+
+
+def resolve_search(
+    scene,
+    *,
+    method: str | None = None,
+    space: str | None = None,
+    max_evals: int | None = None,
+    seed: int | None = None,
+    bounds=None,
+    space_options: dict[str, Any] | None = None,
+) -> SearchChoice:
+    """Each search setting from the caller (not ``None``), else from ``scene.search``,
+    else the built-in default (:data:`DEFAULT_METHOD`, :data:`DEFAULT_SPACE`,
+    :data:`DEFAULT_MAX_EVALS`, :data:`DEFAULT_SEED`, the space's own defaults).
+
+    The scene's ``bounds`` are in the coordinates of its own space (``search.space``,
+    else ``upright``) and apply only when that space is searched. Its
+    ``distance_margin`` and ``max_rotation`` apply when the space searched takes them
+    (keys of ``space_options`` win); a key the space does not take is an error unless
+    the caller chose the space, when it is ignored.
+
+    Raises
+    ------
+    SceneError
+        (naming ``search.<key>``) for an unknown method or space name, or an option the
+        space does not take, coming from the scene.
+    ViewplanValueError
+        for an unknown method or space name, a bad budget or seed given by the caller.
+    """
+    section = scene.search
+    taken: set[str] = set()
+
+    def pick(key: str, given, default):
+        if given is not None:
+            return given
+        value = getattr(section, key)
+        if value is None:
+            return default
+        taken.add(key)
+        return value
+
+    method = pick("method", method, DEFAULT_METHOD)
+    space_chosen = space is not None
+    space = pick("space", space, DEFAULT_SPACE)
+    max_evals = check_max_evals(pick("max_evals", max_evals, DEFAULT_MAX_EVALS))
+    seed = _check_seed(pick("seed", seed, DEFAULT_SEED))
+    for key, name, lookup in (("method", method, get_method), ("space", space, get_space)):
+        try:
+            lookup(name)
+        except ViewplanValueError as error:
+            if key not in taken:
+                raise
+            raise SceneError(str(error), file=scene_file(scene), field=f"search.{key}") from None
+
+    if bounds is None and section.bounds is not None and space == (section.space or DEFAULT_SPACE):
+        bounds = np.asarray(section.bounds, dtype=float)
+        taken.add("bounds")
+    options = dict(space_options or {})
+    takes = get_space(space).option_names()
+    for key in ("distance_margin", "max_rotation"):
+        value = getattr(section, key)
+        if value is None or key in options:
+            continue
+        if key in takes:
+            options[key] = value
+            taken.add(key)
+        elif not space_chosen:
+            which = [name for name in space_names() if key in get_space(name).option_names()]
+            raise SceneError(
+                f"the {space} space takes no {key} (it applies to the {' and '.join(which)} "
+                f"space{'s' if len(which) > 1 else ''}; set search.space)",
+                file=scene_file(scene),
+                field=f"search.{key}",
+            )
+    return SearchChoice(method, space, max_evals, seed, bounds, options, frozenset(taken))
+
+
+def _check_seed(seed) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ViewplanValueError(f"seed must be a non-negative integer, got {seed!r}")
+    return int(seed)
+
+
+def _check_scene_bounds(scene, choice: SearchChoice, robot) -> None:
+    """The scene's ``search.bounds`` must have one ``[low, high]`` per space parameter."""
+    names = get_space(choice.space).parameter_names(robot)
+    if "bounds" in choice.from_scene and len(choice.bounds) != len(names):
+        raise SceneError(
+            f"has {len(choice.bounds)} [low, high] pair(s) but the {choice.space} space "
+            f"has {len(names)} parameters ({', '.join(names)})",
+            file=scene_file(scene),
+            field="search.bounds",
+        )
+
+
 class _RecordingObjective:
     """badness(params) through the evaluator, recording every call in order."""
 
@@ -145,11 +262,11 @@ class _RecordingObjective:
 def plan(
     scene,
     *,
-    method: str = "probabilistic",
-    space: str = "upright",
-    max_evals: int = DEFAULT_MAX_EVALS,
+    method: str | None = None,
+    space: str | None = None,
+    max_evals: int | None = None,
     time_limit: float | None = None,
-    seed: int = 0,
+    seed: int | None = None,
     callback: Callable[[OptimizeResult], None] | None = None,
     batch: int = 1,
     bounds=None,
@@ -159,6 +276,10 @@ def plan(
 ) -> Plan:
     """Find the least-bad camera placement for ``scene``.
 
+    ``method``, ``space``, ``max_evals``, ``seed``, ``bounds`` and the space options
+    left at ``None`` come from the scene's ``search`` section, else the built-in
+    defaults (probabilistic, upright, 250, 0; see :func:`resolve_search`).
+
     Parameters
     ----------
     scene : a validated ``Scene`` (``viewplan.load_scene`` / ``viewplan.demo_scene``).
@@ -166,7 +287,7 @@ def plan(
     space : search space name (``viewplan.spaces.space_names()``).
     max_evals : evaluation budget (positive).
     time_limit : wall-time limit in seconds, or ``None``.
-    seed : seeds every random choice; same seed, same plan.
+    seed : seeds every random choice (non-negative); same seed, same plan.
     callback : called with the driver's intermediate ``OptimizeResult`` after each
         evaluation batch; raise ``StopIteration`` to stop early.
     batch : points asked of the driver at a time.
@@ -176,33 +297,44 @@ def plan(
         everywhere, task visible nowhere) with a :class:`SceneError` (see
         :func:`check_space`).
 
-    Raises ViewplanValueError for an unknown method or space, a bad budget, time limit,
-    bounds or option; SceneError for a hopeless problem.
+    Raises ViewplanValueError for an unknown method or space, a bad budget, seed, time
+    limit, bounds or option; SceneError for a bad value in the scene's ``search``
+    section (naming ``search.<key>``) or a hopeless problem.
 
     Ctrl-C during the search stops it and returns the best plan so far (its
     ``message`` starts with "interrupted"); with nothing evaluated yet it re-raises.
     """
     from viewplan.evaluation.evaluator import Evaluator
 
-    max_evals = check_max_evals(max_evals)
+    choice = resolve_search(
+        scene,
+        method=method,
+        space=space,
+        max_evals=max_evals,
+        seed=seed,
+        bounds=bounds,
+        space_options=space_options,
+    )
     if time_limit is not None and not time_limit > 0:
         raise ViewplanValueError(f"time_limit must be positive seconds, got {time_limit}")
-    driver_cls = get_method(method)
+    driver_cls = get_method(choice.method)
     evaluator = Evaluator(scene)
-    options = dict(space_options or {})
-    if bounds is not None:
-        options["bounds"] = bounds
-    search_space = make_space(space, scene, evaluator.workcell.camera_robot, **options)
+    robot = evaluator.workcell.camera_robot
+    _check_scene_bounds(scene, choice, robot)
+    options = dict(choice.space_options)
+    if choice.bounds is not None:
+        options["bounds"] = choice.bounds
+    search_space = make_space(choice.space, scene, robot, **options)
     if check:
         check_space(scene, evaluator, search_space)
 
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(choice.seed)
     driver = driver_cls(search_space.bounds, rng=rng, **(method_options or {}))
     objective = _RecordingObjective(evaluator, search_space)
     try:
         result = driver.run(
             objective,
-            max_evals=max_evals,
+            max_evals=choice.max_evals,
             time_limit=time_limit,
             callback=callback,
             batch=batch,
@@ -213,10 +345,10 @@ def plan(
         result = driver.result("interrupted by user", time.perf_counter() - objective.start)
     if not objective.values:
         raise ViewplanValueError(f"the search stopped before any evaluation ({result.message})")
-    return _make_plan(scene, evaluator, search_space, objective, result, method, seed)
+    return _make_plan(scene, evaluator, search_space, objective, result, choice)
 
 
-def _make_plan(scene, evaluator, search_space, objective, result, method, seed) -> Plan:
+def _make_plan(scene, evaluator, search_space, objective, result, choice) -> Plan:
     best = objective.best_params()
     evaluation = evaluator.evaluate(**search_space.to_candidate(best), full=True)
     joints = evaluation.joints
@@ -229,8 +361,8 @@ def _make_plan(scene, evaluator, search_space, objective, result, method, seed) 
         worst_occluder=evaluation.worst_occluder,
         evaluations=len(objective.values),
         seconds=float(result.seconds),
-        method=method,
-        seed=int(seed),
+        method=choice.method,
+        seed=choice.seed,
         space=search_space.name,
         scene_name=scene.name,
         scene_file=scene_file(scene),

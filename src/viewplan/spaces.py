@@ -25,10 +25,16 @@ half-size is the task's far viewing distance times ``distance_margin``, (b) the 
 around the camera arm's base enclosing every camera position its joints can give
 (estimated from a fixed sample of joint vectors), and (c) the workspace planes whose
 normal is a coordinate axis. ``bounds=`` overrides the box.
+
+Options (keyword arguments after ``scene, robot``; :meth:`SearchSpace.option_names`):
+``bounds`` for every space, ``distance_margin`` (default 1.25) for ``upright`` and
+``pose``, ``max_rotation`` (rad, default 0.35) for ``pose``. A scene file's ``search``
+section can set them (see :func:`viewplan.planner.resolve_search`).
 """
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from typing import ClassVar
 
@@ -37,6 +43,7 @@ from scipy.spatial.transform import Rotation
 
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.geometry.transforms import look_at
+from viewplan.optimize.api import check_positive
 
 _SPACES: dict[str, type[SearchSpace]] = {}
 
@@ -112,6 +119,17 @@ class SearchSpace:
     def dim(self) -> int:
         return len(self.names)
 
+    @classmethod
+    def parameter_names(cls, robot) -> tuple[str, ...]:
+        """Names of the d parameters the space has for a camera robot ``robot``."""
+        return cls.names
+
+    @classmethod
+    def option_names(cls) -> tuple[str, ...]:
+        """Keyword options the space takes besides ``bounds``, e.g. ``distance_margin``."""
+        parameters = inspect.signature(cls.__init__).parameters.values()
+        return tuple(p.name for p in parameters if p.kind is p.KEYWORD_ONLY and p.name != "bounds")
+
     def _default_bounds(self) -> np.ndarray:
         raise NotImplementedError
 
@@ -139,7 +157,7 @@ def camera_reach_box(scene, robot, *, samples: int = REACH_SAMPLES) -> np.ndarra
     rng = np.random.default_rng(0)
     limits = finite_joint_limits(robot)
     joints = rng.uniform(limits[:, 0], limits[:, 1], size=(samples, len(limits)))
-    cam2flange = scene.camera.flange_to_camera.matrix()
+    cam2flange = scene.camera.camera_to_flange.matrix()
     flange2world = robot.flange2world(joints)
     cam_xyz = flange2world[:, :3, :3] @ cam2flange[:3, 3] + flange2world[:, :3, 3]
     base_xyz = robot.base2world[:3, 3]
@@ -194,7 +212,7 @@ class UprightSpace(SearchSpace):
     names = ("x", "y", "z")
 
     def __init__(self, scene, robot, *, bounds=None, distance_margin: float = 1.25):
-        self.distance_margin = distance_margin
+        self.distance_margin = check_positive("distance_margin", distance_margin)
         super().__init__(scene, robot, bounds=bounds)
         self.target = task_origin(scene)
 
@@ -228,7 +246,7 @@ class PoseSpace(UprightSpace):
         distance_margin: float = 1.25,
         max_rotation: float = 0.35,
     ):
-        self.max_rotation = float(max_rotation)
+        self.max_rotation = check_positive("max_rotation", max_rotation)
         super().__init__(scene, robot, bounds=bounds, distance_margin=distance_margin)
 
     def _default_bounds(self) -> np.ndarray:
@@ -248,8 +266,12 @@ class JointSpace(SearchSpace):
     """The camera robot's joint vector inside its joint limits (one turn at most)."""
 
     def __init__(self, scene, robot, *, bounds=None):
-        self.names = tuple(f"q{i + 1}" for i in range(robot.dof))
+        self.names = self.parameter_names(robot)
         super().__init__(scene, robot, bounds=bounds)
+
+    @classmethod
+    def parameter_names(cls, robot) -> tuple[str, ...]:
+        return tuple(f"q{i + 1}" for i in range(robot.dof))
 
     def _default_bounds(self) -> np.ndarray:
         return finite_joint_limits(self.robot)

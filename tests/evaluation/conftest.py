@@ -75,7 +75,7 @@ def make_scene(
     lens=None,
     min_resolution=1.0,
     cx=320.0,
-    flange_to_camera=None,
+    camera_to_flange=None,
     robots=None,
     **settings,
 ):
@@ -88,8 +88,8 @@ def make_scene(
     }
     if lens is not None:
         camera["lens"] = lens
-    if flange_to_camera is not None:
-        camera["flange_to_camera"] = flange_to_camera
+    if camera_to_flange is not None:
+        camera["camera_to_flange"] = camera_to_flange
     return Scene(
         camera=Camera(**camera),
         robots=robots or (Robot(name="pointer", model="puma560"),),

@@ -128,10 +128,10 @@ def test_three_input_spaces_agree(scene_builder, evaluator_for):
         assert other.badness == pytest.approx(by_joints.badness)
 
 
-def test_flange_to_camera_is_cam2flange(scene_builder, evaluator_for):
+def test_camera_to_flange_is_cam2flange(scene_builder, evaluator_for):
     # Camera 0.1 m along the flange z axis, turned 90 deg about it.
     offset = {"xyz": (0.0, 0.0, 0.1), "rpy": (0.0, 0.0, math.pi / 2)}
-    evaluator = evaluator_for(scene_builder(flange_to_camera=offset))
+    evaluator = evaluator_for(scene_builder(camera_to_flange=offset))
     at_zero = evaluator.evaluate(joints=np.zeros(6), full=True)
     np.testing.assert_allclose(at_zero.cam2world[:3, 3], [0.0, 0.0, 0.1], atol=1e-12)
     np.testing.assert_allclose(at_zero.cam2world[:3, 0], [0.0, 1.0, 0.0], atol=1e-12)

@@ -12,6 +12,7 @@ import yaml
 
 from viewplan.errors import SceneError, ViewplanError
 from viewplan.scene import load_scene, scene_from_dict
+from viewplan.scene.io import closest_key
 
 
 def load_error(path: Path) -> SceneError:
@@ -108,6 +109,19 @@ def remove(path: str) -> Callable[[dict], None]:
         for part in parents:
             node = node[int(part)] if part.isdigit() else node[part]
         del node[last]
+
+    return apply
+
+
+def rename(path: str, new_key: str) -> Callable[[dict], None]:
+    """Move the value at the dotted ``path`` to ``new_key`` in the same mapping."""
+
+    def apply(data: dict) -> None:
+        *parents, last = path.split(".")
+        node = data
+        for part in parents:
+            node = node[int(part)] if part.isdigit() else node[part]
+        node[new_key] = node.pop(last)
 
     return apply
 
@@ -338,6 +352,41 @@ CASES = [
         "evaluator.weights.clutter",
         "greater than or equal to 0",
     ),
+    (
+        "the old camera mounting key",
+        rename("camera.camera_to_flange", "flange_to_camera"),
+        "camera.flange_to_camera",
+        "unknown key 'flange_to_camera'; did you mean 'camera_to_flange'?",
+    ),
+    ("misspelt search key", edit("search.max_eval", 9), "search.max_eval", "'max_evals'?"),
+    ("zero budget", edit("search.max_evals", 0), "search.max_evals", "greater than or equal to 1"),
+    ("fractional budget", edit("search.max_evals", 2.5), "search.max_evals", "valid integer"),
+    ("budget as text", edit("search.max_evals", "many"), "search.max_evals", "valid integer"),
+    ("boolean seed", edit("search.seed", True), "search.seed", "valid integer"),
+    ("negative seed", edit("search.seed", -1), "search.seed", "greater than or equal to 0"),
+    ("empty method", edit("search.method", ""), "search.method", "at least 1 character"),
+    ("method not a name", edit("search.method", 3), "search.method", "valid string"),
+    ("zero margin", edit("search.distance_margin", 0), "search.distance_margin", "greater than 0"),
+    (
+        "rotation above pi",
+        edit("search.max_rotation", 4.0),
+        "search.max_rotation",
+        "less than or equal",
+    ),
+    ("empty bounds", edit("search.bounds", []), "search.bounds", "at least 1"),
+    (
+        "bound low > high",
+        edit("search.bounds", [[0, 1], [1, 0], [0, 1]]),
+        "search.bounds.1",
+        "low < high",
+    ),
+    (
+        "bound with 3 numbers",
+        edit("search.bounds", [[0, 1, 2]]),
+        "search.bounds.0",
+        "2 numbers",
+    ),
+    ("NaN bound", edit("search.bounds", [[0, math.nan]]), "search.bounds.0.1", "finite number"),
 ]
 
 
@@ -376,3 +425,27 @@ def test_in_memory_scene_errors_have_no_file(full_data):
 def test_in_memory_top_level_not_a_mapping():
     with pytest.raises(SceneError, match="top level must be a mapping"):
         scene_from_dict([1, 2], source="x.yaml")
+
+
+@pytest.mark.parametrize(
+    ("key", "allowed", "expected"),
+    [
+        ("flange_to_camera", ["robot", "camera_to_flange", "body"], "camera_to_flange"),
+        ("camras", ["name", "camera", "robots"], "camera"),
+        ("max_eval", ["method", "max_evals", "seed"], "max_evals"),
+        ("Max_Rotation", ["max_rotation", "bounds"], "max_rotation"),
+        ("colour", ["name", "model", "urdf"], None),
+        ("anything", [], None),
+    ],
+)
+def test_unknown_keys_get_the_closest_allowed_key(key, allowed, expected):
+    assert closest_key(key, allowed) == expected
+
+
+def test_an_unknown_key_without_a_close_match_lists_the_allowed_keys_only(scene_dir, full_data):
+    full_data["search"]["colour"] = "red"
+    error = load_error(write(scene_dir / "bad.yaml", full_data))
+    assert error.message == (
+        "unknown key 'colour' (allowed: space, method, max_evals, seed, bounds, "
+        "distance_margin, max_rotation)"
+    )

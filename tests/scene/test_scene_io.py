@@ -113,17 +113,44 @@ def test_schema_describes_the_scene_and_accepts_the_fixtures():
     assert schema["title"] == "viewplan scene"
     assert schema["type"] == "object"
     assert schema["additionalProperties"] is False
-    assert {"camera", "robots", "task", "obstacles", "workspace", "evaluator"} <= set(
+    assert {"camera", "robots", "task", "obstacles", "workspace", "evaluator", "search"} <= set(
         schema["properties"]
     )
     assert set(schema["required"]) == {"camera", "robots", "task"}
+    search = schema["$defs"]["SearchSettings"]
+    assert list(search["properties"]) == [
+        "space",
+        "method",
+        "max_evals",
+        "seed",
+        "bounds",
+        "distance_margin",
+        "max_rotation",
+    ]
+    assert search["additionalProperties"] is False and "required" not in search
     jsonschema = pytest.importorskip("jsonschema")
     validator = jsonschema.Draft202012Validator(schema)
     validator.check_schema(schema)
     for name in ("minimal.yaml", "full.yaml"):
         validator.validate(yaml.safe_load((SCENES / name).read_text()))
-    bad = yaml.safe_load((SCENES / "minimal.yaml").read_text()) | {"colour": "red"}
-    assert not validator.is_valid(bad)
+    minimal = yaml.safe_load((SCENES / "minimal.yaml").read_text())
+    assert not validator.is_valid(minimal | {"colour": "red"})
+    for bad_search in ({"max_evals": 0}, {"seed": -1}, {"bounds": [[0, 1, 2]]}, {"budget": 9}):
+        assert not validator.is_valid(minimal | {"search": bad_search}), bad_search
+    assert validator.is_valid(minimal | {"search": {"bounds": [[0, 1], [0, 1], [0, 1]]}})
+
+
+def test_search_section_values_load_and_default_to_unset():
+    search = load_scene(SCENES / "full.yaml").search
+    assert (search.space, search.method, search.max_evals, search.seed) == (
+        "pose",
+        "probabilistic",
+        400,
+        7,
+    )
+    assert (search.distance_margin, search.max_rotation, search.bounds) == (1.5, 0.2, None)
+    unset = load_scene(SCENES / "minimal.yaml").search
+    assert all(value is None for value in unset.model_dump().values())
 
 
 def test_builtin_robot_names_and_joint_counts_match_the_robot_registry():
@@ -149,7 +176,7 @@ positive = st.floats(1e-6, 1e3)
 )
 def test_random_scenes_survive_the_yaml_round_trip_exactly(xyz, rpy, size, task_type, fov, joints):
     data = {
-        "camera": {"robot": "arm", "horizontal_fov": fov, "flange_to_camera": {"rpy": rpy}},
+        "camera": {"robot": "arm", "horizontal_fov": fov, "camera_to_flange": {"rpy": rpy}},
         "robots": [{"name": "arm", "model": "puma560", "base": {"xyz": xyz}, "joints": joints}],
         "obstacles": [{"name": "block", "pose": {"xyz": xyz, "rpy": rpy}, "box": {"size": size}}],
         "task": {"type": task_type, "box": size, "frame": {"xyz": xyz, "rpy": rpy}},

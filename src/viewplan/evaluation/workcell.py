@@ -133,7 +133,7 @@ class Workcell:
         self.image_size = tuple(camera.image_size)
         self.lens = camera.lens
         self.min_resolution = camera.min_resolution
-        self.cam2flange = camera.flange_to_camera.matrix()
+        self.cam2flange = camera.camera_to_flange.matrix()
         self.flange2cam = invert(self.cam2flange)
         self.robots = robots
         self.camera_robot = robots[scene.camera.robot]

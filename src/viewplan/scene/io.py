@@ -8,6 +8,7 @@ the scene file's directory.
 
 from __future__ import annotations
 
+import difflib
 import reprlib
 import typing
 from collections.abc import Hashable, Mapping
@@ -195,8 +196,9 @@ def _error_message(error: dict, loc: list[str], cause: BaseException | None) -> 
         return f"required key {loc[-1]!r} is missing"
     if kind == "extra_forbidden":
         allowed = _allowed_keys(loc[:-1])
-        hint = f"; allowed: {', '.join(allowed)}" if allowed else ""
-        return f"unknown key {loc[-1]!r}{hint}"
+        guess = closest_key(loc[-1], allowed)
+        message = f"unknown key {loc[-1]!r}" + (f"; did you mean {guess!r}?" if guess else "")
+        return message + (f" (allowed: {', '.join(allowed)})" if allowed else "")
     if cause is not None:
         return str(cause)
     if kind in ("model_type", "model_attributes_type", "dict_type"):
@@ -231,6 +233,22 @@ def _allowed_keys(loc: list[str]) -> list[str]:
     if model is None:
         return []
     return [field.alias or name for name, field in model.model_fields.items()]
+
+
+def closest_key(key: str, allowed: list[str]) -> str | None:
+    """The allowed key ``key`` was most likely meant to be, or ``None``: the closest by
+    spelling (difflib ratio >= 0.6), else one with the same ``_``-separated words in
+    another order (``flange_to_camera`` -> ``camera_to_flange``)."""
+    by_spelling = difflib.get_close_matches(key, allowed, n=1)
+    if by_spelling:
+        return by_spelling[0]
+    words = {_sorted_words(name): name for name in allowed}
+    by_words = difflib.get_close_matches(_sorted_words(key), list(words), n=1)
+    return words[by_words[0]] if by_words else None
+
+
+def _sorted_words(key: str) -> str:
+    return "_".join(sorted(key.lower().split("_")))
 
 
 def _model_in(annotation) -> type[BaseModel] | None:

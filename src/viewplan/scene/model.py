@@ -9,7 +9,7 @@ Poses are ``{xyz: [x, y, z], rpy: [roll, pitch, yaw]}`` or ``{matrix: 4x4}``; bo
 ``.matrix()`` -> (4, 4) child-to-parent transform (``a2b`` maps a-coordinates to
 b-coordinates, see :mod:`viewplan.geometry.transforms`). So ``Robot.base`` is
 ``base2world``, ``Obstacle.pose`` is ``obstacle2world``, ``Task.frame`` is ``task2world``
-and ``Camera.flange_to_camera`` is the camera frame expressed in the flange frame,
+and ``Camera.camera_to_flange`` is the camera frame expressed in the flange frame,
 ``cam2flange``.
 """
 
@@ -124,7 +124,7 @@ Direction = Annotated[Vec3, AfterValidator(_nonzero)]
 Size3 = Annotated[tuple[Positive, Positive, Positive], _length(3, "[x, y, z] sizes (3 numbers)")]
 Row4 = tuple[Real, Real, Real, Real]
 Matrix4 = Annotated[tuple[Row4, Row4, Row4, Row4], BeforeValidator(_matrix_shape)]
-JointRange = Annotated[
+Interval = Annotated[
     tuple[Real, Real], _length(2, "[low, high] (2 numbers)"), _ordered(strict=True)
 ]
 DistanceRange = Annotated[
@@ -221,7 +221,7 @@ class Camera(Model):
     Give ``intrinsics`` or ``horizontal_fov`` (rad; square pixels, centred principal
     point). ``image_size`` is (width, height) in pixels. ``min_resolution`` is the
     pixels per millimetre needed on the task. ``robot`` names the carrying robot.
-    ``flange_to_camera`` is the camera frame (OpenCV: +z optical axis, +x image right,
+    ``camera_to_flange`` is the camera frame (OpenCV: +z optical axis, +x image right,
     +y image down) expressed in the robot's flange frame: its ``.matrix()`` is
     ``cam2flange``. ``body`` is the camera housing as a box (m) centred on the camera
     frame, used for collision.
@@ -233,7 +233,7 @@ class Camera(Model):
     lens: Lens = Lens()
     min_resolution: Positive = 1.0
     robot: Name
-    flange_to_camera: Pose = Pose()
+    camera_to_flange: Pose = Pose()
     body: Size3 = (0.06, 0.06, 0.08)
 
     @model_validator(mode="after")
@@ -275,7 +275,7 @@ class Robot(Model):
     base: Pose = Pose()
     joints: Reals | None = None
     home: Reals | None = None
-    joint_limits: Annotated[tuple[JointRange, ...], BeforeValidator(_as_list)] | None = None
+    joint_limits: Annotated[tuple[Interval, ...], BeforeValidator(_as_list)] | None = None
 
     @model_validator(mode="after")
     def _check_robot(self) -> Robot:
@@ -474,12 +474,44 @@ class EvaluatorSettings(Model):
         return self
 
 
+# --- search ----------------------------------------------------------------------------
+
+Count = Annotated[int, Field(strict=True, ge=1)]
+Seed = Annotated[int, Field(strict=True, ge=0)]
+Bounds = Annotated[tuple[Interval, ...], BeforeValidator(_as_list), Field(min_length=1)]
+
+
+class SearchSettings(Model):
+    """What :func:`viewplan.planner.plan` searches when its caller does not say: every
+    key is optional (``None``: the planner's built-in default) and an argument given to
+    ``plan()`` (or a CLI flag) wins over it.
+
+    space, method : search space and driver names; checked by the planner against its
+        registries (``viewplan.spaces.space_names()``, ``viewplan.optimize.methods()``).
+    max_evals : evaluation budget (>= 1). seed : random seed (>= 0).
+    bounds : (d, 2) ``[low, high]`` box in the coordinates of ``space`` (``upright``
+        when not given), replacing the derived one; d is checked by the planner.
+    distance_margin : factor on the task's far viewing distance giving the half-size of
+        the position box (``upright`` and ``pose`` spaces).
+    max_rotation : bound (rad) on each rotation-vector component (``pose`` space).
+    """
+
+    space: Name | None = None
+    method: Name | None = None
+    max_evals: Count | None = None
+    seed: Seed | None = None
+    bounds: Bounds | None = None
+    distance_margin: Positive | None = None
+    max_rotation: Angle | None = None
+
+
 # --- scene -----------------------------------------------------------------------------
 
 
 class Scene(Model):
-    """A whole workcell. ``source`` is the file it was loaded from (relative paths
-    resolve against its directory); two scenes are equal when content and source are."""
+    """A whole workcell, and optionally how to search it (``search``). ``source`` is the
+    file it was loaded from (relative paths resolve against its directory); two scenes
+    are equal when content and source are."""
 
     name: str = "scene"
     camera: Camera
@@ -488,6 +520,7 @@ class Scene(Model):
     workspace: tuple[Plane, ...] = ()
     task: Task
     evaluator: EvaluatorSettings = EvaluatorSettings()
+    search: SearchSettings = SearchSettings()
 
     _source: Path | None = PrivateAttr(default=None)
 

@@ -7,7 +7,7 @@ camera:
   intrinsics: {fx: 900.0, fy: 905.0, cx: 400.0, cy: 300.0}
   lens: {focal_length: 0.012, f_number: 5.6, focus_distance: 0.7, circle_of_confusion: 1.2e-5}
   min_resolution: 2.0
-  flange_to_camera: {xyz: [0.0, 0.05, 0.04], rpy: [0.0, 0.0, 1.5707963]}
+  camera_to_flange: {xyz: [0.0, 0.05, 0.04], rpy: [0.0, 0.0, 1.5707963]}
   body: [0.05, 0.05, 0.1]
 robots:
   - name: left
@@ -67,3 +67,10 @@ evaluator:
   weights: {occlusion: 2.0, clutter: 0.5}
   cutoff: 500.0
   clearance: 0.02
+search:
+  space: pose
+  method: probabilistic
+  max_evals: 400
+  seed: 7
+  distance_margin: 1.5
+  max_rotation: 0.2

@@ -11,7 +11,7 @@ camera:
   horizontal_fov: 0.7
   lens: {focal_length: 0.008, f_number: 4.0, focus_distance: 0.6, circle_of_confusion: 1.0e-5}
   min_resolution: 1.0
-  flange_to_camera: {xyz: [0.0, 0.0, 0.05]}
+  camera_to_flange: {xyz: [0.0, 0.0, 0.05]}
   body: [0.06, 0.06, 0.08]
 robots:
   - name: left
