@@ -170,10 +170,17 @@ class RobotModel(ABC):
         """
         link2world, axes, points = self.joint_axes(joints)
         flange2world = link2world[:, -1]
-        lever = flange2world[:, None, :3, 3] - points
-        linear = np.where(self.prismatic[:, None], axes, np.cross(axes, lever))
-        angular = np.where(self.prismatic[:, None], 0.0, axes)
-        return flange2world, np.swapaxes(np.concatenate([linear, angular], axis=2), 1, 2)
+        lever = flange2world[:, None, :3, 3] - points  # (n, dof, 3)
+        jacobian = np.empty((len(axes), 6, self.dof))
+        # Revolute: axis x lever (written out: np.cross is slow on small arrays).
+        for row, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
+            jacobian[:, row] = axes[..., i] * lever[..., j] - axes[..., j] * lever[..., i]
+        jacobian[:, 3:] = np.swapaxes(axes, 1, 2)
+        prismatic = self.prismatic
+        if prismatic.any():
+            jacobian[:, :3, prismatic] = jacobian[:, 3:, prismatic]
+            jacobian[:, 3:, prismatic] = 0.0
+        return flange2world, jacobian
 
     @property
     def n_links(self) -> int:

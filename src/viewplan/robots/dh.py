@@ -13,6 +13,7 @@ Frame 0 is the robot base; frame dof is the flange.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -46,9 +47,29 @@ class DHTable:
     def dof(self) -> int:
         return len(self.d)
 
+    @cached_property
+    def constant_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The parts of ``link_i2link_{i-1}`` that do not depend on theta_i.
+
+        Returns
+        -------
+        cos_rows, sin_rows : (dof, 2, 4) rows 0-1 of the transform are
+            ``cos(theta) * cos_rows + sin(theta) * sin_rows``.
+        constant_rows : (dof, 2, 4) rows 2-3: ``(0, sin alpha, cos alpha, d)``, ``(0, 0, 0, 1)``.
+        """
+        ca, sa = np.cos(self.alpha), np.sin(self.alpha)
+        zero, one = np.zeros(self.dof), np.ones(self.dof)
+        cos_rows = np.stack([[one, zero, zero, self.a], [zero, ca, -sa, zero]])
+        sin_rows = np.stack([[zero, -ca, sa, zero], [one, zero, zero, self.a]])
+        constant_rows = np.stack([[zero, sa, ca, self.d], [zero, zero, zero, one]])
+        return tuple(np.moveaxis(rows, -1, 0) for rows in (cos_rows, sin_rows, constant_rows))
+
 
 def dh_joint_transforms(table: DHTable, joints: np.ndarray) -> np.ndarray:
     """Each joint's link_i -> link_{i-1} transform.
+
+    Rows 0 and 1 are ``cos(theta) * cos_rows + sin(theta) * sin_rows`` and rows 2
+    and 3 do not depend on theta (see :attr:`DHTable.constant_rows`).
 
     Parameters
     ----------
@@ -59,23 +80,11 @@ def dh_joint_transforms(table: DHTable, joints: np.ndarray) -> np.ndarray:
     -------
     (n, dof, 4, 4) transforms, vectorised over configurations and joints.
     """
-    theta = joints + table.offset
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(table.alpha), np.sin(table.alpha)
-    n = joints.shape[0]
-    link2previous = np.zeros((n, table.dof, 4, 4))
-    link2previous[..., 0, 0] = ct
-    link2previous[..., 0, 1] = -st * ca
-    link2previous[..., 0, 2] = st * sa
-    link2previous[..., 0, 3] = table.a * ct
-    link2previous[..., 1, 0] = st
-    link2previous[..., 1, 1] = ct * ca
-    link2previous[..., 1, 2] = -ct * sa
-    link2previous[..., 1, 3] = table.a * st
-    link2previous[..., 2, 1] = sa
-    link2previous[..., 2, 2] = ca
-    link2previous[..., 2, 3] = table.d
-    link2previous[..., 3, 3] = 1.0
+    theta = (joints + table.offset)[..., None, None]
+    cos_rows, sin_rows, constant_rows = table.constant_rows
+    link2previous = np.empty((joints.shape[0], table.dof, 4, 4))
+    link2previous[..., :2, :] = np.cos(theta) * cos_rows + np.sin(theta) * sin_rows
+    link2previous[..., 2:, :] = constant_rows
     return link2previous
 
 

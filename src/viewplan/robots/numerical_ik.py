@@ -50,6 +50,7 @@ class DlsSettings:
 
 
 DEFAULT_DLS_SETTINGS = DlsSettings()
+IDENTITY_6 = np.eye(6)
 
 
 def rotation_vectors(rotations: np.ndarray) -> np.ndarray:
@@ -58,18 +59,14 @@ def rotation_vectors(rotations: np.ndarray) -> np.ndarray:
     Uses angle = atan2(|v| / 2, (trace - 1) / 2) with v the skew part, accurate near
     0; within 1e-4 rad of pi (axis ill-defined from v) scipy's quaternion route.
     """
-    skew = np.stack(
-        [
-            rotations[:, 2, 1] - rotations[:, 1, 2],
-            rotations[:, 0, 2] - rotations[:, 2, 0],
-            rotations[:, 1, 0] - rotations[:, 0, 1],
-        ],
-        axis=1,
-    )
-    skew_norm = np.linalg.norm(skew, axis=1)
-    cos_angle = 0.5 * (np.trace(rotations, axis1=1, axis2=2) - 1.0)
+    skew = np.empty((len(rotations), 3))
+    skew[:, 0] = rotations[:, 2, 1] - rotations[:, 1, 2]
+    skew[:, 1] = rotations[:, 0, 2] - rotations[:, 2, 0]
+    skew[:, 2] = rotations[:, 1, 0] - rotations[:, 0, 1]
+    skew_norm = np.sqrt(np.einsum("ni,ni->n", skew, skew))
+    cos_angle = 0.5 * (rotations[:, 0, 0] + rotations[:, 1, 1] + rotations[:, 2, 2] - 1.0)
     angle = np.arctan2(0.5 * skew_norm, cos_angle)
-    scale = np.where(skew_norm > 1e-12, angle / np.where(skew_norm > 1e-12, skew_norm, 1.0), 0.5)
+    scale = np.where(skew_norm > 1e-12, angle / np.maximum(skew_norm, 1e-12), 0.5)
     rotvec = skew * scale[:, None]
     near_pi = angle > np.pi - 1e-4
     if near_pi.any():
@@ -79,16 +76,19 @@ def rotation_vectors(rotations: np.ndarray) -> np.ndarray:
 
 def pose_error(target2world: np.ndarray, flange2world: np.ndarray) -> np.ndarray:
     """(n, 6) error twist: (target - flange position, rotation vector of R* R^T)."""
-    position = target2world[:, :3, 3] - flange2world[:, :3, 3]
+    error = np.empty((len(flange2world), 6))
+    error[:, :3] = target2world[:, :3, 3] - flange2world[:, :3, 3]
     rotation = target2world[:, :3, :3] @ np.swapaxes(flange2world[:, :3, :3], 1, 2)
-    return np.concatenate([position, rotation_vectors(rotation)], axis=1)
+    error[:, 3:] = rotation_vectors(rotation)
+    return error
 
 
 def project_into_limits(robot: RobotModel, joints: np.ndarray) -> np.ndarray:
     """Wrap revolute joints into their limits (nearest home), then clamp all joints."""
     wrapped, _ = wrap_into_limits(joints, robot.joint_limits, robot.home)
-    joints = np.where(robot.prismatic, joints, wrapped)
-    return np.clip(joints, robot.joint_limits[:, 0], robot.joint_limits[:, 1])
+    if robot.prismatic.any():
+        wrapped = np.where(robot.prismatic, joints, wrapped)
+    return np.minimum(np.maximum(wrapped, robot.joint_limits[:, 0]), robot.joint_limits[:, 1])
 
 
 def damped_least_squares(
@@ -134,10 +134,9 @@ def damped_least_squares(
         if len(active) == 0:
             break
         jac = jacobian[active]
-        normal = jac @ np.swapaxes(jac, 1, 2) + (damping[active] ** 2)[:, None, None] * np.eye(6)
-        step = np.einsum(
-            "bji,bj->bi", jac, np.linalg.solve(normal, error[active][..., None])[..., 0]
-        )
+        jac_t = np.swapaxes(jac, 1, 2)
+        normal = jac @ jac_t + (damping[active] ** 2)[:, None, None] * IDENTITY_6
+        step = (jac_t @ np.linalg.solve(normal, error[active][..., None]))[..., 0]
         trial = project_into_limits(robot, joints[active] + step)
         trial_flange2world, trial_jacobian = robot.jacobian(trial)
         trial_error = pose_error(target2world[active], trial_flange2world)
@@ -169,8 +168,9 @@ def damped_least_squares(
 
 def within_tolerance(error: np.ndarray, settings: DlsSettings) -> np.ndarray:
     """(n,) bool: the (n, 6) error twists meet both tolerances."""
-    position_ok = np.linalg.norm(error[:, :3], axis=1) <= settings.position_tolerance
-    return position_ok & (np.linalg.norm(error[:, 3:], axis=1) <= settings.rotation_tolerance)
+    square = error * error
+    position_ok = square[:, :3].sum(axis=1) <= settings.position_tolerance**2
+    return position_ok & (square[:, 3:].sum(axis=1) <= settings.rotation_tolerance**2)
 
 
 def numerical_ik_batch(

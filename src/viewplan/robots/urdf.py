@@ -250,16 +250,22 @@ class UrdfRobot(RobotModel):
         """
         joints, _ = as_batch(joints, 1)
         n = joints.shape[0]
-        motion = np.zeros((n, self.dof, 4, 4))
-        motion[..., 3, 3] = 1.0
-        angles = joints[:, self._revolute, None, None]
-        motion[:, self._revolute, :3, :3] = (
-            np.eye(3) + np.sin(angles) * self._cross + (1.0 - np.cos(angles)) * self._cross_sq
-        )
-        motion[:, self._sliding, :3, :3] = np.eye(3)
-        shift = motion[..., :3, 3]  # a view: (n, dof, 3)
-        shift[:, self._sliding] = joints[:, self._sliding, None] * self._moving_axes[self._sliding]
-        child2parent = np.broadcast_to(self._origins, (n,) + self._origins.shape).copy()
+        motion = np.empty((n, self.dof, 4, 4))
+        motion[..., 3, :] = (0.0, 0.0, 0.0, 1.0)
+        motion[..., :3, :3] = np.eye(3)
+        motion[..., :3, 3] = 0.0
+        if len(self._revolute):
+            angles = joints[:, self._revolute, None, None]
+            motion[:, self._revolute, :3, :3] += (
+                np.sin(angles) * self._cross + (1.0 - np.cos(angles)) * self._cross_sq
+            )
+        if len(self._sliding):
+            shift = motion[..., :3, 3]  # a view: (n, dof, 3)
+            shift[:, self._sliding] = (
+                joints[:, self._sliding, None] * self._moving_axes[self._sliding]
+            )
+        child2parent = np.empty((n, *self._origins.shape))
+        child2parent[:] = self._origins
         child2parent[:, self.moving] = self._origins[self.moving] @ motion
         link2world = chain_link_frames(self.base2world, child2parent)
         return link2world, link2world[:, :-1] @ self._origins
@@ -270,7 +276,7 @@ class UrdfRobot(RobotModel):
     def joint_axes(self, joints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         link2world, joint2world = self._joint_frames(joints)
         moving_frames = joint2world[:, self.moving]
-        axes = np.einsum("njab,jb->nja", moving_frames[..., :3, :3], self._moving_axes)
+        axes = (moving_frames[..., :3, :3] @ self._moving_axes[..., None])[..., 0]
         return link2world, axes, moving_frames[..., :3, 3]
 
     def ik_batch(self, flange2world, reference=None) -> tuple[np.ndarray, np.ndarray]:
