@@ -2,8 +2,9 @@
 
 Every user error becomes one :class:`~viewplan.errors.SceneError` line naming the file
 and the dotted field path (``robots.1.base.xyz``); pydantic and YAML errors never
-escape raw. Files named in the scene (URDF, meshes) are checked at load time against
-the scene file's directory.
+escape raw. An unknown key names the allowed keys and the likeliest one meant. Files
+named in the scene (URDF, meshes) are checked at load time against the scene file's
+directory.
 """
 
 from __future__ import annotations
