@@ -38,6 +38,9 @@ class DlsSettings:
         in a local minimum, often against a limit): it restarts from a random
         configuration or is retired (see :func:`damped_least_squares`).
     stall_ratio : see ``stall_window``.
+    max_restarts : restarts allowed per run (a stalled run past them is retired).
+    rotation_weight : weight (m per rad) of the rotation error against the position
+        error; 0 solves for the flange position only (the rotation is then ignored).
     """
 
     position_tolerance: float = 1e-6
@@ -45,8 +48,10 @@ class DlsSettings:
     max_iterations: int = 200
     damping: float = 1e-2
     duplicate_tolerance: float = 1e-4
-    stall_window: int = 20
+    stall_window: int = 10
     stall_ratio: float = 0.5
+    max_restarts: int = 1
+    rotation_weight: float = 1.0
 
 
 DEFAULT_DLS_SETTINGS = DlsSettings()
@@ -122,11 +127,14 @@ def damped_least_squares(
     """
     joints = project_into_limits(robot, np.array(seeds, dtype=float))
     groups = np.arange(len(joints)) if groups is None else np.unique(groups, return_inverse=True)[1]
+    n_groups = int(groups.max()) + 1 if len(groups) else 0
     damping = np.full(len(joints), settings.damping)
-    flange2world, jacobian = robot.jacobian(joints)
-    error = pose_error(target2world, flange2world)
-    window_start = np.linalg.norm(error, axis=1)
+    flange2world, jacobian = weighted_jacobian(robot, joints, settings)
+    error = weighted_error(target2world, flange2world, settings)
+    norm = row_norms(error)
+    window_start = norm.copy()
     retired = np.zeros(len(joints), dtype=bool)
+    restarts_left = np.full(len(joints), settings.max_restarts if rng is not None else 0)
     low, high = robot.joint_limits[:, 0], robot.joint_limits[:, 1]
     for iteration in range(1, settings.max_iterations + 1):
         converged = within_tolerance(error, settings)
@@ -138,39 +146,71 @@ def damped_least_squares(
         normal = jac @ jac_t + (damping[active] ** 2)[:, None, None] * IDENTITY_6
         step = (jac_t @ np.linalg.solve(normal, error[active][..., None]))[..., 0]
         trial = project_into_limits(robot, joints[active] + step)
-        trial_flange2world, trial_jacobian = robot.jacobian(trial)
-        trial_error = pose_error(target2world[active], trial_flange2world)
-        better = np.linalg.norm(trial_error, axis=1) < np.linalg.norm(error[active], axis=1)
+        trial_flange2world, trial_jacobian = weighted_jacobian(robot, trial, settings)
+        trial_error = weighted_error(target2world[active], trial_flange2world, settings)
+        trial_norm = row_norms(trial_error)
+        better = trial_norm < norm[active]
         accepted = active[better]
         joints[accepted] = trial[better]
         jacobian[accepted] = trial_jacobian[better]
         error[accepted] = trial_error[better]
-        damping[active] = np.clip(
-            np.where(better, damping[active] * 0.3, damping[active] * 5.0), 1e-12, 1e3
-        )
+        norm[accepted] = trial_norm[better]
+        shrunk = np.where(better, damping[active] * 0.3, damping[active] * 5.0)
+        damping[active] = np.minimum(np.maximum(shrunk, 1e-12), 1e3)
         if iteration % settings.stall_window:
             continue
-        norm = np.linalg.norm(error, axis=1)
         converged = within_tolerance(error, settings)
-        stalled = (norm > settings.stall_ratio * window_start) & ~converged & ~retired
-        group_solved = np.bincount(groups, weights=converged, minlength=groups.max() + 1) > 0
-        restart = stalled & ~group_solved[groups] & (rng is not None)
-        retired |= stalled & ~restart
+        retired |= (norm > settings.stall_ratio * window_start) & ~converged
+        # A group none of whose runs converged or is still making progress failed:
+        # its runs with restarts left start again from random configurations.
+        group_going = np.bincount(groups, weights=converged | ~retired, minlength=n_groups) > 0
+        restart = retired & ~group_going[groups] & (restarts_left > 0)
+        retired[restart] = False
         restart = np.flatnonzero(restart)
         if len(restart):
+            restarts_left[restart] -= 1
             joints[restart] = rng.uniform(low, high, size=(len(restart), robot.dof))
             damping[restart] = settings.damping
-            flange2world, jacobian[restart] = robot.jacobian(joints[restart])
-            error[restart] = pose_error(target2world[restart], flange2world)
-        window_start = np.linalg.norm(error, axis=1)
+            flange2world, jacobian[restart] = weighted_jacobian(robot, joints[restart], settings)
+            error[restart] = weighted_error(target2world[restart], flange2world, settings)
+            norm[restart] = row_norms(error[restart])
+        window_start = norm.copy()
     return joints, within_tolerance(error, settings)
 
 
+def row_norms(vectors: np.ndarray) -> np.ndarray:
+    """(n,) Euclidean norms of the rows of (n, k) ``vectors``."""
+    return np.sqrt(np.einsum("ni,ni->n", vectors, vectors))
+
+
+def weighted_jacobian(
+    robot: RobotModel, joints: np.ndarray, settings: DlsSettings
+) -> tuple[np.ndarray, np.ndarray]:
+    """``robot.jacobian`` with the angular rows scaled by ``settings.rotation_weight``."""
+    flange2world, jacobian = robot.jacobian(joints)
+    if settings.rotation_weight != 1.0:
+        jacobian[:, 3:] *= settings.rotation_weight
+    return flange2world, jacobian
+
+
+def weighted_error(target2world, flange2world, settings: DlsSettings) -> np.ndarray:
+    """:func:`pose_error` with the rotation part scaled by ``settings.rotation_weight``."""
+    if settings.rotation_weight == 0.0:
+        error = np.zeros((len(flange2world), 6))
+        error[:, :3] = target2world[:, :3, 3] - flange2world[:, :3, 3]
+        return error
+    error = pose_error(target2world, flange2world)
+    if settings.rotation_weight != 1.0:
+        error[:, 3:] *= settings.rotation_weight
+    return error
+
+
 def within_tolerance(error: np.ndarray, settings: DlsSettings) -> np.ndarray:
-    """(n,) bool: the (n, 6) error twists meet both tolerances."""
+    """(n,) bool: the (n, 6) (weighted) error twists meet both tolerances."""
     square = error * error
+    rotation_tolerance = settings.rotation_weight * settings.rotation_tolerance
     position_ok = square[:, :3].sum(axis=1) <= settings.position_tolerance**2
-    return position_ok & (square[:, 3:].sum(axis=1) <= settings.rotation_tolerance**2)
+    return position_ok & (square[:, 3:].sum(axis=1) <= rotation_tolerance**2)
 
 
 def numerical_ik_batch(
