@@ -37,7 +37,7 @@ WORKCELL = {
         "robot": "left",
         "horizontal_fov": 0.8,
         "image_size": [640, 480],
-        "flange_to_camera": {"xyz": [0.0, 0.0, 0.06]},
+        "camera_to_flange": {"xyz": [0.0, 0.0, 0.06]},
         "lens": {"focus_distance": 0.7},
     },
     "robots": [
