@@ -158,8 +158,11 @@ def separating_plane(
 
     Disjoint shapes: the perpendicular bisector of the nearest points. Touching or
     overlapping shapes: the plane through fcl's contact point with its contact normal
-    (for two boxes resting on each other this is the shared face), or, when fcl gives
-    no contact normal (mesh pairs), the bisector of ``inside_a`` and b's frame origin.
+    (for two boxes resting on each other this is the shared face). fcl gives a zero
+    contact normal for mesh pairs; then the normal points from ``inside_a`` to b's
+    frame origin or, if that is ``inside_a`` too (e.g. shapes sharing a centre), to
+    the contact point, through their midpoint; if even that coincides no direction
+    is singled out and world +z is used.
     The plane is turned so that ``inside_a`` (a point inside shape a, world frame, m) is
     on the negative side: fcl reports mesh-primitive nearest points in either order.
 
@@ -173,19 +176,30 @@ def separating_plane(
     result = fcl.DistanceResult()
     gap = fcl.distance(object_a, object_b, fcl.DistanceRequest(enable_nearest_points=True), result)
     inside_a = np.asarray(inside_a, dtype=float)
-    # Fallback (fcl gives no usable contact normal for some mesh pairs): centre to centre.
-    normal, point = b2world[:3, 3] - inside_a, 0.5 * (inside_a + b2world[:3, 3])
+    candidates = []  # (normal, point on the plane), best first
     contacts = fcl.CollisionResult()
     if gap > 1e-9:
         point_a, point_b = (np.asarray(p, dtype=float) for p in result.nearest_points)
-        normal, point = point_b - point_a, 0.5 * (point_a + point_b)
+        candidates.append((point_b - point_a, 0.5 * (point_a + point_b)))
     elif fcl.collide(
         object_a, object_b, fcl.CollisionRequest(num_max_contacts=1, enable_contact=True), contacts
     ):
         contact = contacts.contacts[0]
-        if np.linalg.norm(contact.normal) > 1e-9:
-            normal, point = np.asarray(contact.normal, float), np.asarray(contact.pos, float)
-    normal = normal / max(np.linalg.norm(normal), 1e-12)
+        position = np.asarray(contact.pos, dtype=float)
+        candidates.append((np.asarray(contact.normal, dtype=float), position))
+        candidates.append((b2world[:3, 3] - inside_a, 0.5 * (inside_a + b2world[:3, 3])))
+        candidates.append((position - inside_a, 0.5 * (inside_a + position)))
+    else:
+        candidates.append((b2world[:3, 3] - inside_a, 0.5 * (inside_a + b2world[:3, 3])))
+    candidates.append((np.array([0.0, 0.0, 1.0]), inside_a))
+    normal, point = next(
+        (direction, point)
+        for direction, point in candidates
+        if np.all(np.isfinite(direction))
+        and np.all(np.isfinite(point))
+        and np.linalg.norm(direction) > 1e-9
+    )
+    normal = normal / np.linalg.norm(normal)
     offset = float(normal @ point)
     if normal @ inside_a > offset:
         normal, offset = -normal, -offset
