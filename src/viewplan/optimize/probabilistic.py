@@ -22,7 +22,13 @@ from viewplan.errors import ViewplanValueError
 from viewplan.optimize.api import Optimizer, check_positive, get_method, register
 from viewplan.optimize.delaunay import DelaunayTriangulation
 from viewplan.optimize.models import VariationModel
+from viewplan.optimize.quasi_newton import QuasiNewton
 
+POLISH_OPTIONS = {  # local drivers the polish can run, with their options
+    "bfgs": {},
+    "neldermead": {"initial_size": 0.02, "xtol": 1e-8},
+    "gradient": {"initial_step": 0.02, "min_step": 1e-8},
+}
 PRUNE_FRACTION = 1e-3  # regions whose gain < this * gain_tol * F are dropped from the queue
 
 
@@ -71,12 +77,24 @@ class RegionSearch(Optimizer):
         gain_tol=0.0,
         F=None,
         L=None,
+        transform="rank",
+        margin=0.1,
         polish=True,
         polish_patience=None,
         polish_evals=None,
+        polish_method="bfgs",
         **rest,
     ):
-        self.model = VariationModel(self.dim, nu=nu, density=density, f_min=f_min, F=F, L=L)
+        self.model = VariationModel(
+            self.dim,
+            nu=nu,
+            density=density,
+            f_min=f_min,
+            F=F,
+            L=L,
+            transform=transform,
+            margin=margin,
+        )
         if not (math.isfinite(float(gain_tol)) and float(gain_tol) >= 0):
             raise ViewplanValueError(f"option gain_tol must be a number >= 0, got {gain_tol!r}")
         self.gain_tol = float(gain_tol)
@@ -98,6 +116,12 @@ class RegionSearch(Optimizer):
             if polish_evals is None
             else int(check_positive("polish_evals", polish_evals))
         )
+        if polish_method not in POLISH_OPTIONS:
+            raise ViewplanValueError(
+                f"option polish_method must be one of {tuple(POLISH_OPTIONS)}, "
+                f"got {polish_method!r}"
+            )
+        self.polish_method = polish_method
         self.polishes = 0
         self._polisher: Optimizer | None = None
         self._polish_spent = 0
@@ -143,14 +167,14 @@ class RegionSearch(Optimizer):
             return
         best = int(np.argmin(fs))
         if fs[best] < self._region_best:
-            if fs[best] < self._region_best - 1e-3 * self.model.F:
+            if fs[best] < self._region_best - 1e-3 * self.model.spread:
                 self._stall = 0
             self._region_best, self._region_best_x = float(fs[best]), xs[best].copy()
         self._stall += len(fs)
         self._tell_regions(xs, fs)
         stalled = self._stall >= self.polish_patience or self.finished_message is not None
         fresh = self._region_best < self._polished_record
-        if self.polish and stalled and fresh and self.model.F > 0.0:
+        if self.polish and stalled and fresh and self.model.spread > 0.0:
             self._start_polish()
 
     def _start_polish(self) -> None:
@@ -159,9 +183,9 @@ class RegionSearch(Optimizer):
         self.finished_message = None
         self._polish_spent = 0
         self._polished_record = self._region_best
-        self._polisher = get_method("neldermead")(
-            self.bounds, rng=self.rng, x0=self._region_best_x, initial_size=0.02, xtol=1e-8
-        )
+        options = POLISH_OPTIONS[self.polish_method]
+        driver = QuasiNewton if self.polish_method == "bfgs" else get_method(self.polish_method)
+        self._polisher = driver(self.bounds, rng=self.rng, x0=self._region_best_x, **options)
         start = self._polisher.ask(1)  # Nelder–Mead's first point is x0: its value is known
         if np.allclose(start[0], self._region_best_x, rtol=0.0, atol=1e-12 * np.ptp(self.bounds)):
             self._polisher.tell(start, [self._region_best])

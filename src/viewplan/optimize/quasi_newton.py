@@ -1,0 +1,93 @@
+"""Projected BFGS with finite-difference gradients: the region searches' local polish.
+
+Works in unit-cube coordinates like the drivers of :mod:`viewplan.optimize.local`, but
+keeps a BFGS inverse-Hessian estimate, so it walks narrow curved valleys (Hartmann's)
+in a few steps where steepest descent zigzags. It is not registered as a driver: the
+region searches (:mod:`viewplan.optimize.probabilistic`) run it on their best samples.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from viewplan.optimize.api import check_positive
+from viewplan.optimize.sequential import Search, SequentialOptimizer
+
+
+class QuasiNewton(SequentialOptimizer):
+    """Projected BFGS descent from ``x0``, with restarts from uniform ``rng`` points.
+
+    Each iteration spends ``d`` evaluations on a forward-difference gradient (backward
+    on a coordinate whose forward probe would leave the box), then a backtracking
+    (Armijo) search along ``-H g`` projected onto the box, ``H`` the BFGS inverse-Hessian
+    estimate (initially ``initial_step / |g|`` times the identity, so the first trial
+    step has length ``initial_step``). ``H`` is updated with the projected move ``s``
+    and the change of gradient ``y`` when the curvature ``s . y`` is positive. The descent
+    has converged when a projected move is shorter than ``min_step`` (or the gradient is
+    zero or not finite); it then restarts from a uniform ``rng`` point (``restarts``
+    counts them).
+
+    Options
+    -------
+    x0 : (d,) start of the first descent (default: a uniform ``rng`` point).
+    fd_step : difference step as a fraction of each box side (default 1e-7).
+    initial_step : length of the first trial step, unit-cube units (default 0.02).
+    min_step : convergence threshold on the move length, unit-cube units (default 1e-8).
+    """
+
+    def _configure(self, *, x0=None, fd_step=1e-7, initial_step=0.02, min_step=1e-8):
+        self.x0 = self.start_point(x0)
+        self.fd_step = check_positive("fd_step", fd_step)
+        self.initial_step = check_positive("initial_step", initial_step)
+        self.min_step = check_positive("min_step", min_step)
+        self.restarts = 0
+
+    def diagnostics(self):
+        return {"restarts": self.restarts}
+
+    def _search(self) -> Search:
+        start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
+        while True:
+            yield from self._descend(start)
+            self.restarts += 1
+            start = self.rng.random(self.dim)
+
+    def _gradient(self, point: np.ndarray, value: float) -> Search:
+        increments = np.where(point + self.fd_step <= 1.0, 1.0, -1.0) * self.fd_step
+        probe_values = yield point + np.diag(increments)
+        with np.errstate(invalid="ignore"):  # inf - inf: not finite, so the descent ends
+            return (probe_values - value) / increments
+
+    def _descend(self, point: np.ndarray) -> Search:
+        (value,) = yield point[None]
+        gradient = yield from self._gradient(point, value)
+        norm = np.linalg.norm(gradient)
+        if not np.isfinite(norm) or norm == 0:
+            return
+        inverse_hessian = np.eye(self.dim) * (self.initial_step / norm)
+        while True:
+            direction = -inverse_hessian @ gradient
+            if gradient @ direction >= 0:  # lost descent (box projection): reset H
+                inverse_hessian = np.eye(self.dim) * (self.initial_step / norm)
+                direction = -inverse_hessian @ gradient
+            step = 1.0
+            while True:
+                trial = np.clip(point + step * direction, 0.0, 1.0)
+                move = trial - point
+                if np.linalg.norm(move) < self.min_step:
+                    return
+                (trial_value,) = yield trial[None]
+                if trial_value <= value + 1e-4 * (gradient @ move):
+                    break
+                step *= 0.5
+            new_gradient = yield from self._gradient(trial, trial_value)
+            norm = np.linalg.norm(new_gradient)
+            if not np.isfinite(norm) or norm == 0:
+                return
+            turned = new_gradient - gradient
+            curvature = move @ turned
+            if curvature > 1e-12 * np.linalg.norm(move) * np.linalg.norm(turned):
+                rho = 1.0 / curvature
+                left = np.eye(self.dim) - rho * np.outer(move, turned)
+                inverse_hessian = left @ inverse_hessian @ left.T + rho * np.outer(move, move)
+            point, value, gradient = trial, trial_value, new_gradient
