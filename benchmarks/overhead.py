@@ -14,20 +14,18 @@ they never stop on their own.
 from __future__ import annotations
 
 import argparse
-import datetime
 import multiprocessing
-import platform
-import shlex
 import sys
 import time
 import tracemalloc
 from pathlib import Path
 
 import numpy as np
-import scipy
 from scipy.spatial import Delaunay, QhullError
 
-from viewplan.optimize import get_method
+sys.path.insert(0, str(Path(__file__).parent))
+from provenance import provenance  # noqa: E402
+from viewplan.optimize import get_method  # noqa: E402
 
 SIZES = (100, 500, 1000, 2000, 5000)
 DIMS = (2, 3, 6)
@@ -215,14 +213,10 @@ def main(argv: list[str] | None = None) -> None:
             memory.append(f"| {dim} | {method} | {megabytes:.1f} | {note} |")
             print(memory[-1], flush=True)
 
-    command = shlex.join(["python", "benchmarks/overhead.py", *(argv or sys.argv[1:])])
-    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     text = [
         "# Optimiser overhead per sample",
         "",
-        f"Command: `{command.strip()}`  ",
-        f"Date: {now}; Python {platform.python_version()}, numpy {np.__version__}, "
-        f"scipy {scipy.__version__}; 2 cores shared with other jobs (indicative only).",
+        *provenance("overhead.py", argv),
         "",
         "Milliseconds of driver time (ask + tell, function cost subtracted) per sample, "
         "averaged over the samples of each size interval (e.g. the column n ≤ 1000 covers "

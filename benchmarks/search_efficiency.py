@@ -15,10 +15,8 @@ seeds succeeded when not all did). Deterministic methods run once.
 from __future__ import annotations
 
 import argparse
-import datetime
+import contextlib
 import math
-import platform
-import shlex
 import sys
 import time
 from collections.abc import Callable
@@ -29,9 +27,8 @@ import scipy
 import scipy.optimize
 
 sys.path.insert(0, str(Path(__file__).parent))
-import contextlib
-
 from functions import FUNCTIONS, BenchmarkFunction  # noqa: E402
+from provenance import provenance  # noqa: E402
 from viewplan.optimize import methods, minimize  # noqa: E402
 
 THRESHOLDS = (1e-2, 1e-4)
@@ -200,14 +197,10 @@ def main(argv: list[str] | None = None) -> None:
             print(f"{name:30s} {f:16s} {cell(counts[:, 0]):>12s} {cell(counts[:, 1]):>12s}"
                   f" {seconds:7.1f} s", flush=True)  # fmt: skip
 
-    command = shlex.join(["python", "benchmarks/search_efficiency.py", *(argv or sys.argv[1:])])
-    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
         "# Search efficiency: evaluations to reach the known minimum",
         "",
-        f"Command: `{command.strip()}`  ",
-        f"Date: {now}; Python {platform.python_version()}, numpy {np.__version__}, "
-        f"scipy {scipy.__version__}.",
+        *provenance("search_efficiency.py", argv),
         "",
         f"Evaluations until (f - f\\*)/|f\\*| <= 1 % and <= 0.01 %; budget {args.budget} "
         f"per run; median over {args.seeds} seeds (0..{args.seeds - 1}) for stochastic "
