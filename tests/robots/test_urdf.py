@@ -110,13 +110,37 @@ def test_jacobian_matches_finite_differences(robot_file):
         np.testing.assert_allclose(jacobian[:, 3:, joint], angular, atol=1e-5)
 
 
-def test_reach_deficit_beyond_bounding_sphere(arm6):
+def test_sphere_deficit_beyond_bounding_sphere(arm6):
     # Bound: sum of the joint offsets after the shoulder-pan joint at (0, 0, 0.16).
     radius = 0.14 + np.hypot(0.12, 0.45) + 0.40 + 0.10 + 0.09 + 0.08
     direction = np.array([0.6, -0.3, 0.74]) / np.linalg.norm([0.6, -0.3, 0.74])
     flange2world = np.broadcast_to(np.eye(4), (2, 4, 4)).copy()
     flange2world[:, :3, 3] = [0.0, 0.0, 0.16] + np.array([[radius + 0.3], [0.5]]) * direction
-    np.testing.assert_allclose(arm6.reach_deficit(flange2world), [0.3, 0.0], atol=1e-12)
+    np.testing.assert_allclose(arm6.sphere_deficit(flange2world), [0.3, 0.0], atol=1e-12)
+    deficit = arm6.reach_deficit(flange2world)
+    assert deficit[0] >= 0.3 and deficit[1] == 0.0  # the second point is reachable
+
+
+def test_reach_deficit_between_sphere_bound_and_sampled_distance(arm6):
+    # Second method: the distance to the nearest of many sampled flange positions
+    # bounds the true deficit from above (the search should find at least as close a
+    # configuration); the bounding sphere bounds it from below.
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(20)
+    reached = arm6.flange2world(random_joints(arm6, 100_000, rng))[:, :3, 3]
+    # On the shoulder-pan axis (the arm's lateral offsets keep the flange off it),
+    # straight above the reach, below the base, and a point the arm reaches.
+    reachable = arm6.flange2world(np.array([0.4, -0.9, 1.3, 0.2, -0.5, 0.1]))[:3, 3]
+    points = np.array([[0, 0, 0.16], [0, 0, -0.5], [0, 0, 1.5], [0.3, 0.3, -0.9], reachable])
+    flange2world = np.broadcast_to(np.eye(4), (len(points), 4, 4)).copy()
+    flange2world[:, :3, 3] = points
+    deficit = arm6.reach_deficit(flange2world)
+    sampled, _ = cKDTree(reached).query(points)
+    assert np.all(deficit >= arm6.sphere_deficit(flange2world))
+    assert np.all(deficit <= sampled + 1e-9)
+    assert np.all(deficit[:4] > 0.03)  # unreachable although inside the sphere (but one)
+    assert deficit[4] == 0.0
 
 
 def test_missing_file_is_a_scene_error():

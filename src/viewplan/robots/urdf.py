@@ -12,7 +12,7 @@ parse the file. IK is numerical (:mod:`viewplan.robots.numerical_ik`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -20,18 +20,21 @@ import trimesh
 import yourdfpy
 
 from viewplan.errors import SceneError
-from viewplan.geometry.transforms import invert
 from viewplan.robots.base import LinkShape, RobotModel, as_batch
 from viewplan.robots.dh import chain_link_frames
 from viewplan.robots.numerical_ik import (
     DEFAULT_DLS_SETTINGS,
     DlsSettings,
+    damped_least_squares,
     draw_seeds,
     numerical_ik_batch,
 )
 
 MOVING_JOINT_TYPES = ("revolute", "continuous", "prismatic")
 SUPPORTED_JOINT_TYPES = (*MOVING_JOINT_TYPES, "fixed")
+POSITION_ONLY_ITERATIONS = 20
+"""Iteration budget of the position-only solves behind :meth:`UrdfRobot.reach_deficit`
+(3 equations, 6 unknowns: they converge or stall within it)."""
 
 
 @dataclass(frozen=True)
@@ -282,7 +285,7 @@ class UrdfRobot(RobotModel):
     def ik_batch(self, flange2world, reference=None) -> tuple[np.ndarray, np.ndarray]:
         """Numerical IK from ``ik_seeds`` (``reference`` (dof,) replaces the home seed).
 
-        Poses beyond the reach sphere (:meth:`reach_deficit` > 0) are not attempted.
+        Poses beyond the reach sphere (:meth:`sphere_deficit` > 0) are not attempted.
 
         Returns (n, n_seeds, dof) solutions and (n, n_seeds) valid; see
         :meth:`RobotModel.ik_batch`.
@@ -294,7 +297,7 @@ class UrdfRobot(RobotModel):
         restarts = np.random.default_rng(self.restart_seed)  # same pose, same answer
         solutions = np.full((len(flange2world), len(seeds), self.dof), np.nan)
         valid = np.zeros(solutions.shape[:2], dtype=bool)
-        in_reach = self.reach_deficit(flange2world) == 0.0  # skip hopeless poses
+        in_reach = self.sphere_deficit(flange2world) == 0.0  # skip hopeless poses
         if in_reach.any():
             solutions[in_reach], valid[in_reach] = numerical_ik_batch(
                 self, flange2world[in_reach], seeds, self.ik_settings, restarts
@@ -302,6 +305,42 @@ class UrdfRobot(RobotModel):
         return solutions, valid
 
     def reach_deficit(self, flange2world) -> np.ndarray:
+        """Distance (m) the flange position stays from the target, orientation ignored.
+
+        The larger of two estimates: how far the flange is beyond a sphere that
+        bounds the reachable set (:meth:`sphere_deficit`, a lower bound), and the
+        smallest position residual that position-only damped least squares from the
+        IK seeds reaches (within the joint limits: a numerical search cannot ignore
+        them; an upper bound on the distance if it found the best local minimum).
+        0 when the position-only search converges.
+        """
+        flange2world, _ = as_batch(flange2world, 2)
+        if len(flange2world) == 0:
+            return np.zeros(0)
+        return np.maximum(self.sphere_deficit(flange2world), self.position_residual(flange2world))
+
+    def position_residual(self, flange2world) -> np.ndarray:
+        """(n,) smallest flange-position error (m) of position-only DLS from the IK seeds
+        toward (n, 4, 4) flange poses; 0 where it converged."""
+        settings = replace(
+            self.ik_settings,
+            rotation_weight=0.0,
+            max_iterations=min(self.ik_settings.max_iterations, POSITION_ONLY_ITERATIONS),
+        )
+        n, n_seeds = len(flange2world), len(self.ik_seeds)
+        targets = np.repeat(flange2world, n_seeds, axis=0)
+        joints, converged = damped_least_squares(
+            self,
+            targets,
+            np.tile(self.ik_seeds, (n, 1)),
+            settings,
+            None,
+            np.arange(len(targets)) // n_seeds,
+        )
+        gap = np.linalg.norm(self.flange2world(joints)[:, :3, 3] - targets[:, :3, 3], axis=1)
+        return np.where(converged, 0.0, gap).reshape(n, n_seeds).min(axis=1)
+
+    def sphere_deficit(self, flange2world) -> np.ndarray:
         """Distance (m) of the flange beyond a sphere that bounds the reachable set.
 
         The sphere is centred on the first moving joint's origin (fixed in the base)
@@ -309,10 +348,9 @@ class UrdfRobot(RobotModel):
         0 for every reachable pose; poses inside the sphere may still be unreachable.
         """
         flange2world, _ = as_batch(flange2world, 2)
-        flange2base = invert(self.base2world) @ flange2world
+        flange2base = self.world2base @ flange2world
         first = self.moving[0]
-        joint2base = self._joint_frames(self.home)[1][0, first]
-        joint2base = invert(self.base2world) @ joint2base
+        joint2base = self.world2base @ self._joint_frames(self.home)[1][0, first]
         radius = sum(np.linalg.norm(j.child2joint_zero[:3, 3]) for j in self.chain[first + 1 :])
         travel = np.abs(self.joint_limits[self._is_prismatic]).max(axis=1, initial=0.0).sum()
         distance = np.linalg.norm(flange2base[:, :3, 3] - joint2base[:3, 3], axis=1)
