@@ -223,14 +223,23 @@ class UrdfRobot(RobotModel):
         self.ik_seeds = draw_seeds(self, n_seeds, rng)
         self.restart_seed = int(rng.integers(2**63))
         self._is_prismatic = np.array([self.chain[i].kind == "prismatic" for i in self.moving])
-        # Precomputed per-joint data for vectorised FK.
+        # Precomputed per-joint data for vectorised FK: a revolute joint's child ->
+        # parent rotation R_o Rot(axis, q) (Rodrigues, K = [axis]x) is
+        # R_o (I + K^2) + sin q R_o K - cos q R_o K^2; a prismatic one's shift along R_o axis.
         self._origins = np.stack([joint.child2joint_zero for joint in self.chain])
-        moving_axes = np.stack([self.chain[i].axis for i in self.moving])
-        self._moving_axes = moving_axes
+        moving = np.array(self.moving)
+        self._moving_children = moving + 1  # link index of each moving joint's child
+        self._moving_axes = np.stack([self.chain[i].axis for i in self.moving])
         self._revolute = np.flatnonzero(~self._is_prismatic)  # dof indices
         self._sliding = np.flatnonzero(self._is_prismatic)
-        cross = cross_matrices(moving_axes[self._revolute])
-        self._cross, self._cross_sq = cross, cross @ cross
+        self._revolute_chain, self._sliding_chain = moving[self._revolute], moving[self._sliding]
+        origin_rot = self._origins[self._revolute_chain, :3, :3]
+        cross = cross_matrices(self._moving_axes[self._revolute])
+        cross_sq = cross @ cross
+        self._rot_fixed = origin_rot @ (np.eye(3) + cross_sq)
+        self._rot_sin, self._rot_cos = origin_rot @ cross, origin_rot @ cross_sq
+        sliding_rot = self._origins[self._sliding_chain, :3, :3]
+        self._slide_directions = (sliding_rot @ self._moving_axes[self._sliding, :, None])[..., 0]
 
     @property
     def prismatic(self) -> np.ndarray:
@@ -245,42 +254,30 @@ class UrdfRobot(RobotModel):
         self.ik_seeds = self.joint_limits[:, 0] + unit_seeds * np.ptp(self.joint_limits, axis=1)
         self.ik_seeds[0] = self.home
 
-    def _joint_frames(self, joints) -> tuple[np.ndarray, np.ndarray]:
-        """Link frames (n, n_links, 4, 4) and joint frames (n, n_chain, 4, 4) -> world.
-
-        Joint i's child -> parent is ``origin_i @ motion_i(q)``: a Rodrigues rotation
-        about the axis (revolute) or a shift along it (prismatic), identity if fixed.
-        """
+    def link_frames(self, joints) -> np.ndarray:
+        """Link -> world (n, n_links, 4, 4): joint i's child -> parent is the joint
+        ``origin`` times its motion, a rotation about the axis (revolute) or a shift
+        along it (prismatic), identity if fixed."""
         joints, _ = as_batch(joints, 1)
-        n = joints.shape[0]
-        motion = np.empty((n, self.dof, 4, 4))
-        motion[..., 3, :] = (0.0, 0.0, 0.0, 1.0)
-        motion[..., :3, :3] = np.eye(3)
-        motion[..., :3, 3] = 0.0
+        child2parent = np.empty((len(joints), *self._origins.shape))
+        child2parent[:] = self._origins
         if len(self._revolute):
             angles = joints[:, self._revolute, None, None]
-            motion[:, self._revolute, :3, :3] += (
-                np.sin(angles) * self._cross + (1.0 - np.cos(angles)) * self._cross_sq
+            child2parent[:, self._revolute_chain, :3, :3] = (
+                self._rot_fixed + np.sin(angles) * self._rot_sin - np.cos(angles) * self._rot_cos
             )
         if len(self._sliding):
-            shift = motion[..., :3, 3]  # a view: (n, dof, 3)
-            shift[:, self._sliding] = (
-                joints[:, self._sliding, None] * self._moving_axes[self._sliding]
-            )
-        child2parent = np.empty((n, *self._origins.shape))
-        child2parent[:] = self._origins
-        child2parent[:, self.moving] = self._origins[self.moving] @ motion
-        link2world = chain_link_frames(self.base2world, child2parent)
-        return link2world, link2world[:, :-1] @ self._origins
-
-    def link_frames(self, joints) -> np.ndarray:
-        return self._joint_frames(joints)[0]
+            shift = child2parent[..., :3, 3]  # a view: (n, n_chain, 3)
+            shift[:, self._sliding_chain] += joints[:, self._sliding, None] * self._slide_directions
+        return chain_link_frames(self.base2world, child2parent)
 
     def joint_axes(self, joints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        link2world, joint2world = self._joint_frames(joints)
-        moving_frames = joint2world[:, self.moving]
-        axes = (moving_frames[..., :3, :3] @ self._moving_axes[..., None])[..., 0]
-        return link2world, axes, moving_frames[..., :3, 3]
+        # A joint's motion keeps its axis (given in the child frame) fixed, and the
+        # child origin stays on the axis: both come from the child link frames.
+        link2world = self.link_frames(joints)
+        child2world = link2world[:, self._moving_children]
+        axes = (child2world[..., :3, :3] @ self._moving_axes[..., None])[..., 0]
+        return link2world, axes, child2world[..., :3, 3]
 
     def ik_batch(self, flange2world, reference=None) -> tuple[np.ndarray, np.ndarray]:
         """Numerical IK from ``ik_seeds`` (``reference`` (dof,) replaces the home seed).
@@ -350,7 +347,8 @@ class UrdfRobot(RobotModel):
         flange2world, _ = as_batch(flange2world, 2)
         flange2base = self.world2base @ flange2world
         first = self.moving[0]
-        joint2base = self.world2base @ self._joint_frames(self.home)[1][0, first]
+        joint2world = self.link_frames(self.home)[0, first] @ self._origins[first]
+        joint2base = self.world2base @ joint2world
         radius = sum(np.linalg.norm(j.child2joint_zero[:3, 3]) for j in self.chain[first + 1 :])
         travel = np.abs(self.joint_limits[self._is_prismatic]).max(axis=1, initial=0.0).sum()
         distance = np.linalg.norm(flange2base[:, :3, 3] - joint2base[:3, 3], axis=1)
