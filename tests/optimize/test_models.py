@@ -14,6 +14,7 @@ from viewplan.errors import ViewplanValueError
 from viewplan.optimize.models import (
     DENSITIES,
     VariationModel,
+    empirical_rank,
     expected_gain,
     robust_scale,
     variation_scale,
@@ -143,14 +144,77 @@ def test_model_lower_bound_follows_the_data():
 
 
 def test_model_refreshes_only_when_scale_moves():
-    model = VariationModel(2)
+    model = VariationModel(2, transform="cap")
     values = np.arange(20.0)
     assert model.refresh(values)
     assert not model.refresh(np.append(values, 10.0))  # F barely moves, count not doubled
     assert model.refresh(np.append(values, np.arange(20.0) * 3))  # spread triples
 
 
-@pytest.mark.parametrize("bad", [dict(nu=0), dict(F=-1.0), dict(density="x"), dict(f_min=np.inf)])
+def test_empirical_rank_by_hand():
+    # levels 1, 2, 2, 5: ranks 0, 1/3, 2/3, 1; the tied 2s share the mean rank 1/2;
+    # in between: the mean of the neighbours' ranks (1/4, 3/4), whatever the spacing
+    levels = np.array([1.0, 2.0, 2.0, 5.0])
+    values = np.array([-np.inf, 0.0, 1.0, 1.9, 2.0, 2.1, 4.9, 5.0, 7.0, np.inf])
+    np.testing.assert_allclose(
+        empirical_rank(values, levels), [0, 0, 0, 0.25, 0.5, 0.75, 0.75, 1, 1, 1], atol=1e-15
+    )
+    np.testing.assert_array_equal(empirical_rank([3.0, 4.0], np.array([2.0, 2.0])), [0, 0])
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    levels=st.lists(st.floats(-1e6, 1e6), min_size=2, max_size=30),
+    values=st.lists(st.floats(-2e6, 2e6), min_size=2, max_size=30),
+)
+def test_empirical_rank_is_monotone_and_in_the_unit_interval(levels, values):
+    ranks = empirical_rank(np.sort(values), np.sort(levels))
+    assert np.all(np.diff(ranks) >= 0.0)
+    assert np.all((ranks >= 0.0) & (ranks <= 1.0))
+
+
+def test_rank_model_ignores_monotone_rescaling_of_values():
+    values = np.array([0.3, 2.0, 7.5, 40.0, 41.0, 1e4])
+    plain, stretched = VariationModel(2), VariationModel(2)
+    plain.refresh(values)
+    stretched.refresh(np.exp(values / 100.0) - 5.0)  # strictly increasing, crosses zero
+    assert plain.F == stretched.F == 0.3
+    np.testing.assert_allclose(
+        plain.model_values(values), stretched.model_values(np.exp(values / 100.0) - 5.0)
+    )
+
+
+def test_margin_discounts_improvements_smaller_than_margin_times_F():
+    # Laplace model on ranks; an interpolant at the best rank (0) with mu small against
+    # the margin: E[max(-m F - t mu, 0)] = (mu / 2) exp(-m F / mu) by hand.
+    values = np.linspace(0.0, 1.0, 11)
+    model = VariationModel(1, density="exponential", L=1.0, margin=0.1)
+    model.refresh(values)
+    mu = 0.3 * 0.05  # F (dx / L) with dx = 0.05
+    gain = model.gain(np.array([0.0]), np.array([0.05]), f_best=0.0)
+    np.testing.assert_allclose(gain, 0.5 * mu * np.exp(-0.03 / mu), rtol=1e-12)
+    no_margin = VariationModel(1, density="exponential", L=1.0, margin=0.0)
+    no_margin.refresh(values)
+    np.testing.assert_allclose(no_margin.gain(np.array([0.0]), np.array([0.05]), 0.0), mu / 2)
+
+
+def test_cap_model_keeps_raw_values_below_the_cap():
+    model = VariationModel(2, transform="cap")
+    model.refresh(np.array([0.0, 1.0, 2.0, 3.0, 4.0, np.inf]))
+    np.testing.assert_array_equal(model.model_values(np.array([2.5, np.inf])), [2.5, 9.0])
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        dict(nu=0),
+        dict(F=-1.0),
+        dict(density="x"),
+        dict(f_min=np.inf),
+        dict(transform="log"),
+        dict(margin=-0.1),
+    ],
+)
 def test_bad_model_options(bad):
     with pytest.raises(ViewplanValueError):
         VariationModel(2, **bad)

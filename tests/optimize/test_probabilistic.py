@@ -156,6 +156,8 @@ def test_bad_options_are_user_errors(method):
         get_method(method)(BRANIN_BOX, gain_tol=-1)
     with pytest.raises(ViewplanValueError):
         get_method(method)(BRANIN_BOX, polish_evals=0)
+    with pytest.raises(ViewplanValueError):
+        get_method(method)(BRANIN_BOX, polish_method="newton")
 
 
 @pytest.mark.parametrize("method", REGION_SEARCHES)
@@ -196,9 +198,33 @@ def test_polish_refines_a_smooth_basin(method):
 
     polished = minimize(bowl, [(0, 1)] * 3, method, max_evals=200, rng=0)
     assert polished.info["polishes"] >= 1
-    assert polished.fun < 1e-8  # Nelder-Mead to xtol 1e-8 around (0.3, 0.3, 0.3)
+    assert polished.fun < 1e-8  # BFGS to min_step 1e-8 around (0.3, 0.3, 0.3)
     coarse = minimize(bowl, [(0, 1)] * 3, method, max_evals=200, rng=0, polish=False)
     assert coarse.info["polishes"] == 0
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_region_search_ignores_monotone_rescaling_of_values(method):
+    # On ranks, only the order of the values matters: exp(f / 50) is searched identically.
+    def stretched(x):
+        return float(np.exp(branin(x) / 50.0))
+
+    plain = minimize(branin, BRANIN_BOX, method, max_evals=80, rng=3, polish=False)
+    other = minimize(stretched, BRANIN_BOX, method, max_evals=80, rng=3, polish=False)
+    np.testing.assert_array_equal(
+        np.array([x for x, _ in plain.history]), np.array([x for x, _ in other.history])
+    )
+
+
+@pytest.mark.parametrize("polish_method", ["bfgs", "gradient", "neldermead"])
+def test_every_polish_method_refines_the_basin(polish_method):
+    def bowl(x):
+        return float(np.sum((x - 0.3) ** 2))
+
+    result = minimize(
+        bowl, [(0, 1)] * 2, "probabilistic", max_evals=150, rng=0, polish_method=polish_method
+    )
+    assert result.info["polishes"] >= 1 and result.fun < 1e-8
 
 
 def test_probabilistic_scales_to_six_dimensions():

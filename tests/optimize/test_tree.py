@@ -31,12 +31,16 @@ def test_first_bisection_halves_the_longest_side():
 
 
 def test_box_keys_are_mean_of_corners_and_half_diagonal():
-    driver = get_method("tree")([(0, 1), (0, 1)], rng=0, polish=False)
-    corners = driver.ask(4)
-    driver.tell(corners, [0.0, 1.0, 2.0, 5.0])
-    f_lin, dx = driver._region_inputs(driver._alive_regions())
+    raw = get_method("tree")([(0, 1), (0, 1)], rng=0, polish=False, transform="cap")
+    corners = raw.ask(4)
+    raw.tell(corners, [0.0, 1.0, 2.0, 5.0])
+    f_lin, dx = raw._region_inputs(raw._alive_regions())
     np.testing.assert_allclose(f_lin, [2.0])
     np.testing.assert_allclose(dx, [np.sqrt(2) / 2])
+    # on ranks the corners are 0, 1/3, 2/3, 1 whatever their spacing: the mean is 1/2
+    ranked = get_method("tree")([(0, 1), (0, 1)], rng=0, polish=False)
+    ranked.tell(ranked.ask(4), [0.0, 1.0, 2.0, 1e9])
+    np.testing.assert_allclose(ranked._region_inputs(ranked._alive_regions())[0], [0.5])
 
 
 def test_six_dimensions_spend_32_samples_per_refinement():

@@ -204,12 +204,14 @@ def robust_scale(values: np.ndarray) -> tuple[float, float]:
 
 
 def empirical_rank(values, levels: np.ndarray) -> np.ndarray:
-    """Piecewise-linear empirical distribution function of ``levels`` at ``values``.
+    """Empirical distribution function of ``levels`` at ``values``, by order alone.
 
-    The ``n`` sorted ``levels`` (finite) get ranks ``i / (n - 1)``; tied levels share
-    their mean rank, and ranks in between are linearly interpolated. Values below the
-    lowest level map to 0, above the highest (and ``inf``) to 1. Non-decreasing in
-    ``values``, so it keeps every minimiser; fewer than two distinct levels: all 0.
+    The ``n`` sorted ``levels`` get ranks ``i / (n - 1)``, tied levels their mean rank.
+    A value equal to a level gets its rank; one strictly between two neighbouring
+    distinct levels the mean of their ranks; below the lowest level 0, above the
+    highest (and ``inf``) 1. Non-decreasing in ``values`` (so it keeps every minimiser)
+    and unchanged by any strictly increasing map of values and levels together.
+    Fewer than two distinct levels: all 0.
 
     Parameters
     ----------
@@ -225,7 +227,13 @@ def empirical_rank(values, levels: np.ndarray) -> np.ndarray:
     if distinct.size < 2:
         return np.zeros_like(values)
     mean_rank = (np.cumsum(counts) - 0.5 * (counts + 1)) / (levels.size - 1)
-    return np.interp(values, distinct, mean_rank)
+    padded = np.concatenate([[0.0], mean_rank, [1.0]])  # below / above every level
+    upper = np.searchsorted(distinct, values, side="left")  # first level >= value
+    hit = distinct[np.minimum(upper, distinct.size - 1)] == values
+    between = 0.5 * (padded[upper] + padded[upper + 1])
+    return np.where(hit, padded[upper + 1], np.where(upper == 0, 0.0, between)).reshape(
+        values.shape
+    )
 
 
 class VariationModel:

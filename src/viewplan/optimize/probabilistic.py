@@ -51,19 +51,32 @@ class RegionSearch(Optimizer):
         region can gain at all; the model's gains can be tiny long before the search is
         done, e.g. ~1e-80 F on Shubert's function, so a positive tolerance trades
         thoroughness for a 'diminishing returns' stop).
-    F, L : fixed function and length (unit-cube) scales; default estimated / diameter.
+    F, L : fixed function (model units) and length (unit-cube) scales; default
+        estimated / diameter.
+    transform : values as the model sees them, ``"rank"`` (default: their empirical
+        distribution function) or ``"cap"`` (raw, clipped); see
+        :class:`~viewplan.optimize.models.VariationModel`.
+    margin : gains count only below ``f_best - margin * F`` (default 0.1; see
+        :class:`~viewplan.optimize.models.VariationModel`).
     polish : hybridise with a local search (default True). When the best sample of the
-        region search itself has not fallen by more than 1e-3 F for ``polish_patience``
-        samples (default 4 (d+1)), or the search has converged, and that sample is a
-        new record since the last polish, a bounded Nelder–Mead (``"neldermead"``)
-        starts from it for at most ``polish_evals`` samples (default 30 d). A record
-        worse than an earlier polished value may lie in a deeper basin, so it is
-        polished too. Polish evaluations go through the same ask/tell (they count in
-        nfev and history) but stay out of the region structure and the model: expected
-        gains are measured against the best region-search sample, so a deep polished
-        minimum does not stop the global search from finding better basins.
-    Values above a robust cap (:func:`~viewplan.optimize.models.robust_scale`; e.g.
-    infeasible poses scoring 1e4, or inf) are clipped to it for the model only. Regions
+        region search itself has not fallen by more than 1e-3 of the values' robust
+        spread for ``polish_patience`` samples (default 4 (d+1)), or the search has
+        converged, and that sample is a new record since the last polish, a bounded
+        local descent starts from it and runs until it converges or has spent
+        ``polish_evals`` samples (default 30 d). A record worse than an earlier polished
+        value may lie in a deeper basin, so it is polished too. Polish evaluations go
+        through the same ask/tell (they count in nfev and history) but stay out of the
+        region structure and the model: expected gains are measured against the best
+        region-search sample, so a deep polished minimum does not stop the global
+        search from finding better basins.
+    polish_method : the local descent, one of :data:`POLISH_OPTIONS`: ``"bfgs"``
+        (default, :class:`~viewplan.optimize.quasi_newton.QuasiNewton`), ``"gradient"``
+        or ``"neldermead"`` (:mod:`viewplan.optimize.local`). On the Jones et al. set
+        (10 seeds, budget 1000; evaluations to 0.01 %) BFGS needed 84 on Hartmann 3
+        (steepest descent ~460, Nelder–Mead ~100) and 106 / 70 / 68 on Shekel 5 / 7 /
+        10 (Nelder–Mead 218 / 142 / 140).
+    Huge values (e.g. infeasible poses scoring 1e4, or inf) take the top rank, or with
+    ``transform="cap"`` are clipped to a robust cap, for the model only. Regions
     whose gain is <= ``PRUNE_FRACTION * gain_tol * F`` leave the queue (their gain can
     only fall until the model moves; a model refresh re-scores every region).
     """
@@ -178,7 +191,7 @@ class RegionSearch(Optimizer):
             self._start_polish()
 
     def _start_polish(self) -> None:
-        """Start Nelder–Mead from the best region-search sample not polished yet."""
+        """Start the local descent from the best region-search sample not polished yet."""
         self.polishes += 1
         self.finished_message = None
         self._polish_spent = 0
@@ -186,7 +199,7 @@ class RegionSearch(Optimizer):
         options = POLISH_OPTIONS[self.polish_method]
         driver = QuasiNewton if self.polish_method == "bfgs" else get_method(self.polish_method)
         self._polisher = driver(self.bounds, rng=self.rng, x0=self._region_best_x, **options)
-        start = self._polisher.ask(1)  # Nelder–Mead's first point is x0: its value is known
+        start = self._polisher.ask(1)  # every local driver starts at x0: its value is known
         if np.allclose(start[0], self._region_best_x, rtol=0.0, atol=1e-12 * np.ptp(self.bounds)):
             self._polisher.tell(start, [self._region_best])
 
