@@ -126,3 +126,30 @@ def test_rotation_vectors_match_scipy():
     np.testing.assert_allclose(
         np.linalg.norm(found, axis=1), np.linalg.norm(rotvecs, axis=1), atol=1e-12
     )
+
+
+def test_position_only_solve_reaches_the_position_with_any_orientation(arm6):
+    # Targets: positions the arm reaches, each with an unrelated random orientation.
+    rng = np.random.default_rng(15)
+    positions = arm6.flange2world(random_joints(arm6, 20, rng))[:, :3, 3]
+    targets = arm6.flange2world(random_joints(arm6, 20, rng))
+    targets[:, :3, 3] = positions
+    settings = DlsSettings(rotation_weight=0.0, position_tolerance=1e-9)
+    found, converged = damped_least_squares(arm6, targets, np.tile(arm6.home, (20, 1)), settings)
+    assert converged.mean() > 0.8  # from home alone; a few may stall
+    reached = arm6.flange2world(found[converged])[:, :3, 3]
+    assert np.abs(reached - positions[converged]).max() < 1e-9
+
+
+def test_no_restarts_allowed_is_the_same_as_no_restart_generator(arm6):
+    joints = random_joints(arm6, 10, np.random.default_rng(16))
+    targets = np.repeat(arm6.flange2world(joints), 4, axis=0)
+    seeds = np.tile(draw_seeds(arm6, 4, np.random.default_rng(17)), (10, 1))
+    groups = np.repeat(np.arange(10), 4)
+    settings = DlsSettings(max_restarts=0)
+    with_rng = damped_least_squares(
+        arm6, targets, seeds, settings, np.random.default_rng(1), groups
+    )
+    without = damped_least_squares(arm6, targets, seeds, settings, None, groups)
+    np.testing.assert_array_equal(with_rng[0], without[0])
+    np.testing.assert_array_equal(with_rng[1], without[1])

@@ -172,3 +172,15 @@ def test_deficit_zero_exactly_where_ik_finds_a_solution(wide_puma):
     nearest, _ = cKDTree(reached).query(centres)
     assert np.all(deficit <= nearest + 1e-12)
     assert deficit.max() > 0.3 and np.mean(deficit > 0) > 0.2
+
+
+def test_per_pose_references_at_the_wrist_singularity(wide_puma):
+    joints = np.array([[0.3, 1.0, -2.0, 0.7, 0.0, -0.4], [-0.5, 0.8, -1.5, 0.1, 0.0, 0.9]])
+    flange2world = wide_puma.flange2world(joints)
+    reference = np.zeros((2, 6))
+    reference[:, 3] = [-0.5, 1.2]  # q4 to use at q5 = 0, one per pose
+    solutions, valid = wide_puma.ik_batch(flange2world, reference=reference)
+    assert round_trip_error(wide_puma, flange2world, solutions, valid) < 1e-9
+    for row, row_valid, q4 in zip(solutions, valid, reference[:, 3], strict=True):
+        unflipped = row[row_valid][np.abs(row[row_valid][:, 4]) < 1e-9]
+        assert np.any(np.abs(unflipped[:, 3] - q4) < 1e-12)  # the flip gives q4 + pi
