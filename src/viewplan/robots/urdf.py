@@ -32,9 +32,10 @@ from viewplan.robots.numerical_ik import (
 
 MOVING_JOINT_TYPES = ("revolute", "continuous", "prismatic")
 SUPPORTED_JOINT_TYPES = (*MOVING_JOINT_TYPES, "fixed")
-POSITION_ONLY_ITERATIONS = 20
+POSITION_ONLY_ITERATIONS = 12
 """Iteration budget of the position-only solves behind :meth:`UrdfRobot.reach_deficit`
-(3 equations, 6 unknowns: they converge or stall within it)."""
+(3 equations, 6 unknowns: most runs converge or stall within it; a residual left
+unconverged may be a few mm above that of a longer run)."""
 
 
 @dataclass(frozen=True)
