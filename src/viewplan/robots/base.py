@@ -22,6 +22,8 @@ if TYPE_CHECKING:
 
 LIMIT_TOLERANCE = 1e-9
 """Joint values this far (rad or m) outside a limit still count as within it."""
+NEXT, AFTER = [1, 2, 0], [2, 0, 1]
+"""Cyclic index shifts: (a x b)_i = a_next b_after - a_after b_next."""
 
 
 @dataclass(frozen=True)
@@ -173,8 +175,8 @@ class RobotModel(ABC):
         lever = flange2world[:, None, :3, 3] - points  # (n, dof, 3)
         jacobian = np.empty((len(axes), 6, self.dof))
         # Revolute: axis x lever (written out: np.cross is slow on small arrays).
-        for row, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
-            jacobian[:, row] = axes[..., i] * lever[..., j] - axes[..., j] * lever[..., i]
+        cross = axes[..., NEXT] * lever[..., AFTER] - axes[..., AFTER] * lever[..., NEXT]
+        jacobian[:, :3] = np.swapaxes(cross, 1, 2)
         jacobian[:, 3:] = np.swapaxes(axes, 1, 2)
         prismatic = self.prismatic
         if prismatic.any():

@@ -56,6 +56,8 @@ class DlsSettings:
 
 DEFAULT_DLS_SETTINGS = DlsSettings()
 IDENTITY_6 = np.eye(6)
+SKEW_PLUS, SKEW_MINUS = [7, 2, 3], [5, 6, 1]
+"""Flat (row-major 3x3) indices of the skew-part entries of a rotation matrix."""
 
 
 def rotation_vectors(rotations: np.ndarray) -> np.ndarray:
@@ -64,12 +66,10 @@ def rotation_vectors(rotations: np.ndarray) -> np.ndarray:
     Uses angle = atan2(|v| / 2, (trace - 1) / 2) with v the skew part, accurate near
     0; within 1e-4 rad of pi (axis ill-defined from v) scipy's quaternion route.
     """
-    skew = np.empty((len(rotations), 3))
-    skew[:, 0] = rotations[:, 2, 1] - rotations[:, 1, 2]
-    skew[:, 1] = rotations[:, 0, 2] - rotations[:, 2, 0]
-    skew[:, 2] = rotations[:, 1, 0] - rotations[:, 0, 1]
+    flat = rotations.reshape(-1, 9)
+    skew = flat[:, SKEW_PLUS] - flat[:, SKEW_MINUS]  # (R21 - R12, R02 - R20, R10 - R01)
     skew_norm = np.sqrt(np.einsum("ni,ni->n", skew, skew))
-    cos_angle = 0.5 * (rotations[:, 0, 0] + rotations[:, 1, 1] + rotations[:, 2, 2] - 1.0)
+    cos_angle = 0.5 * (flat[:, ::4].sum(axis=1) - 1.0)
     angle = np.arctan2(0.5 * skew_norm, cos_angle)
     scale = np.where(skew_norm > 1e-12, angle / np.maximum(skew_norm, 1e-12), 0.5)
     rotvec = skew * scale[:, None]

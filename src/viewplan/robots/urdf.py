@@ -169,6 +169,13 @@ def load_mesh(mesh_geometry, urdf_dir: Path) -> trimesh.Trimesh:
     return mesh
 
 
+def contiguous_index(indices: np.ndarray) -> np.ndarray | slice:
+    """``indices`` (k,) ints as an equivalent slice if they are consecutive, else as is."""
+    if len(indices) and np.array_equal(indices, np.arange(indices[0], indices[0] + len(indices))):
+        return slice(int(indices[0]), int(indices[0]) + len(indices))
+    return indices
+
+
 def cross_matrices(axes: np.ndarray) -> np.ndarray:
     """(m, 3, 3) skew matrices [a]x of unit axes (m, 3): [a]x v = a x v."""
     cross = np.zeros((len(axes), 3, 3))
@@ -229,11 +236,14 @@ class UrdfRobot(RobotModel):
         # R_o (I + K^2) + sin q R_o K - cos q R_o K^2; a prismatic one's shift along R_o axis.
         self._origins = np.stack([joint.child2joint_zero for joint in self.chain])
         moving = np.array(self.moving)
-        self._moving_children = moving + 1  # link index of each moving joint's child
         self._moving_axes = np.stack([self.chain[i].axis for i in self.moving])
         self._revolute = np.flatnonzero(~self._is_prismatic)  # dof indices
         self._sliding = np.flatnonzero(self._is_prismatic)
         self._revolute_chain, self._sliding_chain = moving[self._revolute], moving[self._sliding]
+        # Slices where the indices are a contiguous run: views, not fancy-index copies.
+        self._revolute_columns = contiguous_index(self._revolute)
+        self._revolute_links = contiguous_index(self._revolute_chain)
+        self._moving_children = contiguous_index(moving + 1)  # link of each joint's child
         origin_rot = self._origins[self._revolute_chain, :3, :3]
         cross = cross_matrices(self._moving_axes[self._revolute])
         cross_sq = cross @ cross
@@ -263,8 +273,8 @@ class UrdfRobot(RobotModel):
         child2parent = np.empty((len(joints), *self._origins.shape))
         child2parent[:] = self._origins
         if len(self._revolute):
-            angles = joints[:, self._revolute, None, None]
-            child2parent[:, self._revolute_chain, :3, :3] = (
+            angles = joints[:, self._revolute_columns, None, None]
+            child2parent[:, self._revolute_links, :3, :3] = (
                 self._rot_fixed + np.sin(angles) * self._rot_sin - np.cos(angles) * self._rot_cos
             )
         if len(self._sliding):
