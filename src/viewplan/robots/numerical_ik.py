@@ -35,10 +35,11 @@ class DlsSettings:
     duplicate_tolerance : solutions closer than this (max-abs, joint units) are one.
     stall_window : every this many iterations, a run whose error norm has not fallen
         below ``stall_ratio`` times its value at the window start is stalled (stuck
-        in a local minimum, often against a limit): it restarts from a random
-        configuration or is retired (see :func:`damped_least_squares`).
+        in a local minimum, often against a limit) and retired; when every run of a
+        pose is retired unconverged, they restart (see :func:`damped_least_squares`).
     stall_ratio : see ``stall_window``.
-    max_restarts : restarts allowed per run (a stalled run past them is retired).
+    max_restarts : restarts allowed per run (1: a pose none of whose seeds reached
+        it gets one more round from as many random configurations).
     rotation_weight : weight (m per rad) of the rotation error against the position
         error; 0 solves for the flange position only (the rotation is then ignored).
     """
@@ -106,16 +107,18 @@ def damped_least_squares(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Run DLS from each seed toward its target.
 
-    A run that stalls (see :class:`DlsSettings`) restarts from a random configuration
-    if ``rng`` is given and no run of its group has converged yet; otherwise it is
-    retired (left unconverged).
+    A run that stalls (see :class:`DlsSettings`) is retired (left unconverged). When
+    every run of a group is retired and none converged (the pose looks unreachable
+    from these seeds), the runs with restarts left (``settings.max_restarts``) start
+    again from random configurations, if ``rng`` is given. The result depends only on
+    the inputs and the state of ``rng``.
 
     Parameters
     ----------
     robot : the robot.
     target2world : (b, 4, 4) desired flange poses.
     seeds : (b, dof) starting joints.
-    settings : tolerances, iteration budget and restart rule.
+    settings : tolerances, iteration budget, stall and restart rule.
     rng : draws restart configurations (uniform within the limits); None: no restarts.
     groups : (b,) int, runs with the same value solve the same pose (default: each
         run its own group).
