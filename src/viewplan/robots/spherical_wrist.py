@@ -182,9 +182,10 @@ def spherical_wrist_ik(
     # Elbow: law of cosines in the arm plane, gamma = q3 + elbow_angle.
     cos_gamma = (r * r + z * z - (a2 * a2 + forearm * forearm)) / (2.0 * a2 * forearm)
     elbow_ok = np.abs(cos_gamma) <= 1.0 + REACH_TOLERANCE
-    gamma = ELBOW_SIGN * np.arccos(np.minimum(np.maximum(cos_gamma, -1.0), 1.0))  # (n, 2, 2, 1)
+    cos_gamma = np.minimum(np.maximum(cos_gamma, -1.0), 1.0)  # = cos(gamma) of both elbows
+    gamma = ELBOW_SIGN * np.arccos(cos_gamma)  # (n, 2, 2, 1)
     q3 = gamma - geometry.elbow_angle
-    q2 = np.arctan2(z, r) - np.arctan2(forearm * np.sin(gamma), a2 + forearm * np.cos(gamma))
+    q2 = np.arctan2(z, r) - np.arctan2(forearm * np.sin(gamma), a2 + forearm * cos_gamma)
     c23, s23 = np.cos(q2 + q3), np.sin(q2 + q3)
 
     # Wrist: R36 = R03^T R06 with (from the DH table) the columns of R03
