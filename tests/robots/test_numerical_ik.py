@@ -153,3 +153,16 @@ def test_no_restarts_allowed_is_the_same_as_no_restart_generator(arm6):
     without = damped_least_squares(arm6, targets, seeds, settings, None, groups)
     np.testing.assert_array_equal(with_rng[0], without[0])
     np.testing.assert_array_equal(with_rng[1], without[1])
+
+
+def test_first_solution_only_still_solves_every_pose(arm6):
+    joints = random_joints(arm6, 10, np.random.default_rng(18))
+    targets = np.repeat(arm6.flange2world(joints), 4, axis=0)
+    seeds = np.tile(draw_seeds(arm6, 4, np.random.default_rng(19)), (10, 1))
+    groups = np.repeat(np.arange(10), 4)
+    found, converged = damped_least_squares(
+        arm6, targets, seeds, DlsSettings(first_solution_only=True), None, groups
+    )
+    assert converged.reshape(10, 4).any(axis=1).all()
+    reached = arm6.flange2world(found[converged])
+    np.testing.assert_allclose(reached, targets[converged], atol=2e-6)

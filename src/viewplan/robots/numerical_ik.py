@@ -42,6 +42,8 @@ class DlsSettings:
         it gets one more round from as many random configurations).
     rotation_weight : weight (m per rad) of the rotation error against the position
         error; 0 solves for the flange position only (the rotation is then ignored).
+    first_solution_only : stop a pose's other runs as soon as one converges (for
+        "is it reachable" or residual questions rather than all solutions).
     """
 
     position_tolerance: float = 1e-6
@@ -53,6 +55,7 @@ class DlsSettings:
     stall_ratio: float = 0.5
     max_restarts: int = 1
     rotation_weight: float = 1.0
+    first_solution_only: bool = False
 
 
 DEFAULT_DLS_SETTINGS = DlsSettings()
@@ -141,7 +144,10 @@ def damped_least_squares(
     low, high = robot.joint_limits[:, 0], robot.joint_limits[:, 1]
     for iteration in range(1, settings.max_iterations + 1):
         converged = within_tolerance(error, settings)
-        active = np.flatnonzero(~converged & ~retired)
+        going = ~converged & ~retired
+        if settings.first_solution_only:
+            going &= ~(np.bincount(groups, weights=converged, minlength=n_groups) > 0)[groups]
+        active = np.flatnonzero(going)
         if len(active) == 0:
             break
         jac = jacobian[active]

@@ -334,6 +334,7 @@ class UrdfRobot(RobotModel):
             self.ik_settings,
             rotation_weight=0.0,
             max_iterations=min(self.ik_settings.max_iterations, POSITION_ONLY_ITERATIONS),
+            first_solution_only=True,
         )
         n, n_seeds = len(flange2world), len(self.ik_seeds)
         targets = np.repeat(flange2world, n_seeds, axis=0)
