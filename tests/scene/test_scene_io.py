@@ -65,9 +65,7 @@ def test_package_level_load_scene_is_the_same_loader():
 
 
 def test_demo_scene_resolves_against_the_builtin_directory():
-    resource = files("viewplan.scene").joinpath("builtin/demo.yaml")
-    if not resource.is_file():
-        pytest.skip("builtin/demo.yaml not written yet")
+    assert files("viewplan.scene").joinpath("builtin/demo.yaml").is_file()
     scene = demo_scene()
     assert scene.source.parent.name == "builtin"
     assert scene.resolve_path("x.stl").parent == scene.source.parent
