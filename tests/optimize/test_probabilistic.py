@@ -158,6 +158,8 @@ def test_bad_options_are_user_errors(method):
         get_method(method)(BRANIN_BOX, polish_evals=0)
     with pytest.raises(ViewplanValueError):
         get_method(method)(BRANIN_BOX, polish_method="newton")
+    with pytest.raises(ViewplanValueError):
+        get_method(method)(BRANIN_BOX, polish_method="bfgs+newton")
 
 
 @pytest.mark.parametrize("method", REGION_SEARCHES)
@@ -216,7 +218,7 @@ def test_region_search_ignores_monotone_rescaling_of_values(method):
     )
 
 
-@pytest.mark.parametrize("polish_method", ["bfgs", "gradient", "neldermead"])
+@pytest.mark.parametrize("polish_method", ["bfgs", "gradient", "neldermead", "bfgs+neldermead"])
 def test_every_polish_method_refines_the_basin(polish_method):
     def bowl(x):
         return float(np.sum((x - 0.3) ** 2))
