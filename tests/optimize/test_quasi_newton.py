@@ -49,3 +49,27 @@ def test_converged_descent_restarts_from_a_random_point():
     driver = QuasiNewton([(0, 2), (0, 2)], rng=1, x0=[1.5, 0.4])
     run(driver, lambda x: bowl(x / 2.0), 200)
     assert driver.diagnostics()["restarts"] >= 1
+
+
+def evaluations_to_first_restart(driver: QuasiNewton, fun, cap: int = 1000) -> int:
+    count = 0
+    while driver.diagnostics()["restarts"] == 0 and count < cap:
+        x = driver.ask(1)
+        driver.tell(x, [fun(x[0])])
+        count += 1
+    return count
+
+
+def test_a_kink_ends_the_descent_when_backtracking_is_limited():
+    # |x - 0.3| summed: the gradient jumps at the minimiser, so line searches keep
+    # halving near it; with a limit the descent gives up early (counted as a restart),
+    # without one it creeps on down to min_step.
+    def kinked(x):
+        return float(np.sum(np.abs(x - 0.3)))
+
+    start = [0.8, 0.6]
+    limited = QuasiNewton([(0, 1)] * 2, rng=0, x0=start, max_backtracks=2)
+    unlimited = QuasiNewton([(0, 1)] * 2, rng=0, x0=start)
+    assert evaluations_to_first_restart(limited, kinked) < 40
+    assert evaluations_to_first_restart(unlimited, kinked) > 80
+    assert limited.best_f < kinked(np.array(start))

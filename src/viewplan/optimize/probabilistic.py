@@ -29,9 +29,10 @@ POLISH_OPTIONS = {  # local drivers the polish can run, with their options
     "neldermead": {"initial_size": 0.02, "xtol": 1e-8},
     "gradient": {"initial_step": 0.02, "min_step": 1e-8},
 }
-# A stage followed by another hands over once its moves are this short (unit cube)
+# A stage followed by another hands over once its moves are this short (unit cube), or
+# (BFGS) once a line search needs more than 2 halvings: its quadratic model does not fit
 HANDOVER_OPTIONS = {
-    "bfgs": {"min_step": 1e-3},
+    "bfgs": {"min_step": 1e-3, "max_backtracks": 2},
     "gradient": {"min_step": 1e-3},
     "neldermead": {"xtol": 1e-3},
 }
@@ -82,15 +83,17 @@ class RegionSearch(Optimizer):
     polish_method : the local descent: one of :data:`POLISH_OPTIONS` — ``"bfgs"``
         (:class:`~viewplan.optimize.quasi_newton.QuasiNewton`), ``"gradient"`` or
         ``"neldermead"`` (:mod:`viewplan.optimize.local`) — or a chain of them joined by
-        ``"+"``: each stage but the last stops once its moves are shorter than 1e-3
-        (:data:`HANDOVER_OPTIONS`) and hands its best point to the next, all within one
-        ``polish_evals`` budget. Default ``"bfgs+neldermead"``: BFGS walks a smooth basin
-        in a few steps, Nelder–Mead finishes where finite-difference gradients mislead
-        (kinks, plateaus). Measured (evaluations to 0.01 %, 10 seeds, Jones set; badness
-        of the built-in demo after 150 evaluations, seeds 0-5):
-        BFGS alone: Shekel 5 / 7 / 10 106 / 70 / 68, Hartmann 3 84, but demo median 2.35
-        (two seeds stuck at 3.6); Nelder–Mead alone: Shekel 158 (9/10) / 143 / 152, demo
-        1.77; the chain: Shekel 119 / 120 / 96, Hartmann 3 83, demo 1.86 (worst 2.94).
+        ``"+"``: each stage but the last stops early (:data:`HANDOVER_OPTIONS`: moves
+        shorter than 1e-3, or for BFGS a line search needing more than 2 halvings) and
+        hands its best point to the next, all within one ``polish_evals`` budget.
+        Default ``"bfgs+neldermead"``: BFGS walks a smooth basin in a few steps,
+        Nelder–Mead takes over where finite-difference gradients mislead (kinks,
+        plateaus, as in the camera-placement badness). Measured (evaluations to 0.01 %,
+        10 seeds, Jones set; evaluations for the built-in demo to reach badness 1.797,
+        seeds 0-5, budget 250): BFGS alone: Shekel 5 / 7 / 10 106 / 70 / 68, Hartmann 3
+        84, demo stuck at 1.87-3.6 on some seeds; Nelder–Mead alone: Shekel 158 (9/10) /
+        143 / 152, Hartmann 3 110, demo 98; the chain: Shekel 119 / 120 / 96, Hartmann 3
+        83, demo 93 (all seeds).
     Huge values (e.g. infeasible poses scoring 1e4, or inf) take the top rank, or with
     ``transform="cap"`` are clipped to a robust cap, for the model only. Regions
     whose gain is <= ``PRUNE_FRACTION * gain_tol * F`` leave the queue (their gain can

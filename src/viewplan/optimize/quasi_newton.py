@@ -24,8 +24,10 @@ class QuasiNewton(SequentialOptimizer):
     step has length ``initial_step``). ``H`` is updated with the projected move ``s``
     and the change of gradient ``y`` when the curvature ``s . y`` is positive. The descent
     has converged when a projected move is shorter than ``min_step`` (or the gradient is
-    zero or not finite); it then restarts from a uniform ``rng`` point (``restarts``
-    counts them).
+    zero or not finite), or when one line search needed more than ``max_backtracks``
+    halvings (the quadratic model does not fit: a kink or plateau, where a direct search
+    does better); it then restarts from a uniform ``rng`` point (``restarts`` counts
+    them).
 
     Options
     -------
@@ -33,13 +35,22 @@ class QuasiNewton(SequentialOptimizer):
     fd_step : difference step as a fraction of each box side (default 1e-7).
     initial_step : length of the first trial step, unit-cube units (default 0.02).
     min_step : convergence threshold on the move length, unit-cube units (default 1e-8).
+    max_backtracks : end the descent after a line search with more halvings than this
+        (default None: no limit).
     """
 
-    def _configure(self, *, x0=None, fd_step=1e-7, initial_step=0.02, min_step=1e-8):
+    def _configure(
+        self, *, x0=None, fd_step=1e-7, initial_step=0.02, min_step=1e-8, max_backtracks=None
+    ):
         self.x0 = self.start_point(x0)
         self.fd_step = check_positive("fd_step", fd_step)
         self.initial_step = check_positive("initial_step", initial_step)
         self.min_step = check_positive("min_step", min_step)
+        self.max_backtracks = (
+            None
+            if max_backtracks is None
+            else int(check_positive("max_backtracks", max_backtracks))
+        )
         self.restarts = 0
 
     def diagnostics(self):
@@ -70,16 +81,19 @@ class QuasiNewton(SequentialOptimizer):
             if gradient @ direction >= 0:  # lost descent (box projection): reset H
                 inverse_hessian = np.eye(self.dim) * (self.initial_step / norm)
                 direction = -inverse_hessian @ gradient
-            step = 1.0
+            step, backtracks = 1.0, 0
             while True:
                 trial = np.clip(point + step * direction, 0.0, 1.0)
                 move = trial - point
                 if np.linalg.norm(move) < self.min_step:
                     return
+                if self.max_backtracks is not None and backtracks > self.max_backtracks:
+                    return
                 (trial_value,) = yield trial[None]
                 if trial_value <= value + 1e-4 * (gradient @ move):
                     break
                 step *= 0.5
+                backtracks += 1
             new_gradient = yield from self._gradient(trial, trial_value)
             norm = np.linalg.norm(new_gradient)
             if not np.isfinite(norm) or norm == 0:
