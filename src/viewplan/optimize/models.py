@@ -246,10 +246,12 @@ class VariationModel:
         (:func:`empirical_rank`): 0 at the lowest, 1 at the highest, with ``F = RANK_F``.
         Depth is replaced by order, so a deep narrow well is no more surprising than a
         shallow one and huge penalties weigh no more than the worst ordinary value. On
-        the Jones et al. test set (median of 5 seeds, budget 1000) it cut the evaluations
-        to 0.01 % on Shubert from 394 to ~150-250 and on Shekel 5/7/10 from 486/609/801
-        to ~90-300 (with the polish). Ranks have no natural floor, so ``f_min`` is not
-        used in the density (it is still tracked and reported).
+        the Jones et al. test set (median of 5 seeds, budget 1000, evaluations to
+        0.01 %), ranks alone (nu = 1, Nelder–Mead polish, no margin) took Shubert from
+        394 to 147-219 and Shekel 10 from 801 to 137-143 (Shekel 5: 486 to 166-533,
+        seed-sensitive), over F = 0.1 / 0.3 / 1 on the rank scale. Ranks have no
+        natural floor, so ``f_min`` is not used in the density (it is still tracked
+        and reported).
     ``"cap"``
         the raw values clipped to a robust cap, ``F`` and the cap from
         :func:`robust_scale`, ``f_min`` bounding the density (the paper's form).
@@ -277,7 +279,9 @@ class VariationModel:
         polish refines the basin of the best sample far faster than region splitting,
         so the region search should value only clear improvements; without a margin it
         keeps splitting ever smaller simplices around its best sample (on Shekel 5, the
-        median evaluations to 0.01 % fall from ~540 to ~100 with ``margin = 0.1``).
+        median evaluations to 0.01 %, 10 seeds, fell from 540 to 98 with ``margin =
+        0.1`` under a steepest-descent polish; under BFGS, 0.05 / 0.1 / 0.2 measured
+        216 / 106 / 237).
 
     Attributes
     ----------
