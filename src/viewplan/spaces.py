@@ -44,8 +44,9 @@ from scipy.spatial.transform import Rotation
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.geometry.transforms import look_at
 from viewplan.optimize.api import check_positive
+from viewplan.registry import Registry
 
-_SPACES: dict[str, type[SearchSpace]] = {}
+_SPACES: Registry[type[SearchSpace]] = Registry("search space")
 
 #: Joint vectors sampled to estimate where the camera can get to.
 REACH_SAMPLES = 4096
@@ -53,20 +54,12 @@ REACH_SAMPLES = 4096
 
 def register_space(name: str) -> Callable[[type[SearchSpace]], type[SearchSpace]]:
     """Class decorator adding a search space to the registry; refuses name collisions."""
-
-    def add(cls: type[SearchSpace]) -> type[SearchSpace]:
-        if name in _SPACES:
-            raise ViewplanValueError(f"search space name {name!r} is already registered")
-        cls.name = name
-        _SPACES[name] = cls
-        return cls
-
-    return add
+    return _SPACES.register(name)
 
 
 def space_names() -> list[str]:
     """Registered search space names, sorted."""
-    return sorted(_SPACES)
+    return _SPACES.names()
 
 
 def make_space(name: str, scene, robot, **options) -> SearchSpace:
@@ -84,11 +77,7 @@ def make_space(name: str, scene, robot, **options) -> SearchSpace:
 
 def get_space(name: str) -> type[SearchSpace]:
     """The search space class registered as ``name``; ViewplanValueError if unknown."""
-    try:
-        return _SPACES[name]
-    except KeyError:
-        known = ", ".join(space_names())
-        raise ViewplanValueError(f"unknown search space {name!r}; known: {known}") from None
+    return _SPACES.get(name)
 
 
 class SearchSpace:

@@ -31,8 +31,8 @@ class Scripted(Optimizer):
 def registry(monkeypatch):
     """A private copy of the registry, so test drivers do not leak into methods()."""
     methods()  # load the built-in drivers first
-    monkeypatch.setattr(api, "_REGISTRY", dict(api._REGISTRY))
-    return api._REGISTRY
+    monkeypatch.setattr(api._DRIVERS, "_classes", dict(api._DRIVERS._classes))
+    return api._DRIVERS
 
 
 def test_methods_lists_the_conventional_drivers_sorted():

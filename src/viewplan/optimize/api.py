@@ -17,8 +17,9 @@ from typing import Any, ClassVar
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
+from viewplan.registry import Registry
 
-_REGISTRY: dict[str, type[Optimizer]] = {}
+_DRIVERS: Registry[type[Optimizer]] = Registry("method")
 
 
 @dataclass
@@ -45,31 +46,19 @@ class OptimizeResult:
 
 def register(name: str) -> Callable[[type[Optimizer]], type[Optimizer]]:
     """Class decorator adding a driver to the registry; refuses name collisions."""
-
-    def add(cls: type[Optimizer]) -> type[Optimizer]:
-        if name in _REGISTRY:
-            raise ViewplanValueError(f"optimizer name {name!r} is already registered")
-        cls.name = name
-        _REGISTRY[name] = cls
-        return cls
-
-    return add
+    return _DRIVERS.register(name)
 
 
 def methods() -> list[str]:
     """Registered driver names, sorted."""
     _load_builtin_drivers()
-    return sorted(_REGISTRY)
+    return _DRIVERS.names()
 
 
 def get_method(name: str) -> type[Optimizer]:
     """The driver class registered as ``name``; ViewplanValueError if unknown."""
     _load_builtin_drivers()
-    try:
-        return _REGISTRY[name]
-    except KeyError:
-        known = ", ".join(sorted(_REGISTRY))
-        raise ViewplanValueError(f"unknown method {name!r}; known: {known}") from None
+    return _DRIVERS.get(name)
 
 
 def _load_builtin_drivers() -> None:
