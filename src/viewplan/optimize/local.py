@@ -14,8 +14,34 @@ from viewplan.optimize.api import check_positive, register
 from viewplan.optimize.sequential import Search, SequentialOptimizer
 
 
+class RestartingDescent(SequentialOptimizer):
+    """A local descent from ``x0`` (or a uniform ``rng`` point), restarted from a fresh
+    uniform point each time it converges. Subclasses write :meth:`_descend` and set
+    ``self.x0`` (unit cube, or None) in ``_configure``."""
+
+    x0: np.ndarray | None = None
+
+    def __init__(self, bounds, *, rng=None, **options):
+        self.restarts = 0
+        super().__init__(bounds, rng=rng, **options)
+
+    def diagnostics(self):
+        return {"restarts": self.restarts}
+
+    def _descend(self, start: np.ndarray) -> Search:
+        """Yield unit-cube batches of one descent from ``start`` (d,); return on convergence."""
+        raise NotImplementedError
+
+    def _search(self) -> Search:
+        start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
+        while True:
+            yield from self._descend(start)
+            self.restarts += 1
+            start = self.rng.random(self.dim)
+
+
 @register("gradient")
-class GradientDescent(SequentialOptimizer):
+class GradientDescent(RestartingDescent):
     """Projected steepest descent with finite-difference gradients and restarts.
 
     Each iteration spends ``d`` evaluations on a forward-difference gradient (a backward
@@ -44,17 +70,6 @@ class GradientDescent(SequentialOptimizer):
         if not 0 < armijo < 1:
             raise ViewplanValueError(f"option armijo must lie in (0, 1), got {armijo!r}")
         self.armijo = float(armijo)
-        self.restarts = 0
-
-    def diagnostics(self):
-        return {"restarts": self.restarts}
-
-    def _search(self) -> Search:
-        start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
-        while True:
-            yield from self._descend(start)
-            self.restarts += 1
-            start = self.rng.random(self.dim)
 
     def _descend(self, point: np.ndarray) -> Search:
         (value,) = yield point[None]
@@ -89,7 +104,7 @@ class GradientDescent(SequentialOptimizer):
 
 
 @register("neldermead")
-class NelderMead(SequentialOptimizer):
+class NelderMead(RestartingDescent):
     """Nelder–Mead simplex search with projection onto the box and restarts.
 
     Uses the dimension-adapted coefficients of Gao & Han (2012): reflection 1,
@@ -116,17 +131,6 @@ class NelderMead(SequentialOptimizer):
         self.expand, self.contract, self.shrink = 1 + 2 / d, 0.75 - 0.5 / d, 1 - 1 / d
         if d == 1:
             self.expand, self.contract, self.shrink = 2.0, 0.5, 0.5
-        self.restarts = 0
-
-    def diagnostics(self):
-        return {"restarts": self.restarts}
-
-    def _search(self) -> Search:
-        start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
-        while True:
-            yield from self._simplex_descent(start)
-            self.restarts += 1
-            start = self.rng.random(self.dim)
 
     def _converged(self, simplex: np.ndarray, values: np.ndarray) -> bool:
         if not np.isfinite(values[0]):
@@ -136,7 +140,7 @@ class NelderMead(SequentialOptimizer):
             or values[-1] - values[0] <= self.ftol
         )
 
-    def _simplex_descent(self, start: np.ndarray) -> Search:
+    def _descend(self, start: np.ndarray) -> Search:
         edges = np.where(start + self.initial_size <= 1.0, self.initial_size, -self.initial_size)
         simplex = np.vstack([start, np.clip(start + np.diag(edges), 0.0, 1.0)])
         values = yield simplex
