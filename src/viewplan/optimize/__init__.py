@@ -1,8 +1,8 @@
 """Black-box minimisers on a box, all behind :func:`minimize` and one registry."""
 
 from viewplan.optimize.api import (
-    OptimizeResult,
     Optimizer,
+    OptimizeResult,
     get_method,
     methods,
     minimize,

@@ -32,6 +32,15 @@ class RestartingDescent(SequentialOptimizer):
         """Yield unit-cube batches of one descent from ``start`` (d,); return on convergence."""
         raise NotImplementedError
 
+    def _gradient(self, point: np.ndarray, value: float) -> Search:
+        """Forward-difference gradient at ``point`` (d,) with value ``value``: ``d``
+        evaluations, a backward difference where a forward probe would leave the cube
+        (needs ``self.fd_step``). Not finite when a probe is infinite."""
+        increments = np.where(point + self.fd_step <= 1.0, 1.0, -1.0) * self.fd_step
+        probe_values = yield point + np.diag(increments)
+        with np.errstate(invalid="ignore"):  # inf - inf: not finite, so the descent ends
+            return (probe_values - value) / increments
+
     def _search(self) -> Search:
         start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
         while True:
@@ -76,11 +85,7 @@ class GradientDescent(RestartingDescent):
         step = self.initial_step
         previous = None  # (point, gradient) before the last accepted move
         while True:
-            sign = np.where(point + self.fd_step <= 1.0, 1.0, -1.0)
-            increments = sign * self.fd_step
-            probe_values = yield point + np.diag(increments)
-            with np.errstate(invalid="ignore"):  # inf - inf: not finite, so restart
-                gradient = (probe_values - value) / increments
+            gradient = yield from self._gradient(point, value)
             norm = np.linalg.norm(gradient)
             if not np.isfinite(norm) or norm == 0:
                 return

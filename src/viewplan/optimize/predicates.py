@@ -47,25 +47,26 @@ def circumspheres(vertices: np.ndarray) -> tuple[np.ndarray, ...]:
     d = vertices.shape[2]
     v0 = vertices[:, 0]
     edges = vertices[:, 1:] - v0[:, None, :]  # (k, d, d): rows v_i - v_0
-    rhs = np.einsum("kij,kij->ki", edges, edges)  # 2 edges @ (c - v0) = rhs
+    rhs = _row_norms2(edges)  # 2 edges @ (c - v0) = rhs
     inverse = _inverse(edges)
     centres = v0 + 0.5 * (inverse @ rhs[:, :, None])[:, :, 0]
     offset = centres - v0
-    radii2 = np.einsum("ki,ki->k", offset, offset)
+    radii2 = _row_norms2(offset)
 
     # Residual of the exact system at the float centre, padded by its rounding error
     # (componentwise |e_i|.|w| <= |e_i| |w|, and |rhs|_2 <= sum(rhs) as rhs >= 0).
     residual = 2.0 * (edges @ offset[:, :, None])[:, :, 0] - rhs
     edges_norm2 = rhs.sum(axis=1)  # |edges|_F^2
     edges_norm = np.sqrt(edges_norm2)
-    residual_norm = np.sqrt(np.einsum("ki,ki->k", residual, residual)) + (4 * (d + 3) * EPS) * (
+    residual_norm = np.sqrt(_row_norms2(residual)) + (4 * (d + 3) * EPS) * (
         2.02 * np.sqrt(radii2) * edges_norm + edges_norm2
     )
     # |(2 edges)^-1| <= |X| / (1 - |I - X (2 edges)|) with X = inverse / 2, the float
     # product padded by its rounding error (|abs(X) abs(M)|_F <= |X|_F |M|_F).
-    inverse_norm = np.sqrt(np.einsum("kij,kij->k", inverse, inverse))
-    defect = inverse @ edges - np.eye(d)
-    defect_norm = np.sqrt(np.einsum("kij,kij->k", defect, defect)) + (2.02 * (d + 2) * EPS) * (
+    inverse_norm = np.sqrt(_row_norms2(inverse.reshape(len(inverse), -1)))
+    defect = inverse @ edges
+    defect.reshape(len(defect), -1)[:, :: d + 1] -= 1.0
+    defect_norm = np.sqrt(_row_norms2(defect.reshape(len(defect), -1))) + (2.02 * (d + 2) * EPS) * (
         inverse_norm * edges_norm
     )
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -78,37 +79,18 @@ def circumspheres(vertices: np.ndarray) -> tuple[np.ndarray, ...]:
     return centres, radii2, centre_err, np.swapaxes(inverse, 1, 2)
 
 
+def _row_norms2(rows: np.ndarray) -> np.ndarray:
+    """(..., n) -> (...,) squared Euclidean norms of the last axis."""
+    return (rows * rows).sum(axis=-1)
+
+
 def _inverse(matrices: np.ndarray) -> np.ndarray:
-    """(k, d, d) inverses; closed form (adjugate) for d <= 3, where LAPACK's call overhead
-    dominates.  Singular matrices give non-finite entries (callers pass ``np.errstate``)."""
-    d = matrices.shape[1]
-    if d == 1:
-        return 1.0 / matrices
-    if d == 2:
-        (a, b), (c, e) = matrices[:, 0].T, matrices[:, 1].T
-        adjugate = np.stack([np.stack([e, -b], axis=1), np.stack([-c, a], axis=1)], axis=1)
-        return adjugate / (a * e - b * c)[:, None, None]
-    if d == 3:
-        r0, r1, r2 = matrices[:, 0], matrices[:, 1], matrices[:, 2]
-        columns = np.stack([_cross(r1, r2), _cross(r2, r0), _cross(r0, r1)], axis=2)
-        det = np.einsum("ki,ki->k", r0, columns[:, :, 0])
-        return columns / det[:, None, None]
+    """(k, d, d) float inverses; a float-singular sliver falls back to the pseudo-inverse
+    (whose error the a-posteriori bound then measures like any other inverse's)."""
     try:
         return np.linalg.inv(matrices)
-    except np.linalg.LinAlgError:  # a float-singular sliver somewhere in the batch
+    except np.linalg.LinAlgError:
         return np.linalg.pinv(matrices)
-
-
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Row-wise cross products of (k, 3) arrays (np.cross is slower for small k)."""
-    return np.stack(
-        [
-            u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1],
-            u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2],
-            u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0],
-        ],
-        axis=1,
-    )
 
 
 def insphere_filter(

@@ -11,10 +11,11 @@ from __future__ import annotations
 import numpy as np
 
 from viewplan.optimize.api import check_positive
-from viewplan.optimize.sequential import Search, SequentialOptimizer
+from viewplan.optimize.local import RestartingDescent
+from viewplan.optimize.sequential import Search
 
 
-class QuasiNewton(SequentialOptimizer):
+class QuasiNewton(RestartingDescent):
     """Projected BFGS descent from ``x0``, with restarts from uniform ``rng`` points.
 
     Each iteration spends ``d`` evaluations on a forward-difference gradient (backward
@@ -51,23 +52,6 @@ class QuasiNewton(SequentialOptimizer):
             if max_backtracks is None
             else int(check_positive("max_backtracks", max_backtracks))
         )
-        self.restarts = 0
-
-    def diagnostics(self):
-        return {"restarts": self.restarts}
-
-    def _search(self) -> Search:
-        start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
-        while True:
-            yield from self._descend(start)
-            self.restarts += 1
-            start = self.rng.random(self.dim)
-
-    def _gradient(self, point: np.ndarray, value: float) -> Search:
-        increments = np.where(point + self.fd_step <= 1.0, 1.0, -1.0) * self.fd_step
-        probe_values = yield point + np.diag(increments)
-        with np.errstate(invalid="ignore"):  # inf - inf: not finite, so the descent ends
-            return (probe_values - value) / increments
 
     def _descend(self, point: np.ndarray) -> Search:
         (value,) = yield point[None]
