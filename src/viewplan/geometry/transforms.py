@@ -11,7 +11,12 @@ def rpy_to_matrix(rpy) -> np.ndarray:
     """Rotation (3, 3) from roll, pitch, yaw (radians), R = Rz(yaw) Ry(pitch) Rx(roll)."""
     roll, pitch, yaw = (float(a) for a in rpy)
     cr, sr, cp, sp, cy, sy = (
-        np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
+        np.cos(roll),
+        np.sin(roll),
+        np.cos(pitch),
+        np.sin(pitch),
+        np.cos(yaw),
+        np.sin(yaw),
     )
     return np.array(
         [
