@@ -12,9 +12,13 @@ centre's error, see :mod:`viewplan.optimize.predicates`) and, for d <= 4,
 ``_to_barycentric`` (for walking; in higher dimensions it would dominate memory and the
 walk solves a small system instead).  Callers see simplex *ids*: ids are never reused,
 so an id a caller holds stays meaningful (``is_alive`` turns False), while the rows of
-removed simplices are recycled (``_row_of[id]``, -1 once removed; ``_id_of[row]``).  Dead
-ids cost 4 bytes, which matters in 6D, where each insertion replaces thousands of
-simplices.
+removed simplices are recycled (``_id_of[row]``, -1 while the row is free).  Nothing is
+indexed by id: in 6D each insertion issues thousands of ids, and the memory must follow
+the live simplices, not the ids ever issued.  The id -> row map is a sorted table of
+(id, row) pairs, appended as ids are issued (so its tail, the ids issued since the last
+compaction, is contiguous: O(1) lookups there, binary search before it); an entry is
+valid while ``_id_of[row]`` still equals its id, and the table drops invalid entries
+whenever they outnumber the live ones.
 
 Robustness rule
 ---------------
@@ -73,8 +77,8 @@ class DelaunayTriangulation:
     lower, upper : (d,) float, the box; ``lower < upper`` componentwise.
     """
 
-    _ROW_ARRAYS = ("_vertices", "_neighbors", "_spheres", "_to_barycentric", "_id_of")
-    _ROW_FLAGS = ("_row_alive", "_mark", "_slot")
+    _ROW_ARRAYS = ("_vertices", "_neighbors", "_spheres", "_to_barycentric")
+    _ROW_FLAGS = ("_mark", "_slot")
 
     def __init__(self, lower, upper):
         lower = np.asarray(lower, dtype=float).ravel()
@@ -108,13 +112,16 @@ class DelaunayTriangulation:
         self._cache_barycentric = d <= _CACHE_BARYCENTRIC_DIM
         side = d if self._cache_barycentric else 0
         self._to_barycentric = np.empty((capacity, side, side))
-        self._id_of = np.empty(capacity, dtype=np.int64)
-        self._row_alive = np.zeros(capacity, dtype=bool)
+        self._id_of = np.full(capacity, -1, dtype=np.int64)  # -1: a free row
         self._mark = np.zeros(capacity, dtype=np.int64)
         self._slot = np.zeros(capacity, dtype=np.int64)  # scratch for de-duplication
         self._free = np.empty(0, dtype=np.int64)  # rows of removed simplices
         self._n_rows = 0  # rows ever used
-        self._row_of = np.full(capacity, -1, dtype=np.int32)  # by simplex id
+        self._table_ids = np.empty(capacity, dtype=np.int64)  # issued ids, increasing
+        self._table_rows = np.empty(capacity, dtype=np.int64)  # the row each id was given
+        self._table_len = 0
+        self._dense_from = 0  # table[dense_pos:] holds ids dense_from, dense_from + 1, ...
+        self._dense_pos = 0
         self._n_ids = 0
         self._stamp = 0
         self._n_alive = 0
@@ -147,15 +154,32 @@ class DelaunayTriangulation:
 
     def is_alive(self, sid: int) -> bool:
         """Whether simplex ``sid`` is still part of the triangulation."""
-        return 0 <= sid < self._n_ids and bool(self._row_of[sid] >= 0)
+        return self._alive_row(sid) >= 0
 
     def alive_simplices(self) -> np.ndarray:
         """(m,) int, ids of all alive simplices, increasing."""
-        return np.flatnonzero(self._row_of[: self._n_ids] >= 0)
+        self._compact_table()
+        return self._table_ids[: self._table_len].copy()
 
     def simplices(self) -> np.ndarray:
         """(m, d+1) int, vertex ids of the alive simplices (rows match ``alive_simplices``)."""
-        return self._vertices[self._row_of[self.alive_simplices()]].astype(np.int64)
+        self._compact_table()
+        return self._vertices[self._table_rows[: self._table_len]].astype(np.int64)
+
+    @property
+    def n_rows(self) -> int:
+        """Storage rows ever used: every :meth:`rows_of` value is below it.  It follows the
+        peak number of alive simplices, not the number of ids issued."""
+        return self._n_rows
+
+    def rows_of(self, sids) -> np.ndarray:
+        """(k,) int, the storage rows of alive simplices ``sids``, in ``[0, n_rows)``.
+
+        A row stays with its simplex while it is alive and is then recycled for a newer
+        one, so per-simplex data kept by a caller in arrays indexed by row take memory in
+        proportion to the alive simplices (ids grow with every simplex ever created).
+        """
+        return self._rows(sids)
 
     def circumsphere(self, sid: int) -> tuple[np.ndarray, float]:
         """Circumcentre (d,) and squared circumradius of alive simplex ``sid``."""
@@ -208,9 +232,8 @@ class DelaunayTriangulation:
         return int(self._id_of[self._locate_row(point, start)])
 
     def _locate_row(self, point: np.ndarray, start: int | None) -> int:
-        if start is not None and self.is_alive(start):
-            row = int(self._row_of[start])
-        else:
+        row = -1 if start is None else self._alive_row(start)
+        if row < 0:
             row = self._jump(point)
         limit = 100 + 20 * int(round(self._n_alive ** (1.0 / self.dim)))
         for _ in range(limit):
@@ -251,11 +274,12 @@ class DelaunayTriangulation:
         sample = np.append(sample, self._vertices[self._last, 0])
         gaps = ((self._points[sample] - point) ** 2).sum(axis=1)
         row = int(self._vertex_simplex[sample[np.argmin(gaps)]])
-        return row if self._row_alive[row] else self._last
+        return row if self._id_of[row] >= 0 else self._last
 
     def _locate_by_scan(self, point: np.ndarray) -> int:
         # Fallback when a float walk fails to settle: test every alive simplex at once.
-        rows = self._row_of[self.alive_simplices()]
+        self._compact_table()
+        rows = self._table_rows[: self._table_len]
         origins = self._points[self._vertices[rows, 0]]
         if self._cache_barycentric:
             coords = (self._to_barycentric[rows] @ (point - origins)[:, :, None])[:, :, 0]
@@ -305,9 +329,7 @@ class DelaunayTriangulation:
         if np.any(p < self.lower) or np.any(p > self.upper):
             raise ViewplanValueError(f"point {p.tolist()} lies outside the box")
         start = self._locate_row(p, hint)
-        self._refuse_duplicate(p, self._vertices[start])
-        seed = self._conflict_seed(p, start)
-        cavity = self._grow_cavity(p, seed)
+        cavity = self._grow_cavity(p, start)
         self._refuse_duplicate(p, self._vertices[cavity].ravel())
 
         vid = self._add_point(p)
@@ -334,8 +356,7 @@ class DelaunayTriangulation:
         slots = np.argmax(self._neighbors[targets] == source[inward, None], axis=1)
 
         removed = self._id_of[cavity]
-        self._row_of[removed] = -1
-        self._row_alive[cavity] = False
+        self._id_of[cavity] = -1
         self._free = np.concatenate([self._free, cavity])
         self._n_alive -= len(cavity)
         created = self._allocate(len(source))
@@ -368,11 +389,12 @@ class DelaunayTriangulation:
                 inside[k] = insphere_exact(self._points[self._vertices[rows[k]]], p) > 0
         return inside
 
-    def _conflict_seed(self, p: np.ndarray, start: int) -> int:
+    def _conflict_seed(self, p: np.ndarray, tested: np.ndarray) -> int:
         # The walk ends in (or within rounding of) a simplex containing p; such a simplex
-        # is in conflict.  Look a few rings out if rounding left us just beside it.
-        seen = np.array([start])
-        frontier = seen
+        # is in conflict.  Look a few rings beyond the ``tested`` ones if rounding left
+        # us just beside it.
+        seen = tested
+        frontier = tested
         for _ in range(4):
             hits = frontier[self._in_conflict(p, frontier)]
             if hits.size:
@@ -380,35 +402,51 @@ class DelaunayTriangulation:
             ring = self._neighbors[frontier].ravel()
             frontier = np.setdiff1d(ring[ring >= 0], seen)
             seen = np.union1d(seen, frontier)
-        rows = self._row_of[self.alive_simplices()].astype(np.int64)
+        self._compact_table()
+        rows = self._table_rows[: self._table_len]
         hits = rows[self._in_conflict(p, rows)]
         if hits.size:
             return int(hits[0])
         raise RuntimeError(f"no simplex in conflict with {p.tolist()}: triangulation corrupt")
 
-    def _grow_cavity(self, p: np.ndarray, seed: int) -> np.ndarray:
-        """Breadth-first search from ``seed`` through conflicting simplices."""
-        visited = self._stamp + 1  # visited, not in conflict
-        member = self._stamp + 2  # visited and in conflict
+    def _grow_cavity(self, p: np.ndarray, start: int) -> np.ndarray:
+        """Rows of all simplices in conflict with ``p``, found from ``start`` outwards.
+
+        The conflict region is connected, so a breadth-first search through conflicting
+        simplices finds all of it.  Each round tests the unvisited neighbours of the last
+        round's conflicts *and* their neighbours in one batch (two rings): testing is
+        exact, so a conflict found a ring early is still a cavity member, and half as
+        many rounds means half the per-call overhead on small arrays.
+        """
+        queued = self._stamp + 1  # tested (or about to be), not in conflict
+        member = self._stamp + 2  # tested and in conflict
         self._stamp = member
         mark = self._mark
-        mark[seed] = member
-        parts = [np.array([seed], dtype=np.int64)]
-        frontier = parts[0]
-        while frontier.size:
-            ring = self._neighbors[frontier].ravel()
-            ring = ring[ring >= 0]
-            ring = ring[mark[ring] < visited]
-            if not ring.size:
-                break
-            order = np.arange(len(ring))
-            self._slot[ring] = order  # the last write wins: keeps one copy of each id
-            ring = ring[self._slot[ring] == order]
-            hit = self._in_conflict(p, ring)
-            mark[ring] = np.where(hit, member, visited)
-            frontier = ring[hit].astype(np.int64)
-            parts.append(frontier)
+        mark[start] = queued
+        ring = self._unvisited_neighbors(np.array([start]), queued)
+        batch = np.concatenate(([start], ring, self._unvisited_neighbors(ring, queued)))
+        parts = []
+        while batch.size:
+            hits = batch[self._in_conflict(p, batch)]
+            if not parts and not hits.size:  # the walk ended just beside the cavity
+                self._refuse_duplicate(p, self._vertices[start])
+                hits = np.array([self._conflict_seed(p, batch)])
+            mark[hits] = member
+            parts.append(hits)
+            ring = self._unvisited_neighbors(hits, queued)
+            batch = np.concatenate((ring, self._unvisited_neighbors(ring, queued)))
         return np.concatenate(parts)
+
+    def _unvisited_neighbors(self, rows: np.ndarray, queued: int) -> np.ndarray:
+        """(k,) int64, the distinct neighbours of ``rows`` not marked this search; marks them."""
+        ring = self._neighbors[rows].ravel()
+        ring = ring[ring >= 0]
+        ring = ring[self._mark[ring] < queued]
+        order = np.arange(len(ring))
+        self._slot[ring] = order  # the last write wins: keeps one copy of each row
+        ring = ring[self._slot[ring] == order].astype(np.int64)
+        self._mark[ring] = queued
+        return ring
 
     def _coplanar_with(self, p: np.ndarray, vertex_rows: np.ndarray, pos: np.ndarray) -> np.ndarray:
         """(k,) bool: box-surface facet (rows minus column ``pos``) lies in a face through p."""
@@ -430,25 +468,57 @@ class DelaunayTriangulation:
 
     def _allocate(self, k: int) -> np.ndarray:
         """Rows for k new simplices (recycled first) and ids for them; returns the rows."""
+        if self._table_len - self._n_alive > max(self._n_alive, 4096):
+            self._compact_table()  # before issuing: the new ids start the dense tail
         reused = self._free[max(0, len(self._free) - k) :]
         self._free = self._free[: len(self._free) - len(reused)]
         fresh = np.arange(self._n_rows, self._n_rows + k - len(reused))
         self._n_rows += len(fresh)
-        if self._n_rows > len(self._row_alive):
-            self._grow_rows(max(self._n_rows, 2 * len(self._row_alive)))
+        if self._n_rows > len(self._id_of):
+            self._grow_rows(max(self._n_rows, 2 * len(self._id_of)))
         rows = np.concatenate([reused, fresh])
         ids = np.arange(self._n_ids, self._n_ids + k)
         self._n_ids += k
-        if self._n_ids > len(self._row_of):
-            grown = np.full(max(self._n_ids, 2 * len(self._row_of)), -1, dtype=np.int32)
-            grown[: len(self._row_of)] = self._row_of
-            self._row_of = grown
-        self._row_of[ids] = rows
         self._id_of[rows] = ids
+        end = self._table_len + k
+        if end > len(self._table_ids):
+            capacity = max(end, 2 * len(self._table_ids))
+            for name in ("_table_ids", "_table_rows"):
+                grown = np.empty(capacity, dtype=np.int64)
+                grown[: self._table_len] = getattr(self, name)[: self._table_len]
+                setattr(self, name, grown)
+        self._table_ids[self._table_len : end] = ids
+        self._table_rows[self._table_len : end] = rows
+        self._table_len = end
         return rows
 
+    def _compact_table(self) -> None:
+        """Drop the id table's entries of removed simplices (order kept)."""
+        n = self._table_len
+        ids, rows = self._table_ids[:n], self._table_rows[:n]
+        keep = self._id_of[rows] == ids
+        kept = int(np.count_nonzero(keep))
+        if kept < n:
+            ids[:kept], rows[:kept] = ids[keep], rows[keep]
+        self._table_len = self._dense_pos = kept
+        self._dense_from = self._n_ids
+
+    def _alive_row(self, sid: int) -> int:
+        """Storage row of simplex ``sid``, -1 unless it is alive."""
+        sid = int(sid)
+        if sid >= self._dense_from:
+            pos = self._dense_pos + sid - self._dense_from
+            if sid >= self._n_ids:
+                return -1
+        else:
+            pos = int(np.searchsorted(self._table_ids[: self._dense_pos], sid))
+            if pos == self._dense_pos:
+                return -1
+        row = int(self._table_rows[pos])
+        return row if self._table_ids[pos] == sid and self._id_of[row] == sid else -1
+
     def _grow_rows(self, capacity: int) -> None:
-        used = len(self._row_alive)
+        used = len(self._id_of)
         for name in self._ROW_ARRAYS:
             old = getattr(self, name)
             grown = np.empty((capacity, *old.shape[1:]), dtype=old.dtype)
@@ -459,6 +529,9 @@ class DelaunayTriangulation:
             grown = np.zeros(capacity, dtype=old.dtype)
             grown[:used] = old
             setattr(self, name, grown)
+        grown = np.full(capacity, -1, dtype=np.int64)
+        grown[:used] = self._id_of
+        self._id_of = grown
 
     def _write(self, rows: np.ndarray, vertex_rows: np.ndarray, neighbor_rows: np.ndarray):
         """Fill allocated rows with simplices, caching their circumspheres."""
@@ -478,7 +551,6 @@ class DelaunayTriangulation:
         self._spheres[rows, d + 1] = err
         if self._cache_barycentric:
             self._to_barycentric[rows] = to_barycentric
-        self._row_alive[rows] = True
         self._mark[rows] = 0
         self._vertex_simplex[vertex_rows.ravel()] = np.repeat(rows, d + 1)
         self._n_alive += len(rows)
@@ -514,9 +586,10 @@ class DelaunayTriangulation:
     def _rows(self, sids) -> np.ndarray:
         """Storage rows of alive simplex ids; ViewplanValueError for unknown or removed."""
         sids = np.asarray(sids, dtype=np.int64).ravel()
-        bad = (sids < 0) | (sids >= self._n_ids)
-        rows = self._row_of[np.where(bad, 0, sids)].astype(np.int64)
-        bad |= rows < 0
+        n = self._table_len
+        pos = np.minimum(np.searchsorted(self._table_ids[:n], sids), max(n - 1, 0))
+        rows = self._table_rows[pos]
+        bad = (n == 0) | (self._table_ids[pos] != sids) | (self._id_of[rows] != sids)
         if bad.any():
             raise ViewplanValueError(f"no alive simplex with id {int(sids[bad][0])}")
         return rows
