@@ -393,17 +393,20 @@ class DelaunaySearch(RegionSearch):
         return self.tri.is_alive(region)
 
     def _region_inputs(self, ids):
-        values = self.model.model_values(self._vertex_f[self._sx_verts[ids]])
-        f_lin = np.einsum("ij,ij->i", self._sx_weights[ids], values)
-        return np.clip(f_lin, values.min(axis=1), values.max(axis=1)), self._sx_dx[ids]
+        rows = self.tri.rows_of(ids)
+        values = self.model.model_values(self._vertex_f[self._sx_verts[rows]])
+        f_lin = np.einsum("ij,ij->i", self._sx_weights[rows], values)
+        return np.clip(f_lin, values.min(axis=1), values.max(axis=1)), self._sx_dx[rows]
 
     def _add_geometry(self, sids: list[int]) -> None:
-        """Candidate, interpolation weights and ``dx`` of new simplices ``sids``."""
-        sids = np.asarray(sids, dtype=int)
-        if sids.size == 0:
+        """Candidate, interpolation weights and ``dx`` of new simplices ``sids``, stored
+        by the triangulation's storage row (recycled with the simplex), so that memory
+        follows the alive simplices, not every simplex ever created."""
+        rows = self.tri.rows_of(np.asarray(sids, dtype=int))
+        if rows.size == 0:
             return
-        if sids.max() >= len(self._sx_dx):
-            grow = max(2 * len(self._sx_dx), int(sids.max()) + 1)
+        if self.tri.n_rows > len(self._sx_dx):
+            grow = max(2 * len(self._sx_dx), self.tri.n_rows)
             for name in ("_sx_verts", "_sx_weights", "_sx_dx", "_sx_cand"):
                 old = getattr(self, name)
                 new = np.zeros((grow, *old.shape[1:]), dtype=old.dtype)
@@ -411,8 +414,8 @@ class DelaunaySearch(RegionSearch):
                 setattr(self, name, new)
         verts = self.tri.vertices_of(sids)
         cand, weights, dx = simplex_candidates(self.tri.points[verts])
-        self._sx_verts[sids], self._sx_weights[sids] = verts, weights
-        self._sx_dx[sids], self._sx_cand[sids] = dx, cand
+        self._sx_verts[rows], self._sx_weights[rows] = verts, weights
+        self._sx_dx[rows], self._sx_cand[rows] = dx, cand
 
     # -- ask / tell -------------------------------------------------------------
     def _ask_regions(self, n: int) -> np.ndarray:
@@ -421,9 +424,9 @@ class DelaunaySearch(RegionSearch):
         sids = self._best_regions(n)
         self._set_aside.extend(sids)  # re-queued on tell if they survive it
         kept: list[int] = []
-        for sid in sids:
-            if all(np.max(np.abs(self._sx_cand[sid] - self._sx_cand[k])) > 1e-12 for k in kept):
-                kept.append(sid)
+        for row in self.tri.rows_of(np.asarray(sids, dtype=int)):
+            if all(np.max(np.abs(self._sx_cand[row] - self._sx_cand[k])) > 1e-12 for k in kept):
+                kept.append(row)
         if not kept:
             return self.to_box(self.rng.random((1, self.dim)))
         points = self._sx_cand[kept]
