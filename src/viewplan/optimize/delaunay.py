@@ -413,29 +413,36 @@ class DelaunayTriangulation:
         """Rows of all simplices in conflict with ``p``, found from ``start`` outwards.
 
         The conflict region is connected, so a breadth-first search through conflicting
-        simplices finds all of it.  Each round tests the unvisited neighbours of the last
-        round's conflicts *and* their neighbours in one batch (two rings): testing is
-        exact, so a conflict found a ring early is still a cavity member, and half as
-        many rounds means half the per-call overhead on small arrays.
+        simplices finds all of it.  Each round tests two rings in one batch: the
+        unvisited neighbours of the last round's outer-ring conflicts *and* their
+        neighbours.  Testing is exact, so a conflict found a ring early is still a cavity
+        member; inner-ring conflicts have no untested neighbours left, and the search ends
+        as soon as the outer ring has none.  Fewer rounds mean fewer numpy calls on small
+        arrays, which is what the search costs in 2-3D.
         """
         queued = self._stamp + 1  # tested (or about to be), not in conflict
         member = self._stamp + 2  # tested and in conflict
         self._stamp = member
         mark = self._mark
         mark[start] = queued
-        ring = self._unvisited_neighbors(np.array([start]), queued)
-        batch = np.concatenate(([start], ring, self._unvisited_neighbors(ring, queued)))
+        inner = np.concatenate(([start], self._unvisited_neighbors(np.array([start]), queued)))
+        outer = self._unvisited_neighbors(inner, queued)
+        hit = self._in_conflict(p, np.concatenate((inner, outer)))
+        if not hit.any():  # the walk ended just beside the cavity
+            self._refuse_duplicate(p, self._vertices[start])
+            inner, outer = np.zeros(0, dtype=np.int64), np.array([self._conflict_seed(p, inner)])
+            hit = np.ones(1, dtype=bool)
         parts = []
-        while batch.size:
-            hits = batch[self._in_conflict(p, batch)]
-            if not parts and not hits.size:  # the walk ended just beside the cavity
-                self._refuse_duplicate(p, self._vertices[start])
-                hits = np.array([self._conflict_seed(p, batch)])
-            mark[hits] = member
-            parts.append(hits)
-            ring = self._unvisited_neighbors(hits, queued)
-            batch = np.concatenate((ring, self._unvisited_neighbors(ring, queued)))
-        return np.concatenate(parts)
+        while True:
+            inner_hits, outer_hits = inner[hit[: len(inner)]], outer[hit[len(inner) :]]
+            mark[inner_hits] = member
+            mark[outer_hits] = member
+            parts += [inner_hits, outer_hits]
+            if not outer_hits.size:
+                return np.concatenate(parts)
+            inner = self._unvisited_neighbors(outer_hits, queued)
+            outer = self._unvisited_neighbors(inner, queued)
+            hit = self._in_conflict(p, np.concatenate((inner, outer)))
 
     def _unvisited_neighbors(self, rows: np.ndarray, queued: int) -> np.ndarray:
         """(k,) int64, the distinct neighbours of ``rows`` not marked this search; marks them."""
@@ -560,8 +567,9 @@ class DelaunayTriangulation:
 
         Parameters
         ----------
-        vertex_rows : (k, d+1) int.  skip : (k,) int, a facet per simplex not to pair
-            (filled in by the caller), or None.
+        vertex_rows : (k, d+1) int.  skip : (k,) int, or None: the column of the newest
+            vertex (id ``n_points - 1``) in each simplex, a star around it; the facet
+            opposite it is not paired (the caller fills it in), all others hold it.
 
         Returns
         -------
@@ -574,9 +582,18 @@ class DelaunayTriangulation:
             keep = np.ones((k, width), dtype=bool)
             keep[np.arange(k), skip] = False
             facets, flat = facets[keep.ravel()], flat[keep.ravel()]
-        order = np.lexsort(facets.T[::-1])
-        ranked = facets[order]
-        pair = np.flatnonzero((ranked[1:] == ranked[:-1]).all(axis=1))
+        n = self.n_points
+        if skip is not None and (width - 2) * math.log2(n) < 62:
+            # every paired facet holds the new vertex, the largest id (sorted last):
+            # the other d-1 ids, base n, make one int64 key per facet
+            keys = facets[:, :-1].astype(np.int64) @ (n ** np.arange(width - 2, dtype=np.int64))
+            order = np.argsort(keys, kind="stable")
+            ranked = keys[order]
+            pair = np.flatnonzero(ranked[1:] == ranked[:-1])
+        else:
+            order = np.lexsort(facets.T[::-1])
+            ranked = facets[order]
+            pair = np.flatnonzero((ranked[1:] == ranked[:-1]).all(axis=1))
         first, second = flat[order[pair]], flat[order[pair + 1]]
         neighbors = np.full(k * width, -1, dtype=np.int64)
         neighbors[first] = second // width
