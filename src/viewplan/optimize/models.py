@@ -222,18 +222,30 @@ def empirical_rank(values, levels: np.ndarray) -> np.ndarray:
     -------
     float array of the shape of ``values``, in [0, 1].
     """
-    values = np.asarray(values, dtype=float)
-    distinct, counts = np.unique(levels, return_counts=True)
-    if distinct.size < 2:
-        return np.zeros_like(values)
-    mean_rank = (np.cumsum(counts) - 0.5 * (counts + 1)) / (levels.size - 1)
-    padded = np.concatenate([[0.0], mean_rank, [1.0]])  # below / above every level
-    upper = np.searchsorted(distinct, values, side="left")  # first level >= value
-    hit = distinct[np.minimum(upper, distinct.size - 1)] == values
-    between = 0.5 * (padded[upper] + padded[upper + 1])
-    return np.where(hit, padded[upper + 1], np.where(upper == 0, 0.0, between)).reshape(
-        values.shape
-    )
+    return RankTable(levels)(values)
+
+
+class RankTable:
+    """:func:`empirical_rank` against fixed ``levels`` (n,), sorted and finite, with the
+    distinct levels and their ranks worked out once (a search ranks against the same
+    levels until its model is refreshed)."""
+
+    def __init__(self, levels: np.ndarray):
+        self.distinct, counts = np.unique(levels, return_counts=True)
+        mean_rank = (np.cumsum(counts) - 0.5 * (counts + 1)) / max(levels.size - 1, 1)
+        self.padded = np.concatenate([[0.0], mean_rank, [1.0]])  # below / above every level
+
+    def __call__(self, values) -> np.ndarray:
+        values = np.asarray(values, dtype=float)
+        distinct, padded = self.distinct, self.padded
+        if distinct.size < 2:
+            return np.zeros_like(values)
+        upper = np.searchsorted(distinct, values, side="left")  # first level >= value
+        hit = distinct[np.minimum(upper, distinct.size - 1)] == values
+        between = 0.5 * (padded[upper] + padded[upper + 1])
+        return np.where(hit, padded[upper + 1], np.where(upper == 0, 0.0, between)).reshape(
+            values.shape
+        )
 
 
 class VariationModel:
@@ -325,7 +337,7 @@ class VariationModel:
         self.spread = 0.0
         self.cap = math.inf
         self.f_min = -math.inf
-        self._levels = np.zeros(0)
+        self._ranks = RankTable(np.zeros(0))
         self._count = 0  # number of values at the last move
 
     def refresh(self, values: np.ndarray) -> bool:
@@ -351,13 +363,13 @@ class VariationModel:
             self.F, self.spread, self.cap, self.f_min = F, spread, cap, f_min
             self._count = values.size
             if self.transform == "rank":
-                self._levels = np.sort(values[np.isfinite(values)])
+                self._ranks = RankTable(np.sort(values[np.isfinite(values)]))
         return moved
 
     def model_values(self, values) -> np.ndarray:
         """Values as the model sees them: ranks, or clipped to ``cap`` (inf included)."""
         if self.transform == "rank":
-            return empirical_rank(values, self._levels)
+            return self._ranks(values)
         return np.minimum(values, self.cap)
 
     def gain(self, f_lin: np.ndarray, dx: np.ndarray, f_best: float) -> np.ndarray:
