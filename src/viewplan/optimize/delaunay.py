@@ -54,6 +54,7 @@ from viewplan.optimize.predicates import (
 _DUPLICATE_RTOL = 1e-12  # relative to the box diagonal
 _WALK_TOL = 1e-10  # barycentric slack accepted by the walk
 _CACHE_BARYCENTRIC_DIM = 4  # highest dimension caching the barycentric transforms
+_LOOKAHEAD_DIM = 3  # highest dimension whose cavity search tests two rings at once
 
 
 @dataclass(frozen=True)
@@ -413,12 +414,14 @@ class DelaunayTriangulation:
         """Rows of all simplices in conflict with ``p``, found from ``start`` outwards.
 
         The conflict region is connected, so a breadth-first search through conflicting
-        simplices finds all of it.  Each round tests two rings in one batch: the
-        unvisited neighbours of the last round's outer-ring conflicts *and* their
-        neighbours.  Testing is exact, so a conflict found a ring early is still a cavity
-        member; inner-ring conflicts have no untested neighbours left, and the search ends
-        as soon as the outer ring has none.  Fewer rounds mean fewer numpy calls on small
-        arrays, which is what the search costs in 2-3D.
+        simplices finds all of it.  A round tests the unvisited neighbours of the last
+        round's conflicts; up to ``_LOOKAHEAD_DIM`` dimensions their unvisited neighbours
+        join the same batch.  Testing is exact, so a conflict found a ring early is still
+        a cavity member, and the search then goes on from the outer ring's conflicts only
+        (the inner ring's neighbours are all tested).  In 2-3D, cavities of ~10-30
+        simplices, fewer rounds mean fewer numpy calls on small arrays, which is what the
+        search costs there; in 6D (thousands) the look-ahead's extra in-sphere tests,
+        many of them exact, would cost more than the calls saved.
         """
         queued = self._stamp + 1  # tested (or about to be), not in conflict
         member = self._stamp + 2  # tested and in conflict
@@ -426,23 +429,24 @@ class DelaunayTriangulation:
         mark = self._mark
         mark[start] = queued
         inner = np.concatenate(([start], self._unvisited_neighbors(np.array([start]), queued)))
-        outer = self._unvisited_neighbors(inner, queued)
-        hit = self._in_conflict(p, np.concatenate((inner, outer)))
-        if not hit.any():  # the walk ended just beside the cavity
-            self._refuse_duplicate(p, self._vertices[start])
-            inner, outer = np.zeros(0, dtype=np.int64), np.array([self._conflict_seed(p, inner)])
-            hit = np.ones(1, dtype=bool)
         parts = []
-        while True:
+        look_ahead = self.dim <= _LOOKAHEAD_DIM
+        while inner.size:
+            outer = self._unvisited_neighbors(inner, queued) if look_ahead else inner[:0]
+            hit = self._in_conflict(p, np.concatenate((inner, outer)))
+            if not parts and not hit.any():  # the walk ended just beside the cavity
+                self._refuse_duplicate(p, self._vertices[start])
+                seed = np.array([self._conflict_seed(p, inner)])
+                mark[seed] = member
+                parts.append(seed)
+                inner = self._unvisited_neighbors(seed, queued)
+                continue
             inner_hits, outer_hits = inner[hit[: len(inner)]], outer[hit[len(inner) :]]
             mark[inner_hits] = member
             mark[outer_hits] = member
             parts += [inner_hits, outer_hits]
-            if not outer_hits.size:
-                return np.concatenate(parts)
-            inner = self._unvisited_neighbors(outer_hits, queued)
-            outer = self._unvisited_neighbors(inner, queued)
-            hit = self._in_conflict(p, np.concatenate((inner, outer)))
+            inner = self._unvisited_neighbors(outer_hits if look_ahead else inner_hits, queued)
+        return np.concatenate(parts)
 
     def _unvisited_neighbors(self, rows: np.ndarray, queued: int) -> np.ndarray:
         """(k,) int64, the distinct neighbours of ``rows`` not marked this search; marks them."""
