@@ -464,3 +464,63 @@ def test_hint_gives_the_same_triangulation():
         plain.insert(point)
         hinted.insert(point, hint=int(hinted.alive_simplices()[0]))
     assert sorted_simplices(plain.simplices()) == sorted_simplices(hinted.simplices())
+
+
+def test_rows_of_stay_within_the_live_storage():
+    # rows are recycled: bounded by the alive simplices, while ids grow with every
+    # simplex ever created; distinct alive simplices never share a row
+    rng = np.random.default_rng(12)
+    dt = DelaunayTriangulation(np.zeros(3), np.ones(3))
+    largest_batch = 0
+    for point in rng.random((300, 3)):
+        largest_batch = max(largest_batch, len(dt.insert(point).created))
+    sids = dt.alive_simplices()
+    rows = dt.rows_of(sids)
+    assert len(np.unique(rows)) == len(sids)
+    assert rows.min() >= 0 and rows.max() < dt.n_rows
+    assert dt.n_rows <= dt.n_simplices + largest_batch
+    assert sids.max() > 2 * dt.n_rows  # far more ids issued than rows used
+    assert np.array_equal(dt.vertices_of(sids), dt.simplices())
+    with pytest.raises(ViewplanValueError, match="no alive simplex"):
+        dt.rows_of([int(sids.max()) + 1])
+
+
+def test_ids_stay_meaningful_across_many_insertions():
+    # A removed simplex's circumsphere holds a vertex from then on, so its vertex set
+    # never comes back: an early id is alive iff its vertex set is still a simplex.
+    rng = np.random.default_rng(13)
+    dt = DelaunayTriangulation(np.zeros(2), np.ones(2))
+    early = {}
+    for point in rng.random((60, 2)):
+        for sid in dt.insert(point).created:
+            early[sid] = frozenset(dt.simplex_vertices(sid).tolist())
+    for point in 0.5 * rng.random((3000, 2)):  # the later points fill one quarter only
+        dt.insert(point)
+    current = {frozenset(s) for s in dt.simplices().tolist()}
+    alive = [sid for sid, vertices in early.items() if vertices in current]
+    assert 0 < len(alive) < len(early)
+    assert all(dt.is_alive(sid) == (sid in alive) for sid in early)
+    assert all(frozenset(dt.simplex_vertices(sid).tolist()) == early[sid] for sid in alive)
+    assert set(alive) <= set(dt.alive_simplices().tolist())
+    assert not dt.is_alive(-1) and not dt.is_alive(int(dt.alive_simplices().max()) + 1)
+
+
+@pytest.mark.parametrize("d", [2, 3, 6])
+def test_cavity_is_every_simplex_whose_circumsphere_holds_the_point(d):
+    # brute force: the exact in-sphere test on every alive simplex; the search must find
+    # the same set from the simplex containing the point and from a far-away start
+    rng = np.random.default_rng(d)
+    dt = DelaunayTriangulation(np.zeros(d), np.ones(d))
+    for point in rng.random((40 if d < 6 else 6, d)):
+        dt.insert(point)
+    point = rng.random(d)
+    sids = dt.alive_simplices()
+    expected = {
+        int(s) for s in sids if insphere_exact(dt.points[dt.simplex_vertices(s)], point) > 0
+    }
+    containing = dt.locate(point)
+    far = max(sids, key=lambda s: np.linalg.norm(dt.circumsphere(s)[0] - point))
+    for start in (containing, int(far)):
+        rows = dt._grow_cavity(point, int(dt.rows_of([start])[0]))
+        assert set(dt._id_of[rows].tolist()) == expected
+        assert len(rows) == len(expected)
