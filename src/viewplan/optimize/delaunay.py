@@ -119,7 +119,7 @@ class DelaunayTriangulation:
         self._free = np.empty(0, dtype=np.int64)  # rows of removed simplices
         self._n_rows = 0  # rows ever used
         self._table_ids = np.empty(capacity, dtype=np.int64)  # issued ids, increasing
-        self._table_rows = np.empty(capacity, dtype=np.int64)  # the row each id was given
+        self._table_rows = np.empty(capacity, dtype=np.int32)  # the row each id was given
         self._table_len = 0
         self._dense_from = 0  # table[dense_pos:] holds ids dense_from, dense_from + 1, ...
         self._dense_pos = 0
@@ -495,8 +495,9 @@ class DelaunayTriangulation:
         if end > len(self._table_ids):
             capacity = max(end, 2 * len(self._table_ids))
             for name in ("_table_ids", "_table_rows"):
-                grown = np.empty(capacity, dtype=np.int64)
-                grown[: self._table_len] = getattr(self, name)[: self._table_len]
+                old = getattr(self, name)
+                grown = np.empty(capacity, dtype=old.dtype)
+                grown[: self._table_len] = old[: self._table_len]
                 setattr(self, name, grown)
         self._table_ids[self._table_len : end] = ids
         self._table_rows[self._table_len : end] = rows
@@ -609,7 +610,7 @@ class DelaunayTriangulation:
         sids = np.asarray(sids, dtype=np.int64).ravel()
         n = self._table_len
         pos = np.minimum(np.searchsorted(self._table_ids[:n], sids), max(n - 1, 0))
-        rows = self._table_rows[pos]
+        rows = self._table_rows[pos].astype(np.int64)
         bad = (n == 0) | (self._table_ids[pos] != sids) | (self._id_of[rows] != sids)
         if bad.any():
             raise ViewplanValueError(f"no alive simplex with id {int(sids[bad][0])}")
