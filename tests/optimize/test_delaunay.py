@@ -524,3 +524,18 @@ def test_cavity_is_every_simplex_whose_circumsphere_holds_the_point(d):
         rows = dt._grow_cavity(point, int(dt.rows_of([start])[0]))
         assert set(dt._id_of[rows].tolist()) == expected
         assert len(rows) == len(expected)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), d=st.integers(1, 6))
+def test_insphere_exact_positive_shortcut_matches_the_full_test(seed, d):
+    # on positively oriented simplices (orientation made positive by the exact det)
+    rng = np.random.default_rng(seed)
+    vertices = rng.integers(0, 8, size=(d + 1, d)) / 8.0  # small dyadics: often co-spherical
+    orientation = exact_det(vertices[1:] - vertices[0])
+    if orientation == 0:
+        return
+    if orientation < 0:
+        vertices[[0, 1]] = vertices[[1, 0]]
+    for point in rng.integers(0, 8, size=(6, d)) / 8.0:
+        assert insphere_exact(vertices, point, positive=True) == insphere_exact(vertices, point)

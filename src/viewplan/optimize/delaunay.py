@@ -387,7 +387,9 @@ class DelaunayTriangulation:
         inside, unsure = insphere_filter(p, spheres[:, :d], spheres[:, d], spheres[:, d + 1])
         if unsure.any():
             for k in np.flatnonzero(unsure):
-                inside[k] = insphere_exact(self._points[self._vertices[rows[k]]], p) > 0
+                inside[k] = (
+                    insphere_exact(self._points[self._vertices[rows[k]]], p, positive=True) > 0
+                )
         return inside
 
     def _conflict_seed(self, p: np.ndarray, tested: np.ndarray) -> int:

@@ -118,7 +118,7 @@ def insphere_filter(
     return power > bound, ~(np.abs(power) > bound)  # NaN (overflowed sliver) is unsure
 
 
-def insphere_exact(vertices: np.ndarray, point: np.ndarray) -> int:
+def insphere_exact(vertices: np.ndarray, point: np.ndarray, positive: bool = False) -> int:
     """Exact sign of ``r^2 - |point - c|^2`` for the circumsphere of a simplex.
 
     Integer arithmetic on the floats scaled by a common power of two: the sign of the
@@ -128,13 +128,15 @@ def insphere_exact(vertices: np.ndarray, point: np.ndarray) -> int:
     Parameters
     ----------
     vertices : (d+1, d) float, a non-degenerate simplex.  point : (d,) float.
+    positive : the caller guarantees ``det[v_i - v_0] > 0`` (exactly), which skips the
+        orientation determinant, about 40% of the work.
 
     Returns
     -------
     +1 if ``point`` is strictly inside the circumsphere, 0 on it, -1 outside.
     """
     *corners, origin = _common_integers([*vertices.tolist(), point.tolist()])
-    return _lifted_sign(corners, origin) * _lift_convention(len(origin))
+    return _lifted_sign(corners, origin, positive) * _lift_convention(len(origin))
 
 
 def _common_integers(rows: list[list[float]]) -> list[list[int]]:
@@ -144,11 +146,13 @@ def _common_integers(rows: list[list[float]]) -> list[list[int]]:
     return [[num * (scale // den) for num, den in row] for row in ratios]
 
 
-def _lifted_sign(corners: list[list[int]], origin: list[int]) -> int:
+def _lifted_sign(corners: list[list[int]], origin: list[int], positive: bool = False) -> int:
     lifted = []
     for corner in corners:
         rel = [a - b for a, b in zip(corner, origin, strict=True)]
         lifted.append([*rel, sum(x * x for x in rel)])
+    if positive:
+        return _det_sign(lifted)
     base = corners[0]
     edges = [[a - b for a, b in zip(c, base, strict=True)] for c in corners[1:]]
     return _det_sign(lifted) * _det_sign(edges)
