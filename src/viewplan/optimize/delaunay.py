@@ -18,7 +18,7 @@ the live simplices, not the ids ever issued.  The id -> row map is a sorted tabl
 (id, row) pairs, appended as ids are issued (so its tail, the ids issued since the last
 compaction, is contiguous: O(1) lookups there, binary search before it); an entry is
 valid while ``_id_of[row]`` still equals its id, and the table drops invalid entries
-whenever they outnumber the live ones.
+once they exceed a quarter of the live ones (12 bytes an entry).
 
 Robustness rule
 ---------------
@@ -481,7 +481,7 @@ class DelaunayTriangulation:
 
     def _allocate(self, k: int) -> np.ndarray:
         """Rows for k new simplices (recycled first) and ids for them; returns the rows."""
-        if self._table_len - self._n_alive > max(self._n_alive, 4096):
+        if self._table_len - self._n_alive > max(self._n_alive // 4, 4096):
             self._compact_table()  # before issuing: the new ids start the dense tail
         reused = self._free[max(0, len(self._free) - k) :]
         self._free = self._free[: len(self._free) - len(reused)]
