@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from viewplan.errors import ViewplanValueError
-from viewplan.optimize import get_method, minimize
+from viewplan.optimize import get_method, minimize, probabilistic
 from viewplan.optimize.probabilistic import simplex_candidates
 
 REGION_SEARCHES = ["probabilistic", "tree"]
@@ -238,3 +238,20 @@ def test_probabilistic_scales_to_six_dimensions():
     assert len(design) == 2**6 + 1  # corners and centre
     result = minimize(bowl, [(0, 1)] * 6, "probabilistic", max_evals=200, rng=0)
     assert result.nfev == 200 and result.fun < 1e-3  # the centre alone scores 0.24
+
+
+def test_queue_compaction_drops_dead_regions_without_changing_the_search(monkeypatch):
+    # Simplices die in other regions' cavities while still queued (a box of the tree
+    # dies only when popped), so the Delaunay search is where dead entries pile up.
+    def run(compact_min):
+        monkeypatch.setattr(probabilistic, "HEAP_COMPACT_MIN", compact_min)
+        driver = get_method("probabilistic")([(0.0, 1.0)] * 3, rng=5, gain_tol=0.0, polish=False)
+        result = driver.run(hartmann3, max_evals=250)
+        dead = sum(not driver._is_alive(region) for _, region, _ in driver._heap)
+        return np.array([x for x, _ in result.history]), len(driver._heap), dead
+
+    history, length, dead = run(8)
+    reference, length_never, dead_never = run(10**9)
+    np.testing.assert_array_equal(history, reference)
+    assert dead_never > 0 and length < length_never
+    assert dead <= length // 2 + 8  # compacted whenever the queue doubled

@@ -37,6 +37,7 @@ HANDOVER_OPTIONS = {
     "neldermead": {"xtol": 1e-3},
 }
 PRUNE_FRACTION = 1e-3  # regions whose gain < this * gain_tol * F are dropped from the queue
+HEAP_COMPACT_MIN = 4096  # the queue is never compacted below this many entries
 
 
 class RegionSearch(Optimizer):
@@ -131,6 +132,7 @@ class RegionSearch(Optimizer):
             raise ViewplanValueError(f"option gain_tol must be a number >= 0, got {gain_tol!r}")
         self.gain_tol = float(gain_tol)
         self._heap: list[tuple[float, int, int]] = []  # (-gain, region, stamp)
+        self._compact_at = HEAP_COMPACT_MIN  # heap length that triggers dropping dead regions
         self._stamp = 0  # bumped whenever the reference best falls or the model moves
         self._stamped_best = math.inf
         self._next_check = 0
@@ -251,6 +253,16 @@ class RegionSearch(Optimizer):
         keep = gains > self._prune_level()
         for gain, region in zip((-gains[keep]).tolist(), ids[keep].tolist(), strict=True):
             heapq.heappush(self._heap, (gain, region, self._stamp))
+        if len(self._heap) > self._compact_at:
+            self._compact_heap()
+
+    def _compact_heap(self) -> None:
+        """Drop the entries of regions that have been subdivided since they were queued
+        (their keys stay valid upper bounds for the live ones), so the queue follows the
+        live regions, not every region ever made; amortised O(1) per push."""
+        self._heap = [entry for entry in self._heap if self._is_alive(entry[1])]
+        heapq.heapify(self._heap)
+        self._compact_at = max(HEAP_COMPACT_MIN, 2 * len(self._heap))
 
     def _rescore_all(self) -> None:
         """Rebuild the queue from every alive region (after a model refresh)."""
