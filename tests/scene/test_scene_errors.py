@@ -294,7 +294,13 @@ CASES = [
         "distance low > high",
         edit("task.view.distance", [1.0, 0.5]),
         "task.view.distance",
-        "low <= high",
+        "low < high",
+    ),
+    (
+        "distance near == far",
+        edit("task.view.distance", [0.8, 0.8]),
+        "task.view.distance",
+        "low < high, got [0.8, 0.8]",
     ),
     (
         "fill above 1",

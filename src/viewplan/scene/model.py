@@ -128,7 +128,7 @@ Interval = Annotated[
     tuple[Real, Real], _length(2, "[low, high] (2 numbers)"), _ordered(strict=True)
 ]
 DistanceRange = Annotated[
-    tuple[Positive, Positive], _length(2, "[near, far] (2 numbers)"), _ordered(strict=False)
+    tuple[Positive, Positive], _length(2, "[near, far] (2 numbers)"), _ordered(strict=True)
 ]
 FillRange = Annotated[
     tuple[Fraction, Fraction], _length(2, "[low, high] (2 numbers)"), _ordered(strict=False)
@@ -393,7 +393,7 @@ class ViewPreference(Model):
     direction : preferred viewing direction from the task origin toward the camera
         (nonzero, need not be unit length).
     cone : half-angle (rad) around ``direction`` within which badness is <= 1.
-    distance : (near, far) preferred camera-task distance range (m).
+    distance : (near, far) preferred camera-task distance range (m), near < far.
     fill : (low, high) preferred fraction of the image area the task covers (0..1).
     """
 
@@ -454,7 +454,9 @@ class EvaluatorSettings(Model):
     """Per-test ``weights`` (missing tests keep weight 1), the discard ``cutoff`` on the
     running weighted sum, the value ``infeasible`` returned by failed binary tests, and
     the optional soft terms: ``soft_kinematics`` (guide toward reach), ``clearance``
-    (m, collision margin), ``clutter_margin`` (m, how near the task an object clutters)."""
+    (m, collision margin), ``clutter_margin`` (unitless: the image-plane band around the
+    task in which objects count as clutter is this factor times the square root of the
+    task's image area, i.e. a fraction of the task's apparent size in pixels)."""
 
     weights: dict[str, NonNegative] = Field(default_factory=dict)
     cutoff: Positive = 1.0e3
