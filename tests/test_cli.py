@@ -14,7 +14,6 @@ import yaml
 
 import viewplan
 from viewplan.cli import main
-from viewplan.planner import RESULT_KEYS
 from viewplan.render.outputs import OUTPUT_FILES
 from viewplan.scene.io import dump_scene
 from viewplan.scene.model import TEST_NAMES
@@ -36,7 +35,20 @@ def test_demo_writes_the_four_outputs_and_a_contract_result(tmp_path, capsys):
     assert main(["demo", "--out", str(out), *FAST]) == 0
     assert sorted(p.name for p in out.iterdir()) == sorted(OUTPUT_FILES)  # nothing staged left
     result = json.loads((out / "result.json").read_text())
-    assert tuple(result) == RESULT_KEYS
+    assert tuple(result) == (
+        "camera_to_world",
+        "joints",
+        "badness",
+        "breakdown",
+        "feasible",
+        "worst_occluder",
+        "evaluations",
+        "seconds",
+        "method",
+        "seed",
+        "space",
+        "scene",
+    )
     assert result["evaluations"] == 20 and result["method"] == "sobol"
     for picture in ("predicted.png", "scene.png", "convergence.png"):
         assert (out / picture).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -271,16 +283,16 @@ def test_progress_line_shows_evaluations_best_and_expected_gain(capsys):
 
 
 def test_ctrl_c_mid_search_still_writes_the_best_so_far(tmp_path, monkeypatch, capsys):
-    from viewplan.planner import _RecordingObjective
+    from viewplan.planner import _TimedObjective
 
-    evaluate = _RecordingObjective.__call__
+    evaluate = _TimedObjective.__call__
 
     def interrupt_at_the_eighth(self, params):
-        if len(self.values) == 7:
+        if len(self.seconds) == 7:
             raise KeyboardInterrupt
         return evaluate(self, params)
 
-    monkeypatch.setattr(_RecordingObjective, "__call__", interrupt_at_the_eighth)
+    monkeypatch.setattr(_TimedObjective, "__call__", interrupt_at_the_eighth)
     out = tmp_path / "out"
     assert main(["demo", "--out", str(out), *FAST]) == 0
     assert json.loads((out / "result.json").read_text())["evaluations"] == 7

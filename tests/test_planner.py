@@ -11,7 +11,7 @@ import pytest
 import viewplan
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.evaluation.evaluator import Evaluator
-from viewplan.planner import DEFAULT_MAX_EVALS, RESULT_KEYS, plan, resolve_search
+from viewplan.planner import DEFAULT_MAX_EVALS, _TimedObjective, plan, resolve_search
 from viewplan.scene.io import scene_from_dict
 from viewplan.spaces import make_space
 
@@ -26,13 +26,30 @@ def sobol_plan(demo):
     return plan(demo, method="sobol", max_evals=60, seed=0)
 
 
+#: The result.json keys, in order, as the contract (DESIGN.md) spells them.
+CONTRACT_KEYS = (
+    "camera_to_world",
+    "joints",
+    "badness",
+    "breakdown",
+    "feasible",
+    "worst_occluder",
+    "evaluations",
+    "seconds",
+    "method",
+    "seed",
+    "space",
+    "scene",
+)
+
+
 def demo_dict(demo) -> dict:
     return demo.model_dump(mode="json", by_alias=True, exclude_defaults=True)
 
 
 def test_result_json_has_exactly_the_contract_keys_and_plain_types(sobol_plan):
     data = json.loads(sobol_plan.to_json())
-    assert tuple(data) == RESULT_KEYS
+    assert tuple(data) == CONTRACT_KEYS
     assert np.asarray(data["camera_to_world"]).shape == (4, 4)
     assert len(data["joints"]) == 6
     assert data["evaluations"] == 60 and data["method"] == "sobol" and data["seed"] == 0
@@ -78,11 +95,33 @@ def test_ctrl_c_during_the_search_returns_the_best_so_far(demo):
     assert result.badness <= result.history_f.min() + 1e-9
 
 
+def test_ctrl_c_mid_batch_keeps_only_what_the_driver_was_told(demo, monkeypatch):
+    # batch 4: calls 1-4 are told, calls 5-6 are evaluated, the 7th is interrupted
+    # before the second batch reaches the driver, so the plan has exactly 4 evaluations.
+    evaluate = _TimedObjective.__call__
+
+    def interrupt_at_the_seventh(self, params):
+        if len(self.seconds) == 6:
+            raise KeyboardInterrupt
+        return evaluate(self, params)
+
+    monkeypatch.setattr(_TimedObjective, "__call__", interrupt_at_the_seventh)
+    result = plan(demo, method="random", max_evals=40, batch=4, check=False)
+    assert result.interrupted
+    assert result.evaluations == result.result.nfev == 4
+    assert result.history_params.shape == (4, 3)
+    assert len(result.history_f) == len(result.history_seconds) == 4
+    told = np.array([x for x, _ in result.result.history])
+    np.testing.assert_array_equal(result.history_params, told)
+    assert np.all(np.diff(result.history_seconds) >= 0)
+    assert result.badness <= result.history_f.min() + 1e-9
+
+
 def test_ctrl_c_before_any_evaluation_propagates(demo, monkeypatch):
     def interrupted(self, params):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("viewplan.planner._RecordingObjective.__call__", interrupted)
+    monkeypatch.setattr(_TimedObjective, "__call__", interrupted)
     with pytest.raises(KeyboardInterrupt):
         plan(demo, method="sobol", max_evals=10, check=False)
 

@@ -63,9 +63,10 @@ class Plan:
     breakdown : test name -> weighted badness, every test run (``full=True``).
     feasible : reachable and collision free.
     worst_occluder : name of the object hiding most of the task, or ``None``.
-    evaluations : evaluator calls made by the search.
+    evaluations : evaluations the driver was told of (its ``nfev``).
     seconds : wall time of the search (s).
-    history_params : (n, d) every evaluated point in order; history_f : (n,) values;
+    history_params : (n, d) every evaluated point in order; history_f : (n,) values
+    (NaN as inf), both from the driver's ``result.history``;
     history_seconds : (n,) time since the search start at each evaluation (s).
     evaluation : the winner's full ``Evaluation``; result : the driver's ``OptimizeResult``.
     """
@@ -93,10 +94,6 @@ class Plan:
     @property
     def interrupted(self) -> bool:
         return self.message.startswith("interrupted")
-
-    def best_so_far(self) -> np.ndarray:
-        """(n,) running minimum of the evaluated badness."""
-        return np.minimum.accumulate(self.history_f) if len(self.history_f) else self.history_f
 
     def to_dict(self) -> dict[str, Any]:
         """The ``result.json`` mapping (plain JSON types, exactly :data:`RESULT_KEYS`)."""
@@ -236,27 +233,24 @@ def _check_scene_bounds(scene, choice: SearchChoice, robot) -> None:
         )
 
 
-class _RecordingObjective:
-    """badness(params) through the evaluator, recording every call in order."""
+class _TimedObjective:
+    """badness(params) through the evaluator, timing every call.
+
+    Only the times are kept here: the driver's ``OptimizeResult.history`` is the one
+    record of what was evaluated; ``seconds[i]`` belongs to its ``i``-th entry (the
+    driver tells values in the order it evaluates them).
+    """
 
     def __init__(self, evaluator, space: SearchSpace):
         self.evaluator = evaluator
         self.space = space
-        self.params: list[np.ndarray] = []
-        self.values: list[float] = []
         self.seconds: list[float] = []
         self.start = time.perf_counter()
 
     def __call__(self, params: np.ndarray) -> float:
         evaluation = self.evaluator.evaluate(**self.space.to_candidate(params))
-        value = float(evaluation.badness)
-        self.params.append(np.array(params, dtype=float))
-        self.values.append(value if math.isfinite(value) else math.inf)
         self.seconds.append(time.perf_counter() - self.start)
-        return value
-
-    def best_params(self) -> np.ndarray:
-        return self.params[int(np.argmin(self.values))]
+        return float(evaluation.badness)
 
 
 def plan(
@@ -330,7 +324,7 @@ def plan(
 
     rng = np.random.default_rng(choice.seed)
     driver = driver_cls(search_space.bounds, rng=rng, **(method_options or {}))
-    objective = _RecordingObjective(evaluator, search_space)
+    objective = _TimedObjective(evaluator, search_space)
     try:
         result = driver.run(
             objective,
@@ -340,17 +334,16 @@ def plan(
             batch=batch,
         )
     except KeyboardInterrupt:
-        if not objective.values:
+        if not driver.history:
             raise
         result = driver.result("interrupted by user", time.perf_counter() - objective.start)
-    if not objective.values:
+    if not result.history:
         raise ViewplanValueError(f"the search stopped before any evaluation ({result.message})")
     return _make_plan(scene, evaluator, search_space, objective, result, choice)
 
 
 def _make_plan(scene, evaluator, search_space, objective, result, choice) -> Plan:
-    best = objective.best_params()
-    evaluation = evaluator.evaluate(**search_space.to_candidate(best), full=True)
+    evaluation = evaluator.evaluate(**search_space.to_candidate(result.x), full=True)
     joints = evaluation.joints
     return Plan(
         cam2world=np.asarray(evaluation.cam2world, dtype=float),
@@ -359,7 +352,7 @@ def _make_plan(scene, evaluator, search_space, objective, result, choice) -> Pla
         breakdown={name: float(v) for name, v in evaluation.breakdown.items()},
         feasible=bool(evaluation.feasible),
         worst_occluder=evaluation.worst_occluder,
-        evaluations=len(objective.values),
+        evaluations=result.nfev,
         seconds=float(result.seconds),
         method=choice.method,
         seed=choice.seed,
@@ -367,9 +360,9 @@ def _make_plan(scene, evaluator, search_space, objective, result, choice) -> Pla
         scene_name=scene.name,
         scene_file=scene_file(scene),
         message=result.message,
-        history_params=np.array(objective.params).reshape(len(objective.params), -1),
-        history_f=np.array(objective.values),
-        history_seconds=np.array(objective.seconds),
+        history_params=np.array([x for x, _ in result.history]).reshape(result.nfev, -1),
+        history_f=np.array([f for _, f in result.history], dtype=float),
+        history_seconds=np.array(objective.seconds[: result.nfev]),
         evaluation=evaluation,
         result=result,
     )
