@@ -156,3 +156,57 @@ def test_unsupported_joint_is_a_scene_error():
 def test_unknown_tip_is_a_scene_error():
     with pytest.raises(SceneError, match="no link named"):
         UrdfRobot(ARM6_URDF, tip_link="gripper")
+
+
+def one_joint_urdf(tmp_path, joint_type: str, extra: str):
+    """A two-link URDF whose single joint has type ``joint_type`` and body ``extra``."""
+    path = tmp_path / "one_joint.urdf"
+    path.write_text(
+        '<robot name="one"><link name="base"/><link name="tip"/>'
+        f'<joint name="j1" type="{joint_type}"><parent link="base"/><child link="tip"/>'
+        f"{extra}</joint></robot>"
+    )
+    return path
+
+
+@pytest.mark.parametrize(
+    ("joint_type", "limit", "expected"),
+    [
+        # URDF spec: a missing lower or upper bound is 0
+        ("revolute", '<limit upper="1.5" effort="1" velocity="1"/>', (0.0, 1.5)),
+        ("revolute", '<limit lower="-0.7" effort="1" velocity="1"/>', (-0.7, 0.0)),
+        ("prismatic", '<limit lower="-0.2" upper="0.3" effort="1" velocity="1"/>', (-0.2, 0.3)),
+        ("continuous", "", (-np.pi, np.pi)),
+    ],
+)
+def test_joint_limits_follow_the_urdf_defaults(tmp_path, joint_type, limit, expected):
+    path = one_joint_urdf(tmp_path, joint_type, f'<axis xyz="0 0 1"/>{limit}')
+    robot = UrdfRobot(path, n_seeds=1)
+    assert robot.joint_limits.tolist() == [list(expected)]
+
+
+@pytest.mark.parametrize(
+    ("joint_type", "limit"),
+    [
+        ("revolute", '<limit lower="1.0" upper="0.5" effort="1" velocity="1"/>'),
+        ("revolute", '<limit lower="0.4" upper="0.4" effort="1" velocity="1"/>'),
+        ("revolute", '<limit lower="0.5" effort="1" velocity="1"/>'),  # upper = 0
+        ("prismatic", ""),  # no <limit>: [0, 0], not +-pi metres
+        ("revolute", '<limit effort="1" velocity="1"/>'),
+    ],
+)
+def test_empty_joint_range_is_a_scene_error_naming_joint_and_file(tmp_path, joint_type, limit):
+    path = one_joint_urdf(tmp_path, joint_type, f'<axis xyz="1 0 0"/>{limit}')
+    with pytest.raises(SceneError, match="'j1' needs limit lower < upper") as caught:
+        UrdfRobot(path, n_seeds=1)
+    assert caught.value.file == str(path)
+    assert caught.value.field == "joints.j1.limit"
+
+
+@pytest.mark.parametrize("joint_type", ["revolute", "continuous", "prismatic"])
+def test_zero_joint_axis_is_a_scene_error(tmp_path, joint_type):
+    limit = '<limit lower="-1" upper="1" effort="1" velocity="1"/>'
+    path = one_joint_urdf(tmp_path, joint_type, f'<axis xyz="0 0 0"/>{limit}')
+    with pytest.raises(SceneError, match="'j1' has a zero axis") as caught:
+        UrdfRobot(path, n_seeds=1)
+    assert (caught.value.file, caught.value.field) == (str(path), "joints.j1.axis")

@@ -110,22 +110,40 @@ def chain_joint(joint, file: str) -> ChainJoint:
             f"mimic joint {joint.name!r} is not supported", file=file, field=f"joints.{joint.name}"
         )
     axis = np.array([1.0, 0.0, 0.0]) if joint.axis is None else np.asarray(joint.axis, float)
+    axis_length = np.linalg.norm(axis)
+    if joint.type in MOVING_JOINT_TYPES and not axis_length > 1e-12:
+        raise SceneError(
+            f"joint {joint.name!r} has a zero axis {axis.tolist()}",
+            file=file,
+            field=f"joints.{joint.name}.axis",
+        )
     origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, float)
     kind = "revolute" if joint.type == "continuous" else joint.type
-    return ChainJoint(joint.name, kind, origin, axis / np.linalg.norm(axis))
+    return ChainJoint(joint.name, kind, origin, axis / axis_length if axis_length > 0 else axis)
 
 
-def joint_limits_of(joints: list, chain: list[ChainJoint]) -> np.ndarray:
-    """(dof, 2) limits of the moving joints; continuous or unlimited revolute: +-pi."""
+def joint_limits_of(joints: list, chain: list[ChainJoint], file: str) -> np.ndarray:
+    """(dof, 2) limits of the moving joints (rad or m): continuous joints +-pi; for
+    revolute and prismatic joints a missing ``lower`` or ``upper`` (or ``<limit>``) is 0,
+    as in the URDF specification, and lower < upper is required."""
     limits = []
     for joint, converted in zip(joints, chain, strict=True):
         if converted.kind == "fixed":
             continue
-        limit = joint.limit
-        if joint.type == "continuous" or limit is None or limit.lower is None:
+        if joint.type == "continuous":
             limits.append((-np.pi, np.pi))
-        else:
-            limits.append((float(limit.lower), float(limit.upper)))
+            continue
+        limit = joint.limit
+        lower = 0.0 if limit is None or limit.lower is None else float(limit.lower)
+        upper = 0.0 if limit is None or limit.upper is None else float(limit.upper)
+        if not lower < upper:
+            raise SceneError(
+                f"{joint.type} joint {joint.name!r} needs limit lower < upper, got "
+                f"[{lower}, {upper}] (a missing bound is 0)",
+                file=file,
+                field=f"joints.{joint.name}.limit",
+            )
+        limits.append((lower, upper))
     return np.array(limits, dtype=float).reshape(-1, 2)
 
 
@@ -222,7 +240,7 @@ class UrdfRobot(RobotModel):
         self.name = name or urdf.robot.name
         self.dof = len(self.moving)
         self.joint_names = [self.chain[i].name for i in self.moving]
-        self.joint_limits = joint_limits_of(urdf_joints, self.chain)
+        self.joint_limits = joint_limits_of(urdf_joints, self.chain, str(path))
         self.home = np.clip(np.zeros(self.dof), self.joint_limits[:, 0], self.joint_limits[:, 1])
         self.base2world = np.eye(4) if base2world is None else np.asarray(base2world, float)
         self.shapes = link_shapes(urdf, self.link_names, path.parent)
