@@ -8,8 +8,11 @@ import numpy as np
 import pytest
 
 from viewplan.errors import ViewplanValueError
+from viewplan.evaluation.base import TestResult
 from viewplan.evaluation.evaluator import REGISTRY, Evaluator
+from viewplan.evaluation.occlusion import Occlusion
 from viewplan.geometry.transforms import look_at, make_transform
+from viewplan.robots import puma560
 from viewplan.scene.model import TEST_NAMES, Robot, Task
 
 CHEAP = ("kinematics", "workspace", "focus", "resolution", "axis_offset", "task_view")
@@ -140,3 +143,51 @@ def test_evaluate_many_equals_evaluate(scene_builder, obstacle, full):
         evaluator.evaluate_batch(np.zeros((2, 3, 4)))
     assert evaluator.evaluate_many([]) == []
     assert evaluator.evaluate_batch(np.empty((0, 4, 4))).shape == (0,)
+
+
+def test_only_binary_tests_decide_feasibility(scene_builder, evaluator_for, obstacle):
+    # A wall hides the whole task: occlusion and task_view score far above
+    # ``infeasible`` = 20, but the pose is reachable, inside the workspace and
+    # collision-free, so it is feasible.
+    wall = obstacle("wall", (0.0, 0.0, 1.0), (1.0, 1.0, 0.02))
+    scene = scene_builder(obstacles=[wall], infeasible=20.0, cutoff=1e6)
+    evaluation = evaluator_for(scene).evaluate(np.eye(4))
+    assert evaluation.breakdown["occlusion"] > 20 and evaluation.breakdown["task_view"] > 20
+    assert evaluation.discarded_at is None and evaluation.feasible
+    assert {name for name, test in REGISTRY.items() if test.binary} == {
+        "kinematics",
+        "workspace",
+        "collision",
+    }
+    # A binary test at ``infeasible`` still makes it infeasible.
+    unreachable = evaluator_for(scene, reach=0.5).evaluate(make_transform(None, (0, 0, 1.0)))
+    assert unreachable.breakdown["kinematics"] >= 20 and not unreachable.feasible
+
+
+def test_branch_change_rejudges_the_cutoff(scene_builder, obstacle, monkeypatch):
+    # A crate at the home branch's elbow makes the collision stage take another branch.
+    # Occlusion is replaced by a stub scoring 0 on the home branch and 50 on any other:
+    # the first pass stays under the cut-off of 20 (through collision), the re-run for
+    # the chosen branch puts the running sum past it at occlusion.
+    wide = puma560(joint_limits=np.tile([-np.pi, np.pi], (6, 1)), home=np.zeros(6))
+    arm = Robot(name="pointer", model="puma560", joint_limits=wide.joint_limits, home=wide.home)
+    task = Task(box=(0.1, 0.1, 0.1), frame={"xyz": (0.35, 0.0, 0.1)})
+    cam2world = look_at([-0.19287024, -0.17337449, 0.92845748], [0.35, 0.0, 0.1])
+    home_branch = wide.ik(cam2world)[0]
+    crate = obstacle("crate", wide.link_frames(home_branch)[0, 3, :3, 3], (0.1, 0.1, 0.1), False)
+    scene = scene_builder(robots=(arm,), task=task, obstacles=[crate], cutoff=20.0)
+    evaluator = Evaluator(scene)
+
+    def stub(self, context):
+        return TestResult(0.0 if np.array_equal(context.joints, home_branch) else 50.0)
+
+    monkeypatch.setattr(Occlusion, "__call__", stub)
+    evaluation = evaluator.evaluate(cam2world)
+    assert evaluation.details["collision"]["branch"] > 0
+    assert evaluation.breakdown["occlusion"] == 50.0
+    before_occlusion = sum(list(evaluation.breakdown.values())[:7])
+    assert before_occlusion < 20 < before_occlusion + 50
+    assert evaluation.discarded_at == "occlusion"
+    assert evaluation.badness == pytest.approx(sum(evaluation.breakdown.values()))
+    # Every binary test ran and none fired: feasible, though scored past the cut-off.
+    assert evaluation.feasible

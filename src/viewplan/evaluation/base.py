@@ -49,6 +49,9 @@ class ViewTest:
     name: ClassVar[str]
     rank: ClassVar[int]
     vectorised: ClassVar[bool] = False
+    binary: ClassVar[bool] = False
+    """True for the pass/fail tests (kinematics, workspace, collision) whose reaching
+    ``settings.infeasible`` makes a candidate infeasible; the others only score."""
     uses_joints: ClassVar[bool] = False
     """True for tests that look at the camera robot's links (rerun if the collision
     stage settles on another IK branch than the one they saw)."""

@@ -17,6 +17,7 @@ class Collision(ViewTest):
 
     name = "collision"
     rank = 9
+    binary = True
 
     def __call__(self, context: Context) -> TestResult:
         workcell, settings = self.workcell, self.workcell.settings

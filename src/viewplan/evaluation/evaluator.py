@@ -69,9 +69,13 @@ class Evaluation:
 
     badness : total weighted badness (0 ideal; >= ``settings.infeasible`` infeasible).
     breakdown : test name -> weighted badness, for the tests that ran, in order.
-    feasible : ran to the end (not discarded) and no binary test (kinematics,
-        workspace, collision) returned ``settings.infeasible``.
+    feasible : every binary test (kinematics, workspace, collision; ``ViewTest.binary``)
+        ran and none returned ``settings.infeasible``; the scoring tests never decide it.
+        A candidate discarded before the last binary test ran is reported infeasible
+        (unknown).
     discarded_at : the test after which the running sum passed the cut-off, or None.
+        After a change of IK branch (see above) the cut-off is judged on the re-run
+        sums.
     joints : (dof,) chosen configuration, or None if unreachable.
     cam2world, flange2world : (4, 4).
     worst_occluder : name of the object hiding most of the task, or None.
@@ -179,7 +183,8 @@ class Evaluator:
                 break
         if context.joints_changed():
             # The collision stage chose another IK branch: the camera robot's own links
-            # moved, so the image tests that saw them look again.
+            # moved, so the image tests that saw them look again, and the cut-off is
+            # judged again on the new running sums.
             context.forget_shared()
             for test in self.tests:
                 if test.uses_joints and test.name in breakdown:
@@ -188,11 +193,15 @@ class Evaluator:
                     breakdown[test.name] = test.weight * result.badness
                     details[test.name] = result.detail
             total = sum(breakdown.values())
-        fired = any(badness >= self.settings.infeasible for badness in raw.values())
+            discarded_at = None if full else self._passes_cutoff_at(breakdown)
+        binary = [test.name for test in self.tests if test.binary]
+        feasible = all(name in raw for name in binary) and all(
+            raw[name] < self.settings.infeasible for name in binary
+        )
         return Evaluation(
             badness=total,
             breakdown=breakdown,
-            feasible=not fired and discarded_at is None,
+            feasible=feasible,
             discarded_at=discarded_at,
             joints=None if context.joints is None else context.joints.copy(),
             cam2world=context.cam2world,
@@ -200,6 +209,13 @@ class Evaluator:
             worst_occluder=details.get("occlusion", {}).get("worst_occluder"),
             details=details,
         )
+
+    def _passes_cutoff_at(self, breakdown: dict[str, float]) -> str | None:
+        """The first test (in cascade order) at which the running sum of ``breakdown``
+        exceeds ``settings.cutoff``, or None."""
+        running = np.cumsum(list(breakdown.values()))
+        passed = np.flatnonzero(running > self.settings.cutoff)
+        return list(breakdown)[passed[0]] if len(passed) else None
 
     def evaluate_batch(self, cam2world) -> np.ndarray:
         """Weighted badness (n,) of the vectorised cheap tests (kinematics, workspace,

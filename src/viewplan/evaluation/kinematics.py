@@ -31,6 +31,7 @@ class Kinematics(ViewTest):
     name = "kinematics"
     rank = 0
     vectorised = True
+    binary = True
 
     def measure(self, batch: CandidateBatch) -> dict[str, np.ndarray]:
         robot = self.workcell.camera_robot

@@ -18,6 +18,7 @@ class Workspace(ViewTest):
     name = "workspace"
     rank = 1
     vectorised = True
+    binary = True
 
     def measure(self, batch: CandidateBatch) -> dict[str, np.ndarray]:
         workcell, settings = self.workcell, self.workcell.settings
