@@ -255,3 +255,16 @@ def test_queue_compaction_drops_dead_regions_without_changing_the_search(monkeyp
     np.testing.assert_array_equal(history, reference)
     assert dead_never > 0 and length < length_never
     assert dead <= length // 2 + 8  # compacted whenever the queue doubled
+
+
+@pytest.mark.parametrize("method", REGION_SEARCHES)
+def test_a_narrow_box_far_from_the_origin_is_searched_like_the_unit_cube(method):
+    # Box -> unit -> box round trips drift by ~1e-7 here; a search that matched its own
+    # points by coordinates would ask the same point forever.
+    centre = np.array([1e3 + 3e-7, 1e3 + 6e-7])
+    box = [(1e3, 1e3 + 1e-6)] * 2
+    result = minimize(
+        lambda x: float(np.sum(((x - centre) / 1e-6) ** 2)), box, method, max_evals=150, rng=0
+    )
+    assert len({tuple(x) for x, _ in result.history}) == result.nfev == 150
+    assert result.fun < 1e-8

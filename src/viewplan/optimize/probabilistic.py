@@ -232,7 +232,8 @@ class RegionSearch(Optimizer):
         options = POLISH_OPTIONS[method] | (HANDOVER_OPTIONS[method] if self._polish_stages else {})
         polisher = driver(self.bounds, rng=self.rng, x0=start_x, **options)
         start = polisher.ask(1)  # every local driver starts at x0: its value is known
-        if np.allclose(start[0], start_x, rtol=0.0, atol=1e-12 * np.ptp(self.bounds)):
+        widths = self.bounds[:, 1] - self.bounds[:, 0]
+        if np.all(np.abs(start[0] - start_x) <= 1e-12 * widths):
             polisher.tell(start, [start_f])
         return polisher
 
@@ -386,6 +387,7 @@ class DelaunaySearch(RegionSearch):
         n_corners = 2**d
         self._design = np.vstack([self.tri.points[:n_corners], np.full((1, d), 0.5)])
         self._design_told = np.zeros(len(self._design), dtype=bool)
+        self._asked: dict[bytes, tuple[np.ndarray, tuple[str, int] | None]] = {}
         self._vertex_f = np.full(n_corners, np.nan)
         self._ready = False
         self._set_aside: list[int] = []
@@ -430,37 +432,52 @@ class DelaunaySearch(RegionSearch):
         self._sx_dx[rows], self._sx_cand[rows] = dx, cand
 
     # -- ask / tell -------------------------------------------------------------
+    def _hand_out(self, units: np.ndarray, sources: list[int | None]) -> np.ndarray:
+        """Box points (k, d) for unit points ``units`` (k, d), remembering each one's exact
+        unit coordinates and source (a design index, or the simplex it subdivides) by its
+        box coordinates, so that the tell side needs no float round trip through the box
+        (which can drift far more than 1e-12 on a narrow box far from the origin)."""
+        xs = np.clip(self.to_box(units), self.bounds[:, 0], self.bounds[:, 1])
+        for x, unit, source in zip(xs, units, sources, strict=True):
+            self._asked[x.tobytes()] = (unit, source)
+        return xs
+
     def _ask_regions(self, n: int) -> np.ndarray:
         if not self._ready:
-            return self.to_box(self._design[~self._design_told][:n])
+            pending = np.flatnonzero(~self._design_told)[:n]
+            return self._hand_out(self._design[pending], [("design", i) for i in pending])
         sids = self._best_regions(n)
         self._set_aside.extend(sids)  # re-queued on tell if they survive it
         kept: list[int] = []
-        for row in self.tri.rows_of(np.asarray(sids, dtype=int)):
+        kept_sids: list[int] = []
+        for sid, row in zip(sids, self.tri.rows_of(np.asarray(sids, dtype=int)), strict=True):
             if all(np.max(np.abs(self._sx_cand[row] - self._sx_cand[k])) > 1e-12 for k in kept):
                 kept.append(row)
+                kept_sids.append(sid)
         if not kept:
-            return self.to_box(self.rng.random((1, self.dim)))
+            return self._hand_out(self.rng.random((1, self.dim)), [None])
         points = self._sx_cand[kept]
         if self.jitter:  # off exact co-sphericity; points on box faces stay on them
             interior = (points > 0.0) & (points < 1.0)
             shake = self.rng.uniform(-1.0, 1.0, points.shape) * interior
             points = points + self.jitter * self._sx_dx[kept][:, None] * shake
-        return self.to_box(np.clip(points, 0.0, 1.0))
+        return self._hand_out(np.clip(points, 0.0, 1.0), [("simplex", s) for s in kept_sids])
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray) -> None:
-        units = np.clip(self.to_unit(xs), 0.0, 1.0)
         created: list[int] = []
-        for unit, value in zip(units, fs, strict=True):
-            design = np.flatnonzero(np.max(np.abs(self._design - unit), axis=1) < 1e-12)
-            if design.size and design[0] < len(self._design) - 1:  # a box corner
-                self._design_told[design[0]] = True
-                self._vertex_f[design[0]] = value
-                continue
-            if design.size:
-                self._design_told[design[0]] = True
+        for x, value in zip(xs, fs, strict=True):
+            unit, source = self._asked.pop(x.tobytes(), (None, None))
+            if unit is None:  # a point this search did not hand out
+                unit = np.clip(self.to_unit(x), 0.0, 1.0)
+            kind, index = source if source is not None else (None, None)
+            if kind == "design":
+                self._design_told[index] = True
+                if index < len(self._design) - 1:  # a box corner: already a vertex
+                    self._vertex_f[index] = value
+                    continue
+            hint = index if kind == "simplex" and self.tri.is_alive(index) else None
             try:
-                insertion = self.tri.insert(unit)
+                insertion = self.tri.insert(unit, hint=hint)
             except ValueError:  # already a vertex: its value is known
                 continue
             if insertion.vertex >= len(self._vertex_f):
