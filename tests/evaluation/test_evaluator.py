@@ -191,3 +191,16 @@ def test_branch_change_rejudges_the_cutoff(scene_builder, obstacle, monkeypatch)
     assert evaluation.badness == pytest.approx(sum(evaluation.breakdown.values()))
     # Every binary test ran and none fired: feasible, though scored past the cut-off.
     assert evaluation.feasible
+
+
+def test_binary_failures_share_one_penalty(scene_builder, evaluator_for):
+    # Workspace and kinematics price a failure alike: ``infeasible``, plus ``infeasible``
+    # per metre short with soft_kinematics, nothing more without it.
+    plane = [{"normal": (0.0, 0.0, 1.0), "offset": 0.0}]  # z >= 0
+    below = make_transform(None, (0.0, 0.0, -0.25))  # 0.25 m under the plane, in reach
+    for soft, expected in ((True, 1e4 * 1.25), (False, 1e4)):
+        evaluator = evaluator_for(scene_builder(workspace=plane, soft_kinematics=soft))
+        assert evaluator.evaluate(below).breakdown["workspace"] == pytest.approx(expected)
+        short = evaluator_for(scene_builder(soft_kinematics=soft), reach=1.0)
+        far = short.evaluate(make_transform(None, (0.0, 0.0, 1.25)))  # 0.25 m past reach
+        assert far.breakdown["kinematics"] == pytest.approx(expected)

@@ -20,7 +20,9 @@ from viewplan.evaluation.base import CandidateBatch, Context, TestResult, ViewTe
 
 
 def unreachable_badness(shortfall: np.ndarray, settings) -> np.ndarray:
-    """Badness (n,) of unreachable candidates with ``shortfall`` (m or rad) to reach."""
+    """Badness (n,) of candidates failing a binary test by ``shortfall`` (n,) (m or rad
+    short of reach, joint limits or workspace planes): ``settings.infeasible``, plus
+    ``infeasible`` per unit of shortfall with ``settings.soft_kinematics``."""
     soft = settings.infeasible * shortfall if settings.soft_kinematics else 0.0
     return settings.infeasible + soft
 
@@ -34,15 +36,22 @@ class Kinematics(ViewTest):
     binary = True
 
     def measure(self, batch: CandidateBatch) -> dict[str, np.ndarray]:
-        robot = self.workcell.camera_robot
-        flange2world = batch.cam2world @ self.workcell.flange2cam
-        _, valid = robot.ik_batch(flange2world)
+        _, _, valid, deficit = self._ik(batch)
         reachable = valid.any(axis=1)
-        deficit = np.zeros(len(batch))
-        if not reachable.all():
-            deficit[~reachable] = robot.reach_deficit(flange2world[~reachable])
         badness = np.where(reachable, 0.0, unreachable_badness(deficit, self.workcell.settings))
         return {"badness": badness, "reach_deficit": deficit, "reachable": reachable}
+
+    def _ik(self, batch: CandidateBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """IK of every candidate: flange2world (n, 4, 4), solutions (n, k, dof), valid
+        (n, k) and reach deficit (n,) (m; 0 for reachable candidates)."""
+        robot = self.workcell.camera_robot
+        flange2world = batch.cam2world @ self.workcell.flange2cam
+        solutions, valid = robot.ik_batch(flange2world)
+        deficit = np.zeros(len(batch))
+        unreachable = ~valid.any(axis=1)
+        if unreachable.any():
+            deficit[unreachable] = robot.reach_deficit(flange2world[unreachable])
+        return flange2world, solutions, valid, deficit
 
     def __call__(self, context: Context) -> TestResult:
         """Fill in the missing cam2world / flange2world / joints of ``context``."""
@@ -60,13 +69,7 @@ class Kinematics(ViewTest):
         """IK for every candidate of ``batch`` at once; returns ``settle(context, i)``,
         which fills candidate i's ``context`` (made from ``batch.cam2world[i]``) and
         gives the result :meth:`__call__` would."""
-        robot = self.workcell.camera_robot
-        flange2world = batch.cam2world @ self.workcell.flange2cam
-        solutions, valid = robot.ik_batch(flange2world)
-        deficit = np.zeros(len(batch))
-        unreachable = ~valid.any(axis=1)
-        if unreachable.any():
-            deficit[unreachable] = robot.reach_deficit(flange2world[unreachable])
+        flange2world, solutions, valid, deficit = self._ik(batch)
 
         def settle(context: Context, index: int) -> TestResult:
             context.flange2world = flange2world[index]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from viewplan.evaluation.base import CandidateBatch, ViewTest
+from viewplan.evaluation.kinematics import unreachable_badness
 
 
 class Workspace(ViewTest):
@@ -21,9 +22,8 @@ class Workspace(ViewTest):
     binary = True
 
     def measure(self, batch: CandidateBatch) -> dict[str, np.ndarray]:
-        workcell, settings = self.workcell, self.workcell.settings
+        workcell = self.workcell
         signed = batch.camera_position @ workcell.plane_normals.T - workcell.plane_offsets
         violation = np.maximum(-signed, 0.0).sum(axis=1)
-        soft = settings.infeasible * violation if settings.soft_kinematics else 0.0
-        badness = np.where(violation > 0, settings.infeasible + soft, 0.0)
+        badness = np.where(violation > 0, unreachable_badness(violation, workcell.settings), 0.0)
         return {"badness": badness, "violation": violation}
