@@ -9,7 +9,8 @@ from scipy.stats import qmc
 
 from viewplan.errors import ViewplanValueError
 from viewplan.optimize.api import Optimizer, check_positive, register
-from viewplan.optimize.sequential import Search, SequentialOptimizer
+from viewplan.optimize.local import RestartingDescent
+from viewplan.optimize.sequential import Search
 
 
 @register("random")
@@ -54,7 +55,7 @@ def _reflect_into_unit(points: np.ndarray) -> np.ndarray:
 
 
 @register("annealing")
-class SimulatedAnnealing(SequentialOptimizer):
+class SimulatedAnnealing(RestartingDescent):
     """Simulated annealing with a value-spread temperature and a self-tuned step.
 
     One chain in unit-cube coordinates. A proposal adds ``scale`` times a Gaussian (or
@@ -97,11 +98,7 @@ class SimulatedAnnealing(SequentialOptimizer):
             raise ViewplanValueError(f"option cooling must lie in (0, 1), got {cooling!r}")
         self.cooling = float(cooling)
         self.min_scale = check_positive("min_scale", min_scale)
-        self.restarts = 0
         self._value_count, self._value_mean, self._value_m2 = 0, 0.0, 0.0
-
-    def diagnostics(self):
-        return {"restarts": self.restarts}
 
     def _observe(self, value: float) -> None:
         # Welford's running mean and variance of the finite values seen.
@@ -114,14 +111,8 @@ class SimulatedAnnealing(SequentialOptimizer):
     def _value_spread(self) -> float:
         return math.sqrt(self._value_m2 / self._value_count) if self._value_count > 1 else 0.0
 
-    def _search(self) -> Search:
-        start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
-        while True:
-            yield from self._chain(start)
-            self.restarts += 1
-            start = self.rng.random(self.dim)
-
-    def _chain(self, point: np.ndarray) -> Search:
+    def _descend(self, point: np.ndarray) -> Search:
+        """One annealing chain from ``point`` until its proposal scale freezes."""
         (value,) = yield point[None]
         self._observe(value)
         scale, heat = self.step, self.temperature
