@@ -30,6 +30,7 @@ from viewplan.geometry.collision import (
     separating_plane,
     shape_geometry,
 )
+from viewplan.geometry.link_mesh import link_shape_mesh
 from viewplan.geometry.projection import Z_NEAR
 from viewplan.geometry.transforms import invert, transform_points
 from viewplan.robots.base import LinkShape, RobotModel
@@ -89,27 +90,9 @@ class ImageObjects:
         )
 
 
-ROUND_SECTIONS = 12
-"""Facets around cylinders and capsules of robot links for projection (an inscribed
-12-gon: silhouettes at most 1 - cos(pi / 12) = 3.4 % narrow)."""
-
-
 def link_hull(shape: LinkShape) -> trimesh.Trimesh:
-    """Convex hull (link frame, m) of a robot link shape, for projection."""
-    if shape.kind == "box":
-        mesh = trimesh.creation.box(extents=shape.size)
-    elif shape.kind == "sphere":
-        mesh = trimesh.creation.icosphere(subdivisions=2, radius=shape.size[0])
-    elif shape.kind == "capsule":
-        radius, length = shape.size
-        mesh = trimesh.creation.capsule(height=length, radius=radius, count=[ROUND_SECTIONS, 4])
-    elif shape.kind == "cylinder":
-        radius, length = shape.size
-        mesh = trimesh.creation.cylinder(radius=radius, height=length, sections=ROUND_SECTIONS)
-    else:
-        mesh = shape.mesh.copy()
-    mesh.apply_transform(np.asarray(shape.shape2link, dtype=float))
-    return mesh.convex_hull
+    """Convex hull (link frame, m) of a robot link shape's mesh, for projection."""
+    return link_shape_mesh(shape).convex_hull
 
 
 class Workcell:

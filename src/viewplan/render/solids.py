@@ -1,9 +1,9 @@
 """World-frame meshes of everything solid in a workcell, for drawing.
 
 Obstacles come from :func:`viewplan.scene.shapes.obstacle_world_mesh`; robot links from
-each robot's :class:`~viewplan.robots.base.LinkShape` primitives placed by forward
-kinematics. The camera robot is posed at the planned joints, the others at their
-scene ``joints`` (or home).
+:func:`viewplan.geometry.link_mesh.link_shape_mesh` (the tessellation the evaluator
+projects) placed by forward kinematics. The camera robot is posed at the planned
+joints, the others at their scene ``joints`` (or home).
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
+from viewplan.geometry.link_mesh import link_shape_mesh
 from viewplan.render.colours import COLOURS, OBSTACLE_PALETTE
 
 CAMERA_ROBOT = "camera robot"
@@ -36,30 +37,12 @@ class Solid:
     colour: str
 
 
-def shape_mesh(shape) -> trimesh.Trimesh:
-    """Mesh of a robot ``LinkShape`` in its link frame (coarse: for drawing)."""
-    if shape.kind == "mesh":
-        mesh = shape.mesh.copy()
-    elif shape.kind == "box":
-        mesh = trimesh.creation.box(extents=shape.size)
-    elif shape.kind == "sphere":
-        mesh = trimesh.creation.icosphere(subdivisions=1, radius=shape.size[0])
-    elif shape.kind == "capsule":
-        mesh = trimesh.creation.capsule(height=shape.size[1], radius=shape.size[0], count=[8, 4])
-    elif shape.kind == "cylinder":
-        mesh = trimesh.creation.cylinder(radius=shape.size[0], height=shape.size[1], sections=12)
-    else:
-        raise ValueError(f"unknown link shape kind {shape.kind!r}")
-    mesh.apply_transform(np.asarray(shape.shape2link, dtype=float))
-    return mesh
-
-
 def robot_solids(robot, joints, group: str) -> list[Solid]:
     """Solids of ``robot`` at ``joints`` (dof,), each link shape placed in the world."""
     link2world = robot.link_frames(np.asarray(joints, dtype=float))[0]
     solids = []
     for shape in robot.shapes:
-        mesh = shape_mesh(shape)
+        mesh = link_shape_mesh(shape)
         mesh.apply_transform(link2world[shape.link])
         solids.append(Solid(f"{robot.name}.link{shape.link}", group, mesh, COLOURS[group]))
     return solids
