@@ -151,3 +151,22 @@ def test_each_space_lists_its_options_and_parameter_names(demo):
 def test_space_options_must_be_positive_numbers(demo, name, option, value):
     with pytest.raises(ViewplanValueError, match=f"{option} must be a positive number"):
         make_space(name, *demo, **{option: value})
+
+
+@pytest.mark.parametrize("name", ["upright", "pose"])
+def test_a_position_on_the_task_origin_is_a_finite_downward_pose_not_nan(demo, name):
+    # The default box is centred on the task origin, so drivers that start at the
+    # box centre land exactly there; look_at alone would refuse (no direction).
+    scene, robot = demo
+    space = make_space(name, scene, robot)
+    origin = task_origin(scene)
+    params = np.zeros((2, len(space.names)))
+    params[:, :3] = [origin, origin + [0.3, 0.0, 0.0]]
+    cam2world = space.to_cam2world(params)
+    assert np.all(np.isfinite(cam2world))
+    np.testing.assert_allclose(cam2world[0, :3, 3], origin)
+    np.testing.assert_allclose(cam2world[0, :3, 2], [0.0, 0.0, -1.0], atol=1e-12)  # down
+    np.testing.assert_allclose(cam2world[1, :3, 2], [-1.0, 0.0, 0.0], atol=1e-12)  # at task
+    rotation = cam2world[0, :3, :3]
+    np.testing.assert_allclose(rotation @ rotation.T, np.eye(3), atol=1e-12)
+    assert np.linalg.det(rotation) == pytest.approx(1.0)

@@ -255,8 +255,6 @@ def _run_evaluate(args) -> int:
 
     scene = _load(args.scene)
     target = task_origin(scene) if args.look_at is None else np.array(args.look_at)
-    if np.linalg.norm(np.array(args.camera) - target) < 1e-9:
-        raise ViewplanError("--camera: the camera position equals the look-at point")
     cam2world = look_at(np.array(args.camera), target)
     evaluation = Evaluator(scene).evaluate(cam2world, full=True)
     if args.json:

@@ -42,7 +42,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from viewplan.errors import SceneError, ViewplanValueError
-from viewplan.geometry.transforms import look_at
+from viewplan.geometry.transforms import MIN_LOOK_DISTANCE, look_at
 from viewplan.optimize.api import check_positive
 from viewplan.registry import Registry
 
@@ -209,8 +209,15 @@ class UprightSpace(SearchSpace):
         return position_box(self.scene, self.robot, distance_margin=self.distance_margin)
 
     def to_cam2world(self, params) -> np.ndarray:
+        """(n, 4, 4) cam2world of positions ``params`` (n, 3). The default box is
+        centred on the task origin, where the look-at direction is undefined: a
+        position there keeps its place and looks straight down (world -z), so it is
+        scored as what it is, a camera inside the task."""
         eye = np.atleast_2d(np.asarray(params, dtype=float))[:, :3]
-        return look_at(eye, np.broadcast_to(self.target, eye.shape))
+        target = np.array(np.broadcast_to(self.target, eye.shape))
+        at_target = ~(np.linalg.norm(target - eye, axis=1) >= MIN_LOOK_DISTANCE)
+        target[at_target] = eye[at_target] - [0.0, 0.0, 1.0]
+        return look_at(eye, target)
 
     def to_candidate(self, params) -> dict[str, np.ndarray]:
         return {"cam2world": self.to_cam2world(params)[0]}

@@ -3,10 +3,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from viewplan.errors import ViewplanValueError
 from viewplan.geometry.projection import (
     clip_to_image,
     clip_to_near_plane,
@@ -42,6 +43,19 @@ def test_look_at_camera_projects_by_hand():
     np.testing.assert_allclose(
         pixels, [[320, 240], [320 + 500 * 0.1, 240], [320, 240 - 500 * 0.2], [320, 240]], atol=1e-9
     )
+
+
+def test_look_at_refuses_an_eye_on_its_target_single_and_in_any_batch_row():
+    with pytest.raises(ViewplanValueError, match="camera position equals the look-at point"):
+        look_at([0.3, -0.1, 0.5], [0.3, -0.1, 0.5])
+    eyes = np.array([[2.0, 0.0, 0.0], [0.3, -0.1, 0.5], [0.0, 1.0, 1.0]])
+    targets = np.array([[0.0, 0.0, 0.0], [0.3, -0.1, 0.5], [0.0, 0.0, 0.0]])
+    with pytest.raises(ViewplanValueError, match=r"rows \[1\]"):
+        look_at(eyes, targets)
+    # one nanometre apart is still a direction: a proper, finite rotation
+    cam2world = look_at([0.0, 0.0, 0.0], [0.0, 1e-9, 0.0])
+    np.testing.assert_allclose(cam2world[:3, 2], [0.0, 1.0, 0.0])
+    np.testing.assert_allclose(cam2world[:3, :3] @ cam2world[:3, :3].T, np.eye(3), atol=1e-12)
 
 
 def test_silhouette_of_square_in_front():
@@ -96,21 +110,37 @@ def test_clip_to_image_half_outside():
     z_near=st.floats(-0.5, 0.5),
 )
 def test_clip_volume_matches_halfspace_intersection(points, z_near):
-    # Second method: scipy's half-space intersection of the hull with z >= z_near.
+    # Second method: scipy's half-space intersection of the hull with z >= z_near,
+    # started from the Chebyshev centre of that intersection (a linear programme), so
+    # the reference never depends on the clip under test.
+    from scipy.optimize import linprog
     from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
+    clipped = clip_to_near_plane(points, z_near)
+    if np.all(points[:, 2] < z_near):
+        assert len(clipped) == 0  # wholly behind the plane: nothing kept
+        return
     try:
         hull = ConvexHull(points)
     except QhullError:
-        return  # degenerate sample
-    clipped = clip_to_near_plane(points, z_near)
-    if len(clipped) < 4:
-        return  # nothing (or no volume) in front
+        hull = None
+    assume(hull is not None)  # degenerate sample: no solid to clip
     halfspaces = np.vstack([hull.equations, [0.0, 0.0, -1.0, z_near]])
-    inside = np.mean(clipped, axis=0)
+    # Largest ball inside {x : A x + b <= 0}: maximise r with A x + r |A_i| <= -b.
+    row_norms = np.linalg.norm(halfspaces[:, :3], axis=1, keepdims=True)
+    ball = linprog(
+        c=[0.0, 0.0, 0.0, -1.0],
+        A_ub=np.hstack([halfspaces[:, :3], row_norms]),
+        b_ub=-halfspaces[:, 3],
+        bounds=[(None, None)] * 3 + [(0.0, None)],
+    )
+    assume(ball.status == 0 and ball.x[3] > 1e-6)  # a sliver: qhull's reference is unreliable
     try:
-        expected = ConvexHull(HalfspaceIntersection(halfspaces, inside).intersections).volume
-        got = ConvexHull(clipped).volume
-    except (QhullError, ValueError, TypeError):
-        return  # empty or flat clipped part: nothing to compare
-    assert got == pytest.approx(expected, rel=1e-6, abs=1e-9)
+        expected = ConvexHull(HalfspaceIntersection(halfspaces, ball.x[:3]).intersections).volume
+    except QhullError:
+        expected = None
+    assume(expected is not None)
+    # The clip itself is always checked: a solid in front must come out as one.
+    assert len(clipped) >= 4
+    assert np.all(clipped[:, 2] >= z_near - 1e-12)
+    assert ConvexHull(clipped).volume == pytest.approx(expected, rel=1e-6, abs=1e-9)

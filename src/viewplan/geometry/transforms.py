@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from viewplan.errors import ViewplanValueError
+
 
 def rpy_to_matrix(rpy) -> np.ndarray:
     """Rotation (3, 3) from roll, pitch, yaw (radians), R = Rz(yaw) Ry(pitch) Rx(roll)."""
@@ -53,6 +55,10 @@ def transform_points(a2b: np.ndarray, points_a: np.ndarray) -> np.ndarray:
     return points_a @ a2b[:3, :3].T + a2b[:3, 3]
 
 
+MIN_LOOK_DISTANCE = 1e-9
+"""Closest (m) an eye may be to its look-at target for :func:`look_at`."""
+
+
 def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     """cam2world (4, 4) for a camera at ``eye`` looking at ``target``.
 
@@ -60,6 +66,12 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     right, +y down the image. ``up`` is the world direction that appears "up" in the
     image; if it is parallel to the viewing direction, world +y (or +x) is used.
     Batched: eye, target (n, 3) give (n, 4, 4).
+
+    Raises
+    ------
+    ViewplanValueError
+        if an eye lies within :data:`MIN_LOOK_DISTANCE` of its target (any row):
+        the viewing direction is undefined.
     """
     eye = np.asarray(eye, dtype=float)
     target = np.asarray(target, dtype=float)
@@ -68,7 +80,11 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     eye, target = np.broadcast_arrays(eye, target)
     z = target - eye
     norm = np.linalg.norm(z, axis=1, keepdims=True)
-    z = z / np.where(norm > 0, norm, 1.0)
+    if not np.all(norm >= MIN_LOOK_DISTANCE):
+        rows = np.flatnonzero(~(norm[:, 0] >= MIN_LOOK_DISTANCE))
+        where = "" if single else f" (rows {rows[:5].tolist()})"
+        raise ViewplanValueError(f"camera position equals the look-at point{where}")
+    z = z / norm
     up = np.broadcast_to(np.asarray(up, dtype=float), z.shape)
     x = np.cross(z, up)
     xn = np.linalg.norm(x, axis=1, keepdims=True)
