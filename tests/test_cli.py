@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import subprocess
@@ -297,3 +298,46 @@ def test_ctrl_c_mid_search_still_writes_the_best_so_far(tmp_path, monkeypatch, c
     assert main(["demo", "--out", str(out), *FAST]) == 0
     assert json.loads((out / "result.json").read_text())["evaluations"] == 7
     assert "interrupted" in capsys.readouterr().err
+
+
+def _fail_rendering(error):
+    def render(*args, **kwargs):
+        raise error
+
+    return render
+
+
+def test_a_failed_write_leaves_no_out_directory_and_no_staging(tmp_path, monkeypatch, capsys):
+    broken = OSError(errno.ENOSPC, "No space left on device", "predicted.png")
+    monkeypatch.setattr("viewplan.render.outputs.write_pictures", _fail_rendering(broken))
+    assert main(["demo", "--out", str(tmp_path / "out"), *FAST]) == 2
+    assert "No space left" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_later_run_replaces_the_whole_set_and_drops_a_stale_report(tmp_path):
+    out = tmp_path / "out"
+    (out / "notes.txt").parent.mkdir()
+    (out / "notes.txt").write_text("mine")
+    assert main(["demo", "--out", str(out), "--html", *FAST]) == 0
+    assert (out / "report.html").exists()
+    assert main(["demo", "--out", str(out), *FAST]) == 0
+    assert sorted(p.name for p in out.iterdir()) == sorted([*OUTPUT_FILES, "notes.txt"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no staging left
+
+
+def test_a_failure_while_replacing_puts_the_previous_set_back(tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    assert main(["demo", "--out", str(out), "--html", *FAST]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    replace = os.replace
+
+    def fail_on_the_third_new_file(src, dst):
+        if Path(src).parent.name == "new" and Path(dst).name == "scene.png":
+            raise OSError(errno.EIO, "I/O error", str(dst))
+        replace(src, dst)
+
+    monkeypatch.setattr("viewplan.render.outputs.os.replace", fail_on_the_third_new_file)
+    assert main(["demo", "--out", str(out), "--seed", "5", *FAST]) == 2
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]

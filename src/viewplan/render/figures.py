@@ -5,7 +5,6 @@ pyplot state, no display needed)."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -22,11 +21,9 @@ def new_figure(width: float, height: float):
 
 
 def save_figure(figure, path) -> Path:
-    """Write ``figure`` as PNG to ``path`` (via a temporary name, then renamed)."""
+    """Write ``figure`` as PNG to ``path`` (callers stage it; see ``render.outputs``)."""
     path = Path(path)
-    partial = path.with_name(f".{path.name}.partial")
-    figure.savefig(partial, format="png", bbox_inches="tight")
-    os.replace(partial, path)
+    figure.savefig(path, format="png", bbox_inches="tight")
     return path
 
 

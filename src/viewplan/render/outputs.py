@@ -1,12 +1,19 @@
 """Write a plan's output files all-or-nothing: result.json and the three pictures.
 
-Everything is written into a fresh hidden directory beside ``out`` and moved into
-place only once every file exists, so an error leaves no half-written result.
+Everything is written into a fresh hidden directory beside ``out`` (same filesystem)
+and moved into place only once every file exists. A missing ``out`` is created by one
+directory rename; in an existing one the files viewplan manages (:data:`MANAGED_FILES`)
+are replaced as a set: the previous ones are set aside, the new ones moved in, and on
+any error (Ctrl-C included) the previous set is put back. So ``out`` holds either the
+previous run's files or this run's, never a mix, and no stale file of an earlier run
+(a ``report.html`` without ``--html``) survives beside new pictures.
 """
 
 from __future__ import annotations
 
+import errno
 import json
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -19,6 +26,8 @@ from viewplan.render.scene_view import render_scene
 from viewplan.render.solids import scene_solids
 
 OUTPUT_FILES = ("result.json", "predicted.png", "scene.png", "convergence.png")
+#: Every file name viewplan writes into an output directory; other files are left alone.
+MANAGED_FILES = (*OUTPUT_FILES, "report.html", "evaluation.json")
 
 
 def scene_robots(scene) -> dict:
@@ -56,9 +65,9 @@ def write_pictures(scene, evaluation, directory, *, plan=None):
 
 def write_plan(plan, scene, out, *, html: bool = False) -> list[Path]:
     """Write :data:`OUTPUT_FILES` for ``plan`` into ``out`` (created if missing), and
-    ``report.html`` beside them if ``html``.
+    ``report.html`` beside them if ``html``; other :data:`MANAGED_FILES` are removed.
 
-    Raises OSError if ``out`` cannot be created or written; nothing is left behind.
+    Raises OSError if ``out`` cannot be created or written; ``out`` is then as before.
     """
 
     def write(staging: Path) -> None:
@@ -71,7 +80,8 @@ def write_plan(plan, scene, out, *, html: bool = False) -> list[Path]:
 
 
 def write_evaluation(evaluation, scene, out) -> list[Path]:
-    """Write evaluation.json, predicted.png and scene.png for one full evaluation."""
+    """Write evaluation.json, predicted.png and scene.png for one full evaluation into
+    ``out``; other :data:`MANAGED_FILES` are removed (see :func:`write_plan`)."""
 
     def write(staging: Path) -> None:
         text = json.dumps(evaluation.to_dict(), indent=2, default=float)
@@ -82,15 +92,43 @@ def write_evaluation(evaluation, scene, out) -> list[Path]:
 
 
 def _publish(out, names, write) -> list[Path]:
-    """Run ``write(staging)`` in a fresh hidden directory inside ``out``, then move
-    ``names`` into ``out``; the staging directory is always removed."""
+    """Run ``write(staged)`` in a fresh hidden directory beside ``out``, then put
+    ``names`` in ``out`` as the whole managed set; the staging directory is always
+    removed."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=".viewplan-", dir=out))
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), str(out))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.viewplan-", dir=out.parent))
     try:
-        write(staging)
-        for name in names:
-            (staging / name).replace(out / name)
+        staged = staging / "new"
+        staged.mkdir()
+        write(staged)
+        if out.is_dir():
+            _swap_in(staged, out, names, staging / "previous")
+        else:
+            os.rename(staged, out)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return [out / name for name in names]
+
+
+def _swap_in(staged: Path, out: Path, names, previous: Path) -> None:
+    """Replace the :data:`MANAGED_FILES` in ``out`` by ``names`` from ``staged``,
+    restoring the previous set (kept in ``previous``) if anything fails."""
+    previous.mkdir()
+    set_aside, placed = [], []
+    try:
+        for name in MANAGED_FILES:
+            if (out / name).is_file():
+                os.replace(out / name, previous / name)
+                set_aside.append(name)
+        for name in names:
+            os.replace(staged / name, out / name)
+            placed.append(name)
+    except BaseException:
+        for name in placed:
+            os.replace(out / name, staged / name)
+        for name in set_aside:
+            os.replace(previous / name, out / name)
+        raise
