@@ -9,7 +9,7 @@ import pytest
 
 from viewplan.evaluation.focus import depth_of_field
 from viewplan.geometry.transforms import look_at, make_transform
-from viewplan.scene.model import Lens, Task
+from viewplan.scene.model import Intrinsics, Lens, Task
 
 LOOK_UP = np.eye(4)
 
@@ -51,6 +51,25 @@ def test_resolution_is_fx_over_depth(scene_builder, evaluator_for, required, exp
     evaluation = evaluator_for(scene).evaluate(LOOK_UP, full=True)
     assert evaluation.details["resolution"]["pixels_per_mm"] == pytest.approx(1.25, rel=1e-5)
     assert evaluation.breakdown["resolution"] == pytest.approx(expected, rel=1e-4)
+
+
+@pytest.mark.parametrize(("fx", "fy", "pixels_per_mm"), [(800.0, 400.0, 1.0), (300.0, 900.0, 0.75)])
+def test_resolution_uses_the_coarser_image_axis(
+    scene_builder, evaluator_for, fx, fy, pixels_per_mm
+):
+    # At 0.4 m the coarser axis gives min(fx, fy) / 400 mm px/mm; 1.5 px/mm is required.
+    scene = scene_builder(task=flat_task_at(0.4), min_resolution=1.5)
+    intrinsics = Intrinsics(fx=fx, fy=fy, cx=320.0, cy=240.0)
+    scene = scene.model_copy(
+        update={"camera": scene.camera.model_copy(update={"intrinsics": intrinsics})}
+    )
+    evaluation = evaluator_for(scene).evaluate(LOOK_UP, full=True)
+    assert evaluation.details["resolution"]["pixels_per_mm"] == pytest.approx(
+        pixels_per_mm, rel=1e-5
+    )
+    assert evaluation.breakdown["resolution"] == pytest.approx(
+        (1.5 / pixels_per_mm) ** 2 - 1, rel=1e-4
+    )
 
 
 def test_axis_offset_quadratic_in_angle(scene_builder, evaluator_for):

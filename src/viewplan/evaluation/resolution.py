@@ -1,7 +1,8 @@
 """Resolution: does the task's farthest point get ``camera.min_resolution`` px/mm?
 
-Achieved resolution at depth z (m, along the optical axis) is fx / (1000 z) pixels per
-millimetre; the farthest task vertex (depth clamped to the near plane) is the worst.
+Achieved resolution at depth z (m, along the optical axis) is min(fx, fy) / (1000 z)
+pixels per millimetre (the coarser image axis); the farthest task vertex (depth clamped
+to the near plane) is the worst.
 badness = (required / achieved)^2 - 1 when below the requirement, else 0.
 0: requirement met. 1: achieved resolution is 1/sqrt(2) of the requirement.
 """
@@ -24,6 +25,7 @@ class Resolution(ViewTest):
         workcell = self.workcell
         _, farthest = batch.task_depth_range
         depth = np.maximum(farthest, workcell.z_near)
-        achieved = workcell.camera_matrix[0, 0] / (1000.0 * depth)
+        focal = min(workcell.camera_matrix[0, 0], workcell.camera_matrix[1, 1])
+        achieved = focal / (1000.0 * depth)
         badness = np.maximum((workcell.min_resolution / achieved) ** 2 - 1.0, 0.0)
         return {"badness": badness, "pixels_per_mm": achieved}
