@@ -7,6 +7,7 @@ import json
 import os
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -255,7 +256,7 @@ def test_ctrl_c_before_any_result_exits_130(monkeypatch, capsys):
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("viewplan.planner.plan", interrupted)
+    monkeypatch.setattr("viewplan.planner.run_search", interrupted)
     assert main(["demo", *FAST]) == 130
     assert "interrupted" in capsys.readouterr().err
 
@@ -300,6 +301,34 @@ def test_ctrl_c_mid_search_still_writes_the_best_so_far(tmp_path, monkeypatch, c
     assert "interrupted" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("value", ["nan", "inf"])
+def test_a_non_finite_camera_is_one_usage_line_without_a_warning(value, capsys):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert main(["evaluate", "demo", "--camera", "0.1", value, "0.6"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "--camera" in line and "finite" in line and value in line
+
+
+def test_an_error_mid_search_starts_on_its_own_line_after_the_progress(monkeypatch, capsys):
+    from viewplan.errors import ViewplanValueError
+    from viewplan.planner import _TimedObjective
+
+    evaluate = _TimedObjective.__call__
+
+    def fail_at_the_third(self, params):
+        if len(self.seconds) == 2:
+            raise ViewplanValueError("broken evaluator")
+        return evaluate(self, params)
+
+    monkeypatch.setattr(_TimedObjective, "__call__", fail_at_the_third)
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert main(["demo", *FAST]) == 2
+    err = capsys.readouterr().err
+    assert "evaluations 1/20" in err  # the progress line was drawn ...
+    assert err.splitlines()[-1] == "viewplan: error: broken evaluator"  # ... and ended
+
+
 def _fail_rendering(error):
     def render(*args, **kwargs):
         raise error
@@ -312,6 +341,19 @@ def test_a_failed_write_leaves_no_out_directory_and_no_staging(tmp_path, monkeyp
     monkeypatch.setattr("viewplan.render.outputs.write_pictures", _fail_rendering(broken))
     assert main(["demo", "--out", str(tmp_path / "out"), *FAST]) == 2
     assert "No space left" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_ctrl_c_while_writing_after_the_plan_is_not_before_any_result(
+    tmp_path, monkeypatch, capsys
+):
+    monkeypatch.setattr(
+        "viewplan.render.outputs.write_pictures", _fail_rendering(KeyboardInterrupt())
+    )
+    assert main(["demo", "--out", str(tmp_path / "out"), *FAST]) == 130
+    captured = capsys.readouterr()
+    assert "camera position" in captured.out  # the plan was printed
+    assert "before any result" not in captured.err and "interrupted writing" in captured.err
     assert list(tmp_path.iterdir()) == []
 
 

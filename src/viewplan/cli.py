@@ -49,6 +49,32 @@ _nonnegative_int = _number_type(int, lambda value: value >= 0, "a non-negative i
 _positive_float = _number_type(
     float, lambda value: value > 0 and np.isfinite(value), "a positive number"
 )
+_finite_float = _number_type(float, np.isfinite, "a finite number")
+
+
+def _registered(lookup):
+    """An argparse ``type=``: a name ``lookup`` knows (its own error names the known ones)."""
+
+    def parse(text: str) -> str:
+        try:
+            lookup(text)
+        except ViewplanError as error:
+            raise argparse.ArgumentTypeError(str(error)) from None
+        return text
+
+    return parse
+
+
+def _method_name(text: str) -> str:
+    from viewplan.optimize import get_method
+
+    return _registered(get_method)(text)
+
+
+def _space_name(text: str) -> str:
+    from viewplan.spaces import get_space
+
+    return _registered(get_space)(text)
 
 
 def _scene_default(key: str, default) -> str:
@@ -66,12 +92,14 @@ def _add_search_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--method",
+        type=_method_name,
         help="search driver (see `viewplan methods`; "
         + _scene_default("method", DEFAULT_METHOD)
         + ")",
     )
     parser.add_argument(
         "--space",
+        type=_space_name,
         help="search space: upright (3D look-at), pose (6D) or joints ("
         + _scene_default("space", DEFAULT_SPACE)
         + ")",
@@ -135,7 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument(
         "--camera",
         nargs=3,
-        type=float,
+        type=_finite_float,
         required=True,
         metavar=("X", "Y", "Z"),
         help="camera position (m, world)",
@@ -143,7 +171,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument(
         "--look-at",
         nargs=3,
-        type=float,
+        type=_finite_float,
         default=None,
         metavar=("X", "Y", "Z"),
         help="aim point (default: task origin)",
@@ -208,37 +236,27 @@ def _load(path: str | None):
     return viewplan.load_scene(path)
 
 
-def _check_names(args) -> None:
-    from viewplan.optimize import methods
-    from viewplan.spaces import space_names
-
-    if args.method is not None and args.method not in methods():
-        raise ViewplanError(
-            f"--method: unknown method {args.method!r}; known: {', '.join(methods())}"
-        )
-    if args.space is not None and args.space not in space_names():
-        raise ViewplanError(
-            f"--space: unknown search space {args.space!r}; known: {', '.join(space_names())}"
-        )
-
-
 def _run_plan(args) -> int:
-    from viewplan.planner import plan, resolve_search
+    from viewplan.planner import resolve_search, run_search
     from viewplan.render.outputs import write_plan
 
-    _check_names(args)
     scene = _load(args.scene)
     # Flags left out are None: the scene's search section, else the defaults, decide.
     flags = dict(method=args.method, space=args.space, max_evals=args.max_evals, seed=args.seed)
-    progress = None
-    if sys.stderr.isatty() and not args.quiet:
-        progress = _Progress(resolve_search(scene, **flags).max_evals)
-    result = plan(scene, **flags, time_limit=args.time_limit, callback=progress)
-    if progress is not None:
-        progress.close()
+    choice = resolve_search(scene, **flags)
+    progress = _Progress(choice.max_evals) if sys.stderr.isatty() and not args.quiet else None
+    try:
+        result = run_search(scene, choice, time_limit=args.time_limit, callback=progress)
+    finally:
+        if progress is not None:
+            progress.close()
     print(format_plan(result))
     if args.out is not None:
-        written = write_plan(result, scene, args.out, html=args.html)
+        try:
+            written = write_plan(result, scene, args.out, html=args.html)
+        except KeyboardInterrupt:
+            print(f"viewplan: interrupted writing {args.out}; left as it was", file=sys.stderr)
+            return EXIT_INTERRUPTED
         print("wrote " + ", ".join(str(path) for path in written))
     if result.interrupted:
         print("viewplan: search interrupted; reported the best pose found", file=sys.stderr)

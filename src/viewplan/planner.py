@@ -298,8 +298,6 @@ def plan(
     Ctrl-C during the search stops it and returns the best plan so far (its
     ``message`` starts with "interrupted"); with nothing evaluated yet it re-raises.
     """
-    from viewplan.evaluation.evaluator import Evaluator
-
     choice = resolve_search(
         scene,
         method=method,
@@ -309,6 +307,34 @@ def plan(
         bounds=bounds,
         space_options=space_options,
     )
+    return run_search(
+        scene,
+        choice,
+        time_limit=time_limit,
+        callback=callback,
+        batch=batch,
+        method_options=method_options,
+        check=check,
+    )
+
+
+def run_search(
+    scene,
+    choice: SearchChoice,
+    *,
+    time_limit: float | None = None,
+    callback: Callable[[OptimizeResult], None] | None = None,
+    batch: int = 1,
+    method_options: dict[str, Any] | None = None,
+    check: bool = True,
+) -> Plan:
+    """:func:`plan` with its settings already resolved by :func:`resolve_search`.
+
+    For callers that need the resolved settings first (the command line sizes its
+    progress line by ``choice.max_evals``); the other parameters are :func:`plan`'s.
+    """
+    from viewplan.evaluation.evaluator import Evaluator
+
     if time_limit is not None and not time_limit > 0:
         raise ViewplanValueError(f"time_limit must be positive seconds, got {time_limit}")
     driver_cls = get_method(choice.method)
