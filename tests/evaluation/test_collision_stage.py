@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from viewplan.evaluation.evaluator import Evaluator
+from viewplan.geometry.collision import separating_plane
 from viewplan.geometry.transforms import look_at
 from viewplan.robots import puma560
 from viewplan.scene.model import Robot, Task
@@ -84,3 +85,27 @@ def test_image_tests_follow_the_branch_collision_chose(scene_builder, obstacle):
     assert chosen.breakdown["occlusion"] == pytest.approx(direct.breakdown["occlusion"])
     assert abs(chosen.breakdown["occlusion"] - seen_from_home) > 1.0
     assert chosen.badness == pytest.approx(sum(chosen.breakdown.values()))
+
+
+def test_own_task_planes_follow_the_links(scene_builder):
+    # The workcell reuses one fcl object per moving shape for the task planes; moved
+    # through several poses, every plane equals one built from fresh objects.
+    evaluator = Evaluator(puma_scene(scene_builder))
+    workcell, robot = evaluator.workcell, evaluator.workcell.camera_robot
+    rng = np.random.default_rng(5)
+    for joints in rng.uniform(-1.0, 1.0, (4, 6)):
+        link2world = robot.link_frames(joints)[0]
+        for index, geometry in enumerate(workcell.moving_geometries):
+            normal, offset = workcell.own_task_plane(index, link2world)
+            shape2world = (
+                link2world[workcell.moving_links[index]] @ workcell.moving_shape2link[index]
+            )
+            fresh = separating_plane(
+                workcell.task_geometry,
+                workcell.task2world,
+                geometry,
+                shape2world,
+                workcell.task_centre,
+            )
+            np.testing.assert_allclose(normal, fresh[0], atol=1e-12)
+            assert offset == pytest.approx(fresh[1], abs=1e-12)

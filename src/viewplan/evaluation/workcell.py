@@ -26,8 +26,9 @@ from scipy.spatial import ConvexHull
 
 from viewplan.geometry.collision import (
     CollisionWorld,
+    fcl_transform,
     mesh_geometry,
-    separating_plane,
+    separating_plane_of,
     shape_geometry,
 )
 from viewplan.geometry.link_mesh import link_shape_mesh
@@ -140,6 +141,7 @@ class Workcell:
         else:
             local = transform_points(invert(self.task2world), self.task_vertices)
             self.task_geometry = mesh_geometry(trimesh.convex.convex_hull(local))
+        self._task_object = fcl.CollisionObject(self.task_geometry, fcl_transform(self.task2world))
 
     def _init_workspace(self) -> None:
         planes = self.scene.workspace
@@ -188,10 +190,9 @@ class Workcell:
         self.static_plane_normals, self.static_plane_offsets = planes[:, :3], planes[:, 3]
 
     def _task_plane(self, geometry, shape2world) -> tuple[np.ndarray, float]:
-        """Plane separating the task (negative side) from a shape (positive side)."""
-        return separating_plane(
-            self.task_geometry, self.task2world, geometry, shape2world, self.task_centre
-        )
+        """Plane separating the task (negative side) from a fixed shape (positive side)."""
+        shape = fcl.CollisionObject(geometry, fcl_transform(shape2world))
+        return separating_plane_of(self._task_object, shape, self.task_centre)
 
     # -- the moving camera robot ------------------------------------------------------
     def _init_moving(self) -> None:
@@ -204,6 +205,8 @@ class Workcell:
         geometries = [shape_geometry(s.kind, s.size, s.mesh) for s in moving_shapes]
         body = fcl.Box(*self.scene.camera.body)
         self.moving_geometries = [*geometries, body]
+        # Moving shapes placed per query by own_task_plane (not the collision world's).
+        self._moving_plane_objects = [fcl.CollisionObject(g) for g in self.moving_geometries]
         self.moving_names = [*names, CAMERA_BODY]
         # Own links as image objects, in link frames (the camera body is not projected).
         self.own_objects = ImageObjects.stack(names, [link_hull(s) for s in moving_shapes])
@@ -237,7 +240,9 @@ class Workcell:
     def own_task_plane(self, index: int, link2world: np.ndarray) -> tuple[np.ndarray, float]:
         """Plane separating the task from own moving link ``index`` at ``link2world``."""
         shape2world = link2world[self.moving_links[index]] @ self.moving_shape2link[index]
-        return self._task_plane(self.moving_geometries[index], shape2world)
+        shape = self._moving_plane_objects[index]
+        shape.setTransform(fcl_transform(shape2world))
+        return separating_plane_of(self._task_object, shape, self.task_centre)
 
 
 def closed_hull_triangles(vertices: np.ndarray) -> np.ndarray:

@@ -15,6 +15,11 @@ import fcl
 import numpy as np
 import trimesh
 
+_PAIR_REQUEST = fcl.CollisionRequest()
+"""Yes/no collision of one pair (fcl requests are read-only, so shared)."""
+_CONTACT_REQUEST = fcl.CollisionRequest(num_max_contacts=1, enable_contact=True)
+_NEAREST_POINTS_REQUEST = fcl.DistanceRequest(enable_nearest_points=True)
+
 
 def shape_geometry(kind: str, size: Sequence[float], mesh: trimesh.Trimesh | None = None):
     """fcl geometry for a primitive or a mesh, in its own shape frame.
@@ -107,7 +112,6 @@ class CollisionWorld:
         self._moving.registerObjects(self._moving_objects)
         self._moving.setup()
         self.self_pairs = tuple((int(i), int(j)) for i, j in self_pairs)
-        self._request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=True)
 
     def set_poses(self, moving2world: np.ndarray) -> None:
         """Place the moving shapes: (m, 4, 4) shape -> world, in ``moving`` order."""
@@ -117,19 +121,17 @@ class CollisionWorld:
 
     def self_contacts(self, pairs: Sequence[tuple[int, int]]) -> list[tuple[int, int]]:
         """Those of ``pairs`` (indices into ``moving``) that touch at the current poses."""
-        request = fcl.CollisionRequest()
+        objects, request = self._moving_objects, _PAIR_REQUEST
         return [
             (i, j)
             for i, j in pairs
-            if fcl.collide(
-                self._moving_objects[i], self._moving_objects[j], request, fcl.CollisionResult()
-            )
+            if fcl.collide(objects[i], objects[j], request, fcl.CollisionResult())
         ]
 
     def check(self, moving2world: np.ndarray, *, with_clearance: bool = True) -> CollisionReport:
         """Collision (and clearance) of the moving shapes at ``moving2world`` (m, 4, 4)."""
         self.set_poses(moving2world)
-        data = fcl.CollisionData(request=self._request)
+        data = fcl.CollisionData(request=_CONTACT_REQUEST)
         self._environment.collide(self._moving, data, fcl.defaultCollisionCallback)
         if data.result.is_collision:
             contact = data.result.contacts[0]
@@ -173,24 +175,31 @@ def separating_plane(
     """
     object_a = fcl.CollisionObject(geometry_a, fcl_transform(a2world))
     object_b = fcl.CollisionObject(geometry_b, fcl_transform(b2world))
+    return separating_plane_of(object_a, object_b, inside_a)
+
+
+def separating_plane_of(
+    object_a: fcl.CollisionObject, object_b: fcl.CollisionObject, inside_a
+) -> tuple[np.ndarray, float]:
+    """:func:`separating_plane` of two placed fcl objects (reusable across calls: set
+    their transforms and ask again, without building new objects)."""
+    b_origin = np.asarray(object_b.getTranslation(), dtype=float)
     result = fcl.DistanceResult()
-    gap = fcl.distance(object_a, object_b, fcl.DistanceRequest(enable_nearest_points=True), result)
+    gap = fcl.distance(object_a, object_b, _NEAREST_POINTS_REQUEST, result)
     inside_a = np.asarray(inside_a, dtype=float)
     candidates = []  # (normal, point on the plane), best first
     contacts = fcl.CollisionResult()
     if gap > 1e-9:
         point_a, point_b = (np.asarray(p, dtype=float) for p in result.nearest_points)
         candidates.append((point_b - point_a, 0.5 * (point_a + point_b)))
-    elif fcl.collide(
-        object_a, object_b, fcl.CollisionRequest(num_max_contacts=1, enable_contact=True), contacts
-    ):
+    elif fcl.collide(object_a, object_b, _CONTACT_REQUEST, contacts):
         contact = contacts.contacts[0]
         position = np.asarray(contact.pos, dtype=float)
         candidates.append((np.asarray(contact.normal, dtype=float), position))
-        candidates.append((b2world[:3, 3] - inside_a, 0.5 * (inside_a + b2world[:3, 3])))
+        candidates.append((b_origin - inside_a, 0.5 * (inside_a + b_origin)))
         candidates.append((position - inside_a, 0.5 * (inside_a + position)))
     else:
-        candidates.append((b2world[:3, 3] - inside_a, 0.5 * (inside_a + b2world[:3, 3])))
+        candidates.append((b_origin - inside_a, 0.5 * (inside_a + b_origin)))
     candidates.append((np.array([0.0, 0.0, 1.0]), inside_a))
     normal, point = next(
         (direction, point)
