@@ -1,8 +1,9 @@
 """Command line: ``viewplan demo | plan | evaluate | methods | schema``.
 
-Thin wiring only: parse, load the scene, call :func:`viewplan.planner.plan` or the
-evaluator, print a summary, write the outputs. Every error a user can cause ends as
-one line on stderr and exit status 2 (130 for Ctrl-C before any result).
+Thin wiring only: parse, load the scene, run the search
+(:func:`viewplan.planner.run_search`) or the evaluator, print a summary, write the
+outputs. Every error a user can cause ends as one line on stderr and exit status 2
+(130 for Ctrl-C before any result or while writing the outputs).
 """
 
 from __future__ import annotations
