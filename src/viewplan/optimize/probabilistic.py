@@ -387,7 +387,7 @@ class DelaunaySearch(RegionSearch):
         n_corners = 2**d
         self._design = np.vstack([self.tri.points[:n_corners], np.full((1, d), 0.5)])
         self._design_told = np.zeros(len(self._design), dtype=bool)
-        self._asked: dict[bytes, tuple[np.ndarray, tuple[str, int] | None]] = {}
+        self._asked: dict[bytes, tuple[str | None, int | None]] = {}
         self._vertex_f = np.full(n_corners, np.nan)
         self._ready = False
         self._set_aside: list[int] = []
@@ -432,14 +432,15 @@ class DelaunaySearch(RegionSearch):
         self._sx_dx[rows], self._sx_cand[rows] = dx, cand
 
     # -- ask / tell -------------------------------------------------------------
-    def _hand_out(self, units: np.ndarray, sources: list[int | None]) -> np.ndarray:
-        """Box points (k, d) for unit points ``units`` (k, d), remembering each one's exact
-        unit coordinates and source (a design index, or the simplex it subdivides) by its
-        box coordinates, so that the tell side needs no float round trip through the box
-        (which can drift far more than 1e-12 on a narrow box far from the origin)."""
+    def _hand_out(self, units: np.ndarray, sources: list) -> np.ndarray:
+        """Box points (k, d) for unit points ``units`` (k, d), remembering each one's
+        source — ``("design", index)``, ``("simplex", sid)`` or ``(None, None)`` — by its
+        box coordinates, so that the tell side knows it without matching coordinates
+        (a box -> unit round trip can drift far more than 1e-12 on a narrow box far
+        from the origin)."""
         xs = np.clip(self.to_box(units), self.bounds[:, 0], self.bounds[:, 1])
-        for x, unit, source in zip(xs, units, sources, strict=True):
-            self._asked[x.tobytes()] = (unit, source)
+        for x, source in zip(xs, sources, strict=True):
+            self._asked[x.tobytes()] = source
         return xs
 
     def _ask_regions(self, n: int) -> np.ndarray:
@@ -455,7 +456,7 @@ class DelaunaySearch(RegionSearch):
                 kept.append(row)
                 kept_sids.append(sid)
         if not kept:
-            return self._hand_out(self.rng.random((1, self.dim)), [None])
+            return self._hand_out(self.rng.random((1, self.dim)), [(None, None)])
         points = self._sx_cand[kept]
         if self.jitter:  # off exact co-sphericity; points on box faces stay on them
             interior = (points > 0.0) & (points < 1.0)
@@ -466,10 +467,8 @@ class DelaunaySearch(RegionSearch):
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray) -> None:
         created: list[int] = []
         for x, value in zip(xs, fs, strict=True):
-            unit, source = self._asked.pop(x.tobytes(), (None, None))
-            if unit is None:  # a point this search did not hand out
-                unit = np.clip(self.to_unit(x), 0.0, 1.0)
-            kind, index = source if source is not None else (None, None)
+            kind, index = self._asked.pop(x.tobytes(), (None, None))
+            unit = np.clip(self.to_unit(x), 0.0, 1.0)
             if kind == "design":
                 self._design_told[index] = True
                 if index < len(self._design) - 1:  # a box corner: already a vertex
