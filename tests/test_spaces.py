@@ -170,3 +170,23 @@ def test_a_position_on_the_task_origin_is_a_finite_downward_pose_not_nan(demo, n
     rotation = cam2world[0, :3, :3]
     np.testing.assert_allclose(rotation @ rotation.T, np.eye(3), atol=1e-12)
     assert np.linalg.det(rotation) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    ("normal", "offset", "low", "high"),
+    [
+        ((0.0, 0.0, 2.0), 0.1, 0.05, None),  # 2 z >= 0.1: z >= 0.05
+        ((0.0, 0.0, -4.0), -2.0, None, 0.5),  # -4 z >= -2: z <= 0.5
+    ],
+)
+def test_axis_aligned_planes_of_any_normal_length_cut_the_box_where_they_lie(
+    demo, normal, offset, low, high
+):
+    data = viewplan.demo_scene().model_dump(mode="json", by_alias=True, exclude_defaults=True)
+    data["workspace"] = [{"normal": list(normal), "offset": offset}]
+    scene = scene_from_dict(data)
+    bounds = make_space("upright", scene, build_robot(scene.camera_robot(), scene)).bounds
+    if low is not None:
+        assert bounds[2, 0] == pytest.approx(low)
+    if high is not None:
+        assert bounds[2, 1] == pytest.approx(high)

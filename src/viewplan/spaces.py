@@ -174,10 +174,9 @@ def position_box(scene, robot, *, distance_margin: float = 1.25) -> np.ndarray:
     box[:, 0] = np.maximum(box[:, 0], reach[:, 0])
     box[:, 1] = np.minimum(box[:, 1], reach[:, 1])
     for plane in scene.workspace:
-        normal = np.asarray(plane.normal, dtype=float)
-        normal = normal / np.linalg.norm(normal)
+        normal = np.asarray(plane.normal, dtype=float)  # any length: n . p >= offset
         axis = int(np.argmax(np.abs(normal)))
-        if abs(normal[axis]) < 1.0 - 1e-9:
+        if abs(normal[axis]) < (1.0 - 1e-9) * np.linalg.norm(normal):
             continue  # oblique planes are left to the evaluator's workspace test
         bound = plane.offset / normal[axis]
         if normal[axis] > 0:
