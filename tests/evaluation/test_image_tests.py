@@ -10,7 +10,10 @@ import json
 
 import numpy as np
 import pytest
+import shapely
 
+from viewplan.evaluation.base import Context
+from viewplan.geometry.projection import image_polygon
 from viewplan.geometry.transforms import make_transform, rpy_to_matrix
 from viewplan.robots.base import LinkShape
 from viewplan.scene.model import Obstacle
@@ -144,3 +147,16 @@ def test_camera_robot_base_occludes_but_never_collides(scene_builder, evaluator_
     # The camera inside its own robot's base: not a collision (link 0 is mounted).
     inside = evaluator.evaluate(joints=[0.25, 0.0, 1.0, 0.0, 0.0, 0.0], full=True)
     assert inside.breakdown["collision"] == 0.0
+
+
+def test_visible_task_is_the_task_clipped_by_one_image_rectangle(scene_builder, evaluator_for):
+    # Principal point at x = 0: the left half of the task's image is off the image.
+    evaluator = evaluator_for(scene_builder(cx=0.0))
+    context = Context(evaluator.workcell, np.eye(4))
+    evaluator.tests[0](context)
+    whole = context.task_polygon
+    assert whole.bounds[0] < 0 < whole.bounds[2]
+    by_hand = whole.intersection(shapely.box(0, 0, 640, 480))
+    assert context.visible_task_polygon.area == pytest.approx(by_hand.area, rel=1e-12)
+    assert context.visible_task_polygon.area == pytest.approx(whole.area / 2, rel=1e-9)
+    assert image_polygon((640, 480)) is image_polygon([640.0, 480.0])  # built once

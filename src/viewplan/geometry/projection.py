@@ -7,6 +7,8 @@ the origin at the top-left image corner.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import shapely
 
@@ -100,7 +102,13 @@ def silhouette(points_cam, camera_matrix, z_near: float = Z_NEAR) -> shapely.Pol
 def image_polygon(image_size) -> shapely.Polygon:
     """The image rectangle ``[0, width] x [0, height]`` (pixels) as a polygon."""
     width, height = image_size
-    return shapely.box(0.0, 0.0, float(width), float(height))
+    return _image_rectangle(float(width), float(height))
+
+
+@lru_cache(maxsize=8)
+def _image_rectangle(width: float, height: float) -> shapely.Polygon:
+    """Built once per image size (shapely geometries are immutable)."""
+    return shapely.box(0.0, 0.0, width, height)
 
 
 def clip_to_image(polygon: shapely.Geometry, image_size) -> shapely.Geometry:
