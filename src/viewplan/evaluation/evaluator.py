@@ -7,7 +7,10 @@ is discarded (unless ``full=True``), and the evaluation says at which test.
 IK branches: the image tests see the camera robot at the branch nearest home; the
 collision stage tries branches in that order and keeps the first collision-free one.
 If that is another branch, occlusion and clutter are re-run for it, so an evaluation
-always describes the joints it reports.
+always describes the joints it reports, and the cut-off is judged on the re-run sums.
+
+Feasibility is decided by the binary tests alone (``ViewTest.binary``: kinematics,
+workspace, collision); the other tests only score.
 
 Three entry points: :meth:`Evaluator.evaluate` (one candidate, any space),
 :meth:`Evaluator.evaluate_many` (many ``cam2world``; the cheap stages and IK run
@@ -67,7 +70,8 @@ assert set(REGISTRY) == set(TEST_NAMES), "registry and scene TEST_NAMES disagree
 class Evaluation:
     """One evaluated candidate.
 
-    badness : total weighted badness (0 ideal; >= ``settings.infeasible`` infeasible).
+    badness : total weighted badness (0 ideal; a failed binary test alone adds
+        ``settings.infeasible``, but scoring tests can sum past it too).
     breakdown : test name -> weighted badness, for the tests that ran, in order.
     feasible : every binary test (kinematics, workspace, collision; ``ViewTest.binary``)
         ran and none returned ``settings.infeasible``; the scoring tests never decide it.
