@@ -15,6 +15,7 @@ import pytest
 import yaml
 
 import viewplan
+from contract import RESULT_KEYS
 from viewplan.cli import main
 from viewplan.render.outputs import OUTPUT_FILES
 from viewplan.scene.io import dump_scene
@@ -37,20 +38,7 @@ def test_demo_writes_the_four_outputs_and_a_contract_result(tmp_path, capsys):
     assert main(["demo", "--out", str(out), *FAST]) == 0
     assert sorted(p.name for p in out.iterdir()) == sorted(OUTPUT_FILES)  # nothing staged left
     result = json.loads((out / "result.json").read_text())
-    assert tuple(result) == (
-        "camera_to_world",
-        "joints",
-        "badness",
-        "breakdown",
-        "feasible",
-        "worst_occluder",
-        "evaluations",
-        "seconds",
-        "method",
-        "seed",
-        "space",
-        "scene",
-    )
+    assert tuple(result) == RESULT_KEYS
     assert result["evaluations"] == 20 and result["method"] == "sobol"
     for picture in ("predicted.png", "scene.png", "convergence.png"):
         assert (out / picture).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

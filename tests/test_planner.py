@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import viewplan
+from contract import RESULT_KEYS
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.evaluation.evaluator import Evaluator
 from viewplan.planner import DEFAULT_MAX_EVALS, _TimedObjective, plan, resolve_search
@@ -26,30 +27,13 @@ def sobol_plan(demo):
     return plan(demo, method="sobol", max_evals=60, seed=0)
 
 
-#: The result.json keys, in order, as the contract (DESIGN.md) spells them.
-CONTRACT_KEYS = (
-    "camera_to_world",
-    "joints",
-    "badness",
-    "breakdown",
-    "feasible",
-    "worst_occluder",
-    "evaluations",
-    "seconds",
-    "method",
-    "seed",
-    "space",
-    "scene",
-)
-
-
 def demo_dict(demo) -> dict:
     return demo.model_dump(mode="json", by_alias=True, exclude_defaults=True)
 
 
 def test_result_json_has_exactly_the_contract_keys_and_plain_types(sobol_plan):
     data = json.loads(sobol_plan.to_json())
-    assert tuple(data) == CONTRACT_KEYS
+    assert tuple(data) == RESULT_KEYS
     assert np.asarray(data["camera_to_world"]).shape == (4, 4)
     assert len(data["joints"]) == 6
     assert data["evaluations"] == 60 and data["method"] == "sobol" and data["seed"] == 0
