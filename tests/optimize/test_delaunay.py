@@ -265,32 +265,18 @@ def assert_valid_insertion(dt: DelaunayTriangulation, point: np.ndarray) -> None
         dt.circumsphere(insertion.removed[0])
 
 
-def test_matches_scipy_exactly_in_2d_with_points_on_edges():
-    # Interior points plus points on every box edge: the Delaunay triangulation is
-    # unique (no four empty co-circular points), so the simplex sets must be equal.
-    rng = np.random.default_rng(7)
-    points = [rng.random((150, 2))]
-    for axis, side in product(range(2), (0.0, 1.0)):
-        edge = rng.random((5, 2))
-        edge[:, axis] = side
-        points.append(edge)
-    dt = DelaunayTriangulation(np.zeros(2), np.ones(2))
-    for point in rng.permutation(np.concatenate(points)):
-        dt.insert(point)
-    reference = Delaunay(dt.points)
-    assert sorted_simplices(dt.simplices()) == sorted_simplices(reference.simplices)
-
-
-def test_matches_scipy_exactly_in_3d_with_points_on_faces():
-    # Each box face holds random points, so no face square is left with four empty
-    # co-circular corners, and the 3D Delaunay triangulation is unique.
-    rng = np.random.default_rng(8)
-    points = [rng.random((150, 3))]
-    for axis, side in product(range(3), (0.0, 1.0)):
-        face = rng.random((6, 3))
-        face[:, axis] = side
-        points.append(face)
-    dt = DelaunayTriangulation(np.zeros(3), np.ones(3))
+@pytest.mark.parametrize(("dim", "seed", "per_side"), [(2, 7, 5), (3, 8, 6)])
+def test_matches_scipy_exactly_with_points_on_the_box_surface(dim, seed, per_side):
+    # Interior points plus random points on every box side (edges in 2D, faces in 3D):
+    # no side is left with d + 2 empty co-spherical corners, so the Delaunay
+    # triangulation is unique and the simplex sets must be equal.
+    rng = np.random.default_rng(seed)
+    points = [rng.random((150, dim))]
+    for axis, side in product(range(dim), (0.0, 1.0)):
+        surface = rng.random((per_side, dim))
+        surface[:, axis] = side
+        points.append(surface)
+    dt = DelaunayTriangulation(np.zeros(dim), np.ones(dim))
     for point in rng.permutation(np.concatenate(points)):
         dt.insert(point)
     reference = Delaunay(dt.points)
