@@ -17,9 +17,9 @@ import yaml
 import viewplan
 from contract import RESULT_KEYS
 from viewplan.cli import main
+from viewplan.evaluation.registry import CASCADE as TEST_NAMES
 from viewplan.render.outputs import OUTPUT_FILES
 from viewplan.scene.io import dump_scene
-from viewplan.scene.model import TEST_NAMES
 
 FAST = ["--method", "sobol", "--max-evals", "20"]
 

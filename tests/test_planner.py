@@ -12,6 +12,7 @@ import viewplan
 from contract import RESULT_KEYS
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.evaluation.evaluator import Evaluator
+from viewplan.evaluation.registry import CASCADE
 from viewplan.planner import DEFAULT_MAX_EVALS, _TimedObjective, plan, resolve_search
 from viewplan.scene.io import scene_from_dict
 from viewplan.spaces import make_space
@@ -48,7 +49,7 @@ def test_reported_pose_is_the_best_evaluated_point_re_evaluated_in_full(demo, so
     space = make_space("upright", demo, Evaluator(demo).workcell.camera_robot)
     expected = space.to_candidate(sobol_plan.history_params[best])["cam2world"]
     np.testing.assert_allclose(sobol_plan.cam2world, expected)
-    assert set(sobol_plan.breakdown) == set(viewplan.scene.model.TEST_NAMES)
+    assert set(sobol_plan.breakdown) == set(CASCADE)
     assert sum(sobol_plan.breakdown.values()) == pytest.approx(sobol_plan.badness)
     # The joints really put the camera there.
     evaluator = Evaluator(demo)

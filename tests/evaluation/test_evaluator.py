@@ -9,23 +9,34 @@ import pytest
 
 from viewplan.errors import ViewplanValueError
 from viewplan.evaluation.base import TestResult
-from viewplan.evaluation.evaluator import REGISTRY, Evaluator
+from viewplan.evaluation.evaluator import Evaluator
 from viewplan.evaluation.occlusion import Occlusion
+from viewplan.evaluation.registry import CASCADE, view_test, view_tests
 from viewplan.geometry.transforms import look_at, make_transform
 from viewplan.robots import puma560
-from viewplan.scene.model import TEST_NAMES, Robot, Task
+from viewplan.scene.model import Robot, Task
 
 CHEAP = ("kinematics", "workspace", "focus", "resolution", "axis_offset", "task_view")
 
 
-def test_registry_covers_every_test_in_cost_order():
-    assert tuple(REGISTRY) == TEST_NAMES
-    ranks = [test.rank for test in REGISTRY.values()]
-    assert ranks == sorted(ranks)
-    for test in REGISTRY.values():
-        doc = test.__doc__
-        assert "0:" in doc and ("1:" in doc or "infeasible" in doc), test.name
-    assert tuple(name for name, test in REGISTRY.items() if test.vectorised) == CHEAP
+def test_the_evaluator_asks_every_registered_test_in_cascade_order(scene_builder, evaluator_for):
+    demo_evaluator = evaluator_for(scene_builder())
+    assert [test.name for test in demo_evaluator.tests] == list(CASCADE)
+    assert [type(test) for test in demo_evaluator.tests] == view_tests()
+    # the vectorised (batch) tests come first: evaluate_many runs them up front
+    assert tuple(test.name for test in view_tests() if test.vectorised) == CHEAP
+
+
+@pytest.mark.parametrize("name", CASCADE)
+def test_every_view_test_says_what_0_and_1_mean(name):
+    test = view_test(name)
+    assert test.name == name
+    assert "0:" in test.__doc__ and ("1:" in test.__doc__ or "infeasible" in test.__doc__)
+
+
+def test_an_unknown_test_name_is_one_message_listing_the_tests_in_order():
+    with pytest.raises(ViewplanValueError, match="unknown view test 'speed'; known: kinematics, "):
+        view_test("speed")
 
 
 def test_pose_under_the_table_stops_at_workspace(scene_builder, evaluator_for, monkeypatch):
@@ -79,7 +90,7 @@ def test_to_dict_is_json_and_inputs_are_checked(scene_builder, evaluator_for, ob
     evaluation = evaluator.evaluate(np.eye(4), full=True)
     data = json.loads(json.dumps(evaluation.to_dict()))
     assert data["worst_occluder"] == "wall"
-    assert data["breakdown"].keys() == set(TEST_NAMES)
+    assert data["breakdown"].keys() == set(CASCADE)
     assert data["details"]["occlusion"]["occluded_polygon"]["type"] == "Polygon"
     with pytest.raises(ViewplanValueError):
         evaluator.evaluate()
@@ -154,7 +165,7 @@ def test_only_binary_tests_decide_feasibility(scene_builder, evaluator_for, obst
     evaluation = evaluator_for(scene).evaluate(np.eye(4))
     assert evaluation.breakdown["occlusion"] > 20 and evaluation.breakdown["task_view"] > 20
     assert evaluation.discarded_at is None and evaluation.feasible
-    assert {name for name, test in REGISTRY.items() if test.binary} == {
+    assert {name for name, test in ((t.name, t) for t in view_tests()) if test.binary} == {
         "kinematics",
         "workspace",
         "collision",

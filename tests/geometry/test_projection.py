@@ -11,6 +11,7 @@ from viewplan.errors import ViewplanValueError
 from viewplan.geometry.projection import (
     clip_to_image,
     clip_to_near_plane,
+    hull_silhouettes,
     image_polygon,
     project_points,
     silhouette,
@@ -144,3 +145,22 @@ def test_clip_volume_matches_halfspace_intersection(points, z_near):
     assert len(clipped) >= 4
     assert np.all(clipped[:, 2] >= z_near - 1e-12)
     assert ConvexHull(clipped).volume == pytest.approx(expected, rel=1e-6, abs=1e-9)
+
+
+def test_stacked_hull_silhouettes_equal_one_at_a_time_and_skip_far_or_hidden_ones():
+    import trimesh
+
+    from viewplan.evaluation.workcell import ImageObjects
+
+    boxes = [trimesh.creation.box(extents=(0.2, 0.2, 0.2)) for _ in range(4)]
+    centres = [(0.0, 0.0, 1.0), (0.1, 0.05, 0.05), (5.0, 0.0, 1.0), (0.0, 0.0, -1.0)]
+    frames = [np.eye(4) for _ in centres]
+    for frame, centre in zip(frames, centres, strict=True):
+        frame[:3, 3] = centre
+    hulls = ImageObjects.stack("abcd", boxes, frames)
+    # a: in front; b: crosses the near plane; c: far outside the bounds; d: behind
+    index, outlines = hull_silhouettes(hulls.vertices, hulls, K, 0.01, np.array([0, 0, 640, 480]))
+    assert index.tolist() == [0, 1]
+    for slot, which in enumerate(index):
+        points = hulls.vertices[hulls.owner == which]
+        assert outlines[slot].symmetric_difference(silhouette(points, K, 0.01)).area < 1e-6

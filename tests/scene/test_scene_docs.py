@@ -9,6 +9,7 @@ import yaml
 from conftest import SCENES
 from pydantic import BaseModel
 
+from viewplan.evaluation.registry import CASCADE
 from viewplan.scene import load_scene, scene_from_dict
 from viewplan.scene import model as scene_model
 from viewplan.scene.presets import PRESETS
@@ -36,8 +37,10 @@ def test_every_model_field_is_documented():
 
 
 def test_every_test_name_and_task_type_is_documented():
-    for name in (*scene_model.TEST_NAMES, *PRESETS):
+    for name in (*CASCADE, *PRESETS):
         assert f"`{name}`" in DOC
+    listed = DOC.split("The test names, in evaluation order:")[1].split("(declared")[0]
+    assert re.findall(r"`(\w+)`", listed) == list(CASCADE)
 
 
 def test_the_annotated_example_loads_next_to_the_fixture_files():

@@ -350,7 +350,7 @@ CASES = [
         "unknown test weight",
         edit("evaluator.weights.speed", 1.0),
         "evaluator.weights.speed",
-        "unknown test 'speed'",
+        "unknown view test 'speed'",
     ),
     (
         "negative weight",

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from viewplan.evaluation.base import CandidateBatch, ViewTest
+from viewplan.evaluation.registry import register
 
 
 def half_field_of_view(camera_matrix: np.ndarray, image_size) -> float:
@@ -19,11 +20,10 @@ def half_field_of_view(camera_matrix: np.ndarray, image_size) -> float:
     return float(np.arctan(min(width / camera_matrix[0, 0], height / camera_matrix[1, 1]) / 2))
 
 
+@register("axis_offset")
 class AxisOffset(ViewTest):
     """0: task origin on the optical axis. 1: at the narrower half field of view."""
 
-    name = "axis_offset"
-    rank = 4
     vectorised = True
 
     def __init__(self, workcell):

@@ -41,13 +41,12 @@ class TestResult:
 class ViewTest:
     """Base of every view test.
 
-    Subclasses set ``name`` (one of :data:`viewplan.scene.model.TEST_NAMES`) and
-    ``rank`` (cost order, cheapest first) and implement :meth:`__call__`; vectorised
-    tests implement :meth:`measure` instead and inherit ``__call__``.
+    Subclasses register with ``@register(name)`` (:mod:`viewplan.evaluation.registry`,
+    which sets ``name`` and holds the cascade order) and implement :meth:`__call__`;
+    vectorised tests implement :meth:`measure` instead and inherit ``__call__``.
     """
 
     name: ClassVar[str]
-    rank: ClassVar[int]
     vectorised: ClassVar[bool] = False
     binary: ClassVar[bool] = False
     """True for the pass/fail tests (kinematics, workspace, collision) whose reaching

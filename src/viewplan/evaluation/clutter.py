@@ -15,13 +15,13 @@ import shapely
 
 from viewplan.evaluation.base import Context, TestResult, ViewTest
 from viewplan.evaluation.overlap import image_overlap, union_area
+from viewplan.evaluation.registry import register
 
 
+@register("clutter")
 class Clutter(ViewTest):
     """0: nothing behind or around the task. 1: clutter area equals the task's."""
 
-    name = "clutter"
-    rank = 8
     uses_joints = True
 
     def __call__(self, context: Context) -> TestResult:

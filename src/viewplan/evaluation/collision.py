@@ -10,13 +10,13 @@ candidate's joints. Binary: ``settings.infeasible`` when every branch collides
 from __future__ import annotations
 
 from viewplan.evaluation.base import Context, TestResult, ViewTest
+from viewplan.evaluation.registry import register
 
 
+@register("collision")
 class Collision(ViewTest):
     """0: clear by ``clearance``. 1: just touching. ``infeasible``: colliding."""
 
-    name = "collision"
-    rank = 9
     binary = True
 
     def __call__(self, context: Context) -> TestResult:

@@ -1,8 +1,9 @@
 """The view-pose evaluator: the cascade of view tests with early discard (paper sec. 4).
 
-Tests run in rank order (cheapest first); weighted badnesses are summed like
-chi-square terms. As soon as the running sum exceeds ``settings.cutoff`` the candidate
-is discarded (unless ``full=True``), and the evaluation says at which test.
+Tests run in the registry's cascade order (cheapest first,
+:mod:`viewplan.evaluation.registry`); weighted badnesses are summed like chi-square
+terms. As soon as the running sum exceeds ``settings.cutoff`` the candidate is discarded
+(unless ``full=True``), and the evaluation says at which test.
 
 IK branches: the image tests see the camera robot at the branch nearest home; the
 collision stage tries branches in that order and keeps the first collision-free one.
@@ -29,41 +30,12 @@ import numpy as np
 import shapely
 
 from viewplan.errors import ViewplanValueError
-from viewplan.evaluation.axis_offset import AxisOffset
 from viewplan.evaluation.base import CandidateBatch, Context, TestResult, ViewTest
-from viewplan.evaluation.clutter import Clutter
-from viewplan.evaluation.collision import Collision
-from viewplan.evaluation.focus import Focus
 from viewplan.evaluation.kinematics import Kinematics
-from viewplan.evaluation.occlusion import Occlusion
-from viewplan.evaluation.resolution import Resolution
-from viewplan.evaluation.task_view import TaskView
-from viewplan.evaluation.visibility import Visibility
+from viewplan.evaluation.registry import view_tests
 from viewplan.evaluation.workcell import Workcell
-from viewplan.evaluation.workspace import Workspace
 from viewplan.robots import RobotModel, build_robot
-from viewplan.scene.model import TEST_NAMES, Scene
-
-#: Every view test, by name. Adding a test: one module with a ViewTest subclass, listed here.
-REGISTRY: dict[str, type[ViewTest]] = {
-    test.name: test
-    for test in sorted(
-        (
-            Kinematics,
-            Workspace,
-            Focus,
-            Resolution,
-            AxisOffset,
-            TaskView,
-            Visibility,
-            Occlusion,
-            Clutter,
-            Collision,
-        ),
-        key=lambda test: test.rank,
-    )
-}
-assert set(REGISTRY) == set(TEST_NAMES), "registry and scene TEST_NAMES disagree"
+from viewplan.scene.model import Scene
 
 
 @dataclass
@@ -128,7 +100,7 @@ class Evaluator:
         self.scene = scene
         self.settings = scene.evaluator
         self.workcell = Workcell(scene, robots)
-        self.tests: list[ViewTest] = [test(self.workcell) for test in REGISTRY.values()]
+        self.tests: list[ViewTest] = [test(self.workcell) for test in view_tests()]
         self.cheap_tests = [test for test in self.tests if test.vectorised]
 
     def evaluate(

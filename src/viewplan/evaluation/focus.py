@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from viewplan.evaluation.base import CandidateBatch, ViewTest
+from viewplan.evaluation.registry import register
 
 
 def depth_of_field(lens) -> tuple[float, float]:
@@ -28,11 +29,10 @@ def depth_of_field(lens) -> tuple[float, float]:
     return near, far
 
 
+@register("focus")
 class Focus(ViewTest):
     """0: task inside the depth of field. 1: out by the limit's distance from focus."""
 
-    name = "focus"
-    rank = 2
     vectorised = True
 
     def __init__(self, workcell):

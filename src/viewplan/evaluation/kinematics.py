@@ -17,6 +17,7 @@ from collections.abc import Callable
 import numpy as np
 
 from viewplan.evaluation.base import CandidateBatch, Context, TestResult, ViewTest
+from viewplan.evaluation.registry import register
 
 
 def unreachable_badness(shortfall: np.ndarray, settings) -> np.ndarray:
@@ -27,11 +28,10 @@ def unreachable_badness(shortfall: np.ndarray, settings) -> np.ndarray:
     return settings.infeasible + soft
 
 
+@register("kinematics")
 class Kinematics(ViewTest):
     """0: reachable within the joint limits. >= ``infeasible``: not reachable."""
 
-    name = "kinematics"
-    rank = 0
     vectorised = True
     binary = True
 

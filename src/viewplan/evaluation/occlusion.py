@@ -13,15 +13,15 @@ import shapely
 
 from viewplan.evaluation.base import Context, TestResult, ViewTest
 from viewplan.evaluation.overlap import image_overlap
+from viewplan.evaluation.registry import register
 
 MARGINAL_OCCLUDED_FRACTION = 0.1
 
 
+@register("occlusion")
 class Occlusion(ViewTest):
     """0: nothing in front of the task. 1: 10 % of it hidden. 100: all hidden."""
 
-    name = "occlusion"
-    rank = 7
     uses_joints = True
 
     def __call__(self, context: Context) -> TestResult:

@@ -21,8 +21,8 @@ import numpy as np
 import shapely
 
 from viewplan.evaluation.base import Context
-from viewplan.evaluation.workcell import ImageObjects
-from viewplan.geometry.projection import EMPTY
+from viewplan.geometry.projection import EMPTY, hull_silhouettes
+from viewplan.geometry.transforms import transform_points
 
 
 @dataclass
@@ -62,7 +62,10 @@ def image_overlap(context: Context) -> ImageOverlap:
         objects = workcell.all_objects
         own_world = workcell.own_vertices_world(link2world)
         vertices = np.concatenate([static.vertices, own_world])
-    index, outlines = _near_silhouettes(context, objects, vertices, bounds)
+    points_cam = transform_points(context.world2cam, vertices)
+    index, outlines = hull_silhouettes(
+        points_cam, objects, workcell.camera_matrix, workcell.z_near, bounds
+    )
     analysis.names = [objects.names[i] for i in index]
     analysis.silhouettes = outlines
     # The predicate is far cheaper than an overlay; only touching pairs get one.
@@ -91,45 +94,3 @@ def union_area(geometries: np.ndarray) -> float:
     if len(geometries) == 1:
         return float(geometries[0].area)
     return float(shapely.union_all(geometries).area)
-
-
-def _near_silhouettes(context: Context, objects: ImageObjects, vertices_world, bounds):
-    """Indices (k,) and silhouettes (k,) of objects whose image box nears ``bounds``
-    (xmin, ymin, xmax, ymax pixels) and that reach in front of the near plane.
-
-    Hulls crossing the near plane are cut by it: their vertices in front plus the
-    crossing points of their hull edges, all objects at once."""
-    if len(objects.names) == 0:
-        return np.empty(0, int), np.empty(0, object)
-    world2cam, workcell = context.world2cam, context.workcell
-    z_near, focal, principal = workcell.z_near, workcell.focal, workcell.principal
-    points_cam = vertices_world @ world2cam[:3, :3].T + world2cam[:3, 3]
-    depth = points_cam[:, 2]
-    in_front = depth >= z_near
-    pixels = points_cam[:, :2] / np.maximum(depth, z_near)[:, None] * focal + principal
-    low = np.minimum.reduceat(pixels, objects.starts)
-    high = np.maximum.reduceat(pixels, objects.starts)
-    in_box = np.all((high >= bounds[:2]) & (low <= bounds[2:]), axis=1)
-    any_front = np.logical_or.reduceat(in_front, objects.starts)
-    crossing = ~np.logical_and.reduceat(in_front, objects.starts)
-    chosen = any_front & (in_box | crossing)
-    candidate = np.flatnonzero(chosen)
-    if len(candidate) == 0:
-        return candidate, np.empty(0, object)
-    keep = chosen[objects.owner] & in_front
-    points, owners = pixels[keep], objects.owner[keep]
-    if crossing[candidate].any():
-        start, end = objects.edges[:, 0], objects.edges[:, 1]
-        cut = chosen[objects.edge_owner] & (in_front[start] != in_front[end])
-        a, b = points_cam[start[cut]], points_cam[end[cut]]
-        t = (z_near - a[:, 2]) / (b[:, 2] - a[:, 2])
-        crossings = a[:, :2] + t[:, None] * (b[:, :2] - a[:, :2])
-        crossings = crossings / z_near * focal + principal
-        owners = np.concatenate([owners, objects.edge_owner[cut]])
-        order = np.argsort(owners, kind="stable")
-        points, owners = np.concatenate([points, crossings])[order], owners[order]
-    compact = np.searchsorted(candidate, owners)
-    # A line string through the points in any order has their convex hull, and is far
-    # cheaper for GEOS to build than a multipoint.
-    outlines = shapely.convex_hull(shapely.linestrings(points, indices=compact))
-    return candidate, outlines

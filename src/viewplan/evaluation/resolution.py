@@ -12,13 +12,13 @@ from __future__ import annotations
 import numpy as np
 
 from viewplan.evaluation.base import CandidateBatch, ViewTest
+from viewplan.evaluation.registry import register
 
 
+@register("resolution")
 class Resolution(ViewTest):
     """0: at least ``min_resolution`` px/mm everywhere on the task. 1: 1/sqrt(2) of it."""
 
-    name = "resolution"
-    rank = 3
     vectorised = True
 
     def measure(self, batch: CandidateBatch) -> dict[str, np.ndarray]:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from viewplan.evaluation.base import CandidateBatch, ViewTest
+from viewplan.evaluation.registry import register
 
 
 def silhouette_areas(task_cam: np.ndarray, triangles: np.ndarray, camera_matrix) -> np.ndarray:
@@ -33,11 +34,10 @@ def silhouette_areas(task_cam: np.ndarray, triangles: np.ndarray, camera_matrix)
     return 0.25 * np.abs(cross).sum(axis=1)
 
 
+@register("task_view")
 class TaskView(ViewTest):
     """0: preferred direction, distance and fill. 1: marginal on one of them."""
 
-    name = "task_view"
-    rank = 5
     vectorised = True
 
     def measure(self, batch: CandidateBatch) -> dict[str, np.ndarray]:

@@ -9,15 +9,14 @@ area(projected). 0: wholly inside the image. 1: 10 % clipped. 10: nothing visibl
 from __future__ import annotations
 
 from viewplan.evaluation.base import Context, TestResult, ViewTest
+from viewplan.evaluation.registry import register
 
 MARGINAL_CLIPPED_FRACTION = 0.1
 
 
+@register("visibility")
 class Visibility(ViewTest):
     """0: task wholly in the image. 1: 10 % of its silhouette clipped. 10: invisible."""
-
-    name = "visibility"
-    rank = 6
 
     def __call__(self, context: Context) -> TestResult:
         full_area = context.task_polygon.area

@@ -19,7 +19,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from itertools import combinations
 
-import fcl
 import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull
@@ -28,6 +27,7 @@ from viewplan.geometry.collision import (
     CollisionWorld,
     fcl_transform,
     mesh_geometry,
+    placed_object,
     separating_plane_of,
     shape_geometry,
 )
@@ -137,11 +137,11 @@ class Workcell:
         self.task_triangles = closed_hull_triangles(self.task_vertices)
         self.task_centre = self.task_vertices.mean(axis=0)
         if task.box is not None:
-            self.task_geometry = fcl.Box(*task.box)
+            self.task_geometry = shape_geometry("box", task.box)
         else:
             local = transform_points(invert(self.task2world), self.task_vertices)
             self.task_geometry = mesh_geometry(trimesh.convex.convex_hull(local))
-        self._task_object = fcl.CollisionObject(self.task_geometry, fcl_transform(self.task2world))
+        self._task_object = placed_object(self.task_geometry, self.task2world)
 
     def _init_workspace(self) -> None:
         planes = self.scene.workspace
@@ -156,11 +156,8 @@ class Workcell:
         for obstacle in self.scene.obstacles:
             obstacle2world = obstacle.pose.matrix()
             mesh = obstacle_mesh(obstacle, self.scene)
-            geometry = (
-                mesh_geometry(mesh)
-                if obstacle.mesh is not None
-                else shape_geometry(*_obstacle_primitive(obstacle))
-            )
+            kind, size = obstacle.shape.primitive()
+            geometry = shape_geometry(kind, size, mesh)
             environment.append((obstacle.name, geometry, obstacle2world))
             if obstacle.occludes:
                 image_names.append(obstacle.name)
@@ -191,7 +188,7 @@ class Workcell:
 
     def _task_plane(self, geometry, shape2world) -> tuple[np.ndarray, float]:
         """Plane separating the task (negative side) from a fixed shape (positive side)."""
-        shape = fcl.CollisionObject(geometry, fcl_transform(shape2world))
+        shape = placed_object(geometry, shape2world)
         return separating_plane_of(self._task_object, shape, self.task_centre)
 
     # -- the moving camera robot ------------------------------------------------------
@@ -203,10 +200,10 @@ class Workcell:
         self.moving_links = np.array([s.link for s in moving_shapes] + [flange_link], dtype=int)
         self.moving_shape2link = np.array([s.shape2link for s in moving_shapes] + [self.cam2flange])
         geometries = [shape_geometry(s.kind, s.size, s.mesh) for s in moving_shapes]
-        body = fcl.Box(*self.scene.camera.body)
+        body = shape_geometry("box", self.scene.camera.body)
         self.moving_geometries = [*geometries, body]
         # Moving shapes placed per query by own_task_plane (not the collision world's).
-        self._moving_plane_objects = [fcl.CollisionObject(g) for g in self.moving_geometries]
+        self._moving_plane_objects = [placed_object(g) for g in self.moving_geometries]
         self.moving_names = [*names, CAMERA_BODY]
         # Own links as image objects, in link frames (the camera body is not projected).
         self.own_objects = ImageObjects.stack(names, [link_hull(s) for s in moving_shapes])
@@ -249,12 +246,3 @@ def closed_hull_triangles(vertices: np.ndarray) -> np.ndarray:
     """(F, 3) vertex indices of the triangulated convex hull of (v, 3) points (the scene
     model guarantees a task hull of nonzero volume)."""
     return np.asarray(ConvexHull(vertices).simplices, dtype=int)
-
-
-def _obstacle_primitive(obstacle) -> tuple[str, tuple[float, ...]]:
-    """fcl primitive kind and size of a box/cylinder/sphere obstacle."""
-    if obstacle.box is not None:
-        return "box", obstacle.box.size
-    if obstacle.cylinder is not None:
-        return "cylinder", (obstacle.cylinder.radius, obstacle.cylinder.length)
-    return "sphere", (obstacle.sphere.radius,)

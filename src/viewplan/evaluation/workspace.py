@@ -11,13 +11,13 @@ import numpy as np
 
 from viewplan.evaluation.base import CandidateBatch, ViewTest
 from viewplan.evaluation.kinematics import unreachable_badness
+from viewplan.evaluation.registry import register
 
 
+@register("workspace")
 class Workspace(ViewTest):
     """0: inside every clipping plane. >= ``infeasible``: outside at least one."""
 
-    name = "workspace"
-    rank = 1
     vectorised = True
     binary = True
 

@@ -61,6 +61,14 @@ def fcl_transform(a2world: np.ndarray) -> fcl.Transform:
     return fcl.Transform(a2world[:3, :3], a2world[:3, 3])
 
 
+def placed_object(geometry, a2world: np.ndarray | None = None) -> fcl.CollisionObject:
+    """fcl object of ``geometry`` at ``a2world`` (4, 4) (identity when None; move it
+    later with ``setTransform(fcl_transform(...))``)."""
+    if a2world is None:
+        return fcl.CollisionObject(geometry, fcl.Transform())
+    return fcl.CollisionObject(geometry, fcl_transform(a2world))
+
+
 @dataclass(frozen=True)
 class CollisionReport:
     """Outcome of one collision query.
@@ -99,7 +107,7 @@ class CollisionWorld:
         self._env_objects = []
         for name, geometry, shape2world in environment:
             self._names[id(geometry)] = name
-            self._env_objects.append(fcl.CollisionObject(geometry, fcl_transform(shape2world)))
+            self._env_objects.append(placed_object(geometry, shape2world))
         self._environment.registerObjects(self._env_objects)
         self._environment.setup()
         self._moving_names = [name for name, _ in moving]
@@ -107,7 +115,7 @@ class CollisionWorld:
         self._moving_objects = []
         for name, geometry in moving:
             self._names[id(geometry)] = name
-            self._moving_objects.append(fcl.CollisionObject(geometry, fcl.Transform()))
+            self._moving_objects.append(placed_object(geometry))
         self._moving = fcl.DynamicAABBTreeCollisionManager()
         self._moving.registerObjects(self._moving_objects)
         self._moving.setup()
@@ -173,9 +181,9 @@ def separating_plane(
     normal : (3,) unit vector from a toward b.
     offset : float (m).
     """
-    object_a = fcl.CollisionObject(geometry_a, fcl_transform(a2world))
-    object_b = fcl.CollisionObject(geometry_b, fcl_transform(b2world))
-    return separating_plane_of(object_a, object_b, inside_a)
+    return separating_plane_of(
+        placed_object(geometry_a, a2world), placed_object(geometry_b, b2world), inside_a
+    )
 
 
 def separating_plane_of(

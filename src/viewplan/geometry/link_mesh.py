@@ -1,4 +1,4 @@
-"""Triangle meshes of robot link shapes, one tessellation for every user.
+"""Triangle meshes of robot link shapes and primitives, one tessellation for every user.
 
 The evaluator projects the convex hulls of these meshes (occlusion, clutter) and the
 pictures draw the meshes themselves, so a predicted image shows the robot links
@@ -33,21 +33,35 @@ def link_shape_mesh(shape) -> trimesh.Trimesh:
     -------
     trimesh.Trimesh, a new mesh (the caller may transform it in place).
     """
-    if shape.kind == "mesh":
-        mesh = shape.mesh.copy()
-    elif shape.kind == "box":
-        mesh = trimesh.creation.box(extents=shape.size)
-    elif shape.kind == "sphere":
-        mesh = trimesh.creation.icosphere(subdivisions=SPHERE_SUBDIVISIONS, radius=shape.size[0])
-    elif shape.kind == "capsule":
-        radius, length = shape.size
-        mesh = trimesh.creation.capsule(
-            height=length, radius=radius, count=[ROUND_SECTIONS, CAP_RINGS]
-        )
-    elif shape.kind == "cylinder":
-        radius, length = shape.size
-        mesh = trimesh.creation.cylinder(radius=radius, height=length, sections=ROUND_SECTIONS)
-    else:
-        raise ValueError(f"unknown link shape kind {shape.kind!r}")
+    mesh = shape.mesh.copy() if shape.kind == "mesh" else primitive_mesh(shape.kind, shape.size)
     mesh.apply_transform(np.asarray(shape.shape2link, dtype=float))
     return mesh
+
+
+def primitive_mesh(
+    kind: str,
+    size,
+    *,
+    sections: int = ROUND_SECTIONS,
+    sphere_subdivisions: int = SPHERE_SUBDIVISIONS,
+) -> trimesh.Trimesh:
+    """Mesh of a primitive centred on its frame (m), sizes as
+    :func:`viewplan.geometry.collision.shape_geometry` takes them.
+
+    Parameters
+    ----------
+    kind : ``"box"``, ``"sphere"``, ``"capsule"`` or ``"cylinder"`` (axis z).
+    size : box edges (3,); sphere (radius,); capsule, cylinder (radius, length).
+    sections : facets around round shapes. sphere_subdivisions : icosphere level.
+    """
+    if kind == "box":
+        return trimesh.creation.box(extents=size)
+    if kind == "sphere":
+        return trimesh.creation.icosphere(subdivisions=sphere_subdivisions, radius=size[0])
+    if kind == "capsule":
+        radius, length = size
+        return trimesh.creation.capsule(height=length, radius=radius, count=[sections, CAP_RINGS])
+    if kind == "cylinder":
+        radius, length = size
+        return trimesh.creation.cylinder(radius=radius, height=length, sections=sections)
+    raise ValueError(f"unknown shape kind {kind!r}")

@@ -119,3 +119,57 @@ def clip_to_image(polygon: shapely.Geometry, image_size) -> shapely.Geometry:
     if polygon.is_empty or (xmin >= 0 and ymin >= 0 and xmax <= width and ymax <= height):
         return polygon
     return shapely.intersection(polygon, image_polygon(image_size))
+
+
+def hull_silhouettes(points_cam, hulls, camera_matrix, z_near: float, bounds):
+    """Silhouettes of the convex hulls among stacked ones whose image box nears
+    ``bounds``, all at once.
+
+    Hulls crossing the near plane are cut by it: their vertices in front plus the
+    crossing points of their hull edges. Hulls wholly behind it are left out.
+
+    Parameters
+    ----------
+    points_cam : (N, 3) camera-frame vertices of every hull, hull after hull (m).
+    hulls : their layout, with ``starts`` (k,), ``owner`` (N,), ``edges`` (E, 2) and
+        ``edge_owner`` (E,) (see :class:`viewplan.evaluation.workcell.ImageObjects`).
+    camera_matrix : (3, 3) K (pixels). z_near : near plane distance (m).
+    bounds : (xmin, ymin, xmax, ymax) pixels.
+
+    Returns
+    -------
+    index : (m,) the hulls kept. outlines : (m,) their convex image polygons (pixels).
+    """
+    if len(hulls.starts) == 0:
+        return np.empty(0, int), np.empty(0, object)
+    camera_matrix = np.asarray(camera_matrix, dtype=float)
+    focal, principal = camera_matrix[[0, 1], [0, 1]], camera_matrix[:2, 2]
+    depth = points_cam[:, 2]
+    in_front = depth >= z_near
+    pixels = points_cam[:, :2] / np.maximum(depth, z_near)[:, None] * focal + principal
+    low = np.minimum.reduceat(pixels, hulls.starts)
+    high = np.maximum.reduceat(pixels, hulls.starts)
+    in_box = np.all((high >= bounds[:2]) & (low <= bounds[2:]), axis=1)
+    any_front = np.logical_or.reduceat(in_front, hulls.starts)
+    crossing = ~np.logical_and.reduceat(in_front, hulls.starts)
+    chosen = any_front & (in_box | crossing)
+    candidate = np.flatnonzero(chosen)
+    if len(candidate) == 0:
+        return candidate, np.empty(0, object)
+    keep = chosen[hulls.owner] & in_front
+    points, owners = pixels[keep], hulls.owner[keep]
+    if crossing[candidate].any():
+        start, end = hulls.edges[:, 0], hulls.edges[:, 1]
+        cut = chosen[hulls.edge_owner] & (in_front[start] != in_front[end])
+        a, b = points_cam[start[cut]], points_cam[end[cut]]
+        t = (z_near - a[:, 2]) / (b[:, 2] - a[:, 2])
+        crossings = a[:, :2] + t[:, None] * (b[:, :2] - a[:, :2])
+        crossings = crossings / z_near * focal + principal
+        owners = np.concatenate([owners, hulls.edge_owner[cut]])
+        order = np.argsort(owners, kind="stable")
+        points, owners = np.concatenate([points, crossings])[order], owners[order]
+    compact = np.searchsorted(candidate, owners)
+    # A line string through the points in any order has their convex hull, and is far
+    # cheaper for GEOS to build than a multipoint.
+    outlines = shapely.convex_hull(shapely.linestrings(points, indices=compact))
+    return candidate, outlines

@@ -30,25 +30,13 @@ from pydantic import (
     model_validator,
 )
 
+from viewplan.evaluation.registry import check_test_name
 from viewplan.geometry.transforms import make_transform, rpy_to_matrix
 
 #: Built-in robot model names and their number of joints. The kinematic models live in
 #: :mod:`viewplan.robots`; the scene layer only checks names and joint counts.
 BUILTIN_ROBOT_DOF: dict[str, int] = {"puma560": 6}
 BUILTIN_ROBOTS: tuple[str, ...] = tuple(BUILTIN_ROBOT_DOF)
-
-TEST_NAMES = (
-    "kinematics",
-    "workspace",
-    "focus",
-    "resolution",
-    "axis_offset",
-    "task_view",
-    "visibility",
-    "occlusion",
-    "clutter",
-    "collision",
-)
 
 #: Tolerance on ``R R^T = I`` for a user-given 4x4 matrix (typed-in values such as
 #: 0.7071 are accepted; :meth:`Pose.matrix` returns the nearest exact rotation).
@@ -325,6 +313,10 @@ class BoxShape(Model):
 
     size: Size3
 
+    def primitive(self) -> tuple[str, tuple[float, ...]]:
+        """(kind, size) as :func:`viewplan.geometry.collision.shape_geometry` takes them."""
+        return "box", self.size
+
 
 class CylinderShape(Model):
     """Cylinder along its local z axis, centred on its frame: ``radius``, ``length`` (m)."""
@@ -332,11 +324,19 @@ class CylinderShape(Model):
     radius: Positive
     length: Positive
 
+    def primitive(self) -> tuple[str, tuple[float, ...]]:
+        """(kind, size) as :func:`viewplan.geometry.collision.shape_geometry` takes them."""
+        return "cylinder", (self.radius, self.length)
+
 
 class SphereShape(Model):
     """Sphere of ``radius`` (m) centred on its frame."""
 
     radius: Positive
+
+    def primitive(self) -> tuple[str, tuple[float, ...]]:
+        """(kind, size) as :func:`viewplan.geometry.collision.shape_geometry` takes them."""
+        return "sphere", (self.radius,)
 
 
 class MeshShape(Model):
@@ -345,6 +345,11 @@ class MeshShape(Model):
 
     file: Name
     scale: Positive = 1.0
+
+    def primitive(self) -> tuple[str, tuple[float, ...]]:
+        """``("mesh", ())``: the triangles come from the file
+        (:func:`viewplan.scene.shapes.load_obstacle_mesh`)."""
+        return "mesh", ()
 
 
 class Obstacle(Model):
@@ -467,12 +472,11 @@ class EvaluatorSettings(Model):
 
     @model_validator(mode="after")
     def _known_tests(self) -> EvaluatorSettings:
-        unknown = sorted(set(self.weights) - set(TEST_NAMES))
-        if unknown:
-            raise FieldError(
-                f"weights.{unknown[0]}",
-                f"unknown test {unknown[0]!r}; known: {', '.join(TEST_NAMES)}",
-            )
+        for name in self.weights:
+            try:
+                check_test_name(name)
+            except ValueError as exc:
+                raise FieldError(f"weights.{name}", str(exc)) from None
         return self
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import trimesh
 
 from viewplan.errors import SceneError
+from viewplan.geometry.link_mesh import primitive_mesh
 
 if TYPE_CHECKING:
     from viewplan.scene.model import Obstacle, Scene
@@ -73,19 +74,12 @@ def obstacle_mesh(obstacle: Obstacle, scene: Scene) -> trimesh.Trimesh:
     :data:`CYLINDER_SECTIONS` facets, spheres an icosphere of
     :data:`SPHERE_SUBDIVISIONS` subdivisions (vertices on the true sphere).
     """
-    if obstacle.box is not None:
-        return trimesh.creation.box(extents=obstacle.box.size)
-    if obstacle.cylinder is not None:
-        return trimesh.creation.cylinder(
-            radius=obstacle.cylinder.radius,
-            height=obstacle.cylinder.length,
-            sections=CYLINDER_SECTIONS,
-        )
-    if obstacle.sphere is not None:
-        return trimesh.creation.icosphere(
-            subdivisions=SPHERE_SUBDIVISIONS, radius=obstacle.sphere.radius
-        )
-    return load_obstacle_mesh(scene, obstacle)
+    kind, size = obstacle.shape.primitive()
+    if kind == "mesh":
+        return load_obstacle_mesh(scene, obstacle)
+    return primitive_mesh(
+        kind, size, sections=CYLINDER_SECTIONS, sphere_subdivisions=SPHERE_SUBDIVISIONS
+    )
 
 
 def obstacle_world_mesh(obstacle: Obstacle, scene: Scene) -> trimesh.Trimesh:
