@@ -1,0 +1,292 @@
+"""Held-out suite: evaluations to 1 % and 0.01 % of the minimum, each part of the search apart.
+
+The functions of ``heldout_functions.py`` (never used for tuning) in one process for: the
+region search alone (``probabilistic`` with ``polish=False``), the polish alone
+(multistart local search from scrambled Sobol points, written here with scipy's
+L-BFGS-B and finite-difference gradients), the hybrid (``probabilistic`` defaults), the
+``tree`` search, nlopt's DIRECT and DIRECT-L, scipy's shgo with its default
+(simplicial) and Sobol sampling, scipy's dual_annealing, cma with IPOP restarts, and
+uniform random sampling (the ``random`` driver).
+
+A run counts evaluations until the gap ``(f - f*) / max(|f*|, 1)`` is <= 1 % and <= 0.01 %
+(relative to |f*|, or absolute where |f*| < 1: most minima here are 0), and stops at
+the 0.01 % target or the budget. Stochastic methods report the median over the seeds
+(a run that never gets there counts as infinitely many, so a median beyond the budget
+prints "fail"; "(k/n)" says how many seeds succeeded when not all did). Deterministic
+methods (DIRECT, DIRECT-L, both shgo) run once. Each run's CPU time (time.process_time,
+the function's own cost included) is recorded; the table gives the mean per run.
+
+    python benchmarks/heldout.py [--functions ...] [--methods ...] [--seeds 10]
+        [--budget 1000] [--out benchmarks/results/heldout.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import scipy.optimize
+from scipy.stats import qmc
+
+sys.path.insert(0, str(Path(__file__).parent))
+from heldout_functions import HELDOUT, HeldoutFunction  # noqa: E402
+from provenance import provenance  # noqa: E402
+from viewplan.optimize import minimize  # noqa: E402
+
+THRESHOLDS = (1e-2, 1e-4)
+
+
+class Done(Exception):
+    """Raised by a :class:`Recorder` once the budget or the tightest threshold is reached."""
+
+
+class Recorder:
+    """Counts calls of a function; notes the first call meeting each threshold, and raises
+    :class:`Done` instead of evaluating past the budget or the tightest threshold (so
+    peers that cannot be told a budget or a target stop there too)."""
+
+    def __init__(self, function: HeldoutFunction, budget: int):
+        self.function, self.budget = function, budget
+        self.scale = max(abs(function.f_min), 1.0)
+        self.count = 0
+        self.first: list[float] = [math.inf] * len(THRESHOLDS)
+
+    def __call__(self, x) -> float:
+        if self.count >= self.budget or math.isfinite(self.first[-1]):
+            raise Done
+        self.count += 1
+        value = float(self.function.fun(np.asarray(x, dtype=float)))
+        gap = (value - self.function.f_min) / self.scale
+        for i, threshold in enumerate(THRESHOLDS):
+            if math.isinf(self.first[i]) and gap <= threshold:
+                self.first[i] = self.count
+        return value
+
+
+def target(function: HeldoutFunction) -> float:
+    return function.f_min + THRESHOLDS[-1] * max(abs(function.f_min), 1.0)
+
+
+def run_driver(method: str, **options) -> Callable[[Recorder, int], None]:
+    def run(recorder: Recorder, seed: int) -> None:
+        function = recorder.function
+        minimize(recorder, function.bounds, method, max_evals=recorder.budget,
+                 target=target(function), rng=seed, **options)  # fmt: skip
+
+    return run
+
+
+def multistart_lbfgsb(recorder: Recorder, seed: int) -> None:
+    """L-BFGS-B (finite-difference gradients) from successive scrambled Sobol points."""
+    box = np.array(recorder.function.bounds)
+    sobol = qmc.Sobol(recorder.function.dim, scramble=True, rng=seed)
+    while True:  # until the recorder raises Done
+        start = qmc.scale(sobol.random(1), box[:, 0], box[:, 1])[0]
+        scipy.optimize.minimize(recorder, start, method="L-BFGS-B", bounds=box)
+
+
+def nlopt_direct(algorithm: str) -> Callable[[Recorder, int], None]:
+    def run(recorder: Recorder, seed: int) -> None:
+        import nlopt
+
+        function = recorder.function
+        box = np.array(function.bounds)
+        opt = nlopt.opt(getattr(nlopt, algorithm), function.dim)
+        opt.set_lower_bounds(box[:, 0])
+        opt.set_upper_bounds(box[:, 1])
+        opt.set_min_objective(lambda x, grad: recorder(x))
+        opt.set_maxeval(recorder.budget)
+        opt.set_stopval(target(function))
+        opt.optimize(box.mean(axis=1))
+
+    return run
+
+
+def scipy_shgo(sampling: str) -> Callable[[Recorder, int], None]:
+    def run(recorder: Recorder, seed: int) -> None:
+        scipy.optimize.shgo(recorder, recorder.function.bounds, sampling_method=sampling)
+
+    return run
+
+
+def scipy_dual_annealing(recorder: Recorder, seed: int) -> None:
+    scipy.optimize.dual_annealing(recorder, recorder.function.bounds, rng=seed,
+                                  maxfun=recorder.budget)  # fmt: skip
+
+
+def cma_ipop(recorder: Recorder, seed: int) -> None:
+    import cma
+
+    box = np.array(recorder.function.bounds)
+    rng = np.random.default_rng(seed)
+    cma.fmin2(
+        lambda u: recorder(box[:, 0] + np.asarray(u) * (box[:, 1] - box[:, 0])),
+        lambda: rng.random(len(box)),
+        0.3,
+        {"bounds": [0, 1], "seed": seed + 1, "verbose": -9, "maxfevals": recorder.budget},
+        restarts=9,
+        incpopsize=2,
+    )
+
+
+METHODS: dict[str, Callable[[Recorder, int], None]] = {
+    "region only (probabilistic, polish=False)": run_driver("probabilistic", polish=False),
+    "polish only (multistart L-BFGS-B from Sobol)": multistart_lbfgsb,
+    "hybrid (probabilistic, defaults)": run_driver("probabilistic"),
+    "tree": run_driver("tree"),
+    "nlopt GN_DIRECT": nlopt_direct("GN_DIRECT"),
+    "nlopt GN_DIRECT_L": nlopt_direct("GN_DIRECT_L"),
+    "scipy shgo (simplicial)": scipy_shgo("simplicial"),
+    "scipy shgo (sobol)": scipy_shgo("sobol"),
+    "scipy dual_annealing": scipy_dual_annealing,
+    "cma fmin2 (IPOP)": cma_ipop,
+    "random": run_driver("random"),
+}
+SHORT = {  # column labels of the summary
+    "region only (probabilistic, polish=False)": "region",
+    "polish only (multistart L-BFGS-B from Sobol)": "polish",
+    "hybrid (probabilistic, defaults)": "hybrid",
+    "tree": "tree",
+    "nlopt GN_DIRECT": "DIRECT",
+    "nlopt GN_DIRECT_L": "DIRECT-L",
+    "scipy shgo (simplicial)": "shgo",
+    "scipy shgo (sobol)": "shgo-sobol",
+    "scipy dual_annealing": "DA",
+    "cma fmin2 (IPOP)": "cma",
+    "random": "random",
+}
+DETERMINISTIC = {"nlopt GN_DIRECT", "nlopt GN_DIRECT_L", "scipy shgo (simplicial)",
+                 "scipy shgo (sobol)"}  # fmt: skip
+
+
+def measure(run, function: HeldoutFunction, seeds: int, budget: int):
+    """(seeds, thresholds + 2) float: per seed the first-hit count of each threshold
+    (inf = never), the evaluations spent and the CPU seconds of the run."""
+    rows = []
+    for seed in range(seeds):
+        recorder = Recorder(function, budget)
+        start = time.process_time()
+        with contextlib.suppress(Done):
+            run(recorder, seed)
+        rows.append([*recorder.first, recorder.count, time.process_time() - start])
+    return np.array(rows, dtype=float)
+
+
+def median(counts: np.ndarray) -> float:
+    return float(np.median(counts))
+
+
+def cell(counts: np.ndarray) -> str:
+    """Median count over seeds, "fail" if beyond the budget, successes if not all."""
+    value = median(counts)
+    text = "fail" if math.isinf(value) else f"{value:.0f}"
+    reached = int(np.isfinite(counts).sum())
+    if reached in (0, len(counts)):
+        return text
+    return f"{text} ({reached}/{len(counts)})"
+
+
+def table(rows: dict, names: list[str], column: int) -> list[str]:
+    """Functions down, methods across; the fewest (median) evaluations in bold."""
+    methods = list(rows)
+    lines = ["| function | d | " + " | ".join(SHORT[m] for m in methods) + " |"]
+    lines.append("|---|---|" + "---|" * len(methods))
+    for f in names:
+        medians = [median(rows[m][f][:, column]) for m in methods]
+        best = min(medians)
+        cells = [cell(rows[m][f][:, column]) for m in methods]
+        cells = [f"**{c}**" if math.isfinite(best) and v == best else c
+                 for c, v in zip(cells, medians, strict=True)]  # fmt: skip
+        lines.append(f"| {f} | {HELDOUT[f].dim} | " + " | ".join(cells) + " |")
+    return lines + [""]
+
+
+def summary(rows: dict, names: list[str]) -> list[str]:
+    """Per method: functions solved (median run) and won (fewest, ties shared) at each
+    threshold, and the mean CPU seconds per run."""
+    methods = list(rows)
+    head = (
+        "| method | "
+        + " | ".join(f"solved {t:.2%} | fewest {t:.2%}" for t in THRESHOLDS)
+        + " | mean CPU s per run |"
+    )
+    lines = [head, "|---|" + "---|" * (2 * len(THRESHOLDS) + 1)]
+    for m in methods:
+        cells = []
+        for column in range(len(THRESHOLDS)):
+            medians = {f: median(rows[m][f][:, column]) for f in names}
+            best = {f: min(median(rows[k][f][:, column]) for k in methods) for f in names}
+            solved = sum(math.isfinite(v) for v in medians.values())
+            won = sum(math.isfinite(v) and v == best[f] for f, v in medians.items())
+            cells += [str(solved), str(won)]
+        seconds = np.mean(np.concatenate([rows[m][f][:, -1] for f in names]))
+        lines.append(f"| {m} | " + " | ".join(cells) + f" | {seconds:.3f} |")
+    return lines + [""]
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--functions", nargs="+", default=list(HELDOUT), choices=HELDOUT)
+    parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--budget", type=int, default=1000)
+    parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" /
+                        "heldout.md")  # fmt: skip
+    args = parser.parse_args(argv)
+
+    rows: dict[str, dict[str, np.ndarray]] = {}
+    for name in args.methods:
+        seeds = 1 if name in DETERMINISTIC else args.seeds
+        rows[name] = {}
+        for f in args.functions:
+            result = measure(METHODS[name], HELDOUT[f], seeds, args.budget)
+            rows[name][f] = result
+            cells = f"{cell(result[:, 0]):>12s} {cell(result[:, 1]):>12s}"
+            print(f"{SHORT[name]:10s} {f:17s} {cells} {result[:, -1].mean():7.3f} s", flush=True)
+
+    stochastic = [SHORT[m] for m in args.methods if m not in DETERMINISTIC]
+    lines = [
+        "# Held-out suite: evaluations to within 1 % and 0.01 % of the minimum",
+        "",
+        *provenance("heldout.py", argv),
+        "",
+        f"{len(args.functions)} functions of `benchmarks/heldout_functions.py` (never used "
+        f"for tuning). A run stops at the 0.01 % target or after {args.budget} "
+        "evaluations; the gap is (f - f\\*)/max(|f\\*|, 1). Cells: median evaluations "
+        f"over seeds 0..{args.seeds - 1} for {', '.join(stochastic)}; one run for the "
+        'deterministic DIRECT, DIRECT-L and shgo. "fail": the median run did not get '
+        'there within the budget; "(k/n)": only k of the n seeds did. Bold: fewest. '
+        "Options: viewplan defaults except `polish=False` for region; polish: L-BFGS-B "
+        "(scipy defaults, finite differences) restarted from successive scrambled Sobol "
+        "points (the polish is not yet a separate viewplan component); DIRECT / DIRECT-L: "
+        "nlopt `GN_DIRECT` / `GN_DIRECT_L` with maxeval and stopval; shgo and "
+        "dual_annealing: scipy defaults (dual_annealing maxfun = budget); cma.fmin2 on "
+        "the unit cube, sigma0 0.3, up to 9 IPOP restarts; random: uniform samples. "
+        "CPU time: time.process_time per run, function cost included.",
+        "",
+        "## Summary",
+        "",
+        "solved: functions whose median run reaches the threshold within the budget; "
+        "fewest: functions where the method's median is the lowest (ties count for all).",
+        "",
+        *summary(rows, args.functions),
+    ]
+    for column, threshold in enumerate(THRESHOLDS):
+        lines += [f"## Evaluations to within {threshold:.2%}", ""]
+        lines += table(rows, args.functions, column)
+    lines += ["## Evaluations spent (median; below the budget: stopped at the target or "
+              "by itself)", ""]  # fmt: skip
+    lines += table(rows, args.functions, len(THRESHOLDS))
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text("\n".join(lines))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
