@@ -275,13 +275,14 @@ def _run_evaluate(args) -> int:
     scene = _load(args.scene)
     target = task_origin(scene) if args.look_at is None else np.array(args.look_at)
     cam2world = look_at(np.array(args.camera), target)
-    evaluation = Evaluator(scene).evaluate(cam2world, full=True)
+    evaluator = Evaluator(scene)
+    evaluation = evaluator.evaluate(cam2world, full=True)
     if args.json:
         print(json.dumps(evaluation.to_dict(), indent=2, default=float))
     else:
         print(format_evaluation(evaluation))
     if args.out is not None:
-        written = write_evaluation(evaluation, scene, args.out)
+        written = write_evaluation(evaluation, scene, args.out, robots=evaluator.workcell.robots)
         print("wrote " + ", ".join(str(path) for path in written), file=sys.stderr)
     return 0
 

@@ -8,16 +8,10 @@ from tests.robots.helpers import ARM6_URDF
 
 from viewplan.errors import SceneError
 from viewplan.geometry.transforms import make_transform, rpy_to_matrix
-from viewplan.robots import BUILTIN_MODELS, RobotModel, build_robot
+from viewplan.robots import build_robot
 from viewplan.robots.puma import PUMA560_HOME, PUMA560_LIMITS, puma560
 from viewplan.scene.io import scene_from_dict
 from viewplan.scene.model import Robot
-
-
-def test_builtin_registry():
-    assert "puma560" in BUILTIN_MODELS
-    robot = BUILTIN_MODELS["puma560"](name="left")
-    assert isinstance(robot, RobotModel) and robot.name == "left" and robot.dof == 6
 
 
 def test_builtin_with_base_and_overrides():

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 import viewplan
 from viewplan.geometry.transforms import rpy_to_matrix
 from viewplan.scene import demo_scene, dump_scene, load_scene, scene_from_dict, scene_schema
-from viewplan.scene.model import BUILTIN_ROBOT_DOF, Pose
+from viewplan.scene.model import Pose
 
 
 @pytest.mark.parametrize("name", ["minimal.yaml", "full.yaml"])
@@ -149,14 +149,6 @@ def test_search_section_values_load_and_default_to_unset():
     assert (search.distance_margin, search.max_rotation, search.bounds) == (1.5, 0.2, None)
     unset = load_scene(SCENES / "minimal.yaml").search
     assert all(value is None for value in unset.model_dump().values())
-
-
-def test_builtin_robot_names_and_joint_counts_match_the_robot_registry():
-    from viewplan.robots import BUILTIN_MODELS
-
-    assert set(BUILTIN_MODELS) == set(BUILTIN_ROBOT_DOF)
-    for name, dof in BUILTIN_ROBOT_DOF.items():
-        assert BUILTIN_MODELS[name](name=name).dof == dof
 
 
 finite = st.floats(-1e6, 1e6, allow_nan=False, allow_subnormal=True)

@@ -44,11 +44,13 @@ def task_world_vertices(scene):
     return task_vertices(scene.task)
 
 
-def write_pictures(scene, evaluation, directory, *, plan=None):
+def write_pictures(scene, evaluation, directory, *, plan=None, robots=None):
     """Write predicted.png, scene.png (and convergence.png if ``plan``) into ``directory``
-    for a full ``evaluation``."""
+    for a full ``evaluation``; ``robots`` (name -> RobotModel, e.g. the evaluator's
+    ``workcell.robots``) are drawn, built from the scene only when not given."""
     directory = Path(directory)
-    solids = scene_solids(scene, scene_robots(scene), evaluation.joints)
+    robots = scene_robots(scene) if robots is None else robots
+    solids = scene_solids(scene, robots, evaluation.joints)
     task_world = task_world_vertices(scene)
     save_figure(
         render_predicted(scene, evaluation, solids, task_world), directory / "predicted.png"
@@ -63,30 +65,32 @@ def write_pictures(scene, evaluation, directory, *, plan=None):
         save_figure(figure, directory / "convergence.png")
 
 
-def write_plan(plan, scene, out, *, html: bool = False) -> list[Path]:
+def write_plan(plan, scene, out, *, html: bool = False, robots=None) -> list[Path]:
     """Write :data:`OUTPUT_FILES` for ``plan`` into ``out`` (created if missing), and
     ``report.html`` beside them if ``html``; other :data:`MANAGED_FILES` are removed.
+    ``robots``: as :func:`write_pictures`.
 
     Raises OSError if ``out`` cannot be created or written; ``out`` is then as before.
     """
 
     def write(staging: Path) -> None:
         (staging / "result.json").write_text(plan.to_json() + "\n")
-        write_pictures(scene, plan.evaluation, staging, plan=plan)
+        write_pictures(scene, plan.evaluation, staging, plan=plan, robots=robots)
         if html:
             (staging / "report.html").write_text(report_html(plan))
 
     return _publish(out, OUTPUT_FILES + (("report.html",) if html else ()), write)
 
 
-def write_evaluation(evaluation, scene, out) -> list[Path]:
+def write_evaluation(evaluation, scene, out, *, robots=None) -> list[Path]:
     """Write evaluation.json, predicted.png and scene.png for one full evaluation into
-    ``out``; other :data:`MANAGED_FILES` are removed (see :func:`write_plan`)."""
+    ``out``; other :data:`MANAGED_FILES` are removed (see :func:`write_plan`).
+    ``robots``: as :func:`write_pictures`."""
 
     def write(staging: Path) -> None:
         text = json.dumps(evaluation.to_dict(), indent=2, default=float)
         (staging / "evaluation.json").write_text(text + "\n")
-        write_pictures(scene, evaluation, staging)
+        write_pictures(scene, evaluation, staging, robots=robots)
 
     return _publish(out, ("evaluation.json", "predicted.png", "scene.png"), write)
 

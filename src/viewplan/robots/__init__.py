@@ -1,8 +1,8 @@
 """Robot kinematics: the built-in Puma-type arm (closed-form IK) and URDF robots.
 
 ``build_robot(spec, scene)`` turns a :class:`viewplan.scene.model.Robot` into a
-:class:`RobotModel`; ``BUILTIN_MODELS`` maps model names to factories
-``factory(name=..., base2world=...) -> RobotModel``.
+:class:`RobotModel`; the built-in models are the registry
+:data:`viewplan.robots.models.ROBOT_MODELS`.
 """
 
 from __future__ import annotations
@@ -14,15 +14,23 @@ import numpy as np
 
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.robots.base import LinkShape, RobotModel
+from viewplan.robots.models import ROBOT_MODELS
 from viewplan.robots.puma import puma560
-from viewplan.robots.urdf import UrdfRobot
 
 if TYPE_CHECKING:
+    from viewplan.robots.urdf import UrdfRobot
     from viewplan.scene.model import Robot
 
-BUILTIN_MODELS = {"puma560": puma560}
+__all__ = ["ROBOT_MODELS", "LinkShape", "RobotModel", "UrdfRobot", "build_robot", "puma560"]
 
-__all__ = ["BUILTIN_MODELS", "LinkShape", "RobotModel", "UrdfRobot", "build_robot"]
+
+def __getattr__(name: str):
+    """``UrdfRobot`` on first use: yourdfpy is imported only when a URDF is read."""
+    if name == "UrdfRobot":
+        from viewplan.robots.urdf import UrdfRobot
+
+        return UrdfRobot
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def build_robot(spec: Robot, scene=None) -> RobotModel:
@@ -46,17 +54,16 @@ def build_robot(spec: Robot, scene=None) -> RobotModel:
     file = None if source is None else str(source)
     base2world = spec.base.matrix()
     if spec.model is not None:
-        if spec.model not in BUILTIN_MODELS:
-            known = ", ".join(sorted(BUILTIN_MODELS))
-            raise SceneError(
-                f"unknown robot model {spec.model!r}; known: {known}",
-                file=file,
-                field=f"{field}.model",
-            )
-        robot = BUILTIN_MODELS[spec.model](name=spec.name, base2world=base2world)
+        try:
+            model = ROBOT_MODELS.get(spec.model)
+        except ViewplanValueError as error:
+            raise SceneError(str(error), file=file, field=f"{field}.model") from None
+        robot = model.build(name=spec.name, base2world=base2world)
     else:
         resolve = getattr(scene, "resolve_path", None)
         path = Path(resolve(spec.urdf)) if callable(resolve) else Path(spec.urdf)
+        from viewplan.robots.urdf import UrdfRobot
+
         robot = UrdfRobot(path, name=spec.name, base2world=base2world)
     for key, override in (
         ("joint_limits", {"joint_limits": spec.joint_limits}),

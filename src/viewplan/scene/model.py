@@ -30,13 +30,13 @@ from pydantic import (
     model_validator,
 )
 
+from viewplan.errors import ViewplanValueError
 from viewplan.evaluation.registry import check_test_name
 from viewplan.geometry.transforms import make_transform, rpy_to_matrix
+from viewplan.robots.models import ROBOT_MODELS
 
-#: Built-in robot model names and their number of joints. The kinematic models live in
-#: :mod:`viewplan.robots`; the scene layer only checks names and joint counts.
-BUILTIN_ROBOT_DOF: dict[str, int] = {"puma560": 6}
-BUILTIN_ROBOTS: tuple[str, ...] = tuple(BUILTIN_ROBOT_DOF)
+#: Built-in robot model names (the registry :data:`viewplan.robots.models.ROBOT_MODELS`).
+BUILTIN_ROBOTS: tuple[str, ...] = tuple(ROBOT_MODELS.names())
 
 #: Tolerance on ``R R^T = I`` for a user-given 4x4 matrix (typed-in values such as
 #: 0.7071 are accepted; :meth:`Pose.matrix` returns the nearest exact rotation).
@@ -269,11 +269,11 @@ class Robot(Model):
     def _check_robot(self) -> Robot:
         if (self.model is None) == (self.urdf is None):
             raise ValueError("give exactly one of model or urdf")
-        if self.model is not None and self.model not in BUILTIN_ROBOT_DOF:
-            raise FieldError(
-                "model",
-                f"unknown built-in robot model {self.model!r}; known: {', '.join(BUILTIN_ROBOTS)}",
-            )
+        if self.model is not None:
+            try:
+                ROBOT_MODELS.get(self.model)
+            except ViewplanValueError as error:
+                raise FieldError("model", str(error)) from None
         dof = self.dof
         for key in ("joint_limits", "joints", "home"):
             values = getattr(self, key)
@@ -301,7 +301,7 @@ class Robot(Model):
         """Number of joints when known from the scene (built-in model or given limits);
         ``None`` for a URDF robot without ``joint_limits`` (known once the URDF loads)."""
         if self.model is not None:
-            return BUILTIN_ROBOT_DOF[self.model]
+            return ROBOT_MODELS.get(self.model).dof
         return None if self.joint_limits is None else len(self.joint_limits)
 
 
