@@ -5,8 +5,9 @@ clutter_fraction = (area of the union of behind-objects' overlaps with the task
 / area(task). The band is ``settings.clutter_margin`` times the square root of the
 task's visible silhouette area wide (a mitred outward offset of the convex silhouette).
 badness = clutter_fraction. 0: clean background and surround. 1: clutter as large as
-the task's own image. Support surfaces (a table under the task) are always behind it;
-give them ``occludes: false`` to leave them out of occlusion and clutter.
+the task's own image. Supports, fixtures and bins (always behind or around the task)
+given ``clutter: false`` are no clutter but still occlude; ``occludes: false`` leaves an
+object out of both.
 """
 
 from __future__ import annotations
@@ -28,16 +29,18 @@ class Clutter(ViewTest):
         analysis = context.shared("overlap", image_overlap)
         if not analysis.names:
             return TestResult(0.0, {"clutter_fraction": 0.0, "clutter": []})
-        touching = analysis.overlap_areas > 0
+        clutters = analysis.clutters
+        touching = (analysis.overlap_areas > 0) & clutters
         behind_area = union_area(analysis.overlaps[touching & ~analysis.in_front])
         surround = shapely.buffer(analysis.task, analysis.margin, join_style="mitre")
-        near = shapely.intersects(analysis.silhouettes, surround)
+        near = clutters & shapely.intersects(analysis.silhouettes, surround)
         near_parts = shapely.intersection(analysis.silhouettes[near], surround)
         around_area = union_area(near_parts) - union_area(analysis.overlaps[touching])
         fraction = (behind_area + max(around_area, 0.0)) / analysis.task_area
+        names = [name for name, hit in zip(analysis.names, near, strict=True) if hit]
         detail = {
             "clutter_fraction": fraction,
             "behind_fraction": behind_area / analysis.task_area,
-            "clutter": [name for name, hit in zip(analysis.names, near, strict=True) if hit],
+            "clutter": list(dict.fromkeys(names)),
         }
         return TestResult(fraction, detail)

@@ -3,7 +3,8 @@
 occluded_fraction = area(union of front objects' overlaps with the task) / area(task),
 see :mod:`viewplan.evaluation.overlap` for the depth rule. badness =
 (occluded_fraction / 0.1)^2. 0: unoccluded. 1: 10 % hidden. 100: wholly hidden.
-The object with the largest overlap in front is the ``worst_occluder``.
+The object whose parts in front overlap the task most (summed) is the
+``worst_occluder``.
 """
 
 from __future__ import annotations
@@ -31,11 +32,11 @@ class Occlusion(ViewTest):
             return TestResult(0.0, {"occluded_fraction": 0.0, "worst_occluder": None})
         covered = shapely.union_all(analysis.overlaps[front])
         fraction = min(covered.area / analysis.task_area, 1.0)
-        worst = analysis.names[front[np.argmax(analysis.overlap_areas[front])]]
+        areas = analysis.area_by_name(front)
         detail = {
             "occluded_fraction": fraction,
-            "worst_occluder": worst,
-            "occluders": [analysis.names[i] for i in front],
+            "worst_occluder": max(areas, key=areas.__getitem__),
+            "occluders": list(areas),
             "occluded_polygon": covered,
         }
         return TestResult((fraction / MARGINAL_OCCLUDED_FRACTION) ** 2, detail)

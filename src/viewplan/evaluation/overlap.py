@@ -2,12 +2,18 @@
 
 Shared by the occlusion and clutter tests, computed once per candidate.
 
-Depth rule: each object's hull and the task's are separated by a plane (precomputed
-once for static objects, computed on demand for the camera robot's own links; for
-touching or overlapping shapes the plane of fcl's contact). An object whose image
-overlaps the task's is *in front* (an occluder) when the camera is on the object's side
-of that plane: every line of sight then meets the object's half-space first. Otherwise
-it lies behind the task and counts as clutter. For convex, disjoint shapes this is exact.
+Image parts: a convex object is one part, its hull. A non-convex mesh (see
+:class:`~viewplan.evaluation.workcell.Facets`) whose hull comes near the task becomes
+its triangles, one part each (only the front faces of a closed mesh: its back faces
+lie behind them), so its true silhouette and depth are used.
+
+Depth rule: each part and the task's hull are separated by a plane (precomputed once
+for static parts, computed on demand for the camera robot's own links; for touching or
+overlapping shapes the plane of least overlap). A part whose image overlaps the task's
+is *in front* (an occluder) when the camera is on the part's side of that plane: every
+line of sight then meets the part's half-space first. Otherwise it lies behind the task
+and counts as clutter. For convex parts disjoint from the task (triangles always are,
+unless they cut into it) this is exact.
 
 Only objects whose projected bounding box comes within the clutter margin of the
 task's visible silhouette get polygons built, all in one vectorised shapely call.
@@ -16,33 +22,47 @@ task's visible silhouette get polygons built, all in one vectorised shapely call
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
+from types import SimpleNamespace
 
 import numpy as np
 import shapely
 
 from viewplan.evaluation.base import Context
 from viewplan.geometry.projection import EMPTY, hull_silhouettes
+from viewplan.geometry.separation import triangle_planes
 from viewplan.geometry.transforms import transform_points
 
 
 @dataclass
 class ImageOverlap:
-    """Image-plane relations of the task and the objects near it (pixels).
+    """Image-plane relations of the task and the parts near it (pixels).
 
     task : visible task silhouette; task_area : its area (pixels^2).
     margin : clutter band width (pixels).
-    names, silhouettes, overlaps (silhouette ∩ task), overlap_areas, in_front :
-        one entry per object near the task.
+    names, owners (image-object index), silhouettes, overlaps (silhouette ∩ task),
+        overlap_areas, in_front, clutters (the owner counts as clutter) : one entry
+        per part near the task.
     """
 
     task: shapely.Geometry
     task_area: float
     margin: float = 0.0
     names: list[str] = field(default_factory=list)
+    owners: np.ndarray = field(default_factory=lambda: np.empty(0, int))
     silhouettes: np.ndarray = field(default_factory=lambda: np.empty(0, object))
     overlaps: np.ndarray = field(default_factory=lambda: np.empty(0, object))
     overlap_areas: np.ndarray = field(default_factory=lambda: np.empty(0))
     in_front: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+    clutters: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
+
+    def area_by_name(self, parts: np.ndarray) -> dict[str, float]:
+        """Summed overlap area (pixels^2) per object name of the ``parts`` (indices)."""
+        areas: dict[str, float] = {}
+        for part in parts:
+            name = self.names[part]
+            areas[name] = areas.get(name, 0.0) + float(self.overlap_areas[part])
+        return areas
 
 
 def image_overlap(context: Context) -> ImageOverlap:
@@ -66,24 +86,31 @@ def image_overlap(context: Context) -> ImageOverlap:
     index, outlines = hull_silhouettes(
         points_cam, objects, workcell.camera_matrix, workcell.z_near, bounds
     )
-    analysis.names = [objects.names[i] for i in index]
-    analysis.silhouettes = outlines
+    concave = workcell.concave[index]
+    facets = _facet_parts(context, index[concave], link2world, bounds)
+    owners = np.concatenate([index[~concave], facets.owner])
+    analysis.owners = owners
+    analysis.names = [objects.names[i] for i in owners]
+    analysis.clutters = workcell.clutters[owners]
+    analysis.silhouettes = np.concatenate([outlines[~concave], facets.outlines])
     # The predicate is far cheaper than an overlay; only touching pairs get one.
-    analysis.overlaps = np.full(len(index), EMPTY, dtype=object)
-    touching = shapely.intersects(outlines, task)
-    analysis.overlaps[touching] = shapely.intersection(outlines[touching], task)
+    analysis.overlaps = np.full(len(owners), EMPTY, dtype=object)
+    touching = shapely.intersects(analysis.silhouettes, task)
+    analysis.overlaps[touching] = shapely.intersection(analysis.silhouettes[touching], task)
     analysis.overlap_areas = shapely.area(analysis.overlaps)
     covering = analysis.overlap_areas > 0
-    own = index >= len(static.names)
-    analysis.in_front = np.zeros(len(index), dtype=bool)
-    hit = np.flatnonzero(covering & ~own)
+    hulls = np.count_nonzero(~concave)
+    own = owners >= len(static.names)
+    analysis.in_front = np.zeros(len(owners), dtype=bool)
+    hit = np.flatnonzero(covering[:hulls] & ~own[:hulls])
     analysis.in_front[hit] = (
-        workcell.static_plane_normals[index[hit]] @ camera_position
-        > workcell.static_plane_offsets[index[hit]]
+        workcell.static_plane_normals[owners[hit]] @ camera_position
+        > workcell.static_plane_offsets[owners[hit]]
     )
-    for slot in np.flatnonzero(covering & own):
-        normal, offset = workcell.own_task_plane(index[slot] - len(static.names), link2world)
+    for slot in np.flatnonzero(covering[:hulls] & own[:hulls]):
+        normal, offset = workcell.own_task_plane(owners[slot] - len(static.names), link2world)
         analysis.in_front[slot] = normal @ camera_position > offset
+    analysis.in_front[hulls:] = facets.normals @ camera_position > facets.offsets
     return analysis
 
 
@@ -94,3 +121,71 @@ def union_area(geometries: np.ndarray) -> float:
     if len(geometries) == 1:
         return float(geometries[0].area)
     return float(shapely.union_all(geometries).area)
+
+
+def _facet_parts(context: Context, chosen: np.ndarray, link2world, bounds) -> SimpleNamespace:
+    """The triangles of the non-convex objects ``chosen`` (image-object indices) near
+    ``bounds``: owner (m,), outlines (m,), and their task planes normals (m, 3),
+    offsets (m,)."""
+    workcell = context.workcell
+    parts = SimpleNamespace(
+        owner=np.empty(0, int),
+        outlines=np.empty(0, object),
+        normals=np.empty((0, 3)),
+        offsets=np.empty(0),
+    )
+    if len(chosen) == 0:
+        return parts
+    static_count = len(workcell.static_objects.names)
+    static = workcell.static_facets
+    pick = np.isin(static.owner, chosen)
+    triangles = [static.triangles[pick]]
+    normals = [static.normals[pick]]
+    closed, owner = [static.closed[pick]], [static.owner[pick]]
+    plane_normals = [workcell.static_facet_normals[pick]]
+    plane_offsets = [workcell.static_facet_offsets[pick]]
+    own = workcell.own_facets
+    own_pick = np.isin(own.owner + static_count, chosen)
+    if link2world is not None and own_pick.any():
+        world, world_normals = workcell.own_facets_world(link2world)
+        triangles.append(world[own_pick])
+        normals.append(world_normals[own_pick])
+        closed.append(own.closed[own_pick])
+        owner.append(own.owner[own_pick] + static_count)
+        own_normals, own_offsets = triangle_planes(
+            world[own_pick], workcell.task_vertices, *workcell.task_axes
+        )
+        plane_normals.append(own_normals)
+        plane_offsets.append(own_offsets)
+    triangles, normals = np.concatenate(triangles), np.concatenate(normals)
+    closed, owner = np.concatenate(closed), np.concatenate(owner)
+    camera_position = context.cam2world[:3, 3]
+    toward = np.einsum("pi,pi->p", normals, triangles.mean(axis=1) - camera_position)
+    facing = ~closed | (toward < 0)
+    triangles = triangles[facing]
+    points_cam = transform_points(context.world2cam, triangles.reshape(-1, 3))
+    kept, outlines = hull_silhouettes(
+        points_cam,
+        _triangle_layout(len(triangles)),
+        workcell.camera_matrix,
+        workcell.z_near,
+        bounds,
+    )
+    parts.owner = owner[facing][kept]
+    parts.outlines = outlines
+    parts.normals = np.concatenate(plane_normals)[facing][kept]
+    parts.offsets = np.concatenate(plane_offsets)[facing][kept]
+    return parts
+
+
+@lru_cache(maxsize=32)
+def _triangle_layout(count: int) -> SimpleNamespace:
+    """:func:`hull_silhouettes` layout of ``count`` triangles stacked corner after corner."""
+    first = np.arange(count) * 3
+    edges = np.stack([first, first + 1, first + 1, first + 2, first + 2, first], axis=1)
+    return SimpleNamespace(
+        starts=first,
+        owner=np.repeat(np.arange(count), 3),
+        edges=edges.reshape(-1, 2),
+        edge_owner=np.repeat(np.arange(count), 3),
+    )

@@ -9,9 +9,11 @@ moving pairs on links more than one apart that do not already touch at home.
 
 Image objects (for occlusion and clutter) are the obstacles with ``occludes``, the
 other robots' link shapes and all the camera robot's link shapes (its base as a static
-object; not the camera body),
-each as the convex hull of its mesh (a non-convex mesh obstacle images as its hull,
-as in the paper). Robot shapes are named ``"<robot>.link<i>"``.
+object; not the camera body). Each images as the convex hull of its mesh; a mesh that
+is not convex (or not closed) also keeps its triangles as :class:`Facets`, which
+replace the hull wherever the hull comes near the task in the image (true silhouette
+and depth, see :mod:`viewplan.evaluation.overlap`). Obstacles with ``clutter: false``
+still occlude but are no clutter. Robot shapes are named ``"<robot>.link<i>"``.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from viewplan.geometry.collision import (
 )
 from viewplan.geometry.link_mesh import link_shape_mesh
 from viewplan.geometry.projection import Z_NEAR
+from viewplan.geometry.separation import polytope_axes, triangle_planes
 from viewplan.geometry.transforms import invert, transform_points
 from viewplan.robots.base import LinkShape, RobotModel
 from viewplan.scene.model import Scene
@@ -91,6 +94,39 @@ class ImageObjects:
         )
 
 
+@dataclass(frozen=True)
+class Facets:
+    """The triangles of the non-convex image objects.
+
+    triangles : (P, 3, 3) corners (m; world frame for static objects, link frame for
+        the camera robot's own links). normals : (P, 3) unit normals, outward for
+        closed meshes. closed : (P,) the owner's mesh is closed, so its back faces
+        are hidden behind its front faces. owner : (P,) image-object index.
+    """
+
+    triangles: np.ndarray
+    normals: np.ndarray
+    closed: np.ndarray
+    owner: np.ndarray
+
+    @classmethod
+    def of(cls, meshes: list[tuple[int, trimesh.Trimesh]]) -> Facets:
+        """From (image-object index, mesh in its frame) pairs."""
+        if not meshes:
+            return cls(np.empty((0, 3, 3)), np.empty((0, 3)), np.empty(0, bool), np.empty(0, int))
+        return cls(
+            triangles=np.concatenate([np.asarray(m.triangles, float) for _, m in meshes]),
+            normals=np.concatenate([np.asarray(m.face_normals, float) for _, m in meshes]),
+            closed=np.concatenate([np.full(len(m.faces), m.is_watertight) for _, m in meshes]),
+            owner=np.concatenate([np.full(len(m.faces), i, dtype=int) for i, m in meshes]),
+        )
+
+
+def is_convex(mesh: trimesh.Trimesh) -> bool:
+    """Whether ``mesh`` is a closed convex solid (so its hull is its image)."""
+    return bool(mesh.is_watertight and mesh.is_convex)
+
+
 def link_hull(shape: LinkShape) -> trimesh.Trimesh:
     """Convex hull (link frame, m) of a robot link shape's mesh, for projection."""
     return link_shape_mesh(shape).convex_hull
@@ -136,6 +172,7 @@ class Workcell:
         self.view_direction = self.task2world[:3, :3] @ np.asarray(self.view.direction)
         self.task_triangles = closed_hull_triangles(self.task_vertices)
         self.task_centre = self.task_vertices.mean(axis=0)
+        self.task_axes = polytope_axes(self.task_vertices)
         if task.box is not None:
             self.task_geometry = shape_geometry("box", task.box)
         else:
@@ -153,6 +190,7 @@ class Workcell:
     # -- environment -----------------------------------------------------------------
     def _init_environment(self) -> None:
         environment, image_names, image_hulls, image_frames, image_planes = [], [], [], [], []
+        clutters, concave = [], []
         for obstacle in self.scene.obstacles:
             obstacle2world = obstacle.pose.matrix()
             mesh = obstacle_mesh(obstacle, self.scene)
@@ -160,10 +198,13 @@ class Workcell:
             geometry = shape_geometry(kind, size, mesh)
             environment.append((obstacle.name, geometry, obstacle2world))
             if obstacle.occludes:
+                if kind == "mesh" and not is_convex(mesh):
+                    concave.append((len(image_names), mesh.copy().apply_transform(obstacle2world)))
                 image_names.append(obstacle.name)
                 image_hulls.append(mesh.convex_hull)
                 image_frames.append(obstacle2world)
                 image_planes.append(self._task_plane(geometry, obstacle2world))
+                clutters.append(obstacle.clutter)
         for robot in self.robots.values():
             carries_camera = robot is self.camera_robot
             spec = next(r for r in self.scene.robots if r.name == robot.name)
@@ -177,14 +218,24 @@ class Workcell:
                 geometry = shape_geometry(shape.kind, shape.size, shape.mesh)
                 if not carries_camera:  # the camera robot's base is in no collision test
                     environment.append((name, geometry, shape2world))
+                mesh = link_shape_mesh(shape)
+                if shape.kind == "mesh" and not is_convex(mesh):
+                    world_mesh = mesh.copy().apply_transform(link2world[shape.link])
+                    concave.append((len(image_names), world_mesh))
                 image_names.append(name)
-                image_hulls.append(link_hull(shape))
+                image_hulls.append(mesh.convex_hull)
                 image_frames.append(link2world[shape.link])
                 image_planes.append(self._task_plane(geometry, shape2world))
+                clutters.append(True)
         self.environment = environment
         self.static_objects = ImageObjects.stack(image_names, image_hulls, image_frames)
         planes = np.array([np.append(n, o) for n, o in image_planes]).reshape(-1, 4)
         self.static_plane_normals, self.static_plane_offsets = planes[:, :3], planes[:, 3]
+        self.static_clutters = np.array(clutters, dtype=bool)
+        self.static_facets = Facets.of(concave)
+        self.static_facet_normals, self.static_facet_offsets = triangle_planes(
+            self.static_facets.triangles, self.task_vertices, *self.task_axes
+        )
 
     def _task_plane(self, geometry, shape2world) -> tuple[np.ndarray, float]:
         """Plane separating the task (negative side) from a fixed shape (positive side)."""
@@ -206,10 +257,24 @@ class Workcell:
         self._moving_plane_objects = [placed_object(g) for g in self.moving_geometries]
         self.moving_names = [*names, CAMERA_BODY]
         # Own links as image objects, in link frames (the camera body is not projected).
-        self.own_objects = ImageObjects.stack(names, [link_hull(s) for s in moving_shapes])
+        meshes = [link_shape_mesh(s) for s in moving_shapes]
+        self.own_objects = ImageObjects.stack(names, [m.convex_hull for m in meshes])
         self.all_objects = self.static_objects + self.own_objects
         self.own_object_links = np.array([s.link for s in moving_shapes], dtype=int)
         self._own_vertex_links = self.own_object_links[self.own_objects.owner]
+        self.own_facets = Facets.of(
+            [
+                (i, mesh)
+                for i, (shape, mesh) in enumerate(zip(moving_shapes, meshes, strict=True))
+                if shape.kind == "mesh" and not is_convex(mesh)
+            ]
+        )
+        self.own_facet_links = self.own_object_links[self.own_facets.owner]
+        static_count = len(self.static_objects.names)
+        self.concave = np.zeros(len(self.all_objects.names), dtype=bool)
+        self.concave[self.static_facets.owner] = True
+        self.concave[static_count + self.own_facets.owner] = True
+        self.clutters = np.concatenate([self.static_clutters, np.ones(len(meshes), dtype=bool)])
         candidate_pairs = [
             (i, j)
             for i, j in combinations(range(len(self.moving_links)), 2)
@@ -233,6 +298,13 @@ class Workcell:
         return (
             np.einsum("nij,nj->ni", frames[:, :3, :3], self.own_objects.vertices) + frames[:, :3, 3]
         )
+
+    def own_facets_world(self, link2world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World triangles (P, 3, 3) and normals (P, 3) of the own links' facets."""
+        frames = link2world[self.own_facet_links]
+        rotation, origin = frames[:, :3, :3], frames[:, None, :3, 3]
+        triangles = np.einsum("pij,pkj->pki", rotation, self.own_facets.triangles) + origin
+        return triangles, np.einsum("pij,pj->pi", rotation, self.own_facets.normals)
 
     def own_task_plane(self, index: int, link2world: np.ndarray) -> tuple[np.ndarray, float]:
         """Plane separating the task from own moving link ``index`` at ``link2world``."""

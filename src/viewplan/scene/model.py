@@ -355,7 +355,9 @@ class MeshShape(Model):
 class Obstacle(Model):
     """A fixed obstacle: exactly one of ``box``, ``cylinder``, ``sphere``, ``mesh``,
     placed by ``pose`` (``obstacle2world``). ``occludes: false`` keeps it out of the
-    occlusion and clutter tests (it still collides)."""
+    image tests altogether (it still collides: e.g. the inspected part itself);
+    ``clutter: false`` lets it hide the task but not count as background clutter
+    (supports, fixtures, bins)."""
 
     name: Name
     pose: Pose = Pose()
@@ -364,6 +366,7 @@ class Obstacle(Model):
     sphere: SphereShape | None = None
     mesh: MeshShape | None = None
     occludes: bool = True
+    clutter: bool = True
 
     @model_validator(mode="after")
     def _one_shape(self) -> Obstacle:
