@@ -371,3 +371,73 @@ def test_a_failure_while_replacing_puts_the_previous_set_back(tmp_path, monkeypa
     assert main(["demo", "--out", str(out), "--seed", "5", *FAST]) == 2
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_results_go_to_stdout_and_diagnostics_to_stderr_for_every_command(tmp_path, capsys):
+    assert main(["demo", *FAST, "--json", "--out", str(tmp_path / "p")]) == 0
+    streams = capsys.readouterr()
+    assert tuple(json.loads(streams.out)) == RESULT_KEYS  # stdout is the JSON alone
+    assert streams.err.startswith("wrote ") and "result.json" in streams.err
+    camera = ["--camera", "0.1", "-0.5", "0.6"]
+    assert main(["evaluate", "demo", *camera, "--json", "--out", str(tmp_path / "e")]) == 0
+    streams = capsys.readouterr()
+    assert "breakdown" in json.loads(streams.out)
+    assert streams.err.startswith("wrote ") and "evaluation.json" in streams.err
+
+
+def test_quiet_leaves_stderr_empty_on_success(tmp_path, capsys):
+    assert main(["demo", *FAST, "--quiet", "--out", str(tmp_path / "p")]) == 0
+    assert capsys.readouterr().err == ""
+    camera = ["--camera", "0.1", "-0.5", "0.6"]
+    assert main(["evaluate", "demo", *camera, "--quiet", "--out", str(tmp_path / "e")]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_target_and_gain_tol_stop_the_search_and_say_so(capsys):
+    assert (
+        main(["demo", "--method", "sobol", "--max-evals", "200", "--target", "50", "--json"]) == 0
+    )
+    result = json.loads(capsys.readouterr().out)
+    assert result["stop"] == "target" and result["badness"] <= 50 and result["evaluations"] < 200
+    assert main(["demo", "--gain-tol", "0.5", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["stop"] == "gain_tol"
+
+
+@pytest.mark.parametrize(
+    ("options", "words"),
+    [
+        (["--gain-tol", "-1"], ["--gain-tol", ">= 0"]),
+        (["--target", "nan"], ["--target", "finite"]),
+        (["--method", "sobol", "--gain-tol", "0.1"], ["gain_tol", "sobol"]),
+    ],
+)
+def test_bad_stop_options_are_one_line_exit_2(options, words, capsys):
+    assert main(["demo", *options]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert all(word in line for word in words), line
+
+
+def test_a_scene_on_stdin_plans_like_the_file(tmp_path):
+    text = dump_scene(viewplan.demo_scene())
+    run = subprocess.run(
+        [sys.executable, "-m", "viewplan", "plan", "-", *FAST, "--json"],
+        input=text,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr
+    from_stdin = json.loads(run.stdout)
+    scene = write_scene(tmp_path / "cell.yaml", text)
+    from_file = viewplan.plan(viewplan.load_scene(scene), method="sobol", max_evals=20)
+    assert from_stdin["camera_to_world"] == from_file.to_dict()["camera_to_world"]
+    assert from_stdin["scene"]["file"] is None
+
+
+def test_a_bad_scene_on_stdin_names_stdin(monkeypatch, capsys):
+    import io
+
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(b"camera: [unclosed\n")))
+    assert main(["plan", "-", *FAST]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "<stdin>" in line

@@ -13,8 +13,9 @@ from contract import RESULT_KEYS
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.evaluation.evaluator import Evaluator
 from viewplan.evaluation.registry import CASCADE
-from viewplan.planner import DEFAULT_MAX_EVALS, _TimedObjective, plan, resolve_search
+from viewplan.planner import _TimedObjective, plan
 from viewplan.scene.io import scene_from_dict
+from viewplan.settings import DEFAULT_MAX_EVALS, resolve_search
 from viewplan.spaces import make_space
 
 
@@ -121,9 +122,41 @@ def test_a_time_limit_stops_the_search_early(demo):
     assert result.message.startswith("reached time_limit") and result.evaluations < 100_000
 
 
+def test_a_target_stops_at_the_first_view_at_or_below_it(demo):
+    # Sobol's points do not depend on the values: the unstopped run says where the
+    # first value <= target is.
+    full = plan(demo, method="sobol", max_evals=40, check=False)
+    target = float(np.median(full.history_f))
+    first = int(np.flatnonzero(full.history_f <= target)[0])
+    stopped = plan(demo, method="sobol", max_evals=40, target=target, check=False)
+    assert full.stop == "max_evals" and stopped.stop == "target"
+    assert stopped.evaluations == first + 1
+    np.testing.assert_array_equal(stopped.history_f, full.history_f[: first + 1])
+    assert json.loads(stopped.to_json())["stop"] == "target"
+
+
+def test_a_gain_tolerance_stops_on_diminishing_expected_gain(demo):
+    result = plan(demo, max_evals=250, gain_tol=0.5, check=False)
+    assert result.stop == "gain_tol" and result.evaluations < 250
+    assert result.result.info["max_gain"] <= 0.5 * result.result.info["F"]
+
+
+def test_a_time_limit_and_ctrl_c_name_their_stop(demo):
+    timed = plan(demo, method="sobol", max_evals=100_000, time_limit=0.2, check=False)
+    assert timed.stop == "time_limit"
+
+    def interrupt(result):
+        raise KeyboardInterrupt
+
+    assert plan(demo, method="sobol", max_evals=9, callback=interrupt).stop == "interrupted"
+
+
 @pytest.mark.parametrize(
     ("options", "message"),
     [
+        ({"target": float("nan")}, "target must be a finite number"),
+        ({"gain_tol": -0.1}, "gain_tol must be a number >= 0"),
+        ({"method": "sobol", "gain_tol": 0.1}, "gain_tol needs a driver with an expected"),
         ({"method": "hillclimb"}, "unknown method 'hillclimb'"),
         ({"space": "sphere"}, "unknown search space 'sphere'"),
         ({"max_evals": 0}, "max_evals must be a positive integer"),

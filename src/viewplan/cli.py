@@ -2,8 +2,11 @@
 
 Thin wiring only: parse, load the scene, run the search
 (:func:`viewplan.planner.run_search`) or the evaluator, print a summary, write the
-outputs. Every error a user can cause ends as one line on stderr and exit status 2
-(130 for Ctrl-C before any result or while writing the outputs).
+outputs. Streams: the result (the summary, or JSON with ``--json``) goes to stdout;
+diagnostics (progress, "wrote ...", warnings, errors) go to stderr, and ``--quiet``
+keeps only warnings and errors. Every error a user can cause ends as one line on
+stderr and exit status 2 (130 for Ctrl-C before any result or while writing the
+outputs).
 """
 
 from __future__ import annotations
@@ -51,6 +54,9 @@ _positive_float = _number_type(
     float, lambda value: value > 0 and np.isfinite(value), "a positive number"
 )
 _finite_float = _number_type(float, np.isfinite, "a finite number")
+_nonnegative_float = _number_type(
+    float, lambda value: value >= 0 and np.isfinite(value), "a number >= 0"
+)
 
 
 def _registered(lookup):
@@ -83,7 +89,7 @@ def _scene_default(key: str, default) -> str:
 
 
 def _add_search_options(parser: argparse.ArgumentParser) -> None:
-    from viewplan.planner import DEFAULT_MAX_EVALS, DEFAULT_METHOD, DEFAULT_SEED, DEFAULT_SPACE
+    from viewplan.settings import DEFAULT_MAX_EVALS, DEFAULT_METHOD, DEFAULT_SEED, DEFAULT_SPACE
 
     parser.add_argument(
         "--out",
@@ -123,8 +129,28 @@ def _add_search_options(parser: argparse.ArgumentParser) -> None:
         type=_nonnegative_int,
         help="random seed (" + _scene_default("seed", DEFAULT_SEED) + ")",
     )
+    parser.add_argument(
+        "--target",
+        type=_finite_float,
+        metavar="BADNESS",
+        help="stop at the first view of badness <= BADNESS (good enough)",
+    )
+    parser.add_argument(
+        "--gain-tol",
+        type=_nonnegative_float,
+        metavar="TOL",
+        help="stop when the largest expected gain <= TOL x the badness scale "
+        "(diminishing returns; probabilistic and tree drivers)",
+    )
     parser.add_argument("--html", action="store_true", help="also write report.html in --out")
-    parser.add_argument("--quiet", action="store_true", help="no progress line")
+    _add_stream_options(parser, "print result.json to stdout instead of the summary")
+
+
+def _add_stream_options(parser: argparse.ArgumentParser, json_help: str) -> None:
+    parser.add_argument("--json", action="store_true", help=json_help)
+    parser.add_argument(
+        "--quiet", action="store_true", help="no progress or 'wrote' lines on stderr"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -151,7 +177,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="plan a camera pose for a scene file",
         description="Plan a camera pose for SCENE (YAML).",
     )
-    plan.add_argument("scene", metavar="SCENE", help="scene YAML file")
+    plan.add_argument("scene", metavar="SCENE", help="scene YAML file, or - for stdin")
     _add_search_options(plan)
     plan.set_defaults(run=_run_plan)
 
@@ -160,7 +186,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="evaluate one camera position",
         description="Evaluate the camera at X Y Z looking at the task origin (or --look-at).",
     )
-    evaluate.add_argument("scene", metavar="SCENE", help="scene YAML file, or 'demo'")
+    evaluate.add_argument("scene", metavar="SCENE", help="scene YAML file, 'demo', or - for stdin")
     evaluate.add_argument(
         "--camera",
         nargs=3,
@@ -177,13 +203,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar=("X", "Y", "Z"),
         help="aim point (default: task origin)",
     )
-    evaluate.add_argument("--json", action="store_true", help="print the evaluation as JSON")
     evaluate.add_argument(
         "--out",
         metavar="DIR",
         default=None,
         help="write evaluation.json, predicted.png, scene.png here",
     )
+    _add_stream_options(evaluate, "print the evaluation as JSON")
     evaluate.set_defaults(run=_run_evaluate)
 
     methods = commands.add_parser(
@@ -229,12 +255,33 @@ def _fail(message: str) -> int:
     return EXIT_USAGE
 
 
+#: Bytes of scene YAML read from stdin at most.
+STDIN_LIMIT = 16 * 2**20
+
+
 def _load(path: str | None):
     import viewplan
 
     if path is None or path == "demo":
         return viewplan.demo_scene()
+    if path == "-":
+        from viewplan.scene.io import scene_from_text
+
+        data = sys.stdin.buffer.read(STDIN_LIMIT + 1)
+        if len(data) > STDIN_LIMIT:
+            raise ViewplanError(f"<stdin>: more than {STDIN_LIMIT} bytes of scene YAML")
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as error:
+            raise ViewplanError(f"<stdin>: not UTF-8 text ({error.reason})") from None
+        return scene_from_text(text, file="<stdin>")
     return viewplan.load_scene(path)
+
+
+def _note(args, message: str) -> None:
+    """A diagnostic line on stderr, unless ``--quiet``."""
+    if not args.quiet:
+        print(message, file=sys.stderr)
 
 
 def _run_plan(args) -> int:
@@ -244,6 +291,7 @@ def _run_plan(args) -> int:
     scene = _load(args.scene)
     # Flags left out are None: the scene's search section, else the defaults, decide.
     flags = dict(method=args.method, space=args.space, max_evals=args.max_evals, seed=args.seed)
+    flags.update(target=args.target, gain_tol=args.gain_tol)
     choice = resolve_search(scene, **flags)
     progress = _Progress(choice.max_evals) if sys.stderr.isatty() and not args.quiet else None
     try:
@@ -251,14 +299,14 @@ def _run_plan(args) -> int:
     finally:
         if progress is not None:
             progress.close()
-    print(format_plan(result))
+    print(result.to_json() if args.json else format_plan(result))
     if args.out is not None:
         try:
             written = write_plan(result, scene, args.out, html=args.html)
         except KeyboardInterrupt:
             print(f"viewplan: interrupted writing {args.out}; left as it was", file=sys.stderr)
             return EXIT_INTERRUPTED
-        print("wrote " + ", ".join(str(path) for path in written))
+        _note(args, "wrote " + ", ".join(str(path) for path in written))
     if result.interrupted:
         print("viewplan: search interrupted; reported the best pose found", file=sys.stderr)
     if not result.feasible:
@@ -283,7 +331,7 @@ def _run_evaluate(args) -> int:
         print(format_evaluation(evaluation))
     if args.out is not None:
         written = write_evaluation(evaluation, scene, args.out, robots=evaluator.workcell.robots)
-        print("wrote " + ", ".join(str(path) for path in written), file=sys.stderr)
+        _note(args, "wrote " + ", ".join(str(path) for path in written))
     return 0
 
 
@@ -342,7 +390,8 @@ def format_plan(result) -> str:
     lines = [
         f"scene {result.scene_name!r}: {result.method} search in the {result.space} space, "
         f"seed {result.seed}",
-        f"{result.evaluations} evaluations in {result.seconds:.2f} s ({result.message})",
+        f"{result.evaluations} evaluations in {result.seconds:.2f} s, stop: {result.stop} "
+        f"({result.message})",
         f"camera position  {_vector(position)} m",
         f"optical axis     {_vector(axis)}",
         "joints (rad)     " + ("unreachable" if result.joints is None else _vector(result.joints)),

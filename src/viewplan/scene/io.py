@@ -46,6 +46,12 @@ def load_scene(path: str | Path) -> Scene:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise SceneError(f"cannot read file: {exc}", file=file) from None
+    return scene_from_text(text, file=file, source=path)
+
+
+def scene_from_text(text: str, *, file: str = "<stdin>", source: str | Path | None = None) -> Scene:
+    """Parse and validate scene YAML ``text``; ``file`` names it in errors, relative
+    URDF/mesh paths resolve against ``source`` (``None``: the current directory)."""
     try:
         data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
     except yaml.MarkedYAMLError as exc:
@@ -54,7 +60,12 @@ def load_scene(path: str | Path) -> Scene:
         raise SceneError(f"invalid YAML: {exc}", file=file) from None
     if data is None:
         raise SceneError("file is empty, expected a scene mapping", file=file)
-    return scene_from_dict(data, source=path)
+    try:
+        return scene_from_dict(data, source=source)
+    except SceneError as error:
+        if error.file is not None:
+            raise
+        raise SceneError(error.message, file=file, field=error.field) from None
 
 
 def demo_scene() -> Scene:
