@@ -34,3 +34,8 @@ class SceneError(ViewplanError, ValueError):
     def __str__(self) -> str:
         where = ": ".join(part for part in (self.file, self.field) if part)
         return f"{where}: {self.message}" if where else self.message
+
+
+class ViewplanNotImplementedError(ViewplanError, NotImplementedError):
+    """An operation this component does not support (e.g. ``ask`` on a driver that only
+    runs to completion)."""

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -23,7 +26,7 @@ class Scripted(Optimizer):
         start = (self.nit * n) % len(self.points)
         return np.take(self.points, range(start, start + n), axis=0, mode="wrap")
 
-    def _tell(self, xs, fs):
+    def _tell(self, xs, fs, tags):
         self.told.extend(fs.tolist())
 
 
@@ -102,9 +105,12 @@ def test_batched_run_stops_exactly_at_the_budget():
     assert result.fun == 0.1
 
 
-def test_zero_time_limit_evaluates_nothing():
-    result = Scripted([(0, 1)]).run(lambda x: 0.0, max_evals=5, time_limit=0.0)
-    assert result.nfev == 0 and not result.success and "time_limit" in result.message
+@pytest.mark.parametrize("time_limit", [0.0, -1.0, math.nan, math.inf, "1", True])
+def test_time_limits_that_are_not_positive_seconds_are_refused(time_limit):
+    with pytest.raises(ViewplanValueError, match="time_limit"):
+        Scripted([(0, 1)]).run(lambda x: 0.0, max_evals=5, time_limit=time_limit)
+    with pytest.raises(ViewplanValueError, match="time_limit"):
+        minimize(lambda x: 0.0, [(0, 1)], "random", max_evals=5, time_limit=time_limit)
 
 
 def test_fun_gets_a_copy_it_may_modify():
@@ -120,3 +126,46 @@ def test_fun_gets_a_copy_it_may_modify():
 def test_minimize_passes_options_to_the_driver():
     result = minimize(lambda x: float(x[0]), [(0, 4)], "gradient", max_evals=1, x0=[3.0])
     assert result.history[0][0].tolist() == [3.0]
+
+
+def test_listing_methods_imports_no_driver_module_nor_optional_back_end():
+    code = (
+        "import sys, viewplan.optimize as o; o.methods(); "
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('cma', 'scipy') "
+        "or m.startswith('viewplan.optimize.')))"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.stdout.strip() == "['viewplan.optimize.api']", out.stderr
+
+
+def test_tell_finds_asked_points_by_id_not_by_coordinates():
+    driver = Scripted([(0, 1)], points=[(0.2,), (0.7,)])
+    first, second = driver.ask(1), driver.ask(1)
+    assert first.ids.tolist() == [0] and second.ids.tolist() == [1]
+    driver.tell(second, [5.0])  # out of order
+    driver.tell(first, [3.0])
+    assert [x.tolist() for x, _ in driver.history] == [[0.7], [0.2]]
+    with pytest.raises(ViewplanValueError, match="not asked or already told"):
+        driver.tell(first, [3.0])
+
+
+def test_vectorized_objective_gets_the_whole_batch():
+    calls = []
+
+    def batch_fun(xs):
+        calls.append(xs.shape)
+        return xs[:, 0] ** 2
+
+    driver = Scripted([(0, 1)], points=[(0.1,), (0.2,), (0.3,)])
+    result = driver.run(batch_fun, max_evals=7, batch=3, vectorized=True)
+    assert calls == [(3, 1), (3, 1), (1, 1)] and result.nfev == 7
+    with pytest.raises(ViewplanValueError, match=r"must return \(3,\) values"):
+        Scripted([(0, 1)]).run(lambda xs: 1.0, max_evals=3, batch=3, vectorized=True)
+
+
+def test_callbacks_share_the_history_instead_of_copying_it():
+    driver = Scripted([(0, 1)], points=[(0.5,)])
+    seen = []
+    driver.run(lambda x: 0.0, max_evals=3, callback=lambda r: seen.append(r.history))
+    assert all(history is driver.history for history in seen)

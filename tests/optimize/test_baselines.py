@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from viewplan.errors import ViewplanValueError
+from viewplan.errors import ViewplanNotImplementedError, ViewplanValueError
 from viewplan.optimize import get_method, minimize
 from viewplan.optimize.baselines import _reflect_into_unit
 
@@ -72,7 +72,7 @@ def test_sequential_driver_hands_out_a_batch_in_pieces():
     pieces.tell(start, [1.0])
     probes = whole.ask(3)
     assert probes.shape == (3, 3)
-    np.testing.assert_array_equal(np.vstack([pieces.ask(2), pieces.ask(2)]), probes)
+    np.testing.assert_array_equal(np.vstack([pieces.ask(2).x, pieces.ask(2).x]), probes)
     with pytest.raises(ViewplanValueError, match="tell the values"):
         pieces.ask(1)
 
@@ -118,7 +118,7 @@ def test_random_is_uniform_in_the_box():
 
 @pytest.mark.parametrize("method", ["scipy-direct", "scipy-de", "scipy-da"])
 def test_scipy_adapters_cannot_be_asked(method):
-    with pytest.raises(ViewplanValueError, match="only through run"):
+    with pytest.raises(ViewplanNotImplementedError, match="only through run"):
         get_method(method)([(0, 1)]).ask()
 
 

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from viewplan.errors import ViewplanValueError
-from viewplan.optimize import get_method, methods, minimize
+from viewplan.errors import ViewplanNotImplementedError, ViewplanValueError
+from viewplan.optimize import Status, get_method, methods, minimize
 
 BOUNDS = [(-2.0, 2.0), (-1.0, 3.0)]
 CENTRE = np.array([0.3, -0.7])  # minimiser of the shifted sphere, off-centre in the box
@@ -76,7 +76,7 @@ def test_ask_tell_by_hand(method):
     driver = get_method(method)(BOUNDS, rng=8)
     try:
         driver.ask(1)
-    except ViewplanValueError as error:  # drivers that only run to completion say so
+    except ViewplanNotImplementedError as error:  # drivers that only run to completion
         assert "only through run" in str(error)
         return
     driver = get_method(method)(BOUNDS, rng=8)
@@ -175,3 +175,55 @@ def test_unknown_method_raises():
 def test_finds_minimum_of_shifted_sphere(method):
     result = minimize(sphere, BOUNDS, method, max_evals=300, rng=6)
     assert result.fun <= TOLERANCE.get(method, DEFAULT_TOLERANCE)
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_every_result_says_why_it_stopped_by_its_status(method):
+    assert minimize(sphere, BOUNDS, method, max_evals=30, rng=0).status is Status.MAX_EVALS
+    reached = minimize(sphere, BOUNDS, method, max_evals=500, target=1.0, rng=3)
+    assert reached.status is Status.TARGET
+
+    def stop(intermediate):
+        assert intermediate.status is Status.RUNNING
+        raise StopIteration
+
+    assert minimize(sphere, BOUNDS, method, max_evals=9, rng=0, callback=stop).status is (
+        Status.CALLBACK
+    )
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_a_one_dimensional_box_works_or_is_refused_clearly(method):
+    def parabola(x):
+        return float((x[0] - 0.3) ** 2)
+
+    try:
+        result = minimize(parabola, [(-1.0, 2.0)], method, max_evals=100, rng=0)
+    except ViewplanValueError as error:
+        assert "dimensions, got 1" in str(error)
+        return
+    assert result.nfev == 100 and result.fun < 1e-2  # 100 samples of a 3-wide interval
+
+
+@pytest.mark.parametrize("method", ALL)
+@pytest.mark.parametrize("value", [None, "1.0", np.array([1.0, 2.0]), [0.5], -math.inf])
+def test_a_value_that_is_not_a_real_number_is_named(method, value):
+    with pytest.raises(ViewplanValueError, match="objective") as error:
+        minimize(lambda x: value, BOUNDS, method, max_evals=10, rng=0)
+    assert repr(value) in str(error.value) or "-inf" in str(error.value)
+
+
+@pytest.mark.parametrize("method", ALL)
+@pytest.mark.parametrize("rng", [-1, "abc", 1.5, True])
+def test_a_bad_rng_is_refused(method, rng):
+    with pytest.raises(ViewplanValueError, match="rng must be"):
+        minimize(sphere, BOUNDS, method, max_evals=5, rng=rng)
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_a_dimension_above_the_drivers_limit_is_refused_before_any_work(method):
+    driver = get_method(method)
+    if driver.max_dim is None:
+        pytest.skip(f"{method} takes any dimension")
+    with pytest.raises(ViewplanValueError, match=f"at most {driver.max_dim} dimensions"):
+        minimize(sphere, [(0.0, 1.0)] * (driver.max_dim + 1), method, max_evals=5)

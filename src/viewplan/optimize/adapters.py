@@ -1,11 +1,13 @@
 """Thin adapters for third-party optimisers: scipy's DIRECT, DE, dual annealing; CMA-ES.
 
+scipy.optimize and cma are imported inside the drivers, when a run starts.
+
 scipy's global optimisers call the function themselves, so they cannot be asked and
 told. :class:`ScipyAdapter` runs them inside :meth:`~ScipyAdapter.run` against a wrapped
 function that records every evaluation in the history and raises an internal exception
 when the budget, target, time limit or callback says stop. A subclass declares its
-options with their defaults and writes one call. ``cma`` has its own ask/tell and is
-registered only if the optional ``cma`` package imports.
+options with their defaults and writes one call. ``cma`` has its own ask/tell; it is listed only
+when the optional ``cma`` package is installed and imported only when a run starts.
 """
 
 from __future__ import annotations
@@ -15,15 +17,24 @@ from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numpy as np
-import scipy.optimize
 
-from viewplan.errors import ViewplanValueError
-from viewplan.optimize.api import Optimizer, check_max_evals, register
+from viewplan.errors import ViewplanError, ViewplanNotImplementedError, ViewplanValueError
+from viewplan.optimize.api import (
+    Optimizer,
+    Status,
+    check_max_evals,
+    check_time_limit,
+)
 from viewplan.optimize.sequential import Search, SequentialOptimizer
 
 
 class _Stop(Exception):
     """Raised from inside the wrapped function to end a scipy run."""
+
+
+class _Failed(Exception):
+    """Carries an error of the objective through scipy (which turns ValueErrors of the
+    function into its own messages)."""
 
 
 class ScipyAdapter(Optimizer):
@@ -51,44 +62,61 @@ class ScipyAdapter(Optimizer):
         """Run the scipy optimiser on ``objective``; return its stop message."""
         raise NotImplementedError
 
-    def ask(self, n: int = 1) -> np.ndarray:
+    def ask(self, n: int = 1):
         """Not available: scipy's optimisers call the function themselves."""
-        raise ViewplanValueError(f"{self.name} runs only through run() or minimize()")
+        raise ViewplanNotImplementedError(f"{self.name} runs only through run() or minimize()")
 
-    def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
+    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
         pass  # the history and best point are all the bookkeeping an adapter needs
 
-    def run(self, fun, *, max_evals, target=None, time_limit=None, callback=None, batch=1):
+    def run(
+        self,
+        fun,
+        *,
+        max_evals,
+        target=None,
+        time_limit=None,
+        callback=None,
+        batch=1,
+        vectorized=False,
+    ):
         """Minimise ``fun`` with the scipy optimiser; same stopping rules as the base.
 
         ``batch`` is accepted for interface compatibility and ignored (scipy evaluates
-        one point at a time here).
+        one point at a time here); with ``vectorized`` ``fun`` gets (1, d) points.
         """
         max_evals = check_max_evals(max_evals)
+        time_limit = check_time_limit(time_limit)
         start = time.perf_counter()
 
         def objective(x: np.ndarray) -> float:
-            if (message := self.stop_before_evaluating(max_evals, time_limit, start)) is not None:
-                raise _Stop(message)
+            if (stop := self.stop_before_evaluating(max_evals, time_limit, start)) is not None:
+                raise _Stop(*stop)
             x = np.clip(np.asarray(x, dtype=float), self.bounds[:, 0], self.bounds[:, 1])
             self.nit += 1
-            self.tell(x[None], [float(fun(x.copy()))])
-            if (message := self.stop_after_telling(target, callback, start)) is not None:
-                raise _Stop(message)
+            value = fun(x[None].copy()) if vectorized else [fun(x.copy())]
+            try:
+                self.tell(x[None], value)
+            except ViewplanError as error:
+                raise _Failed(error) from None
+            if (stop := self.stop_after_telling(target, callback, start)) is not None:
+                raise _Stop(*stop)
             return self.history[-1][1]
 
         try:
             message = f"{self.name} finished: {self._solve(objective, max_evals)}"
+            status = Status.BACKEND_FINISHED
         except _Stop as stop:
-            message = str(stop)
-        return self.result(message, time.perf_counter() - start)
+            status, message = stop.args
+        except _Failed as failed:
+            raise failed.args[0] from None
+        return self.result(message, time.perf_counter() - start, status)
 
 
 def _seed(rng: np.random.Generator) -> int:
     return int(rng.integers(2**31 - 1))
 
 
-@register("scipy-direct")
 class ScipyDirect(ScipyAdapter):
     """``scipy.optimize.direct`` (DIRECT; locally biased DIRECT-L by default).
 
@@ -103,6 +131,8 @@ class ScipyDirect(ScipyAdapter):
     defaults: ClassVar[dict[str, Any]] = {"locally_biased": True, "eps": 1e-4}
 
     def _solve(self, objective, max_evals):
+        import scipy.optimize
+
         result = scipy.optimize.direct(
             objective,
             scipy.optimize.Bounds(self.bounds[:, 0], self.bounds[:, 1]),
@@ -115,7 +145,6 @@ class ScipyDirect(ScipyAdapter):
         return result.message
 
 
-@register("scipy-de")
 class ScipyDifferentialEvolution(ScipyAdapter):
     """``scipy.optimize.differential_evolution`` seeded from ``rng``.
 
@@ -139,13 +168,14 @@ class ScipyDifferentialEvolution(ScipyAdapter):
     }
 
     def _solve(self, objective, max_evals):
+        import scipy.optimize
+
         result = scipy.optimize.differential_evolution(
             objective, self.bounds, maxiter=10**9, rng=self.rng, **self.options
         )
         return result.message
 
 
-@register("scipy-da")
 class ScipyDualAnnealing(ScipyAdapter):
     """``scipy.optimize.dual_annealing`` seeded from ``rng``.
 
@@ -167,6 +197,8 @@ class ScipyDualAnnealing(ScipyAdapter):
     }
 
     def _solve(self, objective, max_evals):
+        import scipy.optimize
+
         result = scipy.optimize.dual_annealing(
             objective, self.bounds, maxiter=10**9, maxfun=max_evals + 1, rng=self.rng,
             **self.options,
@@ -174,62 +206,58 @@ class ScipyDualAnnealing(ScipyAdapter):
         return result.message[0] if isinstance(result.message, list) else result.message
 
 
-try:
-    import cma
-except ImportError:  # cma is an optional extra ("bench")
-    cma = None
+class CMAES(SequentialOptimizer):
+    """CMA-ES through ``cma``'s own ask/tell, in unit-cube coordinates, with restarts.
 
+    Each run starts at a uniform ``rng`` point (or ``x0``) with step ``sigma``; when
+    ``cma`` reports a stop condition the search restarts from a new point, doubling
+    the population each time if ``ipop`` (IPOP-CMA-ES). ``cma`` draws from numpy's
+    global generator, which it seeds from ``rng``. Infinite values are told as a
+    value worse than any finite one in the generation.
 
-if cma is not None:
+    Options
+    -------
+    x0 : (d,) first start point (default: a uniform ``rng`` point).
+    sigma : initial step size, unit-cube units (default 0.3).
+    popsize : initial population (default ``cma``'s 4 + 3 ln d).
+    ipop : double the population at each restart (default True).
+    """
 
-    @register("cma")
-    class CMAES(SequentialOptimizer):
-        """CMA-ES through ``cma``'s own ask/tell, in unit-cube coordinates, with restarts.
+    min_dim = 2
+    dim_reason = "cma does not run one-dimensional problems"
 
-        Each run starts at a uniform ``rng`` point (or ``x0``) with step ``sigma``; when
-        ``cma`` reports a stop condition the search restarts from a new point, doubling
-        the population each time if ``ipop`` (IPOP-CMA-ES). ``cma`` draws from numpy's
-        global generator, which it seeds from ``rng``. Infinite values are told as a
-        value worse than any finite one in the generation.
+    def _configure(self, *, x0=None, sigma=0.3, popsize=None, ipop=True):
+        self.x0 = self.start_point(x0)
+        self.sigma = float(sigma)
+        if not 0 < self.sigma <= 1:
+            raise ViewplanValueError(f"option sigma must lie in (0, 1], got {sigma!r}")
+        self.popsize = None if popsize is None else int(popsize)
+        if self.popsize is not None and self.popsize < 2:
+            raise ViewplanValueError(f"option popsize must be >= 2, got {popsize!r}")
+        self.ipop = bool(ipop)
+        self.restarts = 0
+        self.current_popsize = 0
 
-        Options
-        -------
-        x0 : (d,) first start point (default: a uniform ``rng`` point).
-        sigma : initial step size, unit-cube units (default 0.3).
-        popsize : initial population (default ``cma``'s 4 + 3 ln d).
-        ipop : double the population at each restart (default True).
-        """
+    def diagnostics(self):
+        return {"restarts": self.restarts, "popsize": self.current_popsize}
 
-        def _configure(self, *, x0=None, sigma=0.3, popsize=None, ipop=True):
-            self.x0 = self.start_point(x0)
-            self.sigma = float(sigma)
-            if not 0 < self.sigma <= 1:
-                raise ViewplanValueError(f"option sigma must lie in (0, 1], got {sigma!r}")
-            self.popsize = None if popsize is None else int(popsize)
-            if self.popsize is not None and self.popsize < 2:
-                raise ViewplanValueError(f"option popsize must be >= 2, got {popsize!r}")
-            self.ipop = bool(ipop)
-            self.restarts = 0
-            self.current_popsize = 0
+    def _search(self) -> Search:
+        import cma  # optional extra: imported when a CMA-ES run starts
 
-        def diagnostics(self):
-            return {"restarts": self.restarts, "popsize": self.current_popsize}
-
-        def _search(self) -> Search:
-            start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
-            popsize = self.popsize
-            while True:
-                options = {"bounds": [0.0, 1.0], "seed": _seed(self.rng), "verbose": -9}
-                if popsize is not None:
-                    options["popsize"] = popsize
-                strategy = cma.CMAEvolutionStrategy(start, self.sigma, options)
-                self.current_popsize = strategy.popsize
-                while not strategy.stop():
-                    population = np.array(strategy.ask())
-                    values = yield population
-                    finite = values[np.isfinite(values)]
-                    worst = finite.max() + abs(finite.max()) + 1.0 if finite.size else 1.0
-                    strategy.tell(list(population), np.where(np.isfinite(values), values, worst))
-                self.restarts += 1
-                popsize = 2 * strategy.popsize if self.ipop else popsize
-                start = self.rng.random(self.dim)
+        start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
+        popsize = self.popsize
+        while True:
+            options = {"bounds": [0.0, 1.0], "seed": _seed(self.rng), "verbose": -9}
+            if popsize is not None:
+                options["popsize"] = popsize
+            strategy = cma.CMAEvolutionStrategy(start, self.sigma, options)
+            self.current_popsize = strategy.popsize
+            while not strategy.stop():
+                population = np.array(strategy.ask())
+                values = yield population
+                finite = values[np.isfinite(values)]
+                worst = finite.max() + abs(finite.max()) + 1.0 if finite.size else 1.0
+                strategy.tell(list(population), np.where(np.isfinite(values), values, worst))
+            self.restarts += 1
+            popsize = 2 * strategy.popsize if self.ipop else popsize
+            start = self.rng.random(self.dim)

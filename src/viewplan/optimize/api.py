@@ -2,13 +2,19 @@
 
 A driver minimises a black-box ``fun(x) -> float`` over a box. It knows nothing of
 cameras. Drivers subclass :class:`Optimizer`, implement :meth:`Optimizer._ask` and
-:meth:`Optimizer._tell`, and register by name with :func:`register`.
+:meth:`Optimizer._tell`, and are found by name: the built-in ones through
+:data:`BUILTIN_DRIVERS` (imported only when asked for, so listing names loads no
+optional back-end), third-party ones with :func:`register`.
 """
 
 from __future__ import annotations
 
+import enum
+import importlib
+import importlib.util
 import inspect
 import math
+import numbers
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -21,6 +27,46 @@ from viewplan.registry import Registry
 
 _DRIVERS: Registry[type[Optimizer]] = Registry("method")
 
+# Built-in drivers, name -> (module:class, optional package it needs). Declared once
+# here; a module is imported the first time one of its drivers is asked for.
+BUILTIN_DRIVERS: dict[str, tuple[str, str | None]] = {
+    "annealing": ("viewplan.optimize.baselines:SimulatedAnnealing", None),
+    "bfgs": ("viewplan.optimize.quasi_newton:QuasiNewton", None),
+    "cma": ("viewplan.optimize.adapters:CMAES", "cma"),
+    "gradient": ("viewplan.optimize.local:GradientDescent", None),
+    "neldermead": ("viewplan.optimize.local:NelderMead", None),
+    "probabilistic": ("viewplan.optimize.probabilistic:DelaunaySearch", None),
+    "random": ("viewplan.optimize.baselines:RandomSearch", None),
+    "scipy-da": ("viewplan.optimize.adapters:ScipyDualAnnealing", None),
+    "scipy-de": ("viewplan.optimize.adapters:ScipyDifferentialEvolution", None),
+    "scipy-direct": ("viewplan.optimize.adapters:ScipyDirect", None),
+    "sobol": ("viewplan.optimize.baselines:SobolSearch", None),
+    "tree": ("viewplan.optimize.tree:TreeSearch", None),
+}
+
+
+class Status(enum.IntEnum):
+    """Why a run stopped (``OptimizeResult.status``); ``status.name.lower()`` is its word.
+
+    RUNNING : an intermediate result (callbacks).  MAX_EVALS : the budget is spent.
+    TARGET : a value <= target was found.  TIME_LIMIT : the wall-time limit passed.
+    CONVERGED : the driver's own convergence rule (e.g. expected gain <= gain_tol).
+    CALLBACK : the callback raised StopIteration.  INTERRUPTED : the caller stopped it
+    (e.g. Ctrl-C).  STAGE_FINISHED : a local descent run without restarts converged
+    (a stage of a chain is done).  BACKEND_FINISHED : a third-party optimiser ended by
+    itself.
+    """
+
+    RUNNING = 0
+    MAX_EVALS = 1
+    TARGET = 2
+    TIME_LIMIT = 3
+    CONVERGED = 4
+    CALLBACK = 5
+    INTERRUPTED = 6
+    STAGE_FINISHED = 7
+    BACKEND_FINISHED = 8
+
 
 @dataclass
 class OptimizeResult:
@@ -29,8 +75,10 @@ class OptimizeResult:
     x : (d,) float, best point found.  fun : its value.  nfev : evaluations made.
     nit : driver iterations (driver-defined; at least 1 per ask).
     success : a point was evaluated and no error stopped the run.
-    message : why the run stopped.  history : every evaluated ``(x, f)`` in order.
-    info : driver-specific diagnostics (e.g. ``"max_gain"`` for the probabilistic search).
+    status : why the run stopped (:class:`Status`); branch on it, not on ``message``.
+    message : why the run stopped, in words.  history : every evaluated ``(x, f)`` in
+    order (shared with the driver in intermediate results given to callbacks: read it,
+    do not change it).  info : driver-specific diagnostics (e.g. ``"max_gain"``).
     """
 
     x: np.ndarray
@@ -42,30 +90,72 @@ class OptimizeResult:
     history: list[tuple[np.ndarray, float]] = field(default_factory=list, repr=False)
     seconds: float = 0.0
     info: dict[str, Any] = field(default_factory=dict)
+    status: Status = Status.RUNNING
+
+
+@dataclass(frozen=True)
+class Asked:
+    """Points handed out by :meth:`Optimizer.ask`: ``x`` (k, d) in the box and their
+    ``ids`` (k,) int; :meth:`Optimizer.tell` finds each point by its id. For reading,
+    it behaves as the array ``x`` (len, iteration, indexing, ``shape``, numpy functions).
+    """
+
+    x: np.ndarray
+    ids: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+    def __iter__(self):
+        return iter(self.x)
+
+    def __getitem__(self, index):
+        return self.x[index]
+
+    def __array__(self, dtype=None, copy=None):
+        return self.x if dtype is None else self.x.astype(dtype)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return self.x.shape
+
+    @property
+    def ndim(self) -> int:
+        return self.x.ndim
 
 
 def register(name: str) -> Callable[[type[Optimizer]], type[Optimizer]]:
     """Class decorator adding a driver to the registry; refuses name collisions."""
+    if name in BUILTIN_DRIVERS:
+        raise ViewplanValueError(f"method name {name!r} is already registered")
     return _DRIVERS.register(name)
 
 
+def _available(name: str) -> bool:
+    needs = BUILTIN_DRIVERS[name][1]
+    return needs is None or importlib.util.find_spec(needs) is not None
+
+
 def methods() -> list[str]:
-    """Registered driver names, sorted."""
-    _load_builtin_drivers()
-    return _DRIVERS.names()
+    """Registered driver names (built-in ones whose optional package is installed),
+    sorted. Imports no driver module."""
+    builtin = [name for name in BUILTIN_DRIVERS if _available(name)]
+    return sorted({*builtin, *_DRIVERS.names()})
 
 
 def get_method(name: str) -> type[Optimizer]:
     """The driver class registered as ``name``; ViewplanValueError if unknown."""
-    _load_builtin_drivers()
+    if name in BUILTIN_DRIVERS and name not in _DRIVERS.names() and _available(name):
+        module, attribute = BUILTIN_DRIVERS[name][0].split(":")
+        driver = getattr(importlib.import_module(module), attribute)
+        _DRIVERS.register(name)(driver)
+    if name not in _DRIVERS.names():
+        known = ", ".join(methods())
+        raise ViewplanValueError(f"unknown method {name!r}; known: {known}")
     return _DRIVERS.get(name)
 
 
-def _load_builtin_drivers() -> None:
-    # Importing the modules runs their @register decorators.
-    from viewplan.optimize import drivers  # noqa: F401
-
-
+# -- validation -----------------------------------------------------------------
 def check_bounds(bounds: Sequence[Sequence[float]]) -> np.ndarray:
     """Validate ``bounds`` and return them as a (d, 2) float array of (low, high)."""
     try:
@@ -78,6 +168,8 @@ def check_bounds(bounds: Sequence[Sequence[float]]) -> np.ndarray:
         raise ViewplanValueError("bounds must be finite")
     if np.any(box[:, 1] <= box[:, 0]):
         raise ViewplanValueError("every bound needs low < high")
+    if not np.all(np.isfinite(box[:, 1] - box[:, 0])):
+        raise ViewplanValueError("every bound's width high - low must be finite")
     return box
 
 
@@ -95,7 +187,7 @@ def check_max_evals(max_evals) -> int:
 def check_positive(name: str, value) -> float:
     """Validate a driver option that must be a finite number > 0; return it as float."""
     try:
-        number = float(value)
+        number = math.nan if isinstance(value, (bool, str)) else float(value)
     except (TypeError, ValueError):
         number = math.nan
     if not (math.isfinite(number) and number > 0):
@@ -103,32 +195,116 @@ def check_positive(name: str, value) -> float:
     return number
 
 
+def check_time_limit(time_limit) -> float | None:
+    """Validate a wall-time limit: ``None`` (none) or finite seconds > 0."""
+    if time_limit is None:
+        return None
+    try:
+        seconds = math.nan if isinstance(time_limit, (bool, str)) else float(time_limit)
+    except (TypeError, ValueError):
+        seconds = math.nan
+    if not (math.isfinite(seconds) and seconds > 0):
+        raise ViewplanValueError(f"time_limit must be positive seconds, got {time_limit!r}")
+    return seconds
+
+
+def check_rng(rng) -> np.random.Generator:
+    """A numpy Generator from ``rng``: None, a seed (int >= 0), a SeedSequence, a
+    BitGenerator or a Generator (used as it is)."""
+    if isinstance(rng, np.random.Generator):
+        return rng
+    seed_like = (np.random.SeedSequence, np.random.BitGenerator)
+    if rng is None or isinstance(rng, seed_like):
+        return np.random.default_rng(rng)
+    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) and rng >= 0:
+        return np.random.default_rng(int(rng))
+    raise ViewplanValueError(
+        f"rng must be None, a seed (an integer >= 0) or a numpy Generator, got {rng!r}"
+    )
+
+
+def check_value(value) -> float:
+    """A value returned by the objective as a float: a real number (numpy scalars and
+    0-d arrays included), NaN counting as +inf; ViewplanValueError for anything else
+    (None, strings, arrays of several numbers, -inf)."""
+    if isinstance(value, np.ndarray) and value.shape in ((), (1,)):
+        value = value.reshape(()).item()
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ViewplanValueError(f"the objective must return a real number, got {value!r}")
+    number = float(value)
+    if number == -math.inf:
+        raise ViewplanValueError("the objective returned -inf; values must be finite or +inf")
+    return math.inf if math.isnan(number) else number
+
+
+def check_values(fs) -> np.ndarray:
+    """Values (k,) float from a sequence or array of objective values (each as
+    :func:`check_value`)."""
+    if isinstance(fs, np.ndarray) and fs.dtype.kind in "fiu":
+        values = fs.astype(float).reshape(-1)
+        if np.any(values == -math.inf):
+            raise ViewplanValueError("the objective returned -inf; values must be finite or +inf")
+        return np.where(np.isnan(values), math.inf, values)
+    items = fs.reshape(-1).tolist() if isinstance(fs, np.ndarray) else list(fs)
+    return np.array([check_value(f) for f in items], dtype=float).reshape(-1)
+
+
+# -- coordinates ------------------------------------------------------------------
+def to_box(bounds: np.ndarray, unit_points) -> np.ndarray:
+    """Map (..., d) unit-cube points to the box ``bounds`` (d, 2)."""
+    low, high = bounds[:, 0], bounds[:, 1]
+    return low + np.asarray(unit_points, dtype=float) * (high - low)
+
+
+def to_unit(bounds: np.ndarray, points) -> np.ndarray:
+    """Map (..., d) points of the box ``bounds`` (d, 2) to the unit cube."""
+    low, high = bounds[:, 0], bounds[:, 1]
+    return (np.asarray(points, dtype=float) - low) / (high - low)
+
+
 class Optimizer:
     """Ask/tell base class.
 
-    Subclasses set ``name`` through :func:`register` and implement :meth:`_ask`
-    (propose up to ``n`` points, (k, d), k >= 1, inside the box) and :meth:`_tell`
-    (receive their values). The base class owns bookkeeping: best point, history,
-    evaluation budget and the public :meth:`ask`, :meth:`tell`, :meth:`run`.
+    Subclasses are registered by name and implement :meth:`_ask` (propose up to ``n``
+    points, (k, d), k >= 1, inside the box; optionally with one tag per point, which
+    comes back to :meth:`_tell` with its value) and :meth:`_tell`. The base class owns
+    bookkeeping: ids of asked points, best point, history, evaluation budget, stopping
+    rules and the public :meth:`ask`, :meth:`tell`, :meth:`run`.
 
     Parameters
     ----------
     bounds : (d, 2) low/high per coordinate.
     rng : numpy Generator, or a seed; every random choice draws from it.
     options : driver-specific keyword options; unknown ones are an error.
+
+    Class attributes
+    ----------------
+    min_dim, max_dim : the dimensions the driver accepts (a box outside them is refused
+        with a ViewplanValueError saying why; ``max_dim`` None: no limit).
     """
 
     name: ClassVar[str] = "?"
+    min_dim: ClassVar[int] = 1
+    max_dim: ClassVar[int | None] = None
+    dim_reason: ClassVar[str] = ""
 
     def __init__(self, bounds, *, rng=None, **options):
         self.bounds = check_bounds(bounds)
         self.dim = self.bounds.shape[0]
-        self.rng = np.random.default_rng(rng)
+        if self.dim < self.min_dim or (self.max_dim is not None and self.dim > self.max_dim):
+            most = "" if self.max_dim is None else f" and at most {self.max_dim}"
+            raise ViewplanValueError(
+                f"{self.name} needs at least {self.min_dim}{most} dimensions, got {self.dim}"
+                + (f" ({self.dim_reason})" if self.dim_reason else "")
+            )
+        self.rng = check_rng(rng)
         self.history: list[tuple[np.ndarray, float]] = []
         self.best_x: np.ndarray | None = None
         self.best_f = math.inf
         self.nit = 0
-        self.finished_message: str | None = None  # a driver sets this when it has converged
+        self.finished: tuple[Status, str] | None = None  # set by a driver that is done
+        self._pending: dict[int, tuple[np.ndarray, Any]] = {}  # id -> (point, tag)
+        self._next_id = 0
         self._check_option_names(options)
         self._configure(**options)
 
@@ -152,49 +328,78 @@ class Optimizer:
         if options:
             raise ViewplanValueError(f"{self.name}: unknown option(s) {', '.join(sorted(options))}")
 
-    def _ask(self, n: int) -> np.ndarray:
+    def _ask(self, n: int) -> np.ndarray | tuple[np.ndarray, list[Any]]:
+        """(k, d) box points, 1 <= k <= n, or ``(points, tags)`` with one tag each."""
         raise NotImplementedError
 
-    def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
+    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
+        """Values ``fs`` (k,) of points ``xs`` (k, d) (NaN already +inf); ``tags`` holds
+        each point's tag from :meth:`_ask`, or None for a point the driver did not ask."""
         raise NotImplementedError
 
     def diagnostics(self) -> dict[str, Any]:
         """Driver-specific numbers for progress displays (e.g. largest expected gain)."""
         return {}
 
+    def finish(self, status: Status, message: str) -> None:
+        """Mark the driver as done: no further evaluation starts; ``run`` reports this."""
+        self.finished = (status, message)
+
     # -- coordinates ----------------------------------------------------------
     def to_box(self, unit_points: np.ndarray) -> np.ndarray:
         """Map (..., d) unit-cube points to the box."""
-        low, high = self.bounds[:, 0], self.bounds[:, 1]
-        return low + np.asarray(unit_points) * (high - low)
+        return to_box(self.bounds, unit_points)
 
     def to_unit(self, points: np.ndarray) -> np.ndarray:
         """Map (..., d) box points to the unit cube."""
-        low, high = self.bounds[:, 0], self.bounds[:, 1]
-        return (np.asarray(points, dtype=float) - low) / (high - low)
+        return to_unit(self.bounds, points)
 
     # -- public ---------------------------------------------------------------
-    def ask(self, n: int = 1) -> np.ndarray:
-        """Propose up to ``n`` points to evaluate, (k, d) with 1 <= k <= n."""
-        xs = np.atleast_2d(np.asarray(self._ask(n), dtype=float))
+    def ask(self, n: int = 1) -> Asked:
+        """Propose up to ``n`` points to evaluate: :class:`Asked` with 1 <= k <= n."""
+        proposal = self._ask(max(int(n), 1))
+        points, tags = proposal if isinstance(proposal, tuple) else (proposal, None)
+        xs = np.atleast_2d(np.asarray(points, dtype=float))[: max(int(n), 1)]
+        xs = np.clip(xs, self.bounds[:, 0], self.bounds[:, 1])
+        tags = [None] * len(xs) if tags is None else list(tags)[: len(xs)]
         self.nit += 1
-        return np.clip(xs, self.bounds[:, 0], self.bounds[:, 1])
+        ids = np.arange(self._next_id, self._next_id + len(xs))
+        self._next_id += len(xs)
+        for i, x, tag in zip(ids.tolist(), xs, tags, strict=True):
+            self._pending[i] = (x, tag)
+        return Asked(xs.copy(), ids)
 
-    def tell(self, xs: np.ndarray, fs: Sequence[float]) -> None:
-        """Report the values ``fs`` (k,) of the points ``xs`` (k, d) from :meth:`ask`."""
-        xs = np.atleast_2d(np.asarray(xs, dtype=float))
-        fs = np.asarray(fs, dtype=float).reshape(-1)
-        if len(fs) != len(xs):
-            raise ViewplanValueError(f"tell got {len(xs)} points but {len(fs)} values")
-        fs = np.where(np.isnan(fs), np.inf, fs)
-        for x, f in zip(xs, fs, strict=True):
-            self.history.append((x.copy(), float(f)))
+    def tell(self, asked: Asked | np.ndarray, fs: Sequence[float]) -> None:
+        """Report the values ``fs`` (k,) of the points ``asked`` from :meth:`ask` (found
+        by their ids), or of any other points (k, d) of the box (only recorded, and
+        used by drivers that can use them)."""
+        if isinstance(asked, Asked):
+            known = [self._pending.pop(i, None) for i in asked.ids.tolist()]
+            if any(entry is None for entry in known):
+                raise ViewplanValueError("tell got an id that was not asked or already told")
+            xs = np.array([x for x, _ in known]).reshape(len(known), self.dim)
+            tags = [tag for _, tag in known]
+        else:
+            xs = np.atleast_2d(np.asarray(asked, dtype=float))
+            if xs.ndim != 2 or xs.shape[1] != self.dim:
+                raise ViewplanValueError(f"tell needs (k, {self.dim}) points, got {xs.shape}")
+            tags = [None] * len(xs)
+        values = check_values(fs)
+        if len(values) != len(xs):
+            raise ViewplanValueError(f"tell got {len(xs)} points but {len(values)} values")
+        for x, f in zip(xs, values.tolist(), strict=True):
+            self.history.append((x.copy(), f))
             if f < self.best_f or self.best_x is None:
-                self.best_f, self.best_x = float(f), x.copy()
-        self._tell(xs, fs)
+                self.best_f, self.best_x = f, x.copy()
+        self._tell(xs, values, tags)
 
-    def result(self, message: str, seconds: float = 0.0) -> OptimizeResult:
-        """The current state as an :class:`OptimizeResult`."""
+    def result(
+        self, message: str, seconds: float = 0.0, status: Status = Status.RUNNING
+    ) -> OptimizeResult:
+        """The current state as an :class:`OptimizeResult` (history copied)."""
+        return self._result(message, seconds, status, list(self.history))
+
+    def _result(self, message, seconds, status, history) -> OptimizeResult:
         x = self.best_x if self.best_x is not None else self.bounds.mean(axis=1)
         return OptimizeResult(
             x=x.copy(),
@@ -203,46 +408,75 @@ class Optimizer:
             nit=self.nit,
             success=self.best_x is not None,
             message=message,
-            history=list(self.history),
+            history=history,
             seconds=seconds,
             info=self.diagnostics(),
+            status=Status(status),
         )
 
-    def run(self, fun, *, max_evals, target=None, time_limit=None, callback=None, batch=1):
-        """Minimise ``fun`` until budget, target, time limit, convergence or callback stop."""
+    def run(
+        self,
+        fun,
+        *,
+        max_evals,
+        target=None,
+        time_limit=None,
+        callback=None,
+        batch=1,
+        vectorized=False,
+    ):
+        """Minimise ``fun`` until budget, target, time limit, convergence or callback stop.
+
+        ``batch`` points are asked at a time; with ``vectorized`` ``fun`` takes them all,
+        (k, d), and returns (k,) values, else it is called on each (d,) point.
+        """
         max_evals = check_max_evals(max_evals)
+        time_limit = check_time_limit(time_limit)
+        batch = int(check_positive("batch", batch))
         start = time.perf_counter()
-        while (message := self.stop_before_evaluating(max_evals, time_limit, start)) is None:
-            room = max_evals - len(self.history)
-            xs = self.ask(min(batch, room))[:room]
-            self.tell(xs, [float(fun(x.copy())) for x in xs])
-            if (message := self.stop_after_telling(target, callback, start)) is not None:
+        while (stop := self.stop_before_evaluating(max_evals, time_limit, start)) is None:
+            asked = self.ask(min(batch, max_evals - len(self.history)))
+            if vectorized:
+                values = fun(asked.x.copy())
+                if not isinstance(values, np.ndarray) or values.shape != (len(asked),):
+                    raise ViewplanValueError(
+                        f"a vectorized objective must return ({len(asked)},) values, got {values!r}"
+                    )
+            else:
+                values = [fun(x.copy()) for x in asked.x]
+            self.tell(asked, values)
+            if (stop := self.stop_after_telling(target, callback, start)) is not None:
                 break
-        return self.result(message, time.perf_counter() - start)
+        status, message = stop
+        return self.result(message, time.perf_counter() - start, status)
 
     # -- stopping rules, shared by every run loop -------------------------------
-    def stop_before_evaluating(self, max_evals: int, time_limit, start: float) -> str | None:
+    def stop_before_evaluating(
+        self, max_evals: int, time_limit, start: float
+    ) -> tuple[Status, str] | None:
         """Why no further evaluation may start (budget, convergence, time), or None."""
         if len(self.history) >= max_evals:
-            return f"reached max_evals={max_evals}"
-        if self.finished_message is not None:
-            return self.finished_message
+            return Status.MAX_EVALS, f"reached max_evals={max_evals}"
+        if self.finished is not None:
+            return self.finished
         if time_limit is not None and time.perf_counter() - start >= time_limit:
-            return f"reached time_limit={time_limit} s"
+            return Status.TIME_LIMIT, f"reached time_limit={time_limit} s"
         return None
 
-    def stop_after_telling(self, target, callback, start: float) -> str | None:
+    def stop_after_telling(self, target, callback, start: float) -> tuple[Status, str] | None:
         """Why to stop after the latest tell (target reached, callback), or None.
 
-        Calls ``callback`` with the intermediate result; its StopIteration means stop.
+        Calls ``callback`` with the intermediate result (its history shared, not
+        copied); its StopIteration means stop.
         """
         if target is not None and self.best_f <= target:
-            return f"reached target={target}"
+            return Status.TARGET, f"reached target={target}"
         if callback is not None:
+            seconds = time.perf_counter() - start
             try:
-                callback(self.result("running", time.perf_counter() - start))
+                callback(self._result("running", seconds, Status.RUNNING, self.history))
             except StopIteration:
-                return "stopped by callback"
+                return Status.CALLBACK, "stopped by callback"
         return None
 
 
@@ -262,17 +496,22 @@ def minimize(
 
     Parameters
     ----------
-    fun : callable on a (d,) float array returning a float; NaN counts as +inf.
+    fun : callable on a (d,) float array returning a real number (NaN counts as +inf;
+        anything else, e.g. None, a string or an array, is a ViewplanValueError).
     bounds : d pairs (low, high).
     method : a name from :func:`methods`.
     max_evals : evaluation budget; ``nfev`` never exceeds it.
     target : stop as soon as a value <= target is found.
-    time_limit : seconds of wall time, checked between evaluations.
-    rng : numpy Generator or seed; same seed, same result.
+    time_limit : seconds of wall time (finite, > 0), checked between evaluations.
+    rng : numpy Generator or seed (an integer >= 0); same seed, same result.
     callback : called with the intermediate result after each tell; raise
         ``StopIteration`` to stop (the best point so far is returned).
     options : driver options (see each driver's docstring).
     """
+    if target is not None and not isinstance(target, numbers.Real):
+        raise ViewplanValueError(f"target must be a number, got {target!r}")
+    max_evals = check_max_evals(max_evals)
+    time_limit = check_time_limit(time_limit)
     driver = get_method(method)(bounds, rng=rng, **options)
     return driver.run(
         fun, max_evals=max_evals, target=target, time_limit=time_limit, callback=callback

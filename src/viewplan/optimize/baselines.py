@@ -5,26 +5,23 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.stats import qmc
 
 from viewplan.errors import ViewplanValueError
-from viewplan.optimize.api import Optimizer, check_positive, register
+from viewplan.optimize.api import Optimizer, check_positive
 from viewplan.optimize.local import RestartingDescent
 from viewplan.optimize.sequential import Search
 
 
-@register("random")
 class RandomSearch(Optimizer):
     """Independent uniform samples in the box (no options)."""
 
     def _ask(self, n: int) -> np.ndarray:
         return self.rng.uniform(self.bounds[:, 0], self.bounds[:, 1], size=(n, self.dim))
 
-    def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
+    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
         pass
 
 
-@register("sobol")
 class SobolSearch(Optimizer):
     """Scrambled Sobol' points (``scipy.stats.qmc.Sobol``, scrambling seeded from ``rng``).
 
@@ -33,6 +30,8 @@ class SobolSearch(Optimizer):
     """
 
     def _configure(self) -> None:
+        from scipy.stats import qmc  # scipy.stats is slow to import: only when used
+
         self.sequence = qmc.Sobol(self.dim, scramble=True, rng=self.rng)
         self.block = np.empty((0, self.dim))
 
@@ -42,9 +41,9 @@ class SobolSearch(Optimizer):
             total = 2 ** math.ceil(math.log2(drawn + n - len(self.block)))
             self.block = np.vstack([self.block, self.sequence.random(total - drawn)])
         unit_points, self.block = self.block[:n], self.block[n:]
-        return qmc.scale(unit_points, self.bounds[:, 0], self.bounds[:, 1])
+        return self.to_box(unit_points)
 
-    def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
+    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
         pass
 
 
@@ -54,7 +53,6 @@ def _reflect_into_unit(points: np.ndarray) -> np.ndarray:
     return np.where(folded > 1.0, 2.0 - folded, folded)
 
 
-@register("annealing")
 class SimulatedAnnealing(RestartingDescent):
     """Simulated annealing with a value-spread temperature and a self-tuned step.
 

@@ -1,8 +1,10 @@
 """Local descent drivers with random restarts: ``gradient`` and ``neldermead``.
 
-Both work in unit-cube coordinates (each box side scaled to 1), keep their points in
-the box by projection, and restart from a fresh ``rng`` point once they have converged,
-so a run always uses its whole budget.
+They (and ``bfgs``, :mod:`viewplan.optimize.quasi_newton`) work in unit-cube coordinates
+(each box side scaled to 1), keep their points in the box by projection, and restart
+from a fresh ``rng`` point once they have converged, so a run always uses its whole
+budget; with ``restart=False`` a run ends with status ``STAGE_FINISHED`` instead (a
+stage of the region searches' polish).
 """
 
 from __future__ import annotations
@@ -10,20 +12,28 @@ from __future__ import annotations
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
-from viewplan.optimize.api import check_positive, register
+from viewplan.optimize.api import check_positive
 from viewplan.optimize.sequential import Search, SequentialOptimizer
 
 
 class RestartingDescent(SequentialOptimizer):
     """A local descent from ``x0`` (or a uniform ``rng`` point), restarted from a fresh
-    uniform point each time it converges. Subclasses write :meth:`_descend` and set
-    ``self.x0`` (unit cube, or None) in ``_configure``."""
+    uniform point each time it converges (``restart=True``, default) or ended with
+    status ``STAGE_FINISHED`` (``restart=False``). Subclasses write :meth:`_descend` and
+    set ``self.x0`` (unit cube, or None) in ``_configure``."""
 
     x0: np.ndarray | None = None
+    armijo = 1e-4  # sufficient-decrease constant of the line search
+    min_step = 1e-9  # unit-cube move length at which a line search has converged
+    max_backtracks: int | None = None  # halvings after which a line search gives up
 
-    def __init__(self, bounds, *, rng=None, **options):
+    def __init__(self, bounds, *, rng=None, restart=True, **options):
         self.restarts = 0
+        self.restart = bool(restart)
         super().__init__(bounds, rng=rng, **options)
+
+    def finished_why(self) -> str:
+        return f"{self.name} converged (no restart)"
 
     def diagnostics(self):
         return {"restarts": self.restarts}
@@ -41,15 +51,39 @@ class RestartingDescent(SequentialOptimizer):
         with np.errstate(invalid="ignore"):  # inf - inf: not finite, so the descent ends
             return (probe_values - value) / increments
 
+    def _line_search(self, point, value, gradient, direction, step: float) -> Search:
+        """Projected backtracking (Armijo) search from ``point`` (value ``value``,
+        gradient ``gradient``) along ``direction``, first trial ``step``, halving.
+
+        Trials are projected onto the cube; one is accepted when its value is at most
+        ``value + armijo * gradient . move``. Returns ``(trial, trial_value, step)`` of
+        the accepted trial, or None when the projected move is shorter than
+        ``min_step`` or more than ``max_backtracks`` halvings were needed (converged).
+        """
+        backtracks = 0
+        while True:
+            trial = np.clip(point + step * direction, 0.0, 1.0)
+            move = trial - point
+            if np.linalg.norm(move) < self.min_step:
+                return None
+            if self.max_backtracks is not None and backtracks > self.max_backtracks:
+                return None
+            (trial_value,) = yield trial[None]
+            if trial_value <= value + self.armijo * (gradient @ move):
+                return trial, trial_value, step
+            step *= 0.5
+            backtracks += 1
+
     def _search(self) -> Search:
         start = self.x0 if self.x0 is not None else self.rng.random(self.dim)
         while True:
             yield from self._descend(start)
+            if not self.restart:
+                return
             self.restarts += 1
             start = self.rng.random(self.dim)
 
 
-@register("gradient")
 class GradientDescent(RestartingDescent):
     """Projected steepest descent with finite-difference gradients and restarts.
 
@@ -69,6 +103,7 @@ class GradientDescent(RestartingDescent):
     initial_step : first trial step length of a descent, unit-cube units (default 0.1).
     min_step : convergence threshold on the move length, unit-cube units (default 1e-9).
     armijo : sufficient-decrease constant in (0, 1) (default 1e-4).
+    restart : restart after convergence (default True) or end the run.
     """
 
     def _configure(self, *, x0=None, fd_step=1e-7, initial_step=0.1, min_step=1e-9, armijo=1e-4):
@@ -95,20 +130,13 @@ class GradientDescent(RestartingDescent):
                 if curvature > 0:  # Barzilai-Borwein: the move a secant model suggests
                     step = min(norm * (moved @ moved) / curvature, 1.0)
             previous = (point, gradient)
-            direction = -gradient / norm
-            while True:
-                trial = np.clip(point + step * direction, 0.0, 1.0)
-                move = trial - point
-                if np.linalg.norm(move) < self.min_step:
-                    return
-                (trial_value,) = yield trial[None]
-                if trial_value <= value + self.armijo * (gradient @ move):
-                    point, value, step = trial, trial_value, 2.0 * step
-                    break
-                step *= 0.5
+            accepted = yield from self._line_search(point, value, gradient, -gradient / norm, step)
+            if accepted is None:
+                return
+            point, value, step = accepted
+            step *= 2.0
 
 
-@register("neldermead")
 class NelderMead(RestartingDescent):
     """Nelder–Mead simplex search with projection onto the box and restarts.
 
@@ -125,6 +153,7 @@ class NelderMead(RestartingDescent):
     initial_size : simplex edge, unit-cube units (default 0.1).
     xtol : vertex spread at convergence, unit-cube units (default 1e-9).
     ftol : value spread at convergence, absolute (default 1e-14).
+    restart : restart after convergence (default True) or end the run.
     """
 
     def _configure(self, *, x0=None, initial_size=0.1, xtol=1e-9, ftol=1e-14):

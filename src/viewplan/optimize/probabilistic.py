@@ -19,23 +19,11 @@ from typing import Any
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
-from viewplan.optimize.api import Optimizer, check_positive, get_method, register
+from viewplan.optimize.api import Asked, Optimizer, Status
 from viewplan.optimize.delaunay import DelaunayTriangulation
 from viewplan.optimize.models import VariationModel
-from viewplan.optimize.quasi_newton import QuasiNewton
+from viewplan.optimize.polish import Polish
 
-POLISH_OPTIONS = {  # local drivers the polish can run, with their options
-    "bfgs": {},
-    "neldermead": {"initial_size": 0.02, "xtol": 1e-8},
-    "gradient": {"initial_step": 0.02, "min_step": 1e-8},
-}
-# A stage followed by another hands over once its moves are this short (unit cube), or
-# (BFGS) once a line search needs more than 2 halvings: its quadratic model does not fit
-HANDOVER_OPTIONS = {
-    "bfgs": {"min_step": 1e-3, "max_backtracks": 2},
-    "gradient": {"min_step": 1e-3},
-    "neldermead": {"xtol": 1e-3},
-}
 PRUNE_FRACTION = 1e-3  # regions whose gain < this * gain_tol * F are dropped from the queue
 HEAP_COMPACT_MIN = 4096  # the queue is never compacted below this many entries
 
@@ -70,31 +58,15 @@ class RegionSearch(Optimizer):
         :class:`~viewplan.optimize.models.VariationModel`.
     margin : gains count only below ``f_best - margin * F`` (default 0.1; see
         :class:`~viewplan.optimize.models.VariationModel`).
-    polish : hybridise with a local search (default True). When the best sample of the
-        region search itself has not fallen by more than 1e-3 of the values' robust
-        spread for ``polish_patience`` samples (default 4 (d+1)), or the search has
-        converged, and that sample is a new record since the last polish, a bounded
-        local descent starts from it and runs until it converges or has spent
-        ``polish_evals`` samples (default 30 d). A record worse than an earlier polished
-        value may lie in a deeper basin, so it is polished too. Polish evaluations go
-        through the same ask/tell (they count in nfev and history) but stay out of the
-        region structure and the model: expected gains are measured against the best
-        region-search sample, so a deep polished minimum does not stop the global
-        search from finding better basins.
-    polish_method : the local descent: one of :data:`POLISH_OPTIONS` — ``"bfgs"``
-        (:class:`~viewplan.optimize.quasi_newton.QuasiNewton`), ``"gradient"`` or
-        ``"neldermead"`` (:mod:`viewplan.optimize.local`) — or a chain of them joined by
-        ``"+"``: each stage but the last stops early (:data:`HANDOVER_OPTIONS`: moves
-        shorter than 1e-3, or for BFGS a line search needing more than 2 halvings) and
-        hands its best point to the next, all within one ``polish_evals`` budget.
-        Default ``"bfgs+neldermead"``: BFGS walks a smooth basin in a few steps,
-        Nelder–Mead takes over where finite-difference gradients mislead (kinks,
-        plateaus, as in the camera-placement badness). Measured (evaluations to 0.01 %,
-        10 seeds, Jones set; evaluations for the built-in demo to reach badness 1.797,
-        seeds 0-5, budget 250): BFGS alone: Shekel 5 / 7 / 10 106 / 70 / 68, Hartmann 3
-        84, demo stuck at 1.87-3.6 on some seeds; Nelder–Mead alone: Shekel 158 (9/10) /
-        143 / 152, Hartmann 3 110, demo 98; the chain: Shekel 119 / 120 / 96, Hartmann 3
-        83, demo 93 (all seeds).
+    polish : hybridise with a local search (default True): a
+        :class:`~viewplan.optimize.polish.Polish` refines the best region-search sample
+        once it has stalled. Polish evaluations go through the same ask/tell (they count
+        in nfev and history) but stay out of the region structure and the model:
+        expected gains are measured against the best region-search sample, so a deep
+        polished minimum does not stop the global search from finding better basins.
+    polish_patience, polish_evals, polish_method : the polish's ``patience``,
+        ``evals`` and ``method`` (default ``"bfgs+neldermead"``); see
+        :class:`~viewplan.optimize.polish.Polish`.
     Huge values (e.g. infeasible poses scoring 1e4, or inf) take the top rank, or with
     ``transform="cap"`` are clipped to a robust cap, for the model only. Regions
     whose gain is <= ``PRUNE_FRACTION * gain_tol * F`` leave the queue (their gain can
@@ -139,30 +111,18 @@ class RegionSearch(Optimizer):
         self._observed: list[float] = []
         self.max_gain = math.inf
         self.rescorings = 0
-        self.polish = bool(polish)
-        self.polish_patience = (
-            4 * (self.dim + 1)
-            if polish_patience is None
-            else int(check_positive("polish_patience", polish_patience))
-        )
-        self.polish_evals = (
-            30 * self.dim
-            if polish_evals is None
-            else int(check_positive("polish_evals", polish_evals))
-        )
-        if not set(str(polish_method).split("+")) <= set(POLISH_OPTIONS):
-            raise ViewplanValueError(
-                f"option polish_method must be one of {tuple(POLISH_OPTIONS)}, "
-                f"got {polish_method!r}"
+        self.polisher = (
+            Polish(
+                self.bounds,
+                self.rng,
+                method=polish_method,
+                patience=polish_patience,
+                evals=polish_evals,
             )
-        self.polish_method = polish_method
-        self._polish_stages: list[str] = []
-        self.polishes = 0
-        self._polisher: Optimizer | None = None
-        self._polish_spent = 0
+            if polish
+            else None
+        )
         self._region_best, self._region_best_x = math.inf, None  # best region-search sample
-        self._polished_record = math.inf  # _region_best when the last polish started
-        self._stall = 0  # samples since _region_best last fell by more than 1e-3 F
         self._configure_structure(**rest)
 
     # -- what a region structure writes ----------------------------------------
@@ -183,59 +143,36 @@ class RegionSearch(Optimizer):
     def _ask_regions(self, n: int) -> np.ndarray:
         raise NotImplementedError
 
-    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray) -> None:
+    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
         raise NotImplementedError
 
     # -- ask / tell with the optional local polish ----------------------------------
-    def _ask(self, n: int) -> np.ndarray:
-        if self._polisher is not None:
-            return self._polisher.ask(n)
+    def _ask(self, n: int):
+        if self.polisher is not None and self.polisher.active:
+            asked = self.polisher.ask(n)
+            return asked.x, [("polish", i) for i in asked.ids.tolist()]
         return self._ask_regions(n)
 
-    def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
-        if self._polisher is not None:
-            self._polisher.tell(xs, fs)
-            self._polish_spent += len(fs)
-            done = self._polisher.diagnostics().get("restarts", 0) > 0
-            if self._polish_spent >= self.polish_evals:
-                self._polisher = None
-            elif done and self._polish_stages:  # hand the best point on to the next stage
-                best_x, best_f = self._polisher.best_x, self._polisher.best_f
-                self._polisher = self._polish_driver(self._polish_stages.pop(0), best_x, best_f)
-            elif done:
-                self._polisher = None
+    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
+        polished = np.array([isinstance(t, tuple) and t[0] == "polish" for t in tags], bool)
+        if polished.any():
+            ids = np.array([t[1] for t, p in zip(tags, polished, strict=True) if p])
+            self.polisher.tell(Asked(xs[polished], ids), fs[polished])
+        if polished.all():
             return
+        xs, fs = xs[~polished], fs[~polished]
+        tags = [t for t, p in zip(tags, polished, strict=True) if not p]
         best = int(np.argmin(fs))
         if fs[best] < self._region_best:
-            if fs[best] < self._region_best - 1e-3 * self.model.spread:
-                self._stall = 0
             self._region_best, self._region_best_x = float(fs[best]), xs[best].copy()
-        self._stall += len(fs)
-        self._tell_regions(xs, fs)
-        stalled = self._stall >= self.polish_patience or self.finished_message is not None
-        fresh = self._region_best < self._polished_record
-        if self.polish and stalled and fresh and self.model.spread > 0.0:
-            self._start_polish()
-
-    def _start_polish(self) -> None:
-        """Start the local descent from the best region-search sample not polished yet."""
-        self.polishes += 1
-        self.finished_message = None
-        self._polish_spent = 0
-        self._polished_record = self._region_best
-        first, *self._polish_stages = self.polish_method.split("+")
-        self._polisher = self._polish_driver(first, self._region_best_x, self._region_best)
-
-    def _polish_driver(self, method: str, start_x: np.ndarray, start_f: float) -> Optimizer:
-        """Local driver ``method`` started at ``start_x`` (box units), its value known."""
-        driver = QuasiNewton if method == "bfgs" else get_method(method)
-        options = POLISH_OPTIONS[method] | (HANDOVER_OPTIONS[method] if self._polish_stages else {})
-        polisher = driver(self.bounds, rng=self.rng, x0=start_x, **options)
-        start = polisher.ask(1)  # every local driver starts at x0: its value is known
-        widths = self.bounds[:, 1] - self.bounds[:, 0]
-        if np.all(np.abs(start[0] - start_x) <= 1e-12 * widths):
-            polisher.tell(start, [start_f])
-        return polisher
+        self._tell_regions(xs, fs, tags)
+        if self.polisher is not None and not self.polisher.active:
+            converged = self.finished is not None
+            self.polisher.observe(
+                len(fs), self._region_best, self._region_best_x, self.model.spread, converged
+            )
+            if self.polisher.active:
+                self.finished = None  # the search goes on after the polish
 
     # -- model and queue --------------------------------------------------------
     def _gains(self, ids: np.ndarray) -> np.ndarray:
@@ -337,8 +274,9 @@ class RegionSearch(Optimizer):
             heapq.heappush(self._heap, (-top[0], top[1], self._stamp))
         threshold = self.gain_tol * self.model.F
         if self.max_gain <= threshold:
-            self.finished_message = (
-                f"largest expected gain {self.max_gain:.3g} <= gain_tol * F = {threshold:.3g}"
+            self.finish(
+                Status.CONVERGED,
+                f"largest expected gain {self.max_gain:.3g} <= gain_tol * F = {threshold:.3g}",
             )
 
     def diagnostics(self) -> dict[str, Any]:
@@ -350,11 +288,10 @@ class RegionSearch(Optimizer):
             "cap": self.model.cap,
             "f_min": self.model.f_min,
             "rescorings": self.rescorings,
-            "polishes": self.polishes,
+            "polishes": 0 if self.polisher is None else self.polisher.count,
         }
 
 
-@register("probabilistic")
 class DelaunaySearch(RegionSearch):
     """The paper's probabilistic recursive search over a Delaunay triangulation.
 
@@ -377,6 +314,9 @@ class DelaunaySearch(RegionSearch):
         face) so that insertions avoid exactly co-spherical sets (default 1e-3; 0: off).
     """
 
+    max_dim = 6
+    dim_reason = "the Delaunay triangulation of the box starts from d! simplices"
+
     def _configure_structure(self, *, jitter=1e-3, **options) -> None:
         super()._configure_structure(**options)
         if not (math.isfinite(float(jitter)) and 0.0 <= float(jitter) < 0.5):
@@ -387,7 +327,6 @@ class DelaunaySearch(RegionSearch):
         n_corners = 2**d
         self._design = np.vstack([self.tri.points[:n_corners], np.full((1, d), 0.5)])
         self._design_told = np.zeros(len(self._design), dtype=bool)
-        self._asked: dict[bytes, tuple[str | None, int | None]] = {}
         self._vertex_f = np.full(n_corners, np.nan)
         self._ready = False
         self._set_aside: list[int] = []
@@ -432,16 +371,10 @@ class DelaunaySearch(RegionSearch):
         self._sx_dx[rows], self._sx_cand[rows] = dx, cand
 
     # -- ask / tell -------------------------------------------------------------
-    def _hand_out(self, units: np.ndarray, sources: list) -> np.ndarray:
-        """Box points (k, d) for unit points ``units`` (k, d), remembering each one's
-        source — ``("design", index)``, ``("simplex", sid)`` or ``(None, None)`` — by its
-        box coordinates, so that the tell side knows it without matching coordinates
-        (a box -> unit round trip can drift far more than 1e-12 on a narrow box far
-        from the origin)."""
-        xs = np.clip(self.to_box(units), self.bounds[:, 0], self.bounds[:, 1])
-        for x, source in zip(xs, sources, strict=True):
-            self._asked[x.tobytes()] = source
-        return xs
+    def _hand_out(self, units: np.ndarray, tags: list) -> tuple[np.ndarray, list]:
+        """Box points (k, d) for unit points ``units`` (k, d), each tagged with its
+        source: ``("design", index)``, ``("simplex", sid)`` or None (a random point)."""
+        return np.clip(self.to_box(units), self.bounds[:, 0], self.bounds[:, 1]), tags
 
     def _ask_regions(self, n: int) -> np.ndarray:
         if not self._ready:
@@ -456,7 +389,7 @@ class DelaunaySearch(RegionSearch):
                 kept.append(row)
                 kept_sids.append(sid)
         if not kept:
-            return self._hand_out(self.rng.random((1, self.dim)), [(None, None)])
+            return self._hand_out(self.rng.random((1, self.dim)), [None])
         points = self._sx_cand[kept]
         if self.jitter:  # off exact co-sphericity; points on box faces stay on them
             interior = (points > 0.0) & (points < 1.0)
@@ -464,10 +397,10 @@ class DelaunaySearch(RegionSearch):
             points = points + self.jitter * self._sx_dx[kept][:, None] * shake
         return self._hand_out(np.clip(points, 0.0, 1.0), [("simplex", s) for s in kept_sids])
 
-    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray) -> None:
+    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
         created: list[int] = []
-        for x, value in zip(xs, fs, strict=True):
-            kind, index = self._asked.pop(x.tobytes(), (None, None))
+        for x, value, tag in zip(xs, fs, tags, strict=True):
+            kind, index = (None, None) if tag is None else tag
             unit = np.clip(self.to_unit(x), 0.0, 1.0)
             if kind == "design":
                 self._design_told[index] = True

@@ -1,9 +1,9 @@
-"""Projected BFGS with finite-difference gradients: the region searches' local polish.
+"""Projected BFGS with finite-difference gradients (driver ``"bfgs"``).
 
 Works in unit-cube coordinates like the drivers of :mod:`viewplan.optimize.local`, but
 keeps a BFGS inverse-Hessian estimate, so it walks narrow curved valleys (Hartmann's)
-in a few steps where steepest descent zigzags. It is not registered as a driver: the
-region searches (:mod:`viewplan.optimize.probabilistic`) run it on their best samples.
+in a few steps where steepest descent zigzags. The first stage of the region searches'
+default polish (:mod:`viewplan.optimize.polish`).
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ class QuasiNewton(RestartingDescent):
     min_step : convergence threshold on the move length, unit-cube units (default 1e-8).
     max_backtracks : end the descent after a line search with more halvings than this
         (default None: no limit).
+    restart : restart after convergence (default True) or end the run.
     """
 
     def _configure(
@@ -65,19 +66,11 @@ class QuasiNewton(RestartingDescent):
             if gradient @ direction >= 0:  # lost descent (box projection): reset H
                 inverse_hessian = np.eye(self.dim) * (self.initial_step / norm)
                 direction = -inverse_hessian @ gradient
-            step, backtracks = 1.0, 0
-            while True:
-                trial = np.clip(point + step * direction, 0.0, 1.0)
-                move = trial - point
-                if np.linalg.norm(move) < self.min_step:
-                    return
-                if self.max_backtracks is not None and backtracks > self.max_backtracks:
-                    return
-                (trial_value,) = yield trial[None]
-                if trial_value <= value + 1e-4 * (gradient @ move):
-                    break
-                step *= 0.5
-                backtracks += 1
+            accepted = yield from self._line_search(point, value, gradient, direction, 1.0)
+            if accepted is None:
+                return
+            trial, trial_value, _ = accepted
+            move = trial - point
             new_gradient = yield from self._gradient(trial, trial_value)
             norm = np.linalg.norm(new_gradient)
             if not np.isfinite(norm) or norm == 0:

@@ -7,8 +7,10 @@ the unit cube, (k, d), and receives their values, (k,)::
 
     values = yield points
 
-The base hands the batch out through ``ask`` (in pieces if ``ask(n)`` asks for fewer)
-and resumes the generator once every point of the batch has been told.
+The base hands the batch out through ``ask`` (in pieces if ``ask(n)`` asks for fewer),
+each point tagged with its place in the batch, and resumes the generator once every
+point of the batch has been told. Points told that the batch did not ask for are only
+recorded in the history.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from collections.abc import Generator, Sequence
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
-from viewplan.optimize.api import Optimizer
+from viewplan.optimize.api import Optimizer, Status
 
 Search = Generator[np.ndarray, np.ndarray, None]
 
@@ -29,14 +31,19 @@ class SequentialOptimizer(Optimizer):
     def __init__(self, bounds, *, rng=None, **options):
         super().__init__(bounds, rng=rng, **options)
         self._steps = self._search()
+        self._batch_no = 0
         self._batch = self._next_batch(None)
         self._handed_out = 0
-        self._values: list[float] = []
+        self._values = np.full(len(self._batch), np.nan)  # told values of the batch
 
     # -- what a driver writes -------------------------------------------------
     def _search(self) -> Search:
         """Yield (k, d) unit-cube points, receive their (k,) values; loop forever."""
         raise NotImplementedError
+
+    def finished_why(self) -> str:
+        """The message of a search whose generator has returned."""
+        return f"{self.name} converged"
 
     # -- helpers for drivers --------------------------------------------------
     def start_point(self, x0: Sequence[float] | None) -> np.ndarray | None:
@@ -52,20 +59,29 @@ class SequentialOptimizer(Optimizer):
 
     # -- ask/tell plumbing ----------------------------------------------------
     def _next_batch(self, values: np.ndarray | None) -> np.ndarray:
-        unit_points = self._steps.send(values)
+        self._batch_no += 1
+        try:
+            unit_points = self._steps.send(values)
+        except StopIteration:  # a search that ends (a descent without restarts)
+            self.finish(Status.STAGE_FINISHED, self.finished_why())
+            return np.empty((0, self.dim))
         return self.to_box(np.clip(np.atleast_2d(unit_points), 0.0, 1.0))
 
-    def _ask(self, n: int) -> np.ndarray:
+    def _ask(self, n: int):
         start = self._handed_out
+        if self.finished is not None:
+            raise ViewplanValueError(f"{self.name}: the search has finished ({self.finished[1]})")
         if start == len(self._batch):
             raise ViewplanValueError(f"{self.name}: tell the values of the asked points first")
-        self._handed_out = min(start + max(n, 1), len(self._batch))
-        return self._batch[start : self._handed_out]
+        self._handed_out = min(start + n, len(self._batch))
+        tags = [(self._batch_no, i) for i in range(start, self._handed_out)]
+        return self._batch[start : self._handed_out], tags
 
-    def _tell(self, xs: np.ndarray, fs: np.ndarray) -> None:
-        self._values.extend(fs.tolist())
-        if len(self._values) >= len(self._batch):
-            values = np.asarray(self._values[: len(self._batch)])
-            self._values = []
-            self._handed_out = 0
+    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
+        for tag, value in zip(tags, fs.tolist(), strict=True):
+            if tag is not None and tag[0] == self._batch_no:  # other points: history only
+                self._values[tag[1]] = value
+        if not np.isnan(self._values).any():
+            values, self._handed_out = self._values, 0
             self._batch = self._next_batch(values)
+            self._values = np.full(len(self._batch), np.nan)

@@ -16,13 +16,11 @@ from itertools import product
 
 import numpy as np
 
-from viewplan.optimize.api import register
 from viewplan.optimize.probabilistic import RegionSearch
 
 GRID_BITS = 40  # corners are integer multiples of 2**-GRID_BITS in the unit cube
 
 
-@register("tree")
 class TreeSearch(RegionSearch):
     """Probabilistic recursive search on a 2^d-tree (longest-side bisection).
 
@@ -138,7 +136,7 @@ class TreeSearch(RegionSearch):
             self._box_complete[known] = True
         return known
 
-    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray) -> None:
+    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
         keys = np.rint(np.clip(self.to_unit(xs), 0.0, 1.0) * 2.0**GRID_BITS).astype(np.int64)
         for key, value in zip(map(tuple, keys.tolist()), fs.tolist(), strict=True):
             if key in self._awaiting:  # points the tree did not ask for are only recorded

@@ -1,0 +1,58 @@
+"""The polish component and the local drivers' finished stages."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from viewplan.errors import ViewplanValueError
+from viewplan.optimize import Status, get_method, minimize
+from viewplan.optimize.polish import Polish
+
+
+def bowl(x: np.ndarray) -> float:
+    return float(np.sum((x - 0.3) ** 2))
+
+
+@pytest.mark.parametrize("method", ["bfgs", "gradient", "neldermead"])
+def test_a_descent_without_restarts_ends_as_a_finished_stage(method):
+    result = minimize(bowl, [(0, 1)] * 2, method, max_evals=2000, rng=0, restart=False)
+    assert result.status is Status.STAGE_FINISHED and result.nfev < 2000
+    assert result.fun < 1e-8  # the minimum (0.3, 0.3) of a bowl, to the default tolerances
+
+
+def test_polish_starts_only_after_the_record_has_stalled_for_its_patience():
+    polish = Polish(np.array([[0.0, 1.0]] * 2), np.random.default_rng(0), patience=5)
+    for count in range(4):
+        polish.observe(1, 1.0, [0.5, 0.5], spread=1.0, converged=False)
+        assert not polish.active, count
+    polish.observe(1, 1.0, [0.5, 0.5], spread=1.0, converged=False)
+    assert polish.active and polish.count == 1
+
+
+def test_polish_runs_its_chain_within_its_budget_then_hands_back():
+    polish = Polish(np.array([[0.0, 1.0]] * 2), np.random.default_rng(0), evals=40)
+    polish.observe(1, bowl(np.array([0.9, 0.1])), [0.9, 0.1], spread=1.0, converged=True)
+    spent = 0
+    while polish.active:
+        asked = polish.ask(1)
+        polish.tell(asked, [bowl(x) for x in asked.x])
+        spent += len(asked)
+    assert spent <= 40
+    # the same record is not polished twice; a better one is
+    polish.observe(1, bowl(np.array([0.9, 0.1])), [0.9, 0.1], spread=1.0, converged=True)
+    assert not polish.active
+    polish.observe(1, 0.01, [0.35, 0.3], spread=1.0, converged=True)
+    assert polish.active
+
+
+def test_polish_options_are_checked():
+    box = np.array([[0.0, 1.0]])
+    with pytest.raises(ViewplanValueError, match="polish_method"):
+        Polish(box, None, method="bfgs+newton")
+    with pytest.raises(ViewplanValueError, match="polish_evals"):
+        Polish(box, None, evals=0)
+
+
+def test_bfgs_is_a_registered_driver():
+    assert get_method("bfgs").__name__ == "QuasiNewton"
