@@ -7,6 +7,7 @@ import pytest
 
 import viewplan
 from viewplan.errors import SceneError, ViewplanValueError
+from viewplan.geometry.transforms import LEVEL_CONE
 from viewplan.robots import build_robot
 from viewplan.scene.io import scene_from_dict
 from viewplan.scene.presets import view_preference
@@ -25,7 +26,7 @@ def test_registry_lists_the_three_spaces_and_refuses_unknown_names(demo):
         make_space("cube", *demo)
 
 
-def test_upright_poses_look_at_the_task_origin_with_world_up_at_the_image_top(demo):
+def test_upright_poses_look_at_the_task_centre_with_world_up_at_the_image_top(demo):
     space = make_space("upright", *demo)
     rng = np.random.default_rng(1)
     params = rng.uniform(space.bounds[:, 0], space.bounds[:, 1], size=(50, 3))
@@ -39,9 +40,12 @@ def test_upright_poses_look_at_the_task_origin_with_world_up_at_the_image_top(de
         rotations @ rotations.transpose(0, 2, 1), np.tile(np.eye(3), (50, 1, 1)), atol=1e-12
     )
     np.testing.assert_allclose(np.linalg.det(rotations), 1.0)
-    # Image x (right) is horizontal and image y (down) points downward in the world.
-    np.testing.assert_allclose(cam2world[:, 2, 0], 0.0, atol=1e-12)
-    assert np.all(cam2world[:, 2, 1] < 0)
+    # Away from the vertical, image x (right) is horizontal and image y (down) points
+    # downward in the world (near it the task's long side sets the roll: test_roll.py).
+    tilted = np.arccos(np.abs(expected_axis[:, 2])) >= LEVEL_CONE
+    assert tilted.sum() > 25
+    np.testing.assert_allclose(cam2world[tilted, 2, 0], 0.0, atol=1e-12)
+    assert np.all(cam2world[tilted, 2, 1] < 0)
 
 
 def test_to_candidate_is_the_vectorised_map_of_one_point(demo):

@@ -4,8 +4,11 @@ A driver minimises over a box; a :class:`SearchSpace` says what a point of that 
 means. Three spaces are registered by name (``viewplan.spaces.space_names()``):
 
 ``upright`` (3D, the paper's space)
-    camera position ``(x, y, z)`` in world metres; the camera looks at the task origin
-    with world +z "up" in the image (:func:`viewplan.geometry.transforms.look_at`).
+    camera position ``(x, y, z)`` in world metres; the camera looks at the task's aim
+    point (``task.aim``, default the centre of its hull) with world +z "up" in the
+    image, except within 30 degrees of the vertical, where the image x axis turns
+    toward the task's long side (:func:`viewplan.geometry.transforms.level_up`), so a
+    top-down view has the same, useful roll every time.
     A Cartesian box was chosen over spherical (azimuth, elevation, distance) about the
     task by measurement: on the demo (150 evaluations, seeds 0-4) the probabilistic
     search's median final badness was 1.78 in the Cartesian box against 4.40 in a
@@ -42,7 +45,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from viewplan.errors import SceneError, ViewplanValueError
-from viewplan.geometry.transforms import MIN_LOOK_DISTANCE, look_at
+from viewplan.geometry.transforms import MIN_LOOK_DISTANCE, level_up, look_at
 from viewplan.optimize.api import check_positive
 from viewplan.registry import Registry
 
@@ -195,14 +198,18 @@ def position_box(scene, robot, *, distance_margin: float = 1.25) -> np.ndarray:
 
 @register_space("upright")
 class UprightSpace(SearchSpace):
-    """Camera position (x, y, z) in metres, aimed at the task origin, image up = world z."""
+    """Camera position (x, y, z) in metres, aimed at the task's aim point; image up =
+    world z, or u along the task's long side near the vertical."""
 
     names = ("x", "y", "z")
 
     def __init__(self, scene, robot, *, bounds=None, distance_margin: float = 1.25):
         self.distance_margin = check_positive("distance_margin", distance_margin)
         super().__init__(scene, robot, bounds=bounds)
-        self.target = task_origin(scene)
+        from viewplan.scene.presets import task_aim_point, task_long_axis
+
+        self.target = task_aim_point(scene.task)
+        self.long_axis, _ = task_long_axis(scene.task)
 
     def _default_bounds(self) -> np.ndarray:
         return position_box(self.scene, self.robot, distance_margin=self.distance_margin)
@@ -216,7 +223,7 @@ class UprightSpace(SearchSpace):
         target = np.array(np.broadcast_to(self.target, eye.shape))
         at_target = ~(np.linalg.norm(target - eye, axis=1) >= MIN_LOOK_DISTANCE)
         target[at_target] = eye[at_target] - [0.0, 0.0, 1.0]
-        return look_at(eye, target)
+        return look_at(eye, target, up=level_up(target - eye, self.long_axis))
 
     def to_candidate(self, params) -> dict[str, np.ndarray]:
         return {"cam2world": self.to_cam2world(params)[0]}

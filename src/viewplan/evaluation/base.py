@@ -112,6 +112,11 @@ class CandidateBatch:
         return depths.min(axis=1), depths.max(axis=1)
 
     @cached_property
+    def to_aim_point(self) -> np.ndarray:
+        """(n, 3) vectors camera centre -> the task's aim point (m)."""
+        return self.workcell.aim_point[None] - self.camera_position
+
+    @cached_property
     def to_task_origin(self) -> np.ndarray:
         """(n, 3) vectors camera centre -> task origin (m)."""
         return self.workcell.task_origin[None] - self.camera_position

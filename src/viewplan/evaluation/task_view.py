@@ -11,6 +11,12 @@ badness = angle term + distance term + fill term, each weighted 1:
   area; below ``low``: ((low - fill) / low)^2, above ``high``:
   ((fill - high) / (1 - high))^2, so 1 for an invisible-small or image-filling task.
   A task reaching behind the near plane counts as filling the image.
+- alignment: w e (s / h)^2, at most w e: the task's long side (task x or y, whichever
+  is longer; half-length h seen face-on at the aim point's depth, in normalised image
+  units) projects to an image segment whose component across the image's long axis
+  is s; e = 1 - short / long side is the task's elongation (0 for a square), w the
+  task type's ``alignment`` weight. 0 when the long side lies along the image's long
+  axis (or points at the camera); w e when across it.
 """
 
 from __future__ import annotations
@@ -36,7 +42,7 @@ def silhouette_areas(task_cam: np.ndarray, triangles: np.ndarray, camera_matrix)
 
 @register("task_view")
 class TaskView(ViewTest):
-    """0: preferred direction, distance and fill. 1: marginal on one of them."""
+    """0: preferred direction, distance, fill and alignment. 1: marginal on one of them."""
 
     vectorised = True
 
@@ -56,9 +62,28 @@ class TaskView(ViewTest):
             "angle_term": (angle / view.cone) ** 2,
             "distance_term": (outside / (far - near)) ** 2,
             "fill_term": below**2 + above**2,
+            "alignment_term": self._alignment(batch),
         }
-        badness = terms["angle_term"] + terms["distance_term"] + terms["fill_term"]
+        badness = sum(terms.values())
         return {"badness": badness, **terms, "angle": angle, "distance": distance, "fill": fill}
+
+    def _alignment(self, batch: CandidateBatch) -> np.ndarray:
+        """(n,) the alignment term (module docstring)."""
+        workcell = self.workcell
+        scale = workcell.view.alignment * workcell.elongation
+        if scale == 0:
+            return np.zeros(len(batch))
+        rotation = batch.cam2world[:, :3, :3]
+        centre = np.einsum("ni,nij->nj", batch.to_aim_point, rotation)
+        end = centre + workcell.long_half @ rotation
+        seen = (centre[:, 2] > workcell.z_near) & (end[:, 2] > workcell.z_near)
+        depth_centre = np.where(seen, centre[:, 2], 1.0)
+        depth_end = np.where(seen, end[:, 2], 1.0)
+        width, height = workcell.image_size
+        across = 1 if width >= height else 0  # the image's short axis: v, or u if portrait
+        segment = end[:, across] / depth_end - centre[:, across] / depth_centre
+        face_on = np.linalg.norm(workcell.long_half) / depth_centre
+        return np.where(seen, scale * np.minimum((segment / face_on) ** 2, 1.0), 0.0)
 
     def _fill(self, batch: CandidateBatch) -> np.ndarray:
         """(n,) fraction of the image area the task silhouette covers, at most 1."""

@@ -39,7 +39,12 @@ from viewplan.geometry.separation import polytope_axes, triangle_planes
 from viewplan.geometry.transforms import invert, transform_points
 from viewplan.robots.base import LinkShape, RobotModel
 from viewplan.scene.model import Scene
-from viewplan.scene.presets import task_hull_vertices, view_preference
+from viewplan.scene.presets import (
+    task_aim_point,
+    task_hull_vertices,
+    task_long_axis,
+    view_preference,
+)
 from viewplan.scene.shapes import obstacle_mesh
 
 CAMERA_BODY = "camera body"
@@ -173,6 +178,11 @@ class Workcell:
         self.task_triangles = closed_hull_triangles(self.task_vertices)
         self.task_centre = self.task_vertices.mean(axis=0)
         self.task_axes = polytope_axes(self.task_vertices)
+        self.aim_point = task_aim_point(task)
+        self.long_axis, self.elongation = task_long_axis(task)
+        long_extent = np.ptp(self.task_vertices @ self.long_axis)
+        # the long side's half-length segment through the aim point, for alignment
+        self.long_half = 0.5 * long_extent * self.long_axis
         if task.box is not None:
             self.task_geometry = shape_geometry("box", task.box)
         else:

@@ -100,3 +100,39 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     cam2world[:, :3, 3] = eye
     cam2world[:, 3, 3] = 1.0
     return cam2world[0] if single else cam2world
+
+
+LEVEL_CONE = np.radians(30.0)
+"""Angle (rad) from the vertical within which :func:`level_up` turns the image axes
+toward the task's long axis (fully so at the vertical)."""
+LEVEL_GAIN = 20.0
+"""Strength of the task axis in :func:`level_up` at the vertical (against world up's
+sin of the tilt): at 3 degrees off vertical the image roll is within 0.4 degrees of
+the task axis."""
+
+
+def level_up(view_direction, long_axis, world_up=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """``up`` hints (n, 3) for :func:`look_at` that define the image roll everywhere.
+
+    Far from the vertical, world up is image up. Within :data:`LEVEL_CONE` of it
+    (looking down or up), where world up says little or nothing, the image x axis (u)
+    turns toward ``long_axis`` projected onto the image plane, smoothly:
+    ``up = world_up + g(t) (long_axis x z) / |long_axis x z|``, t the tilt from the
+    vertical, g = LEVEL_GAIN (1 - t / LEVEL_CONE)^2 for t < LEVEL_CONE, else 0; at
+    the vertical the image x axis is the long axis exactly.
+
+    Parameters
+    ----------
+    view_direction : (n, 3) or (3,) optical axis directions (need not be unit).
+    long_axis : (3,) world direction image u should follow near the vertical (not
+        vertical itself).
+    """
+    z = np.atleast_2d(np.asarray(view_direction, dtype=float))
+    z = z / np.linalg.norm(z, axis=1, keepdims=True)
+    up = np.asarray(world_up, dtype=float)
+    tilt = np.arccos(np.clip(np.abs(z @ up) / np.linalg.norm(up), 0.0, 1.0))
+    gain = LEVEL_GAIN * np.clip(1.0 - tilt / LEVEL_CONE, 0.0, None) ** 2
+    side = np.cross(np.asarray(long_axis, dtype=float), z)
+    length = np.linalg.norm(side, axis=1, keepdims=True)
+    side = np.where(length > 1e-12, side / np.maximum(length, 1e-12), 0.0)
+    return up + gain[:, None] * side

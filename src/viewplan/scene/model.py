@@ -403,12 +403,15 @@ class ViewPreference(Model):
     cone : half-angle (rad) around ``direction`` within which badness is <= 1.
     distance : (near, far) preferred camera-task distance range (m), near < far.
     fill : (low, high) preferred fraction of the image area the task covers (0..1).
+    alignment : weight (>= 0) of the preference for the task's long side (task x or
+        y) along the image's long axis.
     """
 
     direction: Direction = (0.0, 0.0, 1.0)
     cone: Angle = 0.8
     distance: DistanceRange = (0.4, 1.2)
     fill: FillRange = (0.05, 0.5)
+    alignment: NonNegative = 0.0
 
 
 class ViewOverride(Model):
@@ -419,19 +422,23 @@ class ViewOverride(Model):
     cone: Angle | None = None
     distance: DistanceRange | None = None
     fill: FillRange | None = None
+    alignment: NonNegative | None = None
 
 
 class Task(Model):
     """The region to be seen, placed by ``frame`` (``task2world``): ``box`` (edge
     lengths, m, centred on the task frame) or ``vertices`` (n >= 4, (n, 3) in the task
     frame, not all coplanar); its convex hull is used. ``type`` picks the viewing
-    preset; ``view`` overrides fields of it."""
+    preset; ``view`` overrides fields of it. ``aim`` (task frame, m) is the point the
+    upright space looks at and the axis-offset test measures from (default: the
+    centroid of the hull)."""
 
     type: TaskType = "inspection"
     frame: Pose = Pose()
     box: Size3 | None = None
     vertices: Annotated[tuple[Vec3, ...], BeforeValidator(_as_list)] | None = None
     view: ViewOverride = ViewOverride()
+    aim: Vec3 | None = None
 
     @model_validator(mode="after")
     def _one_region(self) -> Task:

@@ -23,19 +23,32 @@ _TILT_45 = math.sqrt(0.5)
 #: distance in m, fill as a fraction of the image area).
 PRESETS: dict[TaskType, ViewPreference] = {
     "inspection": ViewPreference(
-        direction=(0.0, 0.0, 1.0), cone=math.radians(30), distance=(0.3, 0.8), fill=(0.2, 0.6)
+        direction=(0.0, 0.0, 1.0),
+        cone=math.radians(30),
+        distance=(0.3, 0.8),
+        fill=(0.2, 0.6),
+        alignment=1.0,
     ),
     "location": ViewPreference(
-        direction=(0.0, 0.0, 1.0), cone=math.radians(50), distance=(0.5, 1.5), fill=(0.05, 0.4)
+        direction=(0.0, 0.0, 1.0),
+        cone=math.radians(50),
+        distance=(0.5, 1.5),
+        fill=(0.05, 0.4),
+        alignment=0.5,
     ),
     "servoing": ViewPreference(
         direction=(_TILT_45, 0.0, _TILT_45),
         cone=math.radians(30),
         distance=(0.4, 1.0),
         fill=(0.1, 0.5),
+        alignment=0.5,
     ),
     "monitoring": ViewPreference(
-        direction=(0.0, 0.0, 1.0), cone=math.radians(70), distance=(1.0, 3.0), fill=(0.02, 0.3)
+        direction=(0.0, 0.0, 1.0),
+        cone=math.radians(70),
+        distance=(1.0, 3.0),
+        fill=(0.02, 0.3),
+        alignment=0.0,
     ),
 }
 
@@ -73,3 +86,35 @@ def task_hull_vertices(task: Task) -> np.ndarray:
     if task.box is None:
         local = local[np.sort(ConvexHull(local).vertices)]
     return transform_points(task.frame.matrix(), local)
+
+
+def task_aim_point(task: Task) -> np.ndarray:
+    """(3,) world point cameras aim at (m): ``task.aim`` (task frame) when given, else
+    the centroid of the task region's convex hull (the box centre for a box)."""
+    if task.aim is not None:
+        return transform_points(task.frame.matrix(), np.asarray([task.aim], dtype=float))[0]
+    local = task_local_vertices(task)
+    if task.box is not None:
+        return task.frame.matrix()[:3, 3].copy()
+    hull = ConvexHull(local)
+    apex = local.mean(axis=0)
+    corners = local[hull.simplices]  # (F, 3, 3)
+    volumes = np.abs(
+        np.einsum(
+            "fi,fi->f", corners[:, 0] - apex, np.cross(corners[:, 1] - apex, corners[:, 2] - apex)
+        )
+    )
+    centroids = (corners.sum(axis=1) + apex) / 4.0
+    centre = volumes @ centroids / volumes.sum()
+    return transform_points(task.frame.matrix(), centre[None])[0]
+
+
+def task_long_axis(task: Task) -> tuple[np.ndarray, float]:
+    """The task frame's x or y axis, whichever the region is longer along (x on a tie),
+    as a (3,) world unit vector, and its elongation 1 - short / long in [0, 1)."""
+    extent = np.ptp(task_local_vertices(task)[:, :2], axis=0)
+    axis = 0 if extent[0] >= extent[1] else 1
+    rotation = task.frame.matrix()[:3, :3]
+    long_side, short_side = extent[axis], extent[1 - axis]
+    elongation = 1.0 - short_side / long_side if long_side > 0 else 0.0
+    return rotation[:, axis].copy(), float(elongation)
