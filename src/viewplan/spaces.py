@@ -280,3 +280,85 @@ class JointSpace(SearchSpace):
 
     def to_candidate(self, params) -> dict[str, np.ndarray]:
         return {"joints": np.asarray(params, dtype=float).reshape(-1)[: self.dim].copy()}
+
+
+@register_space("mount")
+class MountSpace(SearchSpace):
+    """A fixed camera's place in its mounting region, aimed at the task with pan/tilt.
+
+    Parameters, in order: the place in the region (``box``: x, y, z in metres;
+    ``rectangles``: s, t in [0, 1] along the rectangle's edges, after an index
+    ``i`` in [0, n) when there are n > 1 rectangles; ``brackets``: the index ``i`` in
+    [0, n)); then ``pan`` and ``tilt`` (rad, each within +-``max_rotation``): the
+    look-at orientation toward the task origin (world +z up in the image) turned about
+    the camera's y axis by pan, then about its x axis by tilt.
+    """
+
+    def __init__(self, scene, robot, *, bounds=None, max_rotation: float = 0.35):
+        from viewplan.fixed_mount import MountRegion
+
+        if scene.camera.mount is None:
+            raise ViewplanValueError("the mount space needs a camera with a mount (no robot)")
+        self.max_rotation = check_positive("max_rotation", max_rotation)
+        self.region = MountRegion(scene.camera.mount)
+        self.names = self._names(self.region)
+        super().__init__(scene, robot, bounds=bounds)
+        self.target = task_origin(scene)
+
+    @staticmethod
+    def _names(region) -> tuple[str, ...]:
+        if region.kind == "box":
+            place: tuple[str, ...] = ("x", "y", "z")
+        elif region.kind == "rectangles":
+            place = ("i", "s", "t") if len(region.origins) > 1 else ("s", "t")
+        else:
+            place = ("i",)
+        return (*place, "pan", "tilt")
+
+    @classmethod
+    def parameter_names(cls, robot) -> tuple[str, ...]:
+        return cls._names(robot.region)
+
+    def _default_bounds(self) -> np.ndarray:
+        region, rows = self.region, []
+        if region.kind == "box":
+            rows += list(zip(region.low, region.high, strict=True))
+        else:
+            count = len(region.origins) if region.kind == "rectangles" else len(region.points)
+            if region.kind == "brackets" or count > 1:
+                rows.append((0.0, float(count)))
+            if region.kind == "rectangles":
+                rows += [(0.0, 1.0), (0.0, 1.0)]
+        rows += [(-self.max_rotation, self.max_rotation)] * 2
+        return np.array(rows, dtype=float)
+
+    def positions(self, params) -> np.ndarray:
+        """(n, 3) camera centres (m, world) of params (n, d)."""
+        params = np.atleast_2d(np.asarray(params, dtype=float))
+        region = self.region
+        if region.kind == "box":
+            return params[:, :3].copy()
+        if region.kind == "brackets":
+            index = np.clip(np.floor(params[:, 0]).astype(int), 0, len(region.points) - 1)
+            return region.points[index]
+        many = len(region.origins) > 1
+        index = np.clip(np.floor(params[:, 0]).astype(int), 0, len(region.origins) - 1)
+        index = index if many else np.zeros(len(params), dtype=int)
+        st = params[:, 1:3] if many else params[:, 0:2]
+        return region.origins[index] + np.einsum("nk,nkj->nj", st, region.edges[index])
+
+    def to_cam2world(self, params) -> np.ndarray:
+        """(n, 4, 4) cam2world of params (n, d); see the class docstring."""
+        params = np.atleast_2d(np.asarray(params, dtype=float))
+        eye = self.positions(params)
+        target = np.array(np.broadcast_to(self.target, eye.shape))
+        at_target = ~(np.linalg.norm(target - eye, axis=1) >= MIN_LOOK_DISTANCE)
+        target[at_target] = eye[at_target] - [0.0, 0.0, 1.0]
+        cam2world = look_at(eye, target)
+        pan, tilt = params[:, -2], params[:, -1]
+        turn = Rotation.from_euler("YX", np.stack([pan, tilt], axis=1)).as_matrix()
+        cam2world[:, :3, :3] = cam2world[:, :3, :3] @ turn
+        return cam2world
+
+    def to_candidate(self, params) -> dict[str, np.ndarray]:
+        return {"cam2world": self.to_cam2world(params)[0]}

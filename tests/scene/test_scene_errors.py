@@ -131,8 +131,8 @@ CASES = [
     # (id, edit, field named, text in the message)
     ("unknown key", edit("robots.1.colour", "red"), "robots.1.colour", "unknown key 'colour'"),
     ("unknown top key", edit("camras", {}), "camras", "allowed: name, camera"),
-    ("missing key", remove("camera.robot"), "camera.robot", "required key 'robot'"),
-    ("missing section", remove("task"), "task", "required key 'task'"),
+    ("missing key", remove("camera.robot"), "camera.robot", "exactly one of robot"),
+    ("missing section", remove("task"), "task", "exactly one of task"),
     (
         "string for number",
         edit("robots.0.base.xyz", ["a", 0, 0]),
@@ -321,7 +321,7 @@ CASES = [
     ("coincident task", edit("task.vertices", [[1, 1, 1]] * 5), "task.vertices", "coincident"),
     ("section not a mapping", edit("camera", 5), "camera", "must be a mapping"),
     ("robots not a list", edit("robots", {"name": "a"}), "robots", "must be a list"),
-    ("no robots", edit("robots", []), "robots", "at least 1"),
+    ("no robots", edit("robots", []), "camera.robot", "is not one of []"),
     (
         "intrinsics and fov",
         edit("camera.horizontal_fov", 1.0),

@@ -114,7 +114,7 @@ def test_schema_describes_the_scene_and_accepts_the_fixtures():
     assert {"camera", "robots", "task", "obstacles", "workspace", "evaluator", "search"} <= set(
         schema["properties"]
     )
-    assert set(schema["required"]) == {"camera", "robots", "task"}
+    assert set(schema["required"]) == {"camera"}  # task or tasks, robot or mount: validators
     search = schema["$defs"]["SearchSettings"]
     assert list(search["properties"]) == [
         "space",

@@ -32,6 +32,7 @@ CASCADE: tuple[str, ...] = (
     "visibility",
     "occlusion",
     "clutter",
+    "coverage",
     "collision",
 )
 """Every view test's name, in the order the evaluator runs them (cheapest first)."""

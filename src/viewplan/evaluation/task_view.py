@@ -4,7 +4,8 @@ viewing direction, distance and image fill, irrespective of the environment.
 badness = angle term + distance term + fill term, each weighted 1:
 
 - angle: (a / cone)^2, a the angle between the preferred direction (task frame, toward
-  the camera) and the task-origin-to-camera direction; 1 at the cone's edge.
+  the camera) and the task-origin-to-camera direction; 1 at the cone's edge. 0 for a
+  ``mesh`` task: its faces each face their own way, and ``coverage`` judges each.
 - distance: (e / (far - near))^2, e (m) how far the camera-origin distance lies outside
   (near, far); 1 at one range width outside.
 - fill: the task silhouette area (exact for its convex hull, unclipped) over the image
@@ -58,8 +59,9 @@ class TaskView(ViewTest):
         low, high = view.fill
         below = np.maximum(low - fill, 0.0) / low if low > 0 else np.zeros_like(fill)
         above = np.maximum(fill - high, 0.0) / (1.0 - high) if high < 1 else np.zeros_like(fill)
+        surface = workcell.scene.task.mesh is not None
         terms = {
-            "angle_term": (angle / view.cone) ** 2,
+            "angle_term": np.zeros_like(angle) if surface else (angle / view.cone) ** 2,
             "distance_term": (outside / (far - near)) ** 2,
             "fill_term": below**2 + above**2,
             "alignment_term": self._alignment(batch),

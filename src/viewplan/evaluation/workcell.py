@@ -25,6 +25,7 @@ import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull
 
+from viewplan.fixed_mount import camera_carrier
 from viewplan.geometry.collision import (
     CollisionWorld,
     fcl_transform,
@@ -161,7 +162,7 @@ class Workcell:
         self.cam2flange = camera.camera_to_flange.matrix()
         self.flange2cam = invert(self.cam2flange)
         self.robots = robots
-        self.camera_robot = robots[scene.camera.robot]
+        self.camera_robot = camera_carrier(scene, robots)
         self._init_task()
         self._init_workspace()
         self._init_environment()
@@ -172,7 +173,7 @@ class Workcell:
         task = self.scene.task
         self.task2world = task.frame.matrix()
         self.task_origin = self.task2world[:3, 3].copy()
-        self.task_vertices = task_hull_vertices(task)
+        self.task_vertices = task_hull_vertices(task, self.scene)
         self.view = view_preference(task)
         self.view_direction = self.task2world[:3, :3] @ np.asarray(self.view.direction)
         self.task_triangles = closed_hull_triangles(self.task_vertices)

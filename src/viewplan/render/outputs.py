@@ -41,7 +41,7 @@ def task_world_vertices(scene):
     """(n, 3) task region vertices in the world (metres)."""
     from viewplan.scene.presets import task_vertices
 
-    return task_vertices(scene.task)
+    return task_vertices(scene.task, scene)
 
 
 def write_pictures(scene, evaluation, directory, *, plan=None, robots=None):

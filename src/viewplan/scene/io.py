@@ -143,6 +143,15 @@ def _check_files(scene: Scene, file: str | None) -> None:
             except SceneError as exc:
                 message = f"mesh file {obstacle.mesh.file!r} {exc.message}"
                 raise SceneError(message, file=file, field=field) from None
+    for index, task in enumerate(scene.task_list()):
+        if task.mesh is not None:
+            field = ("task" if scene.task is not None else f"tasks.{index}") + ".mesh.file"
+            path = _require_file(scene, task.mesh.file, file, field, "mesh")
+            try:
+                read_mesh_file(path)
+            except SceneError as exc:
+                message = f"mesh file {task.mesh.file!r} {exc.message}"
+                raise SceneError(message, file=file, field=field) from None
 
 
 def _require_file(scene: Scene, name: str, file: str | None, field: str, what: str) -> Path:

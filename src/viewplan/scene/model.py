@@ -203,16 +203,69 @@ class Lens(Model):
         return self
 
 
+class MountBox(Model):
+    """A box of camera positions: ``center`` (m, world) and edge lengths ``size`` (m,
+    along the world axes)."""
+
+    center: Vec3
+    size: Size3
+
+
+class MountRectangle(Model):
+    """A flat patch of a wall or ceiling: the camera centre is ``origin + s u + t v``
+    (m, world) for s, t in [0, 1]; ``u`` and ``v`` are its two edges (not parallel)."""
+
+    origin: Vec3
+    u: Direction
+    v: Direction
+
+    @model_validator(mode="after")
+    def _not_parallel(self) -> MountRectangle:
+        if np.linalg.norm(np.cross(self.u, self.v)) < 1e-9 * math.hypot(*self.u) * math.hypot(
+            *self.v
+        ):
+            raise FieldError("v", "edges u and v are parallel: the rectangle has no area")
+        return self
+
+
+class Bracket(Model):
+    """A candidate bracket a fixed camera can be bolted to: its ``name`` and the camera
+    centre ``xyz`` (m, world); the orientation is searched."""
+
+    name: Name
+    xyz: Vec3
+
+
+class Mount(Model):
+    """Where a fixed camera (no robot) may be placed: exactly one of ``box`` (anywhere
+    inside), ``rectangles`` (wall or ceiling patches) or ``brackets`` (a list of
+    candidate positions). The orientation is searched in every case."""
+
+    box: MountBox | None = None
+    rectangles: Annotated[tuple[MountRectangle, ...], Field(min_length=1)] | None = None
+    brackets: Annotated[tuple[Bracket, ...], Field(min_length=1)] | None = None
+
+    @model_validator(mode="after")
+    def _one_region(self) -> Mount:
+        given = [k for k in ("box", "rectangles", "brackets") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError("give exactly one of box, rectangles or brackets")
+        if self.brackets is not None:
+            _check_unique("brackets", [b.name for b in self.brackets])
+        return self
+
+
 class Camera(Model):
-    """A calibrated camera carried by one robot.
+    """A calibrated camera, carried by one robot (``robot``) or fixed (``mount``).
 
     Give ``intrinsics`` or ``horizontal_fov`` (rad; square pixels, centred principal
     point). ``image_size`` is (width, height) in pixels. ``min_resolution`` is the
-    pixels per millimetre needed on the task. ``robot`` names the carrying robot.
+    pixels per millimetre needed on the task. ``robot`` names the carrying robot;
+    ``mount`` instead gives the region a fixed camera may be placed in (exactly one).
     ``camera_to_flange`` is the camera frame (OpenCV: +z optical axis, +x image right,
     +y image down) expressed in the robot's flange frame: its ``.matrix()`` is
-    ``cam2flange``. ``body`` is the camera housing as a box (m) centred on the camera
-    frame, used for collision.
+    ``cam2flange`` (identity for a mounted camera). ``body`` is the camera housing as a
+    box (m) centred on the camera frame, used for collision.
     """
 
     image_size: tuple[Annotated[int, Field(gt=0)], Annotated[int, Field(gt=0)]] = (640, 480)
@@ -220,7 +273,8 @@ class Camera(Model):
     horizontal_fov: Annotated[Real, Field(gt=0.0, lt=math.pi)] | None = None
     lens: Lens = Lens()
     min_resolution: Positive = 1.0
-    robot: Name
+    robot: Name | None = None
+    mount: Mount | None = None
     camera_to_flange: Pose = Pose()
     body: Size3 = (0.06, 0.06, 0.08)
 
@@ -228,6 +282,10 @@ class Camera(Model):
     def _one_intrinsics(self) -> Camera:
         if (self.intrinsics is None) == (self.horizontal_fov is None):
             raise ValueError("give exactly one of intrinsics or horizontal_fov")
+        if (self.robot is None) == (self.mount is None):
+            raise FieldError("robot", "give exactly one of robot (a robot-carried camera) or mount")
+        if self.mount is not None and "camera_to_flange" in self.model_fields_set:
+            raise FieldError("camera_to_flange", "a mounted camera has no flange")
         if self.intrinsics is not None:
             width, height = self.image_size
             if not 0.0 <= self.intrinsics.cx <= width:
@@ -427,23 +485,29 @@ class ViewOverride(Model):
 
 class Task(Model):
     """The region to be seen, placed by ``frame`` (``task2world``): ``box`` (edge
-    lengths, m, centred on the task frame) or ``vertices`` (n >= 4, (n, 3) in the task
-    frame, not all coplanar); its convex hull is used. ``type`` picks the viewing
-    preset; ``view`` overrides fields of it. ``aim`` (task frame, m) is the point the
-    upright space looks at and the axis-offset test measures from (default: the
-    centroid of the hull)."""
+    lengths, m, centred on the task frame), ``vertices`` (n >= 4, (n, 3) in the task
+    frame, not all coplanar; their convex hull) or ``mesh`` (a part's surface, whose
+    faces the coverage test scores; its convex hull stands in for the region in the
+    other tests). ``type`` picks the viewing preset; ``view`` overrides fields of it.
+    ``aim`` (task frame, m) is the point the upright space looks at and the axis-offset
+    test measures from (default: the centroid of the hull). ``name`` labels the task in
+    results (default ``task``, or ``task<i>`` counting from 1 in a ``tasks`` list);
+    ``weight`` is its share in a view serving several tasks."""
 
+    name: Name | None = None
+    weight: Positive = 1.0
     type: TaskType = "inspection"
     frame: Pose = Pose()
     box: Size3 | None = None
     vertices: Annotated[tuple[Vec3, ...], BeforeValidator(_as_list)] | None = None
+    mesh: MeshShape | None = None
     view: ViewOverride = ViewOverride()
     aim: Vec3 | None = None
 
     @model_validator(mode="after")
     def _one_region(self) -> Task:
-        if (self.box is None) == (self.vertices is None):
-            raise ValueError("give exactly one of box or vertices")
+        if sum(region is not None for region in (self.box, self.vertices, self.mesh)) != 1:
+            raise ValueError("give exactly one of box, vertices or mesh")
         if self.vertices is not None:
             _check_solid(np.asarray(self.vertices, dtype=float))
         return self
@@ -531,10 +595,11 @@ class Scene(Model):
 
     name: str = "scene"
     camera: Camera
-    robots: Annotated[tuple[Robot, ...], Field(min_length=1)]
+    robots: tuple[Robot, ...] = ()
     obstacles: tuple[Obstacle, ...] = ()
     workspace: tuple[Plane, ...] = ()
-    task: Task
+    task: Task | None = None
+    tasks: Annotated[tuple[Task, ...], Field(min_length=1)] | None = None
     evaluator: EvaluatorSettings = EvaluatorSettings()
     search: SearchSettings = SearchSettings()
 
@@ -545,11 +610,34 @@ class Scene(Model):
         for group in ("robots", "obstacles"):
             _check_unique(group, [item.name for item in getattr(self, group)])
         names = [r.name for r in self.robots]
-        if self.camera.robot not in names:
+        if self.camera.robot is not None and self.camera.robot not in names:
             raise FieldError(
                 "camera.robot", f"camera robot {self.camera.robot!r} is not one of {names}"
             )
+        if (self.task is None) == (self.tasks is None):
+            raise FieldError("task", "give exactly one of task (one task) or tasks (a list)")
+        if self.tasks is not None:
+            _check_unique("tasks", self.task_names())
         return self
+
+    def task_list(self) -> tuple[Task, ...]:
+        """Every task: ``(task,)`` or ``tasks``."""
+        return (self.task,) if self.task is not None else tuple(self.tasks)
+
+    def task_names(self) -> list[str]:
+        """The tasks' names, defaults filled in (``task``, or ``task<i>`` from 1)."""
+        if self.task is not None:
+            return [self.task.name or "task"]
+        return [task.name or f"task{i + 1}" for i, task in enumerate(self.tasks)]
+
+    def for_task(self, index: int) -> Scene:
+        """This scene with task ``index`` of :meth:`task_list` as its one ``task``
+        (same source), for evaluating views of that task alone."""
+        if self.tasks is None and index == 0:
+            return self
+        scene = self.model_copy(update={"task": self.task_list()[index], "tasks": None})
+        scene._source = self._source
+        return scene
 
     @property
     def source(self) -> Path | None:
@@ -574,9 +662,9 @@ class Scene(Model):
         base = self._source if self._source.is_dir() else self._source.parent
         return base / path
 
-    def camera_robot(self) -> Robot:
-        """The robot that carries the camera."""
-        return next(r for r in self.robots if r.name == self.camera.robot)
+    def camera_robot(self) -> Robot | None:
+        """The robot that carries the camera (``None`` for a mounted camera)."""
+        return next((r for r in self.robots if r.name == self.camera.robot), None)
 
 
 def _check_unique(group: str, names: list[str]) -> None:

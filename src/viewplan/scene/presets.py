@@ -66,23 +66,29 @@ def view_preference(task: Task) -> ViewPreference:
     return ViewPreference(**fields)
 
 
-def task_local_vertices(task: Task) -> np.ndarray:
+def task_local_vertices(task: Task, scene=None) -> np.ndarray:
     """(n, 3) vertices of the task region in the task frame (m): the 8 box corners
-    (ordered as ``itertools.product((-1, 1), repeat=3)`` signs) or the given vertices."""
+    (ordered as ``itertools.product((-1, 1), repeat=3)`` signs), the given vertices, or
+    a ``mesh`` task's mesh vertices (its file resolved against ``scene``)."""
     if task.box is not None:
         return 0.5 * np.asarray(task.box, dtype=float) * _BOX_CORNER_SIGNS
+    if task.mesh is not None:
+        from viewplan.scene.shapes import task_mesh
+
+        return np.asarray(task_mesh(task, scene).vertices, dtype=float)
     return np.asarray(task.vertices, dtype=float)
 
 
-def task_vertices(task: Task) -> np.ndarray:
-    """(n, 3) vertices of the task region in the world frame (m)."""
-    return transform_points(task.frame.matrix(), task_local_vertices(task))
+def task_vertices(task: Task, scene=None) -> np.ndarray:
+    """(n, 3) vertices of the task region in the world frame (m); ``scene`` resolves a
+    ``mesh`` task's file."""
+    return transform_points(task.frame.matrix(), task_local_vertices(task, scene))
 
 
-def task_hull_vertices(task: Task) -> np.ndarray:
+def task_hull_vertices(task: Task, scene=None) -> np.ndarray:
     """(m, 3) world-frame vertices of the task region's convex hull (interior and
-    in-face points dropped, original order kept)."""
-    local = task_local_vertices(task)
+    in-face points dropped, original order kept); ``scene`` resolves a mesh file."""
+    local = task_local_vertices(task, scene)
     if task.box is None:
         local = local[np.sort(ConvexHull(local).vertices)]
     return transform_points(task.frame.matrix(), local)

@@ -19,7 +19,7 @@ from viewplan.errors import SceneError
 from viewplan.geometry.link_mesh import primitive_mesh
 
 if TYPE_CHECKING:
-    from viewplan.scene.model import Obstacle, Scene
+    from viewplan.scene.model import Obstacle, Scene, Task
 
 #: Facets around a cylinder's axis.
 CYLINDER_SECTIONS = 32
@@ -64,6 +64,15 @@ def load_obstacle_mesh(scene: Scene, obstacle: Obstacle) -> trimesh.Trimesh:
         raise ValueError(f"obstacle {obstacle.name!r} is not a mesh obstacle")
     mesh = read_mesh_file(scene.resolve_path(obstacle.mesh.file))
     mesh.apply_scale(obstacle.mesh.scale)
+    return mesh
+
+
+def task_mesh(task: Task, scene: Scene) -> trimesh.Trimesh:
+    """The surface mesh of a ``mesh`` task, scaled, in the task frame (metres)."""
+    if task.mesh is None:
+        raise ValueError("the task has no mesh")
+    mesh = read_mesh_file(scene.resolve_path(task.mesh.file))
+    mesh.apply_scale(task.mesh.scale)
     return mesh
 
 
