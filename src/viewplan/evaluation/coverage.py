@@ -11,7 +11,9 @@ A face counts as *seen well* from a camera when its centre c (world) passes ever
 - unhidden: the segment from the camera centre to c (lifted off the face by
   :data:`LIFT` times the part size) crosses no triangle of the part itself
   (self-occlusion) nor of an obstacle with ``occludes`` (the robots' links are not
-  counted here: the ``occlusion`` test judges them on the part's hull).
+  counted here: the ``occlusion`` test judges them on the part's hull). Only the
+  triangles facing the camera are tried: a segment from outside a closed surface
+  enters it through one (a part open only on the side it rests on is as good).
 
 covered_fraction = area of the faces seen well / total area (area-weighted).
 badness = ((1 - covered_fraction) / 0.5)^2. 0: every face seen well. 1: half the
@@ -78,23 +80,28 @@ class Occluders:
         self.e2 = self.triangles[:, 2] - self.v0
         self.normal = np.cross(self.e1, self.e2)
 
-    def blocked(self, origin, targets, *, tolerance: float = 1e-9) -> np.ndarray:
-        """(R,) True where the open segment origin -> target crosses a triangle.
+    def blocked(self, origin, targets, *, tolerance: float = 1e-9, front_only: bool = False):
+        """(R,) bool, True where the open segment origin -> target crosses a triangle.
 
         origin : (3,) ray origin (m). targets : (R, 3) segment ends (m).
         A hit counts when its ray parameter lies in (tolerance, 1 - tolerance).
+        front_only : test only the triangles facing the origin (exact for closed
+        surfaces, which a segment from outside must enter through a front face).
         """
         targets = np.asarray(targets, dtype=float).reshape(-1, 3)
         blocked = np.zeros(len(targets), dtype=bool)
-        if len(self.triangles) == 0 or len(targets) == 0:
+        origin = np.asarray(origin, dtype=float)
+        s = origin - self.v0  # (T, 3)
+        keep = np.flatnonzero(self._may_block(s, origin, targets, front_only))
+        if len(keep) == 0 or len(targets) == 0:
             return blocked
-        s = np.asarray(origin, dtype=float) - self.v0  # (T, 3)
-        a = np.cross(self.e2, s)  # u numerator: d . (e2 x s)
-        q = np.cross(s, self.e1)  # v numerator: d . q
-        t_numerator = np.einsum("tj,tj->t", self.e2, q)
+        s, e1, e2, normal = s[keep], self.e1[keep], self.e2[keep], self.normal[keep]
+        a = np.cross(e2, s)  # u numerator: d . (e2 x s)
+        q = np.cross(s, e1)  # v numerator: d . q
+        t_numerator = np.einsum("tj,tj->t", e2, q)
         for start in range(0, len(targets), RAY_BLOCK):
             direction = targets[start : start + RAY_BLOCK] - origin  # (r, 3)
-            det = -(direction @ self.normal.T)  # (r, T): e1 . (d x e2)
+            det = -(direction @ normal.T)  # (r, T): e1 . (d x e2)
             with np.errstate(divide="ignore", invalid="ignore"):
                 inverse = np.where(np.abs(det) > 1e-18, 1.0 / det, np.nan)
                 u = (direction @ a.T) * inverse
@@ -103,6 +110,18 @@ class Occluders:
                 hit = (u >= 0) & (v >= 0) & (u + v <= 1) & (t > tolerance) & (t < 1 - tolerance)
             blocked[start : start + RAY_BLOCK] = hit.any(axis=1)
         return blocked
+
+    def _may_block(self, s, origin, targets, front_only: bool) -> np.ndarray:
+        """(T,) bool: triangles that can cross some segment origin -> target: facing
+        the origin if ``front_only``, and not wholly outside the targets' bounding box
+        grown to include the origin (a segment lies inside that box)."""
+        low = np.minimum(targets.min(axis=0), origin) if len(targets) else origin
+        high = np.maximum(targets.max(axis=0), origin) if len(targets) else origin
+        outside = (self.triangles.max(axis=1) < low) | (self.triangles.min(axis=1) > high)
+        keep = ~outside.any(axis=1)
+        if front_only:
+            keep &= np.einsum("tj,tj->t", self.normal, s) > 0
+        return keep
 
 
 def seen_faces(
@@ -139,7 +158,7 @@ def seen_faces(
     candidate = np.flatnonzero(facing & in_image & sharp & resolved & (surface.areas > 0))
     seen = np.zeros(len(surface.areas), dtype=bool)
     targets = surface.centres[candidate] + lift * surface.normals[candidate]
-    seen[candidate] = ~occluders.blocked(camera, targets)
+    seen[candidate] = ~occluders.blocked(camera, targets, front_only=True)
     return seen
 
 
