@@ -16,8 +16,26 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 BUDGETS = {"inspection_urdf.yaml": 30, "servoing.yaml": 120, "monitoring.yaml": 120}
 
 
+#: Examples of several tasks, coverage sets and fixed cameras: planned as view sets
+#: (tests/test_view_sets.py checks what they plan), with (views, budget per view).
+SET_EXAMPLES = {
+    "inspection_coverage.yaml": (2, 40),
+    "multi_task.yaml": (2, 40),
+    "fixed_cameras.yaml": (2, 40),
+}
+
+
 def test_every_example_scene_is_covered():
-    assert sorted(p.name for p in EXAMPLES.glob("*.yaml")) == sorted(BUDGETS)
+    assert sorted(p.name for p in EXAMPLES.glob("*.yaml")) == sorted({**BUDGETS, **SET_EXAMPLES})
+
+
+@pytest.mark.parametrize("name", sorted(SET_EXAMPLES))
+def test_set_example_plans_feasible_views(name):
+    from viewplan.view_sets import plan_views
+
+    views, budget = SET_EXAMPLES[name]
+    result = plan_views(viewplan.load_scene(EXAMPLES / name), views, max_evals=budget, rounds=0)
+    assert result.feasible and len(result.views) == views
 
 
 @pytest.mark.parametrize("name", sorted(BUDGETS))

@@ -20,8 +20,8 @@ def demo():
     return scene, build_robot(scene.camera_robot(), scene)
 
 
-def test_registry_lists_the_three_spaces_and_refuses_unknown_names(demo):
-    assert space_names() == ["joints", "pose", "upright"]
+def test_registry_lists_the_spaces_and_refuses_unknown_names(demo):
+    assert space_names() == ["joints", "mount", "pose", "upright"]
     with pytest.raises(ViewplanValueError, match="unknown search space 'cube'"):
         make_space("cube", *demo)
 
@@ -137,8 +137,9 @@ def test_each_space_lists_its_options_and_parameter_names(demo):
         "upright": ("distance_margin",),
         "pose": ("distance_margin", "max_rotation"),
         "joints": (),
+        "mount": ("max_turn",),  # a fixed camera's space (tests/test_view_sets.py)
     }
-    for name in space_names():
+    for name in set(space_names()) - {"mount"}:
         space = make_space(name, scene, robot)
         assert get_space(name).parameter_names(robot) == space.names
         assert len(space.names) == space.bounds.shape[0]

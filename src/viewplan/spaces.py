@@ -289,17 +289,17 @@ class MountSpace(SearchSpace):
     Parameters, in order: the place in the region (``box``: x, y, z in metres;
     ``rectangles``: s, t in [0, 1] along the rectangle's edges, after an index
     ``i`` in [0, n) when there are n > 1 rectangles; ``brackets``: the index ``i`` in
-    [0, n)); then ``pan`` and ``tilt`` (rad, each within +-``max_rotation``): the
+    [0, n)); then ``pan`` and ``tilt`` (rad, each within +-``max_turn``): the
     look-at orientation toward the task origin (world +z up in the image) turned about
     the camera's y axis by pan, then about its x axis by tilt.
     """
 
-    def __init__(self, scene, robot, *, bounds=None, max_rotation: float = 0.35):
+    def __init__(self, scene, robot, *, bounds=None, max_turn: float = 0.35):
         from viewplan.fixed_mount import MountRegion
 
         if scene.camera.mount is None:
             raise ViewplanValueError("the mount space needs a camera with a mount (no robot)")
-        self.max_rotation = check_positive("max_rotation", max_rotation)
+        self.max_turn = check_positive("max_turn", max_turn)
         self.region = MountRegion(scene.camera.mount)
         self.names = self._names(self.region)
         super().__init__(scene, robot, bounds=bounds)
@@ -329,7 +329,7 @@ class MountSpace(SearchSpace):
                 rows.append((0.0, float(count)))
             if region.kind == "rectangles":
                 rows += [(0.0, 1.0), (0.0, 1.0)]
-        rows += [(-self.max_rotation, self.max_rotation)] * 2
+        rows += [(-self.max_turn, self.max_turn)] * 2
         return np.array(rows, dtype=float)
 
     def positions(self, params) -> np.ndarray:

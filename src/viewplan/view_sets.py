@@ -11,19 +11,20 @@ collision; the same for every task), so each view of the set must be feasible. w
 the task weights normalised to sum 1. For a region task (box or vertices) b_t is the
 scoring badness (all other tests) of the view serving it best, min over v; for a part's
 surface (a ``mesh`` task) b_t is the coverage badness of the union of the faces the
-views see well (:mod:`viewplan.evaluation.coverage`), plus :data:`GUIDE` times each
-view's mean badness in the tests of :data:`GUIDE_TESTS` for that task: coverage is flat
-(no face seen) over most of the space, and these terms lead a search toward views at
-the right distance, in focus and aimed at the part. With one view and one region task
-B is the evaluator's badness, so K = 1 is the ordinary plan; with one view and several
-tasks it is the weighted view serving all.
+views see well (:mod:`viewplan.evaluation.coverage`), plus :data:`GUIDE` times the
+views' mean of s / (1 + s), s a view's scoring badness for that task (its own
+coverage, focus, occlusion, ...): the union's coverage is flat (no new face seen) over
+most of the space, and this small bounded term breaks its ties toward good views.
+With one view and one region task B is the evaluator's badness, so K = 1 is the
+ordinary plan; with one view and several tasks it is the weighted view serving all.
 
 Set planning (:func:`plan_views`): greedy, then joint refinement, both with the
 scene's search driver over its search space:
 
-1. greedy: view k minimises B(V_{k-1} + v) over the space aimed at the worst-served
-   task (the largest w_t b_t; the weighted centre of the tasks for a single view of
-   several tasks);
+1. greedy: view k minimises B(V_{k-1} + v) (:data:`SCREEN` Sobol points of the space,
+   then the driver on the rest of the budget) over the space aimed at the worst-served
+   task (the largest w_t b_t); the first view of several tasks is aimed at their
+   weighted centre, so it is the one view serving all and more views only add;
 2. joint refinement: each view in turn is searched again in a box around it
    (:data:`REFINE_SHRINK` of the space's width) with the others held, kept when B falls;
    rounds repeat while B falls (at most ``rounds``).
@@ -45,12 +46,15 @@ import numpy as np
 from viewplan.errors import ViewplanValueError
 from viewplan.evaluation.coverage import coverage_badness, covered_fraction
 from viewplan.optimize.api import minimize
+from viewplan.planner import probe_points
 
 #: Refinement box half-width, as a fraction of the space's box width per parameter.
 REFINE_SHRINK = 0.15
-#: Weight of the guiding terms of a mesh task (module docstring), and their tests.
-GUIDE = 0.05
-GUIDE_TESTS = ("focus", "resolution", "task_view", "visibility")
+#: Weight of the guiding term of a mesh task (module docstring): below the coverage
+#: badness one more seen face of a few hundred gains, so it only breaks ties.
+GUIDE = 0.005
+#: Sobol points of the whole space each greedy search screens before its driver runs.
+SCREEN = 32
 #: Most views ``coverage=`` may add.
 MAX_VIEWS = 12
 #: A region task counts as served by a feasible view whose scoring badness is at most
@@ -67,7 +71,7 @@ class ViewScores:
     badness : (T,) each task's evaluator badness (full cascade, or up to the discard).
     scoring : (T,) badness minus binary (the task's scoring tests).
     seen : task index -> (F,) bool faces seen well, for mesh tasks.
-    guide : task index -> weighted badness of :data:`GUIDE_TESTS`, for mesh tasks.
+    guide : task index -> the view's scoring badness, for mesh tasks.
     evaluations : (T,) the ``Evaluation`` of each task.
     """
 
@@ -132,8 +136,7 @@ class TaskSetEvaluator:
         badness = np.array([e.badness for e in evaluations], dtype=float)
         seen, guide = {}, {}
         for index in self.coverage:
-            breakdown = evaluations[index].breakdown
-            guide[index] = float(sum(breakdown.get(name, 0.0) for name in GUIDE_TESTS))
+            guide[index] = float(badness[index] - binary)
             detail = evaluations[index].details.get("coverage", {})
             mask = detail.get("seen")
             if mask is None or not first.feasible:
@@ -160,7 +163,8 @@ class TaskSetEvaluator:
             if index in self.coverage:
                 result[index] = coverage_badness(self.union_fraction(views, index))
                 if views:
-                    result[index] += GUIDE * float(np.mean([v.guide[index] for v in views]))
+                    scoring = np.array([v.guide[index] for v in views])
+                    result[index] += GUIDE * float(np.mean(scoring / (1.0 + scoring)))
             elif views:
                 result[index] = min(view.scoring[index] for view in views)
         return result
@@ -294,12 +298,26 @@ class _SetSearch:
 
         def objective(params):
             view = evaluator.view(space.to_cam2world(params)[0])
-            value = other_binary + view.binary + float(
-                np.dot(evaluator.weights, evaluator.task_badness([*others, view]))
-            ) if view.feasible else view.badness[0] + other_binary
+            value = (
+                other_binary
+                + view.binary
+                + float(np.dot(evaluator.weights, evaluator.task_badness([*others, view])))
+                if view.feasible
+                else view.badness[0] + other_binary
+            )
             self.history.append(value)
             return value
 
+        budget = max_evals or self.choice.max_evals
+        best_x, best_f = None, np.inf
+        if bounds is None and budget > 2 * SCREEN:
+            # Screening: a fixed Sobol set over the whole space, then the driver; the
+            # better of the two wins (a driver alone often misses narrow good regions).
+            for x in probe_points(space, SCREEN):
+                value = objective(x)
+                if value < best_f:
+                    best_x, best_f = x, value
+            budget -= SCREEN
         remaining = None
         if self.deadline is not None:
             remaining = max(self.deadline - time.perf_counter(), 1e-3)
@@ -307,12 +325,14 @@ class _SetSearch:
             objective,
             box,
             self.choice.method,
-            max_evals=max_evals or self.choice.max_evals,
+            max_evals=budget,
             time_limit=remaining,
             rng=self.rng,
         )
-        view = evaluator.view(space.to_cam2world(result.x)[0], full=True)
-        return np.asarray(result.x, dtype=float), view, evaluator.set_badness([*others, view])
+        if result.fun < best_f:
+            best_x = result.x
+        view = evaluator.view(space.to_cam2world(best_x)[0], full=True)
+        return np.asarray(best_x, dtype=float), view, evaluator.set_badness([*others, view])
 
 
 def plan_views(
@@ -378,17 +398,17 @@ def plan_views(
             spaces[target] = made
         return spaces[target]
 
-    search = _SetSearch(evaluator, choice, space_for, np.random.default_rng(choice.seed), time_limit)
+    search = _SetSearch(
+        evaluator, choice, space_for, np.random.default_rng(choice.seed), time_limit
+    )
     several_tasks = len(evaluator.names) > 1
     wanted = views if views is not None else (max_views if coverage is not None else 1)
     chosen: list[ViewScores] = []
     params: list[np.ndarray] = []
     targets: list[Any] = []
     while len(chosen) < wanted:
-        if len(chosen) == 0 and wanted == 1 and several_tasks:
-            target = None
-        else:
-            target = _worst_task(evaluator, chosen)
+        first_of_several = len(chosen) == 0 and several_tasks
+        target = None if first_of_several else _worst_task(evaluator, chosen)
         x, view, _ = search.best_view(chosen, target)
         chosen.append(view)
         params.append(x)

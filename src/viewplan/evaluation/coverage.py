@@ -7,7 +7,8 @@ A face counts as *seen well* from a camera when its centre c (world) passes ever
   for inspection: each face is judged as the whole task is by ``task_view``);
 - in the image: c lies in front of the near plane and projects inside the image;
 - resolution: min(fx, fy) / (1000 z) >= ``camera.min_resolution`` px/mm at c's depth z;
-- focus: z lies inside the lens's depth of field (:func:`~viewplan.evaluation.focus.depth_of_field`);
+- focus: z lies inside the lens's depth of field
+  (:func:`~viewplan.evaluation.focus.depth_of_field`);
 - unhidden: the segment from the camera centre to c (lifted off the face by
   :data:`LIFT` times the part size) crosses no triangle of the part itself
   (self-occlusion) nor of an obstacle with ``occludes`` (the robots' links are not
