@@ -208,8 +208,8 @@ class UprightSpace(SearchSpace):
         super().__init__(scene, robot, bounds=bounds)
         from viewplan.scene.presets import task_aim_point, task_long_axis
 
-        self.target = task_aim_point(scene.task)
-        self.long_axis, _ = task_long_axis(scene.task)
+        self.target = task_aim_point(scene.task, scene)
+        self.long_axis, _ = task_long_axis(scene.task, scene)
 
     def _default_bounds(self) -> np.ndarray:
         return position_box(self.scene, self.robot, distance_margin=self.distance_margin)
@@ -290,7 +290,7 @@ class MountSpace(SearchSpace):
     ``rectangles``: s, t in [0, 1] along the rectangle's edges, after an index
     ``i`` in [0, n) when there are n > 1 rectangles; ``brackets``: the index ``i`` in
     [0, n)); then ``pan`` and ``tilt`` (rad, each within +-``max_turn``): the
-    look-at orientation toward the task origin (world +z up in the image) turned about
+    look-at orientation toward the task's aim point (world +z up in the image) turned about
     the camera's y axis by pan, then about its x axis by tilt.
     """
 
@@ -303,7 +303,9 @@ class MountSpace(SearchSpace):
         self.region = MountRegion(scene.camera.mount)
         self.names = self._names(self.region)
         super().__init__(scene, robot, bounds=bounds)
-        self.target = task_origin(scene)
+        from viewplan.scene.presets import task_aim_point
+
+        self.target = task_aim_point(scene.task, scene)
 
     @staticmethod
     def _names(region) -> tuple[str, ...]:

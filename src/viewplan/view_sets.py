@@ -46,7 +46,8 @@ import numpy as np
 from viewplan.errors import ViewplanValueError
 from viewplan.evaluation.coverage import coverage_badness, covered_fraction
 from viewplan.optimize.api import minimize
-from viewplan.planner import probe_points
+from viewplan.probing import probe_points, visible_fraction
+from viewplan.settings import resolve_search, scene_file
 
 #: Refinement box half-width, as a fraction of the space's box width per parameter.
 REFINE_SHRINK = 0.15
@@ -364,7 +365,6 @@ def plan_views(
     Raises ViewplanValueError for a bad ``views``/``coverage``/``rounds`` or an unknown
     method or space; SceneError for a bad ``search`` section.
     """
-    from viewplan.planner import resolve_search, scene_file
     from viewplan.spaces import make_space
 
     start = time.perf_counter()
@@ -510,6 +510,4 @@ def _make_view_set(scene, evaluator, chosen, targets, choice, search, start, sce
 
 def _sees(view: ViewScores, task: int) -> bool:
     """Whether the view sees some of region task ``task`` (inside the image, unhidden)."""
-    from viewplan.planner import visible_fraction
-
     return visible_fraction(view.evaluations[task]) > 0.0

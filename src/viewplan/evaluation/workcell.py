@@ -179,8 +179,8 @@ class Workcell:
         self.task_triangles = closed_hull_triangles(self.task_vertices)
         self.task_centre = self.task_vertices.mean(axis=0)
         self.task_axes = polytope_axes(self.task_vertices)
-        self.aim_point = task_aim_point(task)
-        self.long_axis, self.elongation = task_long_axis(task)
+        self.aim_point = task_aim_point(task, self.scene)
+        self.long_axis, self.elongation = task_long_axis(task, self.scene)
         long_extent = np.ptp(self.task_vertices @ self.long_axis)
         # the long side's half-length segment through the aim point, for alignment
         self.long_half = 0.5 * long_extent * self.long_axis

@@ -94,14 +94,15 @@ def task_hull_vertices(task: Task, scene=None) -> np.ndarray:
     return transform_points(task.frame.matrix(), local)
 
 
-def task_aim_point(task: Task) -> np.ndarray:
+def task_aim_point(task: Task, scene=None) -> np.ndarray:
     """(3,) world point cameras aim at (m): ``task.aim`` (task frame) when given, else
-    the centroid of the task region's convex hull (the box centre for a box)."""
+    the centroid of the task region's convex hull (the box centre for a box);
+    ``scene`` resolves a mesh file."""
     if task.aim is not None:
         return transform_points(task.frame.matrix(), np.asarray([task.aim], dtype=float))[0]
-    local = task_local_vertices(task)
     if task.box is not None:
         return task.frame.matrix()[:3, 3].copy()
+    local = task_local_vertices(task, scene)
     hull = ConvexHull(local)
     apex = local.mean(axis=0)
     corners = local[hull.simplices]  # (F, 3, 3)
@@ -115,10 +116,11 @@ def task_aim_point(task: Task) -> np.ndarray:
     return transform_points(task.frame.matrix(), centre[None])[0]
 
 
-def task_long_axis(task: Task) -> tuple[np.ndarray, float]:
+def task_long_axis(task: Task, scene=None) -> tuple[np.ndarray, float]:
     """The task frame's x or y axis, whichever the region is longer along (x on a tie),
-    as a (3,) world unit vector, and its elongation 1 - short / long in [0, 1)."""
-    extent = np.ptp(task_local_vertices(task)[:, :2], axis=0)
+    as a (3,) world unit vector, and its elongation 1 - short / long in [0, 1);
+    ``scene`` resolves a mesh file."""
+    extent = np.ptp(task_local_vertices(task, scene)[:, :2], axis=0)
     axis = 0 if extent[0] >= extent[1] else 1
     rotation = task.frame.matrix()[:3, :3]
     long_side, short_side = extent[axis], extent[1 - axis]
