@@ -6,8 +6,9 @@ Binary test: 0 when some IK branch reaches the pose within the joint limits, els
 joint-space candidates), so a search is pulled back toward the reachable region.
 
 IK-reachable poses whose every branch is outside the joint limits (reach deficit 0)
-pay ``infeasible`` only: the robot interface returns no out-of-limit branches to
-measure the violation on.
+pay ``infeasible`` per radian of the least limit violation over the branches
+(:meth:`~viewplan.robots.base.RobotModel.limit_excess`), or ``infeasible`` only for
+robot models that cannot measure it (numerical IK).
 """
 
 from __future__ import annotations
@@ -28,6 +29,18 @@ def unreachable_badness(shortfall: np.ndarray, settings) -> np.ndarray:
     return settings.infeasible + soft
 
 
+def shortfall(robot, flange2world: np.ndarray) -> np.ndarray:
+    """(n,) how far poses (n, 4, 4) no branch reaches within the limits are from
+    reachable: the reach deficit (m) when out of reach, else the least joint-limit
+    excess (rad; 0 where the model cannot measure it)."""
+    deficit = robot.reach_deficit(flange2world)
+    in_reach = deficit <= 0
+    if in_reach.any():
+        excess = robot.limit_excess(flange2world[in_reach])
+        deficit[in_reach] = np.where(np.isfinite(excess), excess, 0.0)
+    return deficit
+
+
 @register("kinematics")
 class Kinematics(ViewTest):
     """0: reachable within the joint limits. >= ``infeasible``: not reachable."""
@@ -39,18 +52,18 @@ class Kinematics(ViewTest):
         _, _, valid, deficit = self._ik(batch)
         reachable = valid.any(axis=1)
         badness = np.where(reachable, 0.0, unreachable_badness(deficit, self.workcell.settings))
-        return {"badness": badness, "reach_deficit": deficit, "reachable": reachable}
+        return {"badness": badness, "shortfall": deficit, "reachable": reachable}
 
     def _ik(self, batch: CandidateBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """IK of every candidate: flange2world (n, 4, 4), solutions (n, k, dof), valid
-        (n, k) and reach deficit (n,) (m; 0 for reachable candidates)."""
+        (n, k) and :func:`shortfall` (n,) (0 for reachable candidates)."""
         robot = self.workcell.camera_robot
         flange2world = batch.cam2world @ self.workcell.flange2cam
         solutions, valid = robot.ik_batch(flange2world)
         deficit = np.zeros(len(batch))
         unreachable = ~valid.any(axis=1)
         if unreachable.any():
-            deficit[unreachable] = robot.reach_deficit(flange2world[unreachable])
+            deficit[unreachable] = shortfall(robot, flange2world[unreachable])
         return flange2world, solutions, valid, deficit
 
     def __call__(self, context: Context) -> TestResult:
@@ -84,11 +97,14 @@ class Kinematics(ViewTest):
         if len(context.branches):
             context.joints = context.branches[0]
             return TestResult(0.0, {"branches": len(context.branches)})
+        robot = self.workcell.camera_robot
+        reach = float(robot.reach_deficit(context.flange2world[None])[0])
         if deficit is None:
-            deficit = self.workcell.camera_robot.reach_deficit(context.flange2world[None])[0]
+            deficit = shortfall(robot, context.flange2world[None])[0]
         badness = float(unreachable_badness(np.array(deficit), self.workcell.settings))
-        reason = "out of reach" if deficit > 0 else "joint limits"
-        return TestResult(badness, {"reach_deficit": float(deficit), "reason": reason})
+        if reach > 0:
+            return TestResult(badness, {"reach_deficit": reach, "reason": "out of reach"})
+        return TestResult(badness, {"limit_excess": float(deficit), "reason": "joint limits"})
 
     def _from_joints(self, context: Context) -> TestResult:
         workcell, robot = self.workcell, self.workcell.camera_robot

@@ -137,6 +137,22 @@ class RobotModel(ABC):
         (n,) metres; 0 means reachable if limits are ignored, larger is farther away.
         """
 
+    def limit_excess(self, flange2world) -> np.ndarray:
+        """How far (rad or m, summed over joints) the IK branch nearest its joint
+        limits lies outside them, for poses reachable if limits are ignored.
+
+        Parameters
+        ----------
+        flange2world : (n, 4, 4) or (4, 4) desired flange poses.
+
+        Returns
+        -------
+        (n,); 0 where some branch is within the limits, ``inf`` where no branch
+        reaches the pose or the model cannot tell (this default).
+        """
+        flange2world, _ = as_batch(flange2world, 2)
+        return np.full(len(flange2world), np.inf)
+
     @abstractmethod
     def joint_axes(self, joints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Joint axes in the world frame, for Jacobians.
@@ -306,3 +322,18 @@ def wrap_into_limits(angles: np.ndarray, joint_limits: np.ndarray, home: np.ndar
     turned = nearest_home - two_pi * (nearest_home > high) + two_pi * (nearest_home < low)
     turned_ok = (turned >= low) & (turned <= high)
     return np.where(turned_ok, turned, nearest_home), turned_ok.all(axis=-1)
+
+
+def limit_violation(angles: np.ndarray, joint_limits: np.ndarray) -> np.ndarray:
+    """Summed distance (rad) of revolute ``angles`` (..., dof) outside ``joint_limits``
+    (dof, 2), each joint taken at its 2*pi-equivalent nearest the limits."""
+    two_pi = 2.0 * np.pi
+    low, high = joint_limits[:, 0], joint_limits[:, 1]
+    middle = 0.5 * (low + high)
+    nearest = angles + two_pi * np.rint((middle - angles) / two_pi)
+    excess = np.zeros_like(nearest)
+    for turn in (-two_pi, 0.0, two_pi):
+        shifted = nearest + turn
+        outside = np.maximum(low - shifted, 0.0) + np.maximum(shifted - high, 0.0)
+        excess = outside if turn == -two_pi else np.minimum(excess, outside)
+    return excess.sum(axis=-1)

@@ -33,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
-from viewplan.robots.base import RobotModel, as_batch, wrap_into_limits
+from viewplan.robots.base import RobotModel, as_batch, limit_violation, wrap_into_limits
 from viewplan.robots.dh import DHTable, dh_link_frames
 
 N_BRANCHES = 8
@@ -267,6 +267,16 @@ class SphericalWristArm(RobotModel):
         joints, reachable = spherical_wrist_ik(self.geometry, flange2base, reference)
         joints, inside = wrap_into_limits(joints, self.joint_limits, self.home)
         return self.sort_solutions(joints, reachable & inside)
+
+    def limit_excess(self, flange2world) -> np.ndarray:
+        """See :meth:`RobotModel.limit_excess`: the least summed limit violation over
+        the 8 closed-form branches that reach the pose."""
+        flange2world, _ = as_batch(flange2world, 2)
+        joints, reachable = spherical_wrist_ik(
+            self.geometry, self.world2base @ flange2world, self.home
+        )
+        excess = np.where(reachable, limit_violation(joints, self.joint_limits), np.inf)
+        return excess.min(axis=1)
 
     def reach_deficit(self, flange2world) -> np.ndarray:
         flange2world, _ = as_batch(flange2world, 2)
