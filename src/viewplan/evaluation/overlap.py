@@ -22,14 +22,13 @@ task's visible silhouette get polygons built, all in one vectorised shapely call
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
 from types import SimpleNamespace
 
 import numpy as np
 import shapely
 
 from viewplan.evaluation.base import Context
-from viewplan.geometry.projection import EMPTY, hull_silhouettes
+from viewplan.geometry.projection import EMPTY, hull_silhouettes, triangle_silhouettes
 from viewplan.geometry.separation import triangle_planes
 from viewplan.geometry.transforms import transform_points
 
@@ -162,14 +161,9 @@ def _facet_parts(context: Context, chosen: np.ndarray, link2world, bounds) -> Si
     camera_position = context.cam2world[:3, 3]
     toward = np.einsum("pi,pi->p", normals, triangles.mean(axis=1) - camera_position)
     facing = ~closed | (toward < 0)
-    triangles = triangles[facing]
-    points_cam = transform_points(context.world2cam, triangles.reshape(-1, 3))
-    kept, outlines = hull_silhouettes(
-        points_cam,
-        _triangle_layout(len(triangles)),
-        workcell.camera_matrix,
-        workcell.z_near,
-        bounds,
+    triangles_cam = transform_points(context.world2cam, triangles[facing].reshape(-1, 3))
+    kept, outlines = triangle_silhouettes(
+        triangles_cam.reshape(-1, 3, 3), workcell.camera_matrix, workcell.z_near, bounds
     )
     parts.owner = owner[facing][kept]
     parts.outlines = outlines
@@ -177,15 +171,3 @@ def _facet_parts(context: Context, chosen: np.ndarray, link2world, bounds) -> Si
     parts.offsets = np.concatenate(plane_offsets)[facing][kept]
     return parts
 
-
-@lru_cache(maxsize=32)
-def _triangle_layout(count: int) -> SimpleNamespace:
-    """:func:`hull_silhouettes` layout of ``count`` triangles stacked corner after corner."""
-    first = np.arange(count) * 3
-    edges = np.stack([first, first + 1, first + 1, first + 2, first + 2, first], axis=1)
-    return SimpleNamespace(
-        starts=first,
-        owner=np.repeat(np.arange(count), 3),
-        edges=edges.reshape(-1, 2),
-        edge_owner=np.repeat(np.arange(count), 3),
-    )

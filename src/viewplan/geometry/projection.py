@@ -8,6 +8,7 @@ the origin at the top-left image corner.
 from __future__ import annotations
 
 from functools import lru_cache
+from types import SimpleNamespace
 
 import numpy as np
 import shapely
@@ -173,3 +174,39 @@ def hull_silhouettes(points_cam, hulls, camera_matrix, z_near: float, bounds):
     # cheaper for GEOS to build than a multipoint.
     outlines = shapely.convex_hull(shapely.linestrings(points, indices=compact))
     return candidate, outlines
+
+
+def triangle_silhouettes(triangles_cam, camera_matrix, z_near: float, bounds=None):
+    """Image polygons of triangles, each cut by the near plane, all at once.
+
+    Parameters
+    ----------
+    triangles_cam : (P, 3, 3) camera-frame corners (m).
+    camera_matrix : (3, 3) K (pixels). z_near : near plane distance (m).
+    bounds : (xmin, ymin, xmax, ymax) pixels to keep triangles near, or None (all).
+
+    Returns
+    -------
+    index : (m,) the triangles kept (some part in front of the near plane, and near
+        ``bounds``). outlines : (m,) their image polygons (pixels).
+    """
+    triangles_cam = np.asarray(triangles_cam, dtype=float).reshape(-1, 3, 3)
+    if bounds is None:
+        bounds = np.array([-np.inf, -np.inf, np.inf, np.inf])
+    layout = _triangle_layout(len(triangles_cam))
+    return hull_silhouettes(
+        triangles_cam.reshape(-1, 3), layout, camera_matrix, z_near, np.asarray(bounds)
+    )
+
+
+@lru_cache(maxsize=32)
+def _triangle_layout(count: int) -> SimpleNamespace:
+    """:func:`hull_silhouettes` layout of ``count`` triangles stacked corner after corner."""
+    first = np.arange(count) * 3
+    edges = np.stack([first, first + 1, first + 1, first + 2, first + 2, first], axis=1)
+    return SimpleNamespace(
+        starts=first,
+        owner=np.repeat(np.arange(count), 3),
+        edges=edges.reshape(-1, 2),
+        edge_owner=np.repeat(np.arange(count), 3),
+    )

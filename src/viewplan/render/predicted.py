@@ -1,10 +1,12 @@
 """The predicted camera image (the paper's Fig. 1 inset).
 
-Every solid is drawn as its projected convex silhouette, filled, in painter's order
-(farthest first). The task silhouette is outlined on top; the part the evaluator found
-hidden by objects in front of it (its occlusion test's ``occluded_polygon``) is
-hatched red, and the part falling outside the image border is hatched brown. The
-worst occluder is labelled.
+Every solid is drawn as its projected silhouette, filled, in painter's order (farthest
+first): convex solids as their hull, other meshes (an arch, a bin) as the union of
+their front faces, as the image tests see them. The task is drawn as the evaluator
+judged it: its visible part filled and outlined on top, the part its occlusion test
+found hidden (``occluded_polygon``) left under the solids in front, hatched red with a
+dashed outline, and the part falling outside the image border hatched brown. The worst
+occluder is labelled.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import numpy as np
 import shapely
 from matplotlib.patches import Patch
 
-from viewplan.geometry.projection import image_polygon, silhouette
+from viewplan.geometry.projection import Z_NEAR, image_polygon, silhouette, triangle_silhouettes
 from viewplan.geometry.transforms import invert, transform_points
 from viewplan.render.colours import COLOURS
 from viewplan.render.figures import new_figure, polygon_patch
@@ -47,6 +49,25 @@ def project_solid(vertices_world, world2cam, camera_matrix, name="", colour=""):
     return ImageRegion(name, colour, polygon, float(points_cam[:, 2].max()))
 
 
+def project_mesh(mesh, world2cam, camera_matrix, name="", colour=""):
+    """:class:`ImageRegion` of a world mesh: its hull's silhouette when it is a closed
+    convex solid, else the union of its front faces' images (all faces if it is not
+    closed); None if unseen."""
+    if mesh.is_watertight and mesh.is_convex:
+        return project_solid(mesh.vertices, world2cam, camera_matrix, name, colour)
+    triangles = np.asarray(mesh.triangles, dtype=float)
+    if mesh.is_watertight:
+        camera_position = invert(world2cam)[:3, 3]
+        toward = np.einsum("pi,pi->p", mesh.face_normals, triangles.mean(axis=1) - camera_position)
+        triangles = triangles[toward < 0]
+    triangles_cam = transform_points(world2cam, triangles.reshape(-1, 3)).reshape(-1, 3, 3)
+    _, outlines = triangle_silhouettes(triangles_cam, camera_matrix, Z_NEAR)
+    polygon = shapely.union_all(outlines) if len(outlines) else shapely.Polygon()
+    if polygon.is_empty or polygon.area <= 0:
+        return None
+    return ImageRegion(name, colour, polygon, float(triangles_cam[..., 2].max()))
+
+
 def draw_predicted(ax, scene, evaluation, solids, task_world) -> None:
     """Draw the predicted image of ``scene`` for a full ``evaluation`` on ``ax``.
 
@@ -67,11 +88,7 @@ def draw_predicted(ax, scene, evaluation, solids, task_world) -> None:
     regions = [
         region
         for solid in solids
-        if (
-            region := project_solid(
-                solid.mesh.vertices, world2cam, camera_matrix, solid.name, solid.colour
-            )
-        )
+        if (region := project_mesh(solid.mesh, world2cam, camera_matrix, solid.name, solid.colour))
         is not None
     ]
     regions.sort(key=lambda region: -region.far)
@@ -93,6 +110,15 @@ def draw_predicted(ax, scene, evaluation, solids, task_world) -> None:
 
     if task is not None:
         hidden = evaluation.details.get("occlusion", {}).get("occluded_polygon")
+        visible = task.polygon if hidden is None else task.polygon.difference(hidden)
+        patch = polygon_patch(
+            visible.intersection(window),
+            facecolor=_shaded(COLOURS["task"], 0.35),
+            edgecolor=COLOURS["task"],
+            linewidth=2.2,
+        )
+        if patch is not None:
+            ax.add_patch(patch)
         clipped = task.polygon.difference(image)
         for geometry, colour, hatch in (
             (hidden, COLOURS["occluded"], "xxx"),
@@ -109,7 +135,9 @@ def draw_predicted(ax, scene, evaluation, solids, task_world) -> None:
                 if patch is not None:
                     ax.add_patch(patch)
         ax.add_patch(
-            polygon_patch(task.polygon, facecolor="none", edgecolor=COLOURS["task"], linewidth=2.2)
+            polygon_patch(
+                task.polygon, facecolor="none", edgecolor=COLOURS["task"], linestyle="--"
+            )
         )
     ax.add_patch(polygon_patch(image, facecolor="none", edgecolor="black", linewidth=1.5))
 
