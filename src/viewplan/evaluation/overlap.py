@@ -170,4 +170,3 @@ def _facet_parts(context: Context, chosen: np.ndarray, link2world, bounds) -> Si
     parts.normals = np.concatenate(plane_normals)[facing][kept]
     parts.offsets = np.concatenate(plane_offsets)[facing][kept]
     return parts
-

@@ -135,9 +135,7 @@ def draw_predicted(ax, scene, evaluation, solids, task_world) -> None:
                 if patch is not None:
                     ax.add_patch(patch)
         ax.add_patch(
-            polygon_patch(
-                task.polygon, facecolor="none", edgecolor=COLOURS["task"], linestyle="--"
-            )
+            polygon_patch(task.polygon, facecolor="none", edgecolor=COLOURS["task"], linestyle="--")
         )
     ax.add_patch(polygon_patch(image, facecolor="none", edgecolor="black", linewidth=1.5))
 
