@@ -13,11 +13,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
-
-import numpy as np
 
 from viewplan import __version__
 from viewplan.errors import ViewplanError
@@ -51,11 +50,11 @@ def _number_type(convert, accept, wanted: str):
 _positive_int = _number_type(int, lambda value: value >= 1, "a positive integer")
 _nonnegative_int = _number_type(int, lambda value: value >= 0, "a non-negative integer")
 _positive_float = _number_type(
-    float, lambda value: value > 0 and np.isfinite(value), "a positive number"
+    float, lambda value: value > 0 and math.isfinite(value), "a positive number"
 )
-_finite_float = _number_type(float, np.isfinite, "a finite number")
+_finite_float = _number_type(float, math.isfinite, "a finite number")
 _nonnegative_float = _number_type(
-    float, lambda value: value >= 0 and np.isfinite(value), "a number >= 0"
+    float, lambda value: value >= 0 and math.isfinite(value), "a number >= 0"
 )
 
 
@@ -315,6 +314,8 @@ def _run_plan(args) -> int:
 
 
 def _run_evaluate(args) -> int:
+    import numpy as np
+
     from viewplan.evaluation.evaluator import Evaluator
     from viewplan.geometry.transforms import look_at
     from viewplan.render.outputs import write_evaluation
@@ -417,7 +418,7 @@ def format_evaluation(evaluation) -> str:
 
 
 def _vector(values) -> str:
-    return "(" + ", ".join(f"{v:+.3f}" for v in np.asarray(values, dtype=float)) + ")"
+    return "(" + ", ".join(f"{float(v):+.3f}" for v in values) + ")"
 
 
 def _breakdown_table(breakdown: dict[str, float]) -> str:

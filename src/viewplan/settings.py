@@ -1,18 +1,21 @@
 """Search settings: each from the caller, else the scene's ``search`` section, else the
-built-in default (:func:`resolve_search`)."""
+built-in default (:func:`resolve_search`).
+
+Importing this module is cheap (the command line reads the defaults for its help):
+numpy, the driver registry and the spaces are imported by the functions that use them.
+"""
 
 from __future__ import annotations
 
 import inspect
 import math
 from dataclasses import dataclass
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from viewplan.errors import SceneError, ViewplanValueError
-from viewplan.optimize.api import check_max_evals, get_method
-from viewplan.spaces import get_space, space_names
+
+if TYPE_CHECKING:
+    import numpy as np
 
 #: Built-in search defaults, used when neither the caller nor the scene's ``search``
 #: section sets a value.
@@ -79,6 +82,11 @@ def resolve_search(
         for an unknown method or space name, a bad budget, seed, target or gain_tol given
         by the caller.
     """
+    import numpy as np
+
+    from viewplan.optimize.api import check_max_evals, get_method
+    from viewplan.spaces import get_space, space_names
+
     section = scene.search
     taken: set[str] = set()
 
@@ -136,10 +144,14 @@ def resolve_search(
 
 
 def _takes_option(method: str, option: str) -> bool:
+    from viewplan.optimize.api import get_method
+
     return option in inspect.signature(get_method(method)._configure).parameters
 
 
 def _check_seed(seed) -> int:
+    import numpy as np
+
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ViewplanValueError(f"seed must be a non-negative integer, got {seed!r}")
     return int(seed)
@@ -159,6 +171,8 @@ def _check_number(name: str, value, accept, wanted: str) -> float | None:
 
 def check_scene_bounds(scene, choice: SearchChoice, robot) -> None:
     """The scene's ``search.bounds`` must have one ``[low, high]`` per space parameter."""
+    from viewplan.spaces import get_space
+
     names = get_space(choice.space).parameter_names(robot)
     if "bounds" in choice.from_scene and len(choice.bounds) != len(names):
         raise SceneError(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.ticker import FuncFormatter, NullLocator
 
 from viewplan.render.figures import new_figure
 
@@ -39,6 +40,10 @@ def render_convergence(
             linewidth=1.8,
         )
     by_count.set_yscale("log")
+    # Plain "0.01, 1, 100" labels: the default 10^k ones are mathtext, whose parser
+    # costs ~0.3 s of CPU to start.
+    by_count.yaxis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
+    by_count.yaxis.set_minor_locator(NullLocator())  # minor log ticks: half the draw time
     by_count.set_xlabel("evaluations")
     by_count.set_ylabel("best badness so far (log)")
     by_count.set_title("vs evaluations (dots: every sample)", fontsize=10)
@@ -53,7 +58,7 @@ def render_convergence(
                 linewidth=1.0,
                 label=f"infeasible (>= {infeasible:g})",
             )
-        ax.grid(True, which="both", alpha=0.3)
+        ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     figure.suptitle(title or "Search convergence", fontsize=11)
     return figure
