@@ -48,6 +48,7 @@ def _number_type(convert, accept, wanted: str):
 
 
 _positive_int = _number_type(int, lambda value: value >= 1, "a positive integer")
+_fraction = _number_type(float, lambda value: 0 < value <= 1, "a fraction in (0, 1]")
 _nonnegative_int = _number_type(int, lambda value: value >= 0, "a non-negative integer")
 _positive_float = _number_type(
     float, lambda value: value > 0 and math.isfinite(value), "a positive number"
@@ -94,7 +95,21 @@ def _add_search_options(parser: argparse.ArgumentParser) -> None:
         "--out",
         metavar="DIR",
         default=None,
-        help="write result.json, predicted.png, scene.png, convergence.png here",
+        help="write result.json, predicted.png, scene.png, convergence.png here "
+        "(a view set: result.json, view1.png ..., coverage.png)",
+    )
+    parser.add_argument(
+        "--views",
+        type=_positive_int,
+        metavar="K",
+        help="plan a set of K views that serve the tasks between them (greedy, then "
+        "refined jointly; --max-evals is per view)",
+    )
+    parser.add_argument(
+        "--coverage",
+        type=_fraction,
+        metavar="F",
+        help="plan as few views as cover the fraction F of a mesh task's surface",
     )
     parser.add_argument(
         "--method",
@@ -203,6 +218,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="aim point (default: task origin)",
     )
     evaluate.add_argument(
+        "--task", metavar="NAME", help="of several tasks, the one to evaluate (default: the first)"
+    )
+    evaluate.add_argument(
         "--out",
         metavar="DIR",
         default=None,
@@ -288,6 +306,8 @@ def _run_plan(args) -> int:
     from viewplan.render.outputs import write_plan
 
     scene = _load(args.scene)
+    if args.views is not None or args.coverage is not None or len(scene.task_list()) > 1:
+        return _run_view_set(args, scene)
     # Flags left out are None: the scene's search section, else the defaults, decide.
     flags = dict(method=args.method, space=args.space, max_evals=args.max_evals, seed=args.seed)
     flags.update(target=args.target, gain_tol=args.gain_tol)
@@ -313,6 +333,28 @@ def _run_plan(args) -> int:
     return 0
 
 
+def _run_view_set(args, scene) -> int:
+    """``plan`` for several tasks, ``--views K`` or ``--coverage F``: a view set."""
+    from viewplan.render.outputs import write_view_set
+    from viewplan.view_sets import plan_views
+
+    flags = dict(method=args.method, space=args.space, max_evals=args.max_evals, seed=args.seed)
+    result = plan_views(
+        scene, args.views, coverage=args.coverage, time_limit=args.time_limit, **flags
+    )
+    print(result.to_json() if args.json else result.summary())
+    if args.out is not None:
+        try:
+            written = write_view_set(result, scene, args.out)
+        except KeyboardInterrupt:
+            print(f"viewplan: interrupted writing {args.out}; left as it was", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        _note(args, "wrote " + ", ".join(str(path) for path in written))
+    if not result.feasible:
+        print("viewplan: warning: some view is infeasible; reported the least bad", file=sys.stderr)
+    return 0
+
+
 def _run_evaluate(args) -> int:
     import numpy as np
 
@@ -322,6 +364,10 @@ def _run_evaluate(args) -> int:
     from viewplan.spaces import task_origin
 
     scene = _load(args.scene)
+    names = scene.task_names()
+    if args.task is not None and args.task not in names:
+        return _fail(f"unknown task {args.task!r}; the scene's tasks: {', '.join(names)}")
+    scene = scene.for_task(0 if args.task is None else names.index(args.task))
     target = task_origin(scene) if args.look_at is None else np.array(args.look_at)
     cam2world = look_at(np.array(args.camera), target)
     evaluator = Evaluator(scene)

@@ -172,7 +172,7 @@ def run_search(
 
 def _make_plan(scene, evaluator, search_space, objective, result, choice) -> Plan:
     evaluation = evaluator.evaluate(**search_space.to_candidate(result.x), full=True)
-    joints = evaluation.joints
+    joints = None if scene.camera.mount is not None else evaluation.joints  # fixed: none
     return Plan(
         cam2world=np.asarray(evaluation.cam2world, dtype=float),
         joints=None if joints is None else np.asarray(joints, dtype=float),

@@ -101,7 +101,9 @@ def resolve_search(
 
     method = pick("method", method, DEFAULT_METHOD)
     space_chosen = space is not None
-    space = pick("space", space, DEFAULT_SPACE)
+    # A fixed camera (camera.mount) has no robot to search an upright box with.
+    default_space = "mount" if scene.camera.mount is not None else DEFAULT_SPACE
+    space = pick("space", space, default_space)
     max_evals = check_max_evals(pick("max_evals", max_evals, DEFAULT_MAX_EVALS))
     seed = _check_seed(pick("seed", seed, DEFAULT_SEED))
     for key, name, lookup in (("method", method, get_method), ("space", space, get_space)):
@@ -112,7 +114,7 @@ def resolve_search(
                 raise
             raise SceneError(str(error), file=scene_file(scene), field=f"search.{key}") from None
 
-    if bounds is None and section.bounds is not None and space == (section.space or DEFAULT_SPACE):
+    if bounds is None and section.bounds is not None and space == (section.space or default_space):
         bounds = np.asarray(section.bounds, dtype=float)
         taken.add("bounds")
     options = dict(space_options or {})

@@ -221,6 +221,56 @@ class ViewSet:
     def feasible(self) -> bool:
         return all(view.feasible for view in self.views)
 
+    def task_for_view(self, index: int) -> int:
+        """The task view ``index`` is shown for: the first it serves, else the one its
+        search aimed at (the first task for the weighted centre)."""
+        for t, name in enumerate(self.task_names):
+            if self.served_by.get(name) == index:
+                return t
+        target = self.targets[index]
+        return self.task_names.index(target) if target in self.task_names else 0
+
+    def summary(self) -> str:
+        """Terminal summary: per view its place and the tasks it serves, per task its
+        badness, serving view and coverage."""
+        lines = [
+            f"scene {self.scene_name!r}: {len(self.views)} view(s), {self.method} search "
+            f"in the {self.space} space, seed {self.seed}",
+            f"{self.evaluations} evaluations in {self.seconds:.2f} s; set badness "
+            f"{self.badness:.4g}, feasible {'yes' if self.feasible else 'NO'}",
+        ]
+        for index, view in enumerate(self.views):
+            served = [n for n in self.task_names if self.served_by.get(n) == index]
+            where = ", ".join(f"{v:+.3f}" for v in view.cam2world[:3, 3])
+            joints = (
+                "fixed"
+                if view.joints is None
+                else "joints " + ", ".join(f"{q:+.3f}" for q in view.joints)
+            )
+            state = "" if view.feasible else "  INFEASIBLE"
+            lines.append(
+                f"  view {index + 1}: camera ({where}) m, {joints}; serves "
+                f"{', '.join(served) or 'nothing on its own'}{state}"
+            )
+        lines.append("  task           weight  badness  served by  coverage")
+        for t, name in enumerate(self.task_names):
+            by = self.served_by[name]
+            cover = self.coverage.get(name)
+            text = (
+                ""
+                if cover is None
+                else (
+                    f"{100 * cover['total']:.1f} % ("
+                    + " + ".join(f"{100 * a:.1f}" for a in cover["added"])
+                    + f"); {len(cover['unreached_faces'])} of {cover['faces']} faces unseen"
+                )
+            )
+            lines.append(
+                f"  {name:<14} {self.task_weights[t]:>6.2f} {self.task_badness[t]:>8.3g}  "
+                f"{'-' if by is None else f'view {by + 1}':<9}  {text}"
+            )
+        return "\n".join(lines)
+
     def to_dict(self) -> dict[str, Any]:
         """The ``result.json`` mapping of a view set (plain JSON types)."""
         views = []
@@ -377,8 +427,6 @@ def plan_views(
     evaluator = TaskSetEvaluator(scene)
     if coverage is not None and not evaluator.coverage:
         raise ViewplanValueError("coverage needs a task given as a mesh (task: {mesh: ...})")
-    if space is None and scene.search.space is None and scene.camera.mount is not None:
-        space = "mount"
     choice = resolve_search(scene, method=method, space=space, max_evals=max_evals, seed=seed)
     robot = evaluator.evaluators[0].workcell.camera_robot
     options = dict(choice.space_options)

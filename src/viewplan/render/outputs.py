@@ -26,8 +26,10 @@ from viewplan.render.scene_view import render_scene
 from viewplan.render.solids import scene_solids
 
 OUTPUT_FILES = ("result.json", "predicted.png", "scene.png", "convergence.png")
+#: Picture names of a view set's views (view1.png, ...), as many as views, at most 99.
+VIEW_PICTURES = tuple(f"view{i}.png" for i in range(1, 100))
 #: Every file name viewplan writes into an output directory; other files are left alone.
-MANAGED_FILES = (*OUTPUT_FILES, "report.html", "evaluation.json")
+MANAGED_FILES = (*OUTPUT_FILES, "report.html", "evaluation.json", *VIEW_PICTURES, "coverage.png")
 
 
 def scene_robots(scene) -> dict:
@@ -93,6 +95,45 @@ def write_evaluation(evaluation, scene, out, *, robots=None) -> list[Path]:
         write_pictures(scene, evaluation, staging, robots=robots)
 
     return _publish(out, ("evaluation.json", "predicted.png", "scene.png"), write)
+
+
+def write_view_set(view_set, scene, out, *, robots=None) -> list[Path]:
+    """Write a view set's result.json, one predicted image per view (``view<i>.png``, of
+    the task the view serves, else the one it was aimed at) and, for a mesh task,
+    coverage.png; other :data:`MANAGED_FILES` are removed (see :func:`write_plan`)."""
+    from viewplan.render.coverage import render_coverage
+    from viewplan.scene.shapes import task_mesh
+
+    if len(view_set.views) > len(VIEW_PICTURES):
+        raise ValueError(f"at most {len(VIEW_PICTURES)} view pictures")
+    names = ["result.json"] + [f"view{i + 1}.png" for i in range(len(view_set.views))]
+    mesh_tasks = [i for i, task in enumerate(scene.task_list()) if task.mesh is not None]
+    if mesh_tasks:
+        names.append("coverage.png")
+
+    def write(staging: Path) -> None:
+        (staging / "result.json").write_text(view_set.to_json() + "\n")
+        models = scene_robots(scene) if robots is None else robots
+        for index, view in enumerate(view_set.views):
+            task = view_set.task_for_view(index)
+            task_scene = scene.for_task(task)
+            solids = scene_solids(task_scene, models, view.joints)
+            title = f"view {index + 1}: task {view_set.task_names[task]!r}"
+            figure = render_predicted(
+                task_scene, view.evaluations[task], solids, task_world_vertices(task_scene)
+            )
+            figure.suptitle(title)
+            save_figure(figure, staging / f"view{index + 1}.png")
+        if mesh_tasks:
+            task = mesh_tasks[0]
+            task_scene = scene.for_task(task)
+            mesh = task_mesh(task_scene.task, task_scene)
+            mesh.apply_transform(task_scene.task.frame.matrix())
+            counts = sum(view.seen[task].astype(int) for view in view_set.views)
+            cameras = [view.cam2world for view in view_set.views]
+            save_figure(render_coverage(mesh.triangles, counts, cameras), staging / "coverage.png")
+
+    return _publish(out, tuple(names), write)
 
 
 def _publish(out, names, write) -> list[Path]:
