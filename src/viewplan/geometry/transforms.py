@@ -4,12 +4,16 @@ Batched forms take (..., 4, 4)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from viewplan.errors import ViewplanValueError
 
 
-def rpy_to_matrix(rpy) -> np.ndarray:
+def rpy_to_matrix(rpy: Iterable[float]) -> np.ndarray:
     """Rotation (3, 3) from roll, pitch, yaw (radians), R = Rz(yaw) Ry(pitch) Rx(roll)."""
     roll, pitch, yaw = (float(a) for a in rpy)
     cr, sr, cp, sp, cy, sy = (
@@ -29,7 +33,9 @@ def rpy_to_matrix(rpy) -> np.ndarray:
     )
 
 
-def make_transform(rotation=None, translation=None) -> np.ndarray:
+def make_transform(
+    rotation: ArrayLike | None = None, translation: ArrayLike | None = None
+) -> np.ndarray:
     """(4, 4) transform from a (3, 3) rotation and a (3,) translation (metres)."""
     a2b = np.eye(4)
     if rotation is not None:
@@ -52,14 +58,15 @@ def invert(a2b: np.ndarray) -> np.ndarray:
 
 def transform_points(a2b: np.ndarray, points_a: np.ndarray) -> np.ndarray:
     """Map points (n, 3) in frame a to frame b with a2b (4, 4); returns (n, 3)."""
-    return points_a @ a2b[:3, :3].T + a2b[:3, 3]
+    result: np.ndarray[Any, Any] = points_a @ a2b[:3, :3].T + a2b[:3, 3]
+    return result
 
 
 MIN_LOOK_DISTANCE = 1e-9
 """Closest (m) an eye may be to its look-at target for :func:`look_at`."""
 
 
-def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
+def look_at(eye: ArrayLike, target: ArrayLike, up: ArrayLike = (0.0, 0.0, 1.0)) -> np.ndarray:
     """cam2world (4, 4) for a camera at ``eye`` looking at ``target``.
 
     Camera frame convention (OpenCV): +z along the optical axis, +x to the image

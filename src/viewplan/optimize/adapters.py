@@ -104,7 +104,12 @@ class ScipyAdapter(Optimizer):
             return self.history[-1][1]
 
         try:
-            message = f"{self.name} finished: {self._solve(objective, max_evals)}"
+            try:
+                message = f"{self.name} finished: {self._solve(objective, max_evals)}"
+            except SystemError as error:  # scipy < 1.17's direct wraps what objective raised
+                if not isinstance(error.__cause__, (_Stop, _Failed)):
+                    raise
+                raise error.__cause__ from None
             status = Status.BACKEND_FINISHED
         except _Stop as stop:
             status, message = stop.args

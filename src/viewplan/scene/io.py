@@ -211,7 +211,7 @@ def _scene_error(exc: ValidationError, file: str | None) -> SceneError:
     return SceneError(message, file=file, field=".".join(loc) or None)
 
 
-def _error_message(error: dict, loc: list[str], cause: BaseException | None) -> str:
+def _error_message(error: Mapping, loc: list[str], cause: BaseException | None) -> str:
     kind = error["type"]
     if kind == "missing":
         return f"required key {loc[-1]!r} is missing"

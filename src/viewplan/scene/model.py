@@ -300,6 +300,7 @@ class Camera(Model):
             k = self.intrinsics
             return np.array([[k.fx, 0.0, k.cx], [0.0, k.fy, k.cy], [0.0, 0.0, 1.0]])
         width, height = self.image_size
+        assert self.horizontal_fov is not None  # the validator demands one of the two
         f = 0.5 * width / np.tan(0.5 * self.horizontal_fov)
         return np.array([[f, 0.0, 0.5 * width], [0.0, f, 0.5 * height], [0.0, 0.0, 1.0]])
 
@@ -346,7 +347,7 @@ class Robot(Model):
 
     def _check_within_limits(self, key: str) -> None:
         values = getattr(self, key)
-        if values is None:
+        if values is None or self.joint_limits is None:
             return
         for index, (value, (low, high)) in enumerate(zip(values, self.joint_limits, strict=True)):
             if not low <= value <= high:
