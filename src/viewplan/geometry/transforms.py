@@ -118,7 +118,9 @@ sin of the tilt): at 3 degrees off vertical the image roll is within 0.4 degrees
 the task axis."""
 
 
-def level_up(view_direction, long_axis, world_up=(0.0, 0.0, 1.0)) -> np.ndarray:
+def level_up(
+    view_direction: ArrayLike, long_axis: ArrayLike, world_up: ArrayLike = (0.0, 0.0, 1.0)
+) -> np.ndarray:
     """``up`` hints (n, 3) for :func:`look_at` that define the image roll everywhere.
 
     Far from the vertical, world up is image up. Within :data:`LEVEL_CONE` of it
@@ -142,4 +144,5 @@ def level_up(view_direction, long_axis, world_up=(0.0, 0.0, 1.0)) -> np.ndarray:
     side = np.cross(np.asarray(long_axis, dtype=float), z)
     length = np.linalg.norm(side, axis=1, keepdims=True)
     side = np.where(length > 1e-12, side / np.maximum(length, 1e-12), 0.0)
-    return up + gain[:, None] * side
+    hints: np.ndarray[Any, Any] = up + gain[:, None] * side
+    return hints
