@@ -623,13 +623,13 @@ class Scene(Model):
 
     def task_list(self) -> tuple[Task, ...]:
         """Every task: ``(task,)`` or ``tasks``."""
-        return (self.task,) if self.task is not None else tuple(self.tasks)
+        return (self.task,) if self.task is not None else tuple(self.tasks or ())
 
     def task_names(self) -> list[str]:
         """The tasks' names, defaults filled in (``task``, or ``task<i>`` from 1)."""
         if self.task is not None:
             return [self.task.name or "task"]
-        return [task.name or f"task{i + 1}" for i, task in enumerate(self.tasks)]
+        return [task.name or f"task{i + 1}" for i, task in enumerate(self.tasks or ())]
 
     def for_task(self, index: int) -> Scene:
         """This scene with task ``index`` of :meth:`task_list` as its one ``task``
