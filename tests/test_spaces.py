@@ -109,11 +109,14 @@ def test_pose_space_rotates_the_look_at_frame_in_camera_coordinates(demo):
     assert np.arccos(panned[:3, 2] @ level[:3, 2]) == pytest.approx(0.2)
 
 
-def test_joint_space_uses_the_limits_cut_to_one_turn(demo):
+def test_joint_space_uses_the_limits_cut_to_one_turn_centred_on_home(demo):
     scene, robot = demo
     space = make_space("joints", scene, robot)
-    expected = np.clip(robot.joint_limits, -np.pi, np.pi)
+    home = robot.home[:, None]
+    expected = np.clip(robot.joint_limits, home - np.pi, home + np.pi)
     np.testing.assert_allclose(space.bounds, expected)
+    # the Puma's q3 (-225..45 deg, home -180 deg): -225..0 deg, one turn about home
+    np.testing.assert_allclose(np.degrees(space.bounds[2]), [-225.0, 0.0])
     assert space.names == tuple(f"q{i}" for i in range(1, 7))
     q = space.bounds.mean(axis=1)
     np.testing.assert_array_equal(space.to_candidate(q)["joints"], q)

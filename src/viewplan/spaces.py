@@ -159,11 +159,9 @@ def camera_reach_box(scene, robot, *, samples: int = REACH_SAMPLES) -> np.ndarra
 
 
 def finite_joint_limits(robot) -> np.ndarray:
-    """(dof, 2) joint limits with unlimited revolute ranges cut to one turn."""
-    limits = np.array(robot.joint_limits, dtype=float).reshape(-1, 2)
-    limits[:, 0] = np.maximum(limits[:, 0], -np.pi)
-    limits[:, 1] = np.minimum(limits[:, 1], np.pi)
-    return limits
+    """(dof, 2) joint ranges searched: each revolute joint one turn centred on home
+    within its limits (:meth:`~viewplan.robots.base.RobotModel.search_limits`)."""
+    return robot.search_limits()
 
 
 def position_box(scene, robot, *, distance_margin: float = 1.25) -> np.ndarray:

@@ -55,7 +55,9 @@ def test_slider_tree_chain_and_hand_fk():
     assert robot.link_names == ["world", "carriage", "turret", "arm", "tip"]
     assert robot.joint_names == ["slide", "spin", "tilt"]
     np.testing.assert_array_equal(robot.prismatic, [True, False, False])
-    np.testing.assert_allclose(robot.joint_limits, [[-0.4, 0.6], [-np.pi, np.pi], [-1.0, 1.0]])
+    np.testing.assert_allclose(
+        robot.joint_limits, [[-0.4, 0.6], [-2 * np.pi, 2 * np.pi], [-1.0, 1.0]]
+    )
     slide, spin, tilt = 0.25, 0.8, -0.6
     expected = make_transform(
         rpy_to_matrix((0.0, tilt, spin)), (slide + 0.3 * np.cos(spin), 0.3 * np.sin(spin), 0.7)
@@ -73,7 +75,7 @@ def test_slider_tree_shapes_include_scaled_mesh():
 
 
 def test_explicit_tip_link_takes_the_side_branch():
-    robot = UrdfRobot(DATA / "slider_tree.urdf", tip_link="camera_mount")
+    robot = UrdfRobot(DATA / "slider_tree.urdf", flange_link="camera_mount")
     assert robot.link_names == ["world", "carriage", "camera_mount"]
     assert robot.dof == 1
     np.testing.assert_allclose(robot.flange2world([0.1])[:3, 3], [0.1, 0.3, 0.5], atol=1e-12)
@@ -154,8 +156,11 @@ def test_unsupported_joint_is_a_scene_error():
 
 
 def test_unknown_tip_is_a_scene_error():
-    with pytest.raises(SceneError, match="no link named"):
-        UrdfRobot(ARM6_URDF, tip_link="gripper")
+    with pytest.raises(SceneError, match="flange_link 'gripper' is not a link") as caught:
+        UrdfRobot(ARM6_URDF, flange_link="gripper")
+    assert "the chain's links: base_link, shoulder_link, upper_arm_link" in str(caught.value)
+    assert str(caught.value).endswith("wrist_3_link, tool0")
+    assert caught.value.file == str(ARM6_URDF)
 
 
 def one_joint_urdf(tmp_path, joint_type: str, extra: str):
@@ -176,7 +181,7 @@ def one_joint_urdf(tmp_path, joint_type: str, extra: str):
         ("revolute", '<limit upper="1.5" effort="1" velocity="1"/>', (0.0, 1.5)),
         ("revolute", '<limit lower="-0.7" effort="1" velocity="1"/>', (-0.7, 0.0)),
         ("prismatic", '<limit lower="-0.2" upper="0.3" effort="1" velocity="1"/>', (-0.2, 0.3)),
-        ("continuous", "", (-np.pi, np.pi)),
+        ("continuous", "", (-2 * np.pi, 2 * np.pi)),  # one turn each way
     ],
 )
 def test_joint_limits_follow_the_urdf_defaults(tmp_path, joint_type, limit, expected):

@@ -1,30 +1,35 @@
 """Static per-scene data the view tests share, built once per :class:`Evaluator`.
 
-Collision rule: the moving shapes are the camera robot's link shapes on links >= 1 plus
-the camera body (a box on the flange, centred on the camera frame). The camera robot's
-base link (link 0) is static and mounted on whatever it stands on, so it takes no part
-in any collision test. The environment is every obstacle (``occludes`` or not) plus
-every link of the other robots at their scene ``joints`` (default home). Self pairs are
-moving pairs on links more than one apart that do not already touch at home.
+Collision rule: the moving shapes are the camera robot's link shapes on its moving
+links (``link >= robot.n_static_links``) plus the camera body (a box on the flange,
+centred on the camera frame). The camera robot's static links (its base, and links
+fixed to it before the first moving joint) are mounted on whatever they stand on, so
+they take no part in any collision test. The environment is every obstacle
+(``occludes`` or not) plus every link of the other robots at their scene ``joints``
+(default home). Self pairs are moving pairs the robot does not allow to touch
+(:meth:`RobotModel.touching_allowed`: same or adjacent links, SRDF pairs), not in the
+scene's ``allowed_collisions`` and not already touching at home.
 
 Image objects (for occlusion and clutter) are the obstacles with ``occludes``, the
-other robots' link shapes and all the camera robot's link shapes (its base as a static
-object; not the camera body). Each images as the convex hull of its mesh; a mesh that
+other robots' link shapes and all the camera robot's link shapes (its static links as
+static objects; not the camera body). Each images as the convex hull of its mesh; a mesh that
 is not convex (or not closed) also keeps its triangles as :class:`Facets`, which
 replace the hull wherever the hull comes near the task in the image (true silhouette
 and depth, see :mod:`viewplan.evaluation.overlap`). Obstacles with ``clutter: false``
-still occlude but are no clutter. Robot shapes are named ``"<robot>.link<i>"``.
+still occlude but are no clutter. Robot shapes are named ``"<robot>.<link>"`` (the URDF
+link name, or ``link<i>`` for built-in models).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import combinations
 
 import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull
 
+from viewplan.errors import SceneError
 from viewplan.fixed_mount import camera_carrier
 from viewplan.geometry.collision import (
     CollisionWorld,
@@ -222,9 +227,9 @@ class Workcell:
             joints = robot.home if spec.joints is None else np.asarray(spec.joints, float)
             link2world = robot.link_frames(joints)[0]
             for shape in robot.shapes:
-                if carries_camera and shape.link > 0:
+                if carries_camera and shape.link >= robot.n_static_links:
                     continue  # moving: see _init_moving
-                name = f"{robot.name}.link{shape.link}"
+                name = f"{robot.name}.{shape.label}"
                 shape2world = link2world[shape.link] @ shape.shape2link
                 geometry = shape_geometry(shape.kind, shape.size, shape.mesh)
                 if not carries_camera:  # the camera robot's base is in no collision test
@@ -257,8 +262,8 @@ class Workcell:
     def _init_moving(self) -> None:
         robot = self.camera_robot
         flange_link = robot.n_links - 1
-        moving_shapes = [s for s in robot.shapes if s.link >= 1]
-        names = [f"{robot.name}.link{s.link}" for s in moving_shapes]
+        moving_shapes = [s for s in robot.shapes if s.link >= robot.n_static_links]
+        names = [f"{robot.name}.{s.label}" for s in moving_shapes]
         self.moving_links = np.array([s.link for s in moving_shapes] + [flange_link], dtype=int)
         self.moving_shape2link = np.array([s.shape2link for s in moving_shapes] + [self.cam2flange])
         geometries = [shape_geometry(s.kind, s.size, s.mesh) for s in moving_shapes]
@@ -286,10 +291,14 @@ class Workcell:
         self.concave[self.static_facets.owner] = True
         self.concave[static_count + self.own_facets.owner] = True
         self.clutters = np.concatenate([self.static_clutters, np.ones(len(meshes), dtype=bool)])
+        camera_body = LinkShape(flange_link, "box", self.scene.camera.body, self.cam2flange)
+        shapes = [*moving_shapes, replace(camera_body, link_name=CAMERA_BODY)]
+        allowed = allowed_pairs(self.scene, self.moving_names)
         candidate_pairs = [
             (i, j)
-            for i, j in combinations(range(len(self.moving_links)), 2)
-            if abs(self.moving_links[i] - self.moving_links[j]) > 1
+            for i, j in combinations(range(len(shapes)), 2)
+            if not robot.touching_allowed(shapes[i], shapes[j])
+            and frozenset((self.moving_names[i], self.moving_names[j])) not in allowed
         ]
         world = CollisionWorld(
             self.environment, list(zip(self.moving_names, self.moving_geometries, strict=True))
@@ -323,6 +332,23 @@ class Workcell:
         shape = self._moving_plane_objects[index]
         shape.setTransform(fcl_transform(shape2world))
         return separating_plane_of(self._task_object, shape, self.task_centre)
+
+
+def allowed_pairs(scene: Scene, moving_names: list[str]) -> set[frozenset[str]]:
+    """The scene's ``allowed_collisions`` as name pairs; SceneError for a name that is
+    not one of the camera robot's moving shapes (``moving_names``)."""
+    pairs = set()
+    for index, pair in enumerate(scene.allowed_collisions):
+        unknown = [name for name in pair if name not in moving_names]
+        if unknown:
+            known = ", ".join(dict.fromkeys(moving_names))
+            raise SceneError(
+                f"{unknown[0]!r} is not a moving shape of the camera robot; known: {known}",
+                file=None if scene.source is None else str(scene.source),
+                field=f"allowed_collisions.{index}",
+            )
+        pairs.add(frozenset(pair))
+    return pairs
 
 
 def closed_hull_triangles(vertices: np.ndarray) -> np.ndarray:

@@ -44,7 +44,7 @@ def robot_solids(robot, joints, group: str) -> list[Solid]:
     for shape in robot.shapes:
         mesh = link_shape_mesh(shape)
         mesh.apply_transform(link2world[shape.link])
-        solids.append(Solid(f"{robot.name}.link{shape.link}", group, mesh, COLOURS[group]))
+        solids.append(Solid(f"{robot.name}.{shape.label}", group, mesh, COLOURS[group]))
     return solids
 
 

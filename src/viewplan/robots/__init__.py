@@ -38,15 +38,17 @@ def build_robot(spec: Robot, scene=None) -> RobotModel:
 
     Parameters
     ----------
-    spec : the robot entry: a built-in ``model`` or a ``urdf`` path, the ``base``
-        pose (base -> world), optional ``joint_limits`` and ``home`` overrides (rad).
-    scene : the scene; a URDF path is resolved with ``scene.resolve_path`` when the
+    spec : the robot entry: a built-in ``model`` or a ``urdf`` path (with its
+        ``flange_link``, ``srdf`` and ``package_dirs``), the ``base`` pose
+        (base -> world), optional ``joint_limits`` and ``home`` overrides (rad) and
+        the ``joint_margin`` that shrinks the limits on both sides.
+    scene : the scene; file paths are resolved with ``scene.resolve_path`` when the
         scene has that method, else relative to the working directory.
 
     Raises
     ------
-    SceneError : unknown model, unreadable URDF, overrides of the wrong size, or
-        ``joints``/``home`` outside the limits.
+    SceneError : unknown model, unreadable URDF or SRDF, overrides of the wrong size,
+        ``joints``/``home`` outside the limits, a margin leaving no joint range.
     """
     names = [robot.name for robot in getattr(scene, "robots", ())]
     field = f"robots.{names.index(spec.name)}" if spec.name in names else f"robots.{spec.name}"
@@ -61,10 +63,20 @@ def build_robot(spec: Robot, scene=None) -> RobotModel:
         robot = model.build(name=spec.name, base2world=base2world)
     else:
         resolve = getattr(scene, "resolve_path", None)
-        path = Path(resolve(spec.urdf)) if callable(resolve) else Path(spec.urdf)
+
+        def resolved(name: str) -> Path:
+            return Path(resolve(name)) if callable(resolve) else Path(name)
+
         from viewplan.robots.urdf import UrdfRobot
 
-        robot = UrdfRobot(path, name=spec.name, base2world=base2world)
+        robot = UrdfRobot(
+            resolved(spec.urdf),
+            name=spec.name,
+            base2world=base2world,
+            flange_link=spec.flange_link,
+            package_dirs=[resolved(folder) for folder in spec.package_dirs],
+            srdf=None if spec.srdf is None else resolved(spec.srdf),
+        )
     for key, override in (
         ("joint_limits", {"joint_limits": spec.joint_limits}),
         ("home", {"home": spec.home}),
@@ -81,4 +93,21 @@ def build_robot(spec: Robot, scene=None) -> RobotModel:
                 file=file,
                 field=f"{field}.joints",
             )
+    if spec.joint_margin > 0:
+        try:
+            keep_inside(robot, spec.joint_margin)
+        except ViewplanValueError as error:
+            raise SceneError(str(error), file=file, field=f"{field}.joint_margin") from None
     return robot
+
+
+def keep_inside(robot: RobotModel, margin: float) -> None:
+    """Shrink the robot's joint limits by ``margin`` (rad or m) on both sides and
+    clip ``home`` into them; ViewplanValueError if a joint has no range left."""
+    limits = robot.joint_limits + np.array([margin, -margin])
+    empty = np.flatnonzero(limits[:, 0] >= limits[:, 1])
+    if len(empty):
+        raise ViewplanValueError(
+            f"joint_margin {margin} leaves no range for joint(s) {empty.tolist()}"
+        )
+    robot.set_limits_and_home(limits, np.clip(robot.home, limits[:, 0], limits[:, 1]))

@@ -39,6 +39,8 @@ class LinkShape:
         edge lengths; sphere ``(radius,)``; mesh ``()``. Metres.
     shape2link : (4, 4) shape frame -> link frame.
     mesh : the mesh in the shape frame, for ``kind == "mesh"``.
+    link_name : the name the shape's link has in its robot description (a URDF link
+        name), or None for ``"link<i>"``.
     """
 
     link: int
@@ -46,6 +48,12 @@ class LinkShape:
     size: tuple[float, ...]
     shape2link: np.ndarray
     mesh: trimesh.Trimesh | None = None
+    link_name: str | None = None
+
+    @property
+    def label(self) -> str:
+        """The link's name for messages: ``link_name``, else ``"link<i>"``."""
+        return self.link_name or f"link{self.link}"
 
 
 def as_batch(array: np.ndarray, item_ndim: int) -> tuple[np.ndarray, bool]:
@@ -78,6 +86,8 @@ class RobotModel(ABC):
     base2world : (4, 4) robot base -> world; setting it also sets ``world2base``.
     world2base : (4, 4) its inverse.
     shapes : collision primitives attached to links.
+    n_static_links : links ``0 .. n_static_links - 1`` do not move with the joints
+        (the base, and what is fixed to it before the first moving joint).
     """
 
     name: str
@@ -85,6 +95,21 @@ class RobotModel(ABC):
     joint_limits: np.ndarray
     home: np.ndarray
     shapes: tuple[LinkShape, ...]
+    n_static_links: int = 1
+
+    def touching_allowed(self, first: LinkShape, second: LinkShape) -> bool:
+        """True when two of the robot's shapes are never checked against each other:
+        here, shapes on the same or adjacent links."""
+        return abs(first.link - second.link) <= 1
+
+    def search_limits(self) -> np.ndarray:
+        """(dof, 2) the joint ranges worth searching: each revolute joint one turn
+        centred on ``home`` intersected with its limits; prismatic joints their limits."""
+        limits = np.array(self.joint_limits, dtype=float)
+        revolute = ~self.prismatic
+        limits[revolute, 0] = np.maximum(limits[revolute, 0], self.home[revolute] - np.pi)
+        limits[revolute, 1] = np.minimum(limits[revolute, 1], self.home[revolute] + np.pi)
+        return limits
 
     @property
     def base2world(self) -> np.ndarray:

@@ -1,25 +1,30 @@
 """Serial robots read from URDF files (parsed with yourdfpy, kinematics in numpy).
 
-The chain runs from the root link to a tip link (the flange): ``tip_link`` if given,
-else the last link of the longest root-to-leaf path (most joints; ties go to the leaf
-that comes first in the file). Joints on the chain may be ``revolute``,
-``continuous``, ``prismatic`` or ``fixed``; links off the chain are ignored. Every
-chain link is one frame of :meth:`UrdfRobot.link_frames` (fixed joints included),
-link 0 the root, the last the tip. Forward kinematics composes the joint origins and
-joint motions with numpy for all configurations at once; yourdfpy is used only to
-parse the file. IK is numerical (:mod:`viewplan.robots.numerical_ik`).
+How a published URDF is read (chain, flange, static base links, links off the
+chain) is in :mod:`viewplan.robots.urdf_structure`. Every chain link is one frame of
+:meth:`UrdfRobot.link_frames` (fixed joints included), link 0 the root, the last the
+flange. Forward kinematics composes the joint origins and joint motions with numpy
+for all configurations at once; yourdfpy is used only to parse the file. IK is
+closed-form where the arm's axes have a known shape (:mod:`viewplan.robots.analytic`),
+else numerical (:mod:`viewplan.robots.numerical_ik`).
+
+Self-collision: shapes on one rigid body (chain links joined by fixed joints, and
+the links riding with them) never collide with each other, nor with the bodies one
+moving joint away (adjacent links); further pairs named in an SRDF's
+``disable_collisions`` or given to :meth:`UrdfRobot.allow_touching` are skipped too.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from collections.abc import Iterable, Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import trimesh
 import yourdfpy
 
-from viewplan.errors import SceneError
+from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.robots.base import LinkShape, RobotModel, as_batch
 from viewplan.robots.dh import chain_link_frames
 from viewplan.robots.numerical_ik import (
@@ -29,159 +34,76 @@ from viewplan.robots.numerical_ik import (
     draw_seeds,
     numerical_ik_batch,
 )
+from viewplan.robots.packages import resolve_mesh_file
+from viewplan.robots.srdf import disabled_pairs
+from viewplan.robots.urdf_structure import (
+    attachments,
+    chain_joint,
+    chain_to_tip,
+    joint_limits_of,
+    load_urdf,
+)
 
-MOVING_JOINT_TYPES = ("revolute", "continuous", "prismatic")
-SUPPORTED_JOINT_TYPES = (*MOVING_JOINT_TYPES, "fixed")
 POSITION_ONLY_ITERATIONS = 12
 """Iteration budget of the position-only solves behind :meth:`UrdfRobot.reach_deficit`
 (3 equations, 6 unknowns: most runs converge or stall within it; a residual left
 unconverged may be a few mm above that of a longer run)."""
 
 
-@dataclass(frozen=True)
-class ChainJoint:
-    """One joint of the serial chain.
-
-    Parameters
-    ----------
-    name : URDF joint name.
-    kind : ``"revolute"``, ``"prismatic"`` or ``"fixed"`` (continuous -> revolute).
-    child2joint_zero : (4, 4) the joint ``origin`` (child -> parent at q = 0).
-    axis : (3,) unit axis in the child frame.
-    """
-
-    name: str
-    kind: str
-    child2joint_zero: np.ndarray
-    axis: np.ndarray
-
-
-def load_urdf(path: Path) -> yourdfpy.URDF:
-    """Parse ``path`` without building scene graphs or loading meshes."""
-    if not path.is_file():
-        raise SceneError("URDF file not found", file=str(path), field="urdf")
-    try:
-        return yourdfpy.URDF.load(
-            str(path),
-            build_scene_graph=False,
-            build_collision_scene_graph=False,
-            load_meshes=False,
-            load_collision_meshes=False,
-        )
-    except Exception as error:  # yourdfpy/lxml raise many types for a bad file
-        raise SceneError(f"cannot parse URDF: {error}", file=str(path), field="urdf") from error
-
-
-def chain_to_tip(urdf: yourdfpy.URDF, tip_link: str | None, file: str) -> list:
-    """The URDF joints from the root to ``tip_link`` (default: deepest leaf)."""
-    joint_to_child = {joint.child: joint for joint in urdf.robot.joints}
-    if tip_link is None:
-        parents = {joint.parent for joint in urdf.robot.joints}
-        leaves = [link.name for link in urdf.robot.links if link.name not in parents]
-
-        def depth(link):
-            count = 0
-            while link in joint_to_child:
-                link, count = joint_to_child[link].parent, count + 1
-            return count
-
-        tip_link = max(leaves, key=depth)
-    elif tip_link not in urdf.link_map:
-        raise SceneError(f"no link named {tip_link!r}", file=file, field="tip_link")
-    chain = []
-    link = tip_link
-    while link in joint_to_child:
-        chain.append(joint_to_child[link])
-        link = joint_to_child[link].parent
-    return chain[::-1]
-
-
-def chain_joint(joint, file: str) -> ChainJoint:
-    """Check one URDF joint and convert it."""
-    if joint.type not in SUPPORTED_JOINT_TYPES:
-        raise SceneError(
-            f"joint {joint.name!r} of type {joint.type!r} is not supported "
-            f"({', '.join(SUPPORTED_JOINT_TYPES)})",
-            file=file,
-            field=f"joints.{joint.name}",
-        )
-    if joint.mimic is not None:
-        raise SceneError(
-            f"mimic joint {joint.name!r} is not supported", file=file, field=f"joints.{joint.name}"
-        )
-    axis = np.array([1.0, 0.0, 0.0]) if joint.axis is None else np.asarray(joint.axis, float)
-    axis_length = np.linalg.norm(axis)
-    if joint.type in MOVING_JOINT_TYPES and not axis_length > 1e-12:
-        raise SceneError(
-            f"joint {joint.name!r} has a zero axis {axis.tolist()}",
-            file=file,
-            field=f"joints.{joint.name}.axis",
-        )
-    origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, float)
-    kind = "revolute" if joint.type == "continuous" else joint.type
-    return ChainJoint(joint.name, kind, origin, axis / axis_length if axis_length > 0 else axis)
-
-
-def joint_limits_of(joints: list, chain: list[ChainJoint], file: str) -> np.ndarray:
-    """(dof, 2) limits of the moving joints (rad or m): continuous joints +-pi; for
-    revolute and prismatic joints a missing ``lower`` or ``upper`` (or ``<limit>``) is 0,
-    as in the URDF specification, and lower < upper is required."""
-    limits = []
-    for joint, converted in zip(joints, chain, strict=True):
-        if converted.kind == "fixed":
-            continue
-        if joint.type == "continuous":
-            limits.append((-np.pi, np.pi))
-            continue
-        limit = joint.limit
-        lower = 0.0 if limit is None or limit.lower is None else float(limit.lower)
-        upper = 0.0 if limit is None or limit.upper is None else float(limit.upper)
-        if not lower < upper:
-            raise SceneError(
-                f"{joint.type} joint {joint.name!r} needs limit lower < upper, got "
-                f"[{lower}, {upper}] (a missing bound is 0)",
-                file=file,
-                field=f"joints.{joint.name}.limit",
-            )
-        limits.append((lower, upper))
-    return np.array(limits, dtype=float).reshape(-1, 2)
-
-
-def link_shapes(urdf: yourdfpy.URDF, link_names: list[str], urdf_dir: Path) -> tuple:
-    """Collision geometry of the chain links as :class:`LinkShape` (meshes loaded)."""
+def link_shapes(
+    urdf: yourdfpy.URDF,
+    chain_links: list[str],
+    urdf_path: Path,
+    package_dirs: Sequence[Path] = (),
+) -> tuple[LinkShape, ...]:
+    """Collision geometry of every link as :class:`LinkShape` on the chain link it
+    rides with (meshes loaded), named by its own URDF link."""
     shapes = []
-    for index, link_name in enumerate(link_names):
+    for link_name, (index, link2frame) in attachments(urdf, chain_links).items():
         for collision in urdf.link_map[link_name].collisions:
-            shape2link = np.eye(4) if collision.origin is None else np.asarray(collision.origin)
+            origin = np.eye(4) if collision.origin is None else np.asarray(collision.origin)
+            shape2link = link2frame @ origin
             geometry = collision.geometry
             if geometry.box is not None:
-                shapes.append(
-                    LinkShape(index, "box", tuple(map(float, geometry.box.size)), shape2link)
-                )
+                kind, size, mesh = "box", tuple(map(float, geometry.box.size)), None
             elif geometry.cylinder is not None:
                 size = (float(geometry.cylinder.radius), float(geometry.cylinder.length))
-                shapes.append(LinkShape(index, "cylinder", size, shape2link))
+                kind, mesh = "cylinder", None
             elif geometry.sphere is not None:
-                shapes.append(
-                    LinkShape(index, "sphere", (float(geometry.sphere.radius),), shape2link)
-                )
+                kind, size, mesh = "sphere", (float(geometry.sphere.radius),), None
             elif geometry.mesh is not None:
-                mesh = load_mesh(geometry.mesh, urdf_dir)
-                shapes.append(LinkShape(index, "mesh", (), shape2link, mesh))
+                kind, size = "mesh", ()
+                mesh = load_mesh(geometry.mesh, urdf_path, package_dirs)
+            else:
+                continue
+            shapes.append(LinkShape(index, kind, size, shape2link, mesh, link_name))
     return tuple(shapes)
 
 
-def load_mesh(mesh_geometry, urdf_dir: Path) -> trimesh.Trimesh:
-    """Load a URDF ``<mesh>`` (``package://`` and relative paths resolved) and scale it."""
-    filename = yourdfpy.filename_handler_magic(mesh_geometry.filename, dir=str(urdf_dir))
+def load_mesh(mesh_geometry, urdf_path: Path, package_dirs: Sequence[Path] = ()):
+    """Load a URDF ``<mesh>`` (see :mod:`viewplan.robots.packages`) and scale it."""
+    filename = resolve_mesh_file(mesh_geometry.filename, urdf_path, package_dirs)
     try:
         mesh = trimesh.load(filename, force="mesh")
     except Exception as error:  # trimesh raises many types for a bad or missing file
+        message = " ".join(str(error).split()) or type(error).__name__
         raise SceneError(
-            f"cannot load collision mesh {mesh_geometry.filename!r}: {error}",
-            file=str(urdf_dir),
-            field="collision.mesh",
-        ) from error
+            f"cannot load collision mesh {mesh_geometry.filename!r}: {message}",
+            file=str(urdf_path),
+            field="mesh",
+        ) from None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise SceneError(
+            f"collision mesh {mesh_geometry.filename!r} has no triangles",
+            file=str(urdf_path),
+            field="mesh",
+        )
+    if not np.all(np.isfinite(mesh.vertices)):
+        raise SceneError(
+            f"collision mesh {mesh_geometry.filename!r} has non-finite vertices",
+            file=str(urdf_path),
+            field="mesh",
+        )
     if mesh_geometry.scale is not None:
         mesh.apply_scale(mesh_geometry.scale)
     return mesh
@@ -210,7 +132,10 @@ class UrdfRobot(RobotModel):
     path : URDF file.
     name : robot name (default: the URDF's).
     base2world : (4, 4) root link -> world.
-    tip_link : flange link name (default: deepest leaf, see the module docstring).
+    flange_link : the link the camera is mounted on (default: the deepest leaf, see
+        :mod:`viewplan.robots.urdf_structure`).
+    package_dirs : folders searched first for ``package://`` URIs.
+    srdf : an SRDF file whose ``disable_collisions`` pairs are skipped.
     rng : draws the random IK seeds and the seed of the restart generator once, so
         repeated IK calls on the same poses agree.
     n_seeds : IK seeds per pose: ``home`` plus ``n_seeds - 1`` uniform in the limits.
@@ -222,28 +147,35 @@ class UrdfRobot(RobotModel):
         path,
         name: str | None = None,
         base2world=None,
-        tip_link: str | None = None,
+        flange_link: str | None = None,
+        package_dirs: Sequence = (),
+        srdf=None,
         rng: np.random.Generator | None = None,
         n_seeds: int = 8,
         ik_settings: DlsSettings = DEFAULT_DLS_SETTINGS,
     ):
         path = Path(path)
+        file = str(path)
         urdf = load_urdf(path)
-        urdf_joints = chain_to_tip(urdf, tip_link, str(path))
-        if not urdf_joints:
-            raise SceneError("the URDF has no joints", file=str(path), field="urdf")
-        self.chain = [chain_joint(joint, str(path)) for joint in urdf_joints]
+        urdf_joints = chain_to_tip(urdf, flange_link, file)
+        self.chain = [chain_joint(joint, file) for joint in urdf_joints]
         self.link_names = [urdf_joints[0].parent] + [joint.child for joint in urdf_joints]
         self.moving = [i for i, joint in enumerate(self.chain) if joint.kind != "fixed"]
-        if not self.moving:
-            raise SceneError("the URDF chain has no moving joint", file=str(path), field="urdf")
         self.name = name or urdf.robot.name
         self.dof = len(self.moving)
         self.joint_names = [self.chain[i].name for i in self.moving]
-        self.joint_limits = joint_limits_of(urdf_joints, self.chain, str(path))
+        self.joint_limits = joint_limits_of(urdf_joints, file)
         self.home = np.clip(np.zeros(self.dof), self.joint_limits[:, 0], self.joint_limits[:, 1])
         self.base2world = np.eye(4) if base2world is None else np.asarray(base2world, float)
-        self.shapes = link_shapes(urdf, self.link_names, path.parent)
+        self.n_static_links = self.moving[0] + 1
+        # Rigid body of each chain frame: frames joined by fixed joints share one.
+        moves = [joint.kind != "fixed" for joint in self.chain]
+        self.link_bodies = np.concatenate([[0], np.cumsum(moves)]).astype(int)
+        self.all_link_names = frozenset(link.name for link in urdf.robot.links)
+        self.allowed_pairs: set[frozenset[str]] = set()
+        if srdf is not None:
+            self.allowed_pairs |= disabled_pairs(Path(srdf), set(self.all_link_names))
+        self.shapes = link_shapes(urdf, self.link_names, path, [Path(p) for p in package_dirs])
         self.ik_settings = ik_settings
         rng = rng or np.random.default_rng(0)
         self.ik_seeds = draw_seeds(self, n_seeds, rng)
@@ -273,6 +205,27 @@ class UrdfRobot(RobotModel):
     @property
     def prismatic(self) -> np.ndarray:
         return self._is_prismatic
+
+    def allow_touching(self, pairs: Iterable[tuple[str, str]]) -> None:
+        """Skip the self-collision check of these URDF link-name pairs.
+
+        Raises ViewplanValueError naming a link the URDF does not have.
+        """
+        for pair in pairs:
+            unknown = [name for name in pair if name not in self.all_link_names]
+            if unknown:
+                raise ViewplanValueError(
+                    f"robot {self.name!r} has no link {unknown[0]!r}; links: "
+                    + ", ".join(sorted(self.all_link_names))
+                )
+            self.allowed_pairs.add(frozenset(pair))
+
+    def touching_allowed(self, first: LinkShape, second: LinkShape) -> bool:
+        """Shapes on one rigid body or on bodies one moving joint apart, and pairs
+        of an SRDF / :meth:`allow_touching`, are never checked against each other."""
+        gap = abs(self.link_bodies[first.link] - self.link_bodies[second.link])
+        names = frozenset((first.link_name, second.link_name))
+        return gap <= 1 or names in self.allowed_pairs
 
     def set_limits_and_home(self, joint_limits=None, home=None) -> None:
         """As :meth:`RobotModel.set_limits_and_home`; the IK seeds are redrawn with the

@@ -314,7 +314,13 @@ class Robot(Model):
     ``joints`` are the current joint values (rad or m), used for robots that do not
     carry the camera; ``home`` (default: zeros or the model's home) is the
     configuration IK prefers. ``joint_limits`` ([low, high] per joint) overrides the
-    model's; given limits must contain ``joints`` and ``home``."""
+    model's; given limits must contain ``joints`` and ``home``. ``joint_margin`` (rad
+    or m) keeps every joint that far inside its limits.
+
+    URDF robots only: ``flange_link`` (the link the camera is mounted on; default the
+    deepest leaf), ``srdf`` (a MoveIt SRDF whose ``disable_collisions`` pairs are not
+    checked), ``package_dirs`` (folders searched first for ``package://`` URIs;
+    relative to the scene file)."""
 
     name: Name
     model: str | None = None
@@ -323,6 +329,10 @@ class Robot(Model):
     joints: Reals | None = None
     home: Reals | None = None
     joint_limits: Annotated[tuple[Interval, ...], BeforeValidator(_as_list)] | None = None
+    joint_margin: NonNegative = 0.0
+    flange_link: Name | None = None
+    srdf: Name | None = None
+    package_dirs: Annotated[tuple[Name, ...], BeforeValidator(_as_list)] = ()
 
     @model_validator(mode="after")
     def _check_robot(self) -> Robot:
@@ -333,6 +343,9 @@ class Robot(Model):
                 ROBOT_MODELS.get(self.model)
             except ViewplanValueError as error:
                 raise FieldError("model", str(error)) from None
+            for key in ("flange_link", "srdf", "package_dirs"):
+                if key in self.model_fields_set:
+                    raise FieldError(key, f"{key} is for URDF robots, not built-in models")
         dof = self.dof
         for key in ("joint_limits", "joints", "home"):
             values = getattr(self, key)
@@ -590,7 +603,9 @@ class SearchSettings(Model):
 
 
 class Scene(Model):
-    """A whole workcell, and optionally how to search it (``search``). ``source`` is the
+    """A whole workcell, and optionally how to search it (``search``).
+    ``allowed_collisions`` lists pairs of the camera robot's shapes, named as in
+    collision reports (``"<robot>.<link>"``, ``"camera body"``), that may touch. ``source`` is the
     file it was loaded from (relative paths resolve against its directory); two scenes
     are equal when content and source are."""
 
@@ -603,6 +618,10 @@ class Scene(Model):
     tasks: Annotated[tuple[Task, ...], Field(min_length=1)] | None = None
     evaluator: EvaluatorSettings = EvaluatorSettings()
     search: SearchSettings = SearchSettings()
+    allowed_collisions: Annotated[
+        tuple[Annotated[tuple[Name, Name], _length(2, "[a, b] (2 names)")], ...],
+        BeforeValidator(_as_list),
+    ] = ()
 
     _source: Path | None = PrivateAttr(default=None)
 
