@@ -24,11 +24,12 @@ def disabled_pairs(path: Path, links: set[str]) -> set[frozenset[str]]:
     _, root = read_xml(path, "SRDF")
     pairs = set()
     for entry in root.iter("disable_collisions"):
-        pair = (entry.get("link1"), entry.get("link2"))
-        if None in pair:
+        first, second = entry.get("link1"), entry.get("link2")
+        if first is None or second is None:
             raise SceneError(
                 "disable_collisions needs link1 and link2", file=str(path), field="srdf"
             )
+        pair = (first, second)
         unknown = sorted(name for name in pair if name not in links)
         if unknown:
             raise SceneError(

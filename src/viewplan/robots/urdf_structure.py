@@ -193,22 +193,22 @@ def chain_to_tip(urdf: yourdfpy.URDF, flange_link: str | None, file: str) -> lis
             file=file,
             field="flange_link",
         )
-    chain = []
+    joints: list = []
     link = flange_link
     while link in joint_to_child:
-        chain.append(joint_to_child[link])
+        joints.append(joint_to_child[link])
         link = joint_to_child[link].parent
-    chain = chain[::-1]
-    for joint in chain:
+    joints = joints[::-1]
+    for joint in joints:
         chain_joint(joint, file)  # unsupported types are named before "no movable joint"
-    if not any(joint.type in MOVING_JOINT_TYPES for joint in chain):
+    if not any(joint.type in MOVING_JOINT_TYPES for joint in joints):
         raise SceneError(
             f"the URDF has no movable joint (revolute, continuous or prismatic) between its "
             f"root {link!r} and the flange {flange_link!r}",
             file=file,
             field="urdf",
         )
-    return chain
+    return joints
 
 
 def chain_joint(joint, file: str) -> ChainJoint:
