@@ -1,4 +1,4 @@
-"""Command line: ``viewplan demo | plan | evaluate | methods | schema``.
+"""Command line: ``viewplan demo | plan | evaluate | methods | schema | export``.
 
 Thin wiring only: parse, load the scene, run the search
 (:func:`viewplan.planner.run_search`) or the evaluator, print a summary, write the
@@ -156,7 +156,18 @@ def _add_search_options(parser: argparse.ArgumentParser) -> None:
         help="stop when the largest expected gain <= TOL x the badness scale "
         "(diminishing returns; probabilistic and tree drivers)",
     )
-    parser.add_argument("--html", action="store_true", help="also write report.html in --out")
+    parser.add_argument(
+        "--require-path",
+        action="store_true",
+        help="keep only views a collision-free joint path (OMPL) reaches from the camera "
+        "robot's current joints; the path goes into result.json and scene.png",
+    )
+    parser.add_argument(
+        "--html",
+        action="store_true",
+        help="also write report.html in --out: one self-contained page with an orbitable "
+        "3-D view and the pictures embedded",
+    )
     _add_stream_options(parser, "print result.json to stdout instead of the summary")
 
 
@@ -242,6 +253,20 @@ def build_parser() -> argparse.ArgumentParser:
         description="Print the JSON schema of scene files.",
     )
     schema.set_defaults(run=_run_schema)
+
+    export = commands.add_parser(
+        "export",
+        help="write a plan's result.json as ROS or MoveIt YAML",
+        description="Export RESULT (a plan's result.json) for the robot: --format ros gives "
+        "a sensor_msgs/JointState, the camera's geometry_msgs/PoseStamped in the world and "
+        "the REP-103 camera static transforms; --format moveit a joint-space goal.",
+    )
+    export.add_argument("result", metavar="RESULT", help="result.json written by plan --out")
+    export.add_argument("--format", choices=("ros", "moveit"), required=True)
+    export.add_argument(
+        "--out", metavar="FILE", default=None, help="write the YAML here (default: stdout)"
+    )
+    export.set_defaults(run=_run_export)
     return parser
 
 
@@ -314,7 +339,13 @@ def _run_plan(args) -> int:
     choice = resolve_search(scene, **flags)
     progress = _Progress(choice.max_evals) if sys.stderr.isatty() and not args.quiet else None
     try:
-        result = run_search(scene, choice, time_limit=args.time_limit, callback=progress)
+        result = run_search(
+            scene,
+            choice,
+            time_limit=args.time_limit,
+            callback=progress,
+            require_path=args.require_path,
+        )
     finally:
         if progress is not None:
             progress.close()
@@ -352,6 +383,20 @@ def _run_view_set(args, scene) -> int:
         _note(args, "wrote " + ", ".join(str(path) for path in written))
     if not result.feasible:
         print("viewplan: warning: some view is infeasible; reported the least bad", file=sys.stderr)
+    return 0
+
+
+def _run_export(args) -> int:
+    from pathlib import Path
+
+    from viewplan.export import export_text
+
+    text = export_text(args.result, args.format)
+    if args.out is None:
+        sys.stdout.write(text)
+    else:
+        Path(args.out).write_text(text)
+        print(f"wrote {args.out}", file=sys.stderr)
     return 0
 
 
@@ -442,11 +487,22 @@ def format_plan(result) -> str:
         f"camera position  {_vector(position)} m",
         f"optical axis     {_vector(axis)}",
         "joints (rad)     " + ("unreachable" if result.joints is None else _vector(result.joints)),
+        *_path_lines(result),
         f"feasible {'yes' if result.feasible else 'NO'}, badness {result.badness:.4g}, "
         f"worst occluder {result.worst_occluder or 'none'}",
         _breakdown_table(result.breakdown),
     ]
     return "\n".join(lines)
+
+
+def _path_lines(result) -> list[str]:
+    path = getattr(result, "path", None)
+    if path is None:
+        return []
+    return [
+        f"joint path       {len(path.waypoints)} waypoints, {path.length:.3f} rad, "
+        f"{path.planner} in {path.seconds:.2f} s, clearance {path.clearance * 1000:.0f} mm"
+    ]
 
 
 def format_evaluation(evaluation) -> str:

@@ -74,6 +74,18 @@ def flange_frame(robot) -> str:
     return str(links[-1]) if links else f"{robot.name}_flange"
 
 
+def ik_branch(robot, flange2world, joints, tolerance: float = 1e-6) -> int | None:
+    """Index of ``joints`` (dof,) among the valid IK branches of ``flange2world`` (nearest
+    home first, as :meth:`~viewplan.robots.base.RobotModel.ik` orders them), or ``None``
+    when none is within ``tolerance`` (rad) of it."""
+    solutions = robot.ik(np.asarray(flange2world, dtype=float))
+    if len(solutions) == 0:
+        return None
+    gaps = np.linalg.norm(solutions - np.asarray(joints, dtype=float), axis=1)
+    best = int(np.argmin(gaps))
+    return best if gaps[best] <= tolerance else None
+
+
 def quaternion_xyzw(rotation: np.ndarray) -> list[float]:
     """Unit quaternion ``[x, y, z, w]`` (w >= 0) of a (3, 3) rotation matrix."""
     from scipy.spatial.transform import Rotation
@@ -113,13 +125,16 @@ def robot_fields(robot, joints, flange2world, cam2world, ik_branch, path=None) -
 
     Parameters
     ----------
-    robot : the camera robot's model.
+    robot : the camera robot's model (``None``: every entry but ``units`` is ``None``).
     joints : (dof,) planned joints, or ``None`` (unreachable).
     flange2world, cam2world : (4, 4) planned flange and camera (optical frame) poses.
     ik_branch : index of the joints among the pose's valid IK branches (nearest home
         first), or ``None``.
     path : a :class:`~viewplan.paths.JointPath` to the joints, or ``None``.
     """
+    if robot is None:
+        keys = ("robot", "joint_names", "ik_branch", "flange_pose", "camera_pose")
+        return {**dict.fromkeys(keys), "units": dict(UNITS), "path": None}
     flange = flange_frame(robot)
     return {
         "robot": robot.name,

@@ -28,6 +28,13 @@ RESULT_KEYS = (
     "seed",
     "space",
     "scene",
+    "robot",
+    "joint_names",
+    "ik_branch",
+    "flange_pose",
+    "camera_pose",
+    "units",
+    "path",
 )
 
 
@@ -48,6 +55,9 @@ class Plan:
     (NaN as inf), both from the driver's ``result.history``;
     history_seconds : (n,) time since the search start at each evaluation (s).
     evaluation : the winner's full ``Evaluation``; result : the driver's ``OptimizeResult``.
+    robot : the camera robot's model (joint names, frames and IK branch in result.json).
+    path : the :class:`~viewplan.paths.JointPath` from the current joints to ``joints``
+        (planned with ``require_path``), or ``None``.
     """
 
     cam2world: np.ndarray
@@ -70,6 +80,8 @@ class Plan:
     history_seconds: np.ndarray
     evaluation: Any = field(repr=False)
     result: Any = field(repr=False)
+    robot: Any = field(default=None, repr=False)
+    path: Any = None
 
     @property
     def interrupted(self) -> bool:
@@ -91,7 +103,22 @@ class Plan:
             "seed": int(self.seed),
             "space": self.space,
             "scene": {"name": self.scene_name, "file": self.scene_file},
+            **self._robot_fields(),
         }
+
+    def _robot_fields(self) -> dict[str, Any]:
+        """Joint names, IK branch, flange/camera poses, units, path (:mod:`viewplan.export`)."""
+        from viewplan.export import ik_branch, robot_fields
+
+        evaluation = self.evaluation
+        branch = None
+        if self.path is not None:
+            branch = self.path.branch
+        elif self.joints is not None:
+            branch = ik_branch(self.robot, evaluation.flange2world, self.joints)
+        return robot_fields(
+            self.robot, self.joints, evaluation.flange2world, self.cam2world, branch, self.path
+        )
 
     def to_json(self) -> str:
         """``result.json`` text (see :meth:`to_dict`)."""

@@ -59,6 +59,7 @@ def plan(
     method_options: dict[str, Any] | None = None,
     space_options: dict[str, Any] | None = None,
     check: bool = True,
+    require_path: bool = False,
 ) -> Plan:
     """Find the least-bad camera placement for ``scene``.
 
@@ -85,6 +86,10 @@ def plan(
     check : probe the space first and refuse hopeless problems (unreachable
         everywhere, task visible nowhere) with a :class:`SceneError` (see
         :func:`viewplan.probing.check_space`).
+    require_path : plan a collision-free joint path (OMPL) from the camera robot's
+        current joints to the view and keep only views a path reaches: the winner's
+        IK branches, then the next candidates (:func:`viewplan.paths.reach.with_path`);
+        ``Plan.path`` holds it. Raises NoPathError when none is reached.
 
     Raises ViewplanValueError for an unknown method or space, a bad budget, seed, time
     limit, target, gain_tol, bounds or option; SceneError for a bad value in the scene's
@@ -113,6 +118,7 @@ def plan(
         batch=batch,
         method_options=method_options,
         check=check,
+        require_path=require_path,
     )
 
 
@@ -125,6 +131,7 @@ def run_search(
     batch: int = 1,
     method_options: dict[str, Any] | None = None,
     check: bool = True,
+    require_path: bool = False,
 ) -> Plan:
     """:func:`plan` with its settings already resolved by :func:`resolve_search`.
 
@@ -167,7 +174,12 @@ def run_search(
         result = driver.result("interrupted by user", time.perf_counter() - objective.start)
     if not result.history:
         raise ViewplanValueError(f"the search stopped before any evaluation ({result.message})")
-    return _make_plan(scene, evaluator, search_space, objective, result, choice)
+    plan = _make_plan(scene, evaluator, search_space, objective, result, choice)
+    if require_path:
+        from viewplan.paths.reach import with_path
+
+        plan = with_path(plan, scene, evaluator, search_space, result.history, seed=choice.seed)
+    return plan
 
 
 def _make_plan(scene, evaluator, search_space, objective, result, choice) -> Plan:
@@ -194,4 +206,5 @@ def _make_plan(scene, evaluator, search_space, objective, result, choice) -> Pla
         history_seconds=np.array(objective.seconds[: result.nfev]),
         evaluation=evaluation,
         result=result,
+        robot=evaluator.workcell.camera_robot,
     )

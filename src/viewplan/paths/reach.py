@@ -9,11 +9,11 @@ those joints, so the reported badness describes the configuration the path ends 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from viewplan.errors import SceneError
+from viewplan.errors import SceneError, ViewplanError
 from viewplan.paths.checker import PathChecker
 from viewplan.paths.planning import DEFAULT_PLANNER, MAX_CHECKS, plan_path
 from viewplan.paths.result import JointPath
@@ -25,6 +25,10 @@ MAX_CANDIDATES = 8
 MIN_SEPARATION = 0.05
 #: Joint vectors closer than this (rad) are the same IK branch.
 SAME_BRANCH = 1e-6
+
+
+class NoPathError(ViewplanError):
+    """No candidate view has a collision-free path from the current joints."""
 
 
 @dataclass(frozen=True)
@@ -150,3 +154,30 @@ def _candidates(evaluator, search_space, winner, history):
             continue
         centres.append(centre)
         yield evaluation
+
+
+def with_path(plan, scene, evaluator, search_space, history, **options):
+    """``plan`` moved to the best view a path reaches, the path attached (``plan.path``).
+
+    ``options`` go to :func:`reachable_view`. Raises NoPathError (one line) when no
+    branch of the candidates tried is reachable; SceneError as :func:`reachable_view`.
+    """
+    found = reachable_view(scene, evaluator, search_space, plan.evaluation, history, **options)
+    if found is None:
+        count = min(options.get("max_candidates", MAX_CANDIDATES), len(history))
+        raise NoPathError(
+            f"no collision-free joint path from the camera robot's current joints reaches "
+            f"any IK branch of the best {count} candidate view(s) (--require-path)"
+        )
+    evaluation = found.evaluation
+    return replace(
+        plan,
+        cam2world=np.asarray(evaluation.cam2world, dtype=float),
+        joints=np.asarray(evaluation.joints, dtype=float),
+        badness=float(evaluation.badness),
+        breakdown={name: float(v) for name, v in evaluation.breakdown.items()},
+        feasible=bool(evaluation.feasible),
+        worst_occluder=evaluation.worst_occluder,
+        evaluation=evaluation,
+        path=found.path,
+    )

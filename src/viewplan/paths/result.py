@@ -44,6 +44,17 @@ class JointPath:
     def goal(self) -> np.ndarray:
         return self.waypoints[-1]
 
+    def camera_track(self, robot, cam2flange: np.ndarray, step: float = 0.02) -> np.ndarray:
+        """(n, 3) world positions (m) of the camera centre along the path, the joints
+        sampled at most ``step`` apart (rad) on each straight segment."""
+        from viewplan.paths.checker import segment_states
+
+        states = [self.waypoints[:1]]
+        for a, b in zip(self.waypoints[:-1], self.waypoints[1:], strict=True):
+            states.append(segment_states(a, b, step)[1:])
+        flange2world = robot.link_frames(np.concatenate(states))[:, -1]
+        return (flange2world @ np.asarray(cam2flange, dtype=float))[:, :3, 3]
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready mapping (plain lists and numbers; units spelled out)."""
         return {

@@ -54,12 +54,12 @@ def write_pictures(scene, evaluation, directory, *, plan=None, robots=None):
     robots = scene_robots(scene) if robots is None else robots
     solids = scene_solids(scene, robots, evaluation.joints)
     task_world = task_world_vertices(scene)
+    track = path_track(scene, robots, plan)
     save_figure(
         render_predicted(scene, evaluation, solids, task_world), directory / "predicted.png"
     )
-    save_figure(
-        render_scene(scene, evaluation.cam2world, solids, task_world), directory / "scene.png"
-    )
+    scene_figure = render_scene(scene, evaluation.cam2world, solids, task_world, path_track=track)
+    save_figure(scene_figure, directory / "scene.png")
     if plan is not None:
         runs = {f"{plan.method} (seed {plan.seed})": (plan.history_f, plan.history_seconds)}
         title = f"Search convergence: {plan.space} space, scene '{plan.scene_name}'"
@@ -67,9 +67,32 @@ def write_pictures(scene, evaluation, directory, *, plan=None, robots=None):
         save_figure(figure, directory / "convergence.png")
 
 
+def path_track(scene, robots: dict, plan):
+    """(n, 3) camera centres (m) along ``plan.path``, or ``None`` without a path."""
+    if plan is None or getattr(plan, "path", None) is None:
+        return None
+    cam2flange = scene.camera.camera_to_flange.matrix()
+    return plan.path.camera_track(robots[scene.camera.robot], cam2flange)
+
+
+def write_report(plan, scene, directory, robots=None) -> Path:
+    """Write the self-contained report.html for ``plan`` into ``directory``, which
+    already holds its pictures (they are embedded)."""
+    from viewplan.render.viewer import viewer_data
+
+    robots = scene_robots(scene) if robots is None else robots
+    solids = scene_solids(scene, robots, plan.evaluation.joints)
+    track = path_track(scene, robots, plan)
+    data = viewer_data(scene, solids, plan.cam2world, task_world_vertices(scene), track)
+    page = Path(directory) / "report.html"
+    page.write_text(report_html(plan, data, directory))
+    return page
+
+
 def write_plan(plan, scene, out, *, html: bool = False, robots=None) -> list[Path]:
     """Write :data:`OUTPUT_FILES` for ``plan`` into ``out`` (created if missing), and
-    ``report.html`` beside them if ``html``; other :data:`MANAGED_FILES` are removed.
+    ``report.html`` (self-contained: 3-D view, pictures embedded) beside them if
+    ``html``; other :data:`MANAGED_FILES` are removed.
     ``robots``: as :func:`write_pictures`.
 
     Raises OSError if ``out`` cannot be created or written; ``out`` is then as before.
@@ -79,7 +102,7 @@ def write_plan(plan, scene, out, *, html: bool = False, robots=None) -> list[Pat
         (staging / "result.json").write_text(plan.to_json() + "\n")
         write_pictures(scene, plan.evaluation, staging, plan=plan, robots=robots)
         if html:
-            (staging / "report.html").write_text(report_html(plan))
+            write_report(plan, scene, staging, robots)
 
     return _publish(out, OUTPUT_FILES + (("report.html",) if html else ()), write)
 

@@ -56,7 +56,13 @@ def _shaded_faces(mesh, colour: str, toward_viewer) -> tuple[np.ndarray, np.ndar
     return triangles, np.clip(rgb[None, :] * shade[:, None], 0.0, 1.0)
 
 
-def render_scene(scene, cam2world, solids, task_world, *, title=None, elev=30.0, azim=-115.0):
+#: Colour of the joint path's camera track (the 3-D viewer uses the same).
+PATH_COLOUR = "#7b2fbe"
+
+
+def render_scene(
+    scene, cam2world, solids, task_world, *, title=None, elev=30.0, azim=-115.0, path_track=None
+):
     """A new figure of the workcell; returns it.
 
     Parameters
@@ -66,6 +72,7 @@ def render_scene(scene, cam2world, solids, task_world, *, title=None, elev=30.0,
     solids : :class:`viewplan.render.solids.Solid` list (world meshes).
     task_world : (n, 3) task vertices (metres).
     elev, azim : viewing angles of the 3D axes (degrees).
+    path_track : (k, 3) camera centres along the planned joint path (m), or ``None``.
     """
     figure = new_figure(8.0, 6.5)[0]
     figure.clear()
@@ -106,6 +113,14 @@ def render_scene(scene, cam2world, solids, task_world, *, title=None, elev=30.0,
         Line3DCollection(_hull_edges(task_world), colors=COLOURS["task"], linewidths=2.0, zorder=4)
     )
     ax.scatter(*np.asarray(cam2world)[:3, 3], color="black", s=25, depthshade=False, zorder=5)
+    handles = []
+    if path_track is not None:
+        track = np.asarray(path_track, dtype=float)
+        ax.plot(*track.T, color=PATH_COLOUR, linewidth=1.8, linestyle=":", zorder=6)
+        ax.scatter(*track[0], color=PATH_COLOUR, s=18, depthshade=False, zorder=6)
+        handles.append(
+            Line2D([], [], color=PATH_COLOUR, linestyle=":", label="joint path (camera)")
+        )
 
     everything = np.concatenate([t.reshape(-1, 3) for t in triangles] + [task_world])
     low, high = everything.min(axis=0), everything.max(axis=0)
@@ -125,6 +140,7 @@ def render_scene(scene, cam2world, solids, task_world, *, title=None, elev=30.0,
             Patch(color=COLOURS["robot"], label="other robots"),
             Line2D([], [], color=COLOURS["task"], linewidth=2, label="task region"),
             Line2D([], [], color="#111111", linestyle="--", label="camera view pyramid"),
+            *handles,
         ],
         loc="upper left",
         fontsize=8,
