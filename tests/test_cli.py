@@ -51,8 +51,11 @@ def test_html_report_names_the_pictures_and_every_test(tmp_path):
     out = tmp_path / "out"
     assert main(["demo", "--out", str(out), "--html", *FAST]) == 0
     page = (out / "report.html").read_text()
-    for picture in ("predicted.png", "scene.png", "convergence.png"):
-        assert f'src="{picture}"' in page and (out / picture).exists()
+    # The pictures are embedded (the page works moved away from them).
+    assert page.count('src="data:image/png;base64,') == 3
+    assert all(
+        (out / picture).exists() for picture in ("predicted.png", "scene.png", "convergence.png")
+    )
     assert all(f"<td>{name}</td>" in page for name in TEST_NAMES)
 
 
