@@ -47,13 +47,13 @@ def viewer_data(scene, solids, cam2world, task_world, path_track=None) -> dict:
     """
     colours = [solid.colour for solid in solids] + [CAMERA_COLOUR]
     meshes = [solid.mesh for solid in solids] + [camera_body_mesh(scene, cam2world)]
-    triangles = []
+    rows_per_mesh = []
     for index, mesh in enumerate(meshes):
         vertices, faces = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, MAX_EDGE)
         corners = np.asarray(vertices, dtype=float)[np.asarray(faces)].reshape(-1, 9)
         rows = np.column_stack([np.round(corners, DECIMALS), np.full(len(corners), index)])
-        triangles.append(rows)
-    triangles = np.concatenate(triangles)
+        rows_per_mesh.append(rows)
+    triangles = np.concatenate(rows_per_mesh)
     task_world = np.asarray(task_world, dtype=float)
     distance = float(np.linalg.norm(np.asarray(cam2world)[:3, 3] - task_world.mean(axis=0)))
     lines = [
