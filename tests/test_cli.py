@@ -252,11 +252,16 @@ def test_ctrl_c_before_any_result_exits_130(monkeypatch, capsys):
     assert "interrupted" in capsys.readouterr().err
 
 
-def test_progress_line_shows_evaluations_best_and_expected_gain(capsys):
-    from viewplan.cli import _Progress
-    from viewplan.optimize import OptimizeResult
+def test_progress_bar_shows_evaluations_best_gain_and_rate():
+    import io
 
-    progress = _Progress(max_evals=100)
+    from rich.console import Console
+
+    from viewplan.optimize import OptimizeResult
+    from viewplan.progress import SearchProgress
+
+    screen = io.StringIO()
+    progress = SearchProgress(100, console=Console(file=screen, force_terminal=True, width=160))
     result = OptimizeResult(
         x=np.zeros(3),
         fun=2.5,
@@ -269,23 +274,24 @@ def test_progress_line_shows_evaluations_best_and_expected_gain(capsys):
     )
     progress(result)
     progress.close()
-    line = capsys.readouterr().err
-    assert line.startswith("\r") and line.endswith("\n")
-    assert "evaluations 5/100" in line and "best badness 2.5" in line
-    assert "max expected gain 0.0123" in line
+    shown = screen.getvalue()
+    assert "evaluations 5/100" in shown and "best badness 2.5" in shown
+    assert "max expected gain 0.0123" in shown
+    assert "25 evals/s" in shown  # 5 evaluations in 0.2 s
+    assert shown.rstrip("\x1b[?25h").endswith("\n")  # the bar's line is ended
 
 
 def test_ctrl_c_mid_search_still_writes_the_best_so_far(tmp_path, monkeypatch, capsys):
-    from viewplan.planner import _TimedObjective
+    from viewplan.objective import BatchObjective
 
-    evaluate = _TimedObjective.__call__
+    evaluate = BatchObjective.__call__
 
     def interrupt_at_the_eighth(self, params):
         if len(self.seconds) == 7:
             raise KeyboardInterrupt
         return evaluate(self, params)
 
-    monkeypatch.setattr(_TimedObjective, "__call__", interrupt_at_the_eighth)
+    monkeypatch.setattr(BatchObjective, "__call__", interrupt_at_the_eighth)
     out = tmp_path / "out"
     assert main(["demo", "--out", str(out), *FAST]) == 0
     assert json.loads((out / "result.json").read_text())["evaluations"] == 7
@@ -303,21 +309,22 @@ def test_a_non_finite_camera_is_one_usage_line_without_a_warning(value, capsys):
 
 def test_an_error_mid_search_starts_on_its_own_line_after_the_progress(monkeypatch, capsys):
     from viewplan.errors import ViewplanValueError
-    from viewplan.planner import _TimedObjective
+    from viewplan.objective import BatchObjective
 
-    evaluate = _TimedObjective.__call__
+    evaluate = BatchObjective.__call__
 
     def fail_at_the_third(self, params):
         if len(self.seconds) == 2:
             raise ViewplanValueError("broken evaluator")
         return evaluate(self, params)
 
-    monkeypatch.setattr(_TimedObjective, "__call__", fail_at_the_third)
+    monkeypatch.setattr(BatchObjective, "__call__", fail_at_the_third)
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
     assert main(["demo", *FAST]) == 2
     err = capsys.readouterr().err
-    assert "evaluations 1/20" in err  # the progress line was drawn ...
-    assert err.splitlines()[-1] == "viewplan: error: broken evaluator"  # ... and ended
+    assert "evaluations 2/20" in err  # the progress bar was drawn ...
+    last = err.splitlines()[-1].replace("\x1b[?25h", "")  # rich shows the cursor again
+    assert last == "viewplan: error: broken evaluator"  # ... and its line was ended
 
 
 def _fail_rendering(error):
@@ -403,7 +410,7 @@ def test_target_and_gain_tol_stop_the_search_and_say_so(capsys):
     result = json.loads(capsys.readouterr().out)
     assert result["stop"] == "target" and result["badness"] <= 50 and result["evaluations"] < 200
     assert main(["demo", "--gain-tol", "0.5", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["stop"] == "gain_tol"
+    assert json.loads(capsys.readouterr().out)["stop"] == "converged"
 
 
 @pytest.mark.parametrize(

@@ -13,7 +13,8 @@ from contract import RESULT_KEYS
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.evaluation.evaluator import Evaluator
 from viewplan.evaluation.registry import CASCADE
-from viewplan.planner import _TimedObjective, plan
+from viewplan.objective import BatchObjective
+from viewplan.planner import plan
 from viewplan.scene.io import scene_from_dict
 from viewplan.settings import DEFAULT_MAX_EVALS, resolve_search
 from viewplan.spaces import make_space
@@ -82,16 +83,16 @@ def test_ctrl_c_during_the_search_returns_the_best_so_far(demo):
 
 
 def test_ctrl_c_mid_batch_keeps_only_what_the_driver_was_told(demo, monkeypatch):
-    # batch 4: calls 1-4 are told, calls 5-6 are evaluated, the 7th is interrupted
-    # before the second batch reaches the driver, so the plan has exactly 4 evaluations.
-    evaluate = _TimedObjective.__call__
+    # batch 4: the first batch is told, the second is interrupted before its values
+    # reach the driver, so the plan has exactly 4 evaluations.
+    evaluate = BatchObjective.__call__
 
-    def interrupt_at_the_seventh(self, params):
-        if len(self.seconds) == 6:
+    def interrupt_the_second_batch(self, params):
+        if len(self.seconds) == 4:
             raise KeyboardInterrupt
         return evaluate(self, params)
 
-    monkeypatch.setattr(_TimedObjective, "__call__", interrupt_at_the_seventh)
+    monkeypatch.setattr(BatchObjective, "__call__", interrupt_the_second_batch)
     result = plan(demo, method="random", max_evals=40, batch=4, check=False)
     assert result.interrupted
     assert result.evaluations == result.result.nfev == 4
@@ -107,7 +108,7 @@ def test_ctrl_c_before_any_evaluation_propagates(demo, monkeypatch):
     def interrupted(self, params):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(_TimedObjective, "__call__", interrupted)
+    monkeypatch.setattr(BatchObjective, "__call__", interrupted)
     with pytest.raises(KeyboardInterrupt):
         plan(demo, method="sobol", max_evals=10, check=False)
 
@@ -137,7 +138,7 @@ def test_a_target_stops_at_the_first_view_at_or_below_it(demo):
 
 def test_a_gain_tolerance_stops_on_diminishing_expected_gain(demo):
     result = plan(demo, max_evals=250, gain_tol=0.5, check=False)
-    assert result.stop == "gain_tol" and result.evaluations < 250
+    assert result.stop == "converged" and result.evaluations < 250
     assert result.result.info["max_gain"] <= 0.5 * result.result.info["F"]
 
 
@@ -386,3 +387,24 @@ def test_a_caller_choice_overrides_a_bad_or_inapplicable_section_value(demo):
     scene = with_search(demo, max_rotation=0.2)
     assert resolve_search(scene, space="pose").space_options == {"max_rotation": 0.2}
     assert resolve_search(scene, space="upright").space_options == {}  # caller's space
+
+
+def test_the_plan_for_a_seed_is_the_same_for_every_number_of_workers(demo):
+    # batch 5 over 1 and 3 workers: chunks of 5 and of 2+2+1 points.
+    runs = [plan(demo, max_evals=20, batch=5, workers=n, check=False) for n in (1, 3)]
+    for other in runs[1:]:
+        np.testing.assert_array_equal(other.history_params, runs[0].history_params)
+        np.testing.assert_array_equal(other.history_f, runs[0].history_f)
+        np.testing.assert_array_equal(other.cam2world, runs[0].cam2world)
+
+
+def test_batched_values_equal_one_at_a_time_evaluation(demo, sobol_plan):
+    evaluator = Evaluator(demo)
+    space = make_space("upright", demo, evaluator.workcell.camera_robot)
+    alone = [evaluator.evaluate(**space.to_candidate(x)).badness for x in sobol_plan.history_params]
+    np.testing.assert_allclose(sobol_plan.history_f, alone, rtol=1e-12)
+
+
+def test_bad_worker_counts_are_one_clear_error(demo):
+    with pytest.raises(ViewplanValueError, match="workers must be a positive integer"):
+        plan(demo, max_evals=5, workers=0, check=False)

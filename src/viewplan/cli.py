@@ -16,7 +16,6 @@ import json
 import math
 import os
 import sys
-import time
 
 from viewplan import __version__
 from viewplan.errors import ViewplanError
@@ -157,6 +156,22 @@ def _add_search_options(parser: argparse.ArgumentParser) -> None:
         "(diminishing returns; probabilistic and tree drivers)",
     )
     parser.add_argument(
+        "--batch",
+        type=_positive_int,
+        default=1,
+        metavar="K",
+        help="points asked of the driver and evaluated together (default 1, the paper's "
+        "one at a time; the plan depends on it)",
+    )
+    parser.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="processes evaluating each batch (default 1; the plan does not depend on "
+        "it; give --batch K >= N)",
+    )
+    parser.add_argument(
         "--require-path",
         action="store_true",
         help="keep only views a collision-free joint path (OMPL) reaches from the camera "
@@ -174,7 +189,7 @@ def _add_search_options(parser: argparse.ArgumentParser) -> None:
 def _add_stream_options(parser: argparse.ArgumentParser, json_help: str) -> None:
     parser.add_argument("--json", action="store_true", help=json_help)
     parser.add_argument(
-        "--quiet", action="store_true", help="no progress or 'wrote' lines on stderr"
+        "--quiet", action="store_true", help="no progress bar or 'wrote' lines on stderr"
     )
 
 
@@ -337,7 +352,11 @@ def _run_plan(args) -> int:
     flags = dict(method=args.method, space=args.space, max_evals=args.max_evals, seed=args.seed)
     flags.update(target=args.target, gain_tol=args.gain_tol)
     choice = resolve_search(scene, **flags)
-    progress = _Progress(choice.max_evals) if sys.stderr.isatty() and not args.quiet else None
+    progress = None
+    if sys.stderr.isatty() and not args.quiet:
+        from viewplan.progress import SearchProgress
+
+        progress = SearchProgress(choice.max_evals)
     try:
         result = run_search(
             scene,
@@ -345,6 +364,8 @@ def _run_plan(args) -> int:
             time_limit=args.time_limit,
             callback=progress,
             require_path=args.require_path,
+            batch=args.batch,
+            workers=args.workers,
         )
     finally:
         if progress is not None:
@@ -449,30 +470,6 @@ def _run_schema(args) -> int:
 
 def _first_line(doc: str | None) -> str:
     return (doc or "").strip().splitlines()[0] if doc and doc.strip() else ""
-
-
-class _Progress:
-    """A carriage-return progress line on stderr: evaluations, best badness, max gain."""
-
-    def __init__(self, max_evals: int):
-        self.max_evals = max_evals
-        self.last = 0.0
-
-    def __call__(self, result) -> None:
-        now = time.perf_counter()
-        if now - self.last < 0.1 and result.nfev < self.max_evals:
-            return
-        self.last = now
-        gain = result.info.get("max_gain")
-        gain_text = f"  max expected gain {gain:.3g}" if gain is not None else ""
-        sys.stderr.write(
-            f"\r  evaluations {result.nfev}/{self.max_evals}  best badness "
-            f"{result.fun:.4g}{gain_text}  {result.seconds:.1f} s   "
-        )
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        sys.stderr.write("\n")
 
 
 def format_plan(result) -> str:

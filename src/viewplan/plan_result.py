@@ -10,9 +10,9 @@ from typing import Any
 import numpy as np
 
 #: Why a search stopped (``Plan.stop``, ``result.json``'s ``stop``): the evaluation
-#: budget, the time limit, a view at or below ``target``, diminishing expected gain
-#: (``gain_tol``), the driver's own convergence, the callback, or Ctrl-C.
-STOPS = ("max_evals", "time_limit", "target", "gain_tol", "converged", "callback", "interrupted")
+#: budget, the time limit, a view at or below ``target``, the driver's convergence
+#: (diminishing expected gain, ``gain_tol``, or its own rule), the callback, or Ctrl-C.
+STOPS = ("max_evals", "time_limit", "target", "converged", "callback", "interrupted")
 
 RESULT_KEYS = (
     "camera_to_world",
@@ -129,23 +129,9 @@ def _json_float(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
-_MESSAGE_STARTS = (
-    ("reached max_evals", "max_evals"),
-    ("reached time_limit", "time_limit"),
-    ("reached target", "target"),
-    ("largest expected gain", "gain_tol"),
-    ("stopped by callback", "callback"),
-    ("interrupted", "interrupted"),
-)
-
-
 def stop_of(result) -> str:
-    """Which of :data:`STOPS` ended the driver's run (an ``OptimizeResult``).
-
-    The one place that reads the driver's message; any other message is the driver's
-    own convergence.
-    """
-    for start, stop in _MESSAGE_STARTS:
-        if result.message.startswith(start):
-            return stop
-    return "converged"
+    """Which of :data:`STOPS` ended the driver's run (an ``OptimizeResult``): its
+    ``status`` in words; a stage's or a third-party optimiser's own end counts as
+    ``converged``."""
+    name = result.status.name.lower()
+    return "converged" if name in ("stage_finished", "backend_finished") else name

@@ -16,31 +16,12 @@ from typing import Any
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
-from viewplan.optimize.api import OptimizeResult, get_method
+from viewplan.objective import BatchObjective
+from viewplan.optimize.api import OptimizeResult, Status, get_method
 from viewplan.plan_result import Plan, stop_of
 from viewplan.probing import check_space
 from viewplan.settings import SearchChoice, check_scene_bounds, resolve_search, scene_file
-from viewplan.spaces import SearchSpace, make_space
-
-
-class _TimedObjective:
-    """badness(params) through the evaluator, timing every call.
-
-    Only the times are kept here: the driver's ``OptimizeResult.history`` is the one
-    record of what was evaluated; ``seconds[i]`` belongs to its ``i``-th entry (the
-    driver tells values in the order it evaluates them).
-    """
-
-    def __init__(self, evaluator, space: SearchSpace):
-        self.evaluator = evaluator
-        self.space = space
-        self.seconds: list[float] = []
-        self.start = time.perf_counter()
-
-    def __call__(self, params: np.ndarray) -> float:
-        evaluation = self.evaluator.evaluate(**self.space.to_candidate(params))
-        self.seconds.append(time.perf_counter() - self.start)
-        return float(evaluation.badness)
+from viewplan.spaces import make_space
 
 
 def plan(
@@ -55,6 +36,7 @@ def plan(
     gain_tol: float | None = None,
     callback: Callable[[OptimizeResult], None] | None = None,
     batch: int = 1,
+    workers: int = 1,
     bounds=None,
     method_options: dict[str, Any] | None = None,
     space_options: dict[str, Any] | None = None,
@@ -80,7 +62,10 @@ def plan(
         scale (diminishing returns; the probabilistic and tree drivers), or ``None``.
     callback : called with the driver's intermediate ``OptimizeResult`` after each
         evaluation batch; raise ``StopIteration`` to stop early.
-    batch : points asked of the driver at a time.
+    batch : points asked of the driver at a time, evaluated together
+        (``Evaluator.evaluate_many``); the plan depends on it.
+    workers : processes evaluating each batch; the plan does not depend on it (give
+        ``batch >= workers`` for them to share the work).
     bounds : (d, 2) box overriding the space's derived bounds.
     method_options, space_options : extra keyword options for the driver / space.
     check : probe the space first and refuse hopeless problems (unreachable
@@ -116,6 +101,7 @@ def plan(
         time_limit=time_limit,
         callback=callback,
         batch=batch,
+        workers=workers,
         method_options=method_options,
         check=check,
         require_path=require_path,
@@ -129,6 +115,7 @@ def run_search(
     time_limit: float | None = None,
     callback: Callable[[OptimizeResult], None] | None = None,
     batch: int = 1,
+    workers: int = 1,
     method_options: dict[str, Any] | None = None,
     check: bool = True,
     require_path: bool = False,
@@ -158,7 +145,8 @@ def run_search(
     if check:
         check_space(scene, evaluator, search_space)
 
-    objective = _TimedObjective(evaluator, search_space)
+    spec = (scene, choice.space, options)
+    objective = BatchObjective(evaluator, search_space, workers=workers, space_spec=spec)
     try:
         result = driver.run(
             objective,
@@ -167,11 +155,15 @@ def run_search(
             time_limit=time_limit,
             callback=callback,
             batch=batch,
+            vectorized=True,
         )
     except KeyboardInterrupt:
         if not driver.history:
             raise
-        result = driver.result("interrupted by user", time.perf_counter() - objective.start)
+        seconds = time.perf_counter() - objective.start
+        result = driver.result("interrupted by user", seconds, status=Status.INTERRUPTED)
+    finally:
+        objective.close()
     if not result.history:
         raise ViewplanValueError(f"the search stopped before any evaluation ({result.message})")
     plan = _make_plan(scene, evaluator, search_space, objective, result, choice)
