@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import heapq
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from viewplan.errors import ViewplanValueError
-from viewplan.optimize import get_method, minimize, probabilistic
+from viewplan.optimize import Status, get_method, minimize, probabilistic
 from viewplan.optimize.probabilistic import simplex_candidates
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+from functions import FUNCTIONS  # noqa: E402
 
 REGION_SEARCHES = ["probabilistic", "tree"]
 BRANIN_BOX = [(-5.0, 10.0), (0.0, 15.0)]
@@ -207,9 +212,13 @@ def test_polish_refines_a_smooth_basin(method):
 
 @pytest.mark.parametrize("method", REGION_SEARCHES)
 def test_region_search_ignores_monotone_rescaling_of_values(method):
-    # On ranks, only the order of the values matters: exp(f / 50) is searched identically.
+    # On ranks only the order of the values matters, and the plateau test compares gaps
+    # with spreads: f + sqrt(f) (increasing, gaps reshaped within a factor of 2) is
+    # searched identically. (A map blowing one value far above the others, exp(f / 50),
+    # censors it as a plateau, which the ranks of the others then see.)
     def stretched(x):
-        return float(np.exp(branin(x) / 50.0))
+        f = branin(x)
+        return float(f + np.sqrt(f))
 
     plain = minimize(branin, BRANIN_BOX, method, max_evals=80, rng=3, polish=False)
     other = minimize(stretched, BRANIN_BOX, method, max_evals=80, rng=3, polish=False)
@@ -268,3 +277,26 @@ def test_a_narrow_box_far_from_the_origin_is_searched_like_the_unit_cube(method)
     )
     assert len({tuple(x) for x, _ in result.history}) == result.nfev == 150
     assert result.fun < 1e-8
+
+
+@pytest.mark.parametrize("name, budget", [("branin", 150), ("hartmann3", 300)])
+def test_the_papers_form_reaches_one_percent(name, budget):
+    # cap transform, linexp density with f_min (0: the values are >= 0 on Branin; none
+    # on Hartmann 3), no margin, no polish; nu = 2 is the paper's index for a smooth
+    # function (deviations from the linear interpolant are second order)
+    function = FUNCTIONS[name]
+    target = function.f_min + 0.01 * abs(function.f_min)
+    for seed in range(3):
+        result = minimize(function.fun, function.bounds, "probabilistic", max_evals=budget,
+                          rng=seed, transform="cap", margin=0.0, polish=False, nu=2.0,
+                          target=target)  # fmt: skip
+        assert result.status is Status.TARGET, (seed, result.fun, result.message)
+
+
+def test_zero_gains_do_not_stop_the_papers_form():
+    # the margin used to put the reference below f_min = 0: every gain 0, 'converged'
+    # after the 9 design points
+    result = minimize(FUNCTIONS["goldstein-price"].fun, FUNCTIONS["goldstein-price"].bounds,
+                      "probabilistic", max_evals=60, rng=0, transform="cap",
+                      polish=False)  # fmt: skip
+    assert result.nfev == 60 and result.status is Status.MAX_EVALS

@@ -34,6 +34,7 @@ from viewplan.errors import ViewplanValueError
 DENSITIES = ("linexp", "exponential", "gaussian")
 TRANSFORMS = ("rank", "cap")
 RANK_F = 0.3  # function scale on the rank scale [0, 1] (chosen by measurement)
+PLATEAU_GAP = 10.0  # a jump this many times the spread below it starts a plateau
 
 _SQRT_HALF_PI = math.sqrt(math.pi / 2.0)
 _INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
@@ -172,6 +173,30 @@ def expected_gain(f_lin, mu, f_best, f_min=-np.inf, density: str = "linexp") -> 
         gain = _STANDARD_GAINS[density](alpha, beta)
     certain = np.maximum(f_best - np.maximum(f_lin, f_min), 0.0)
     return np.where(positive, safe_mu * gain, certain).reshape(shape)
+
+
+def plateau_level(values: np.ndarray) -> float:
+    """Lowest value of a plateau of censored values (e.g. infeasible poses scoring
+    1e4 + a soft term), or ``inf`` when there is none.
+
+    In the sorted finite values ``v``, the plateau starts at the first ``v[k]`` (k >= 4)
+    whose jump from ``v[k-1]`` exceeds ``PLATEAU_GAP`` times the whole spread below it,
+    ``v[k-1] - v[0] > 0``, and ``1 / PLATEAU_GAP`` times the spread above it, ``v[-1] -
+    v[k]``: values that far above every ordinary one, and close together in comparison,
+    carry no information on how good the ordinary values are. A heavy upper tail
+    (Goldstein-Price) has no such gap, nor has a tight cluster of samples at a minimum
+    below a continuum of values. Infinite values are always censored.
+    """
+    v = np.sort(values[np.isfinite(values)])
+    if v.size < 5:
+        return math.inf
+    below = v[:-1] - v[0]
+    jump = np.diff(v)
+    above = v[-1] - v[1:]
+    gap = (below > 0.0) & (jump > PLATEAU_GAP * below) & (PLATEAU_GAP * jump > above)
+    gap[:3] = False
+    first = np.flatnonzero(gap)
+    return float(v[first[0] + 1]) if first.size else math.inf
 
 
 def robust_scale(values: np.ndarray) -> tuple[float, float]:
@@ -336,13 +361,19 @@ class VariationModel:
         self.F = 0.0 if F is None else float(F)
         self.spread = 0.0
         self.cap = math.inf
+        self.plateau = math.inf
         self.f_min = -math.inf
         self._ranks = RankTable(np.zeros(0))
         self._count = 0  # number of values at the last move
 
     def refresh(self, values: np.ndarray) -> bool:
         """Re-estimate from all observed ``values`` (n,); True if regions need re-scoring."""
-        spread, cap = robust_scale(values)
+        plateau = plateau_level(values)
+        ordinary = values[values < plateau]
+        spread, cap = robust_scale(ordinary)
+        if self._count and plateau == self.plateau:  # samples crowd into basins: no fall
+            spread, cap = max(spread, self.spread), max(cap, self.cap)
+        cap = min(cap, plateau)
         if self.F_option is not None:
             F = self.F_option
         elif self.transform == "rank":
@@ -361,9 +392,10 @@ class VariationModel:
         )
         if moved:
             self.F, self.spread, self.cap, self.f_min = F, spread, cap, f_min
+            self.plateau = plateau
             self._count = values.size
-            if self.transform == "rank":
-                self._ranks = RankTable(np.sort(values[np.isfinite(values)]))
+            if self.transform == "rank":  # censored values rank as the worst ordinary one
+                self._ranks = RankTable(np.sort(ordinary))
         return moved
 
     def model_values(self, values) -> np.ndarray:
@@ -379,4 +411,6 @@ class VariationModel:
         if self.transform == "rank":
             reference = self.model_values(f_best) - self.margin * self.F
             return expected_gain(f_lin, mu, reference, -np.inf, self.density)
-        return expected_gain(f_lin, mu, f_best - self.margin * self.F, self.f_min, self.density)
+        # the margin never takes the reference below halfway to f_min (no gain at all)
+        margin = min(self.margin * self.F, 0.5 * (f_best - self.f_min))
+        return expected_gain(f_lin, mu, f_best - margin, self.f_min, self.density)

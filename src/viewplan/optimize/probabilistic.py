@@ -24,6 +24,7 @@ from viewplan.optimize.delaunay import DelaunayTriangulation
 from viewplan.optimize.models import VariationModel
 from viewplan.optimize.polish import Polish
 
+FLAT_CONDITION = 1e8  # edge matrices with a larger condition number count as flat
 PRUNE_FRACTION = 1e-3  # regions whose gain < this * gain_tol * F are dropped from the queue
 HEAP_COMPACT_MIN = 4096  # the queue is never compacted below this many entries
 
@@ -273,7 +274,9 @@ class RegionSearch(Optimizer):
         if top is not None:
             heapq.heappush(self._heap, (-top[0], top[1], self._stamp))
         threshold = self.gain_tol * self.model.F
-        if self.max_gain <= threshold:
+        # With gain_tol = 0 only a function without variation (F = 0) converges; zero
+        # gains elsewhere (underflow, a reference at f_min) refine the largest regions.
+        if self.max_gain <= threshold and (self.gain_tol > 0.0 or self.model.F == 0.0):
             self.finish(
                 Status.CONVERGED,
                 f"largest expected gain {self.max_gain:.3g} <= gain_tol * F = {threshold:.3g}",
@@ -388,6 +391,11 @@ class DelaunaySearch(RegionSearch):
             if all(np.max(np.abs(self._sx_cand[row] - self._sx_cand[k])) > 1e-12 for k in kept):
                 kept.append(row)
                 kept_sids.append(sid)
+        if not kept and self._ready:  # no gain anywhere: refine the largest simplices
+            alive = self.tri.alive_simplices()
+            rows = self.tri.rows_of(alive)
+            order = np.argsort(-self._sx_dx[rows], kind="stable")[:n]
+            kept, kept_sids = list(rows[order]), list(np.asarray(alive)[order])
         if not kept:
             return self._hand_out(self.rng.random((1, self.dim)), [None])
         points = self._sx_cand[kept]
@@ -458,12 +466,15 @@ def simplex_candidates(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
     lengths2[:, 1:, 1:] = norms2[:, :, None] + norms2[:, None, :] - 2.0 * gram
     longest = lengths2.reshape(m, -1).argmax(axis=1)
     i, j = np.divmod(longest, k)
-    scale = np.sqrt(lengths2.reshape(m, -1).max(axis=1))
-    flat = np.abs(np.linalg.det(edges)) <= 1e-12 * scale**d
-    # circumcentre c = v0 + edges^T lam with (v_i - v0) . (c - v0) = |v_i - v0|^2 / 2
-    solvable = np.where(flat[:, None, None], np.eye(d), gram)
-    lam = np.linalg.solve(solvable, 0.5 * norms2[..., None])[..., 0]
-    offset = np.einsum("mi,mik->mk", lam, edges)
+    # Flat (or sliver) simplices: the edge matrix is numerically singular. Its condition
+    # number bounds the error of the circumcentre solves below, so FLAT_CONDITION keeps
+    # them accurate to ~1e-8 relative; those simplices take the longest-edge midpoint.
+    singular = np.linalg.svd(edges, compute_uv=False) if m else np.zeros((0, d))
+    flat = ~(singular[:, -1] > singular[:, 0] / FLAT_CONDITION)
+    # circumcentre c = v0 + x with (v_i - v0) . x = |v_i - v0|^2 / 2, x = edges^T lam
+    safe_edges = np.where(flat[:, None, None], np.eye(d), edges)
+    offset = np.linalg.solve(safe_edges, 0.5 * norms2[..., None])[..., 0]
+    lam = np.linalg.solve(np.swapaxes(safe_edges, 1, 2), offset[..., None])[..., 0]
     bary = np.concatenate([1.0 - lam.sum(axis=1, keepdims=True), lam], axis=1)
     inside = ~flat & np.all(bary >= -1e-12, axis=1)
     rows = np.arange(m)

@@ -1,0 +1,164 @@
+"""The region search alone against random sampling and DIRECT-L on the camera problem.
+
+For the built-in demo and every example scene (``examples/*.yaml``), in the scene's
+search space (``--space`` to override: upright, pose, joints), each method runs once per
+seed with ``max(--budgets)`` evaluations; the best badness within each budget is read off
+its history (no method's choices depend on the budget). Methods:
+
+``region``        probabilistic, ``polish=False`` (the region search alone)
+``paper``         probabilistic, the paper's form: ``transform="cap"``, ``margin=0``,
+                  ``polish=False`` (linexp density with f_min)
+``hybrid``        probabilistic with its defaults (region search + polish)
+``random``        uniform samples
+``direct-l``      nlopt ``GN_DIRECT_L`` (deterministic: one run serves every seed)
+
+    taskset -c 1 python benchmarks/region_search.py [--seeds 10] [--budgets 250 1000]
+        [--scenes demo examples/monitoring.yaml ...] [--methods region random direct-l]
+        [--out benchmarks/results/region_search.md]
+
+Reported: the median over the seeds of the best badness within each budget, and how many
+seeds the region search beats random / DIRECT-L on (strictly lower badness).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import datetime
+import platform
+import shlex
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import viewplan
+from viewplan.optimize import minimize
+
+METHODS = {
+    "region": ("probabilistic", {"polish": False}),
+    "paper": ("probabilistic", {"polish": False, "transform": "cap", "margin": 0.0}),
+    "hybrid": ("probabilistic", {}),
+    "random": ("random", {}),
+    "tree": ("tree", {"polish": False}),
+}
+EXAMPLES = sorted(str(p) for p in Path("examples").glob("*.yaml"))
+
+
+def scene_objective(name: str, space: str | None):
+    """(fun, bounds) of a scene's badness over its search space (the planner's wiring)."""
+    from viewplan.evaluation.evaluator import Evaluator
+    from viewplan.settings import resolve_search
+    from viewplan.spaces import make_space
+
+    scene = viewplan.demo_scene() if name == "demo" else viewplan.load_scene(name)
+    choice = resolve_search(scene, space=space)
+    evaluator = Evaluator(scene)
+    options = dict(choice.space_options)
+    if choice.bounds is not None:
+        options["bounds"] = choice.bounds
+    search_space = make_space(choice.space, scene, evaluator.workcell.camera_robot, **options)
+
+    def fun(params: np.ndarray) -> float:
+        return float(evaluator.evaluate(**search_space.to_candidate(params)).badness)
+
+    return fun, search_space.bounds
+
+
+def direct_l(fun, bounds, budget: int) -> np.ndarray:
+    """Values in evaluation order of nlopt's DIRECT-L (deterministic)."""
+    import nlopt
+
+    values: list[float] = []
+
+    def recorded(x, grad):
+        value = fun(np.array(x)) if len(values) < budget else np.inf
+        values.append(value)
+        return value if np.isfinite(value) else 1e30
+
+    opt = nlopt.opt(nlopt.GN_DIRECT_L, len(bounds))
+    opt.set_lower_bounds(bounds[:, 0].tolist())
+    opt.set_upper_bounds(bounds[:, 1].tolist())
+    opt.set_min_objective(recorded)
+    opt.set_maxeval(budget)
+    with contextlib.suppress(nlopt.RoundoffLimited, RuntimeError):  # budget spent
+        opt.optimize(bounds.mean(axis=1).tolist())
+    return np.array(values[:budget])
+
+
+def history(method: str, fun, bounds, budget: int, seed: int) -> np.ndarray:
+    if method == "direct-l":
+        return direct_l(fun, bounds, budget)
+    name, options = METHODS[method]
+    result = minimize(fun, bounds, name, max_evals=budget, rng=seed, **options)
+    return np.array([f for _, f in result.history])
+
+
+def best_within(values: np.ndarray, budget: int) -> float:
+    return float(np.min(values[:budget])) if len(values) else np.inf
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--budgets", type=int, nargs="+", default=[250, 1000])
+    parser.add_argument("--scenes", nargs="+", default=["demo", *EXAMPLES])
+    parser.add_argument("--space", default=None)
+    parser.add_argument("--methods", nargs="+", default=["region", "random", "direct-l"])
+    parser.add_argument("--out", default=None)
+    args = parser.parse_args(argv)
+    top = max(args.budgets)
+    lines = []
+    for scene in args.scenes:
+        fun, bounds = scene_objective(scene, args.space)
+        best: dict[str, np.ndarray] = {}
+        cpu: dict[str, float] = {}
+        for method in args.methods:
+            start = time.process_time()
+            seeds = [0] if method == "direct-l" else range(args.seeds)
+            runs = [history(method, fun, bounds, top, seed) for seed in seeds]
+            cpu[method] = time.process_time() - start
+            best[method] = np.array([[best_within(v, b) for b in args.budgets] for v in runs])
+            best[method] = np.broadcast_to(best[method], (args.seeds, len(args.budgets)))
+            print(scene, method, np.median(best[method], axis=0), f"{cpu[method]:.0f}s CPU",
+                  file=sys.stderr, flush=True)  # fmt: skip
+        for j, budget in enumerate(args.budgets):
+            cells = [f"{np.median(best[m][:, j]):.3f}" for m in args.methods]
+            wins = ""
+            if "region" in best:
+                wins = " | ".join(
+                    f"{int(np.sum(best['region'][:, j] < best[m][:, j]))}/{args.seeds}"
+                    for m in args.methods if m != "region"
+                )  # fmt: skip
+            lines.append(f"| {scene} | {budget} | {' | '.join(cells)} | {wins} |")
+    others = [m for m in args.methods if m != "region"]
+    header = [
+        f"| scene | budget | {' | '.join(args.methods)} | "
+        + " | ".join(f"region beats {m}" for m in others) + " |",
+        "|---|---:|" + "---:|" * (len(args.methods) + len(others)),
+    ]  # fmt: skip
+    command = "python " + " ".join(shlex.quote(a) for a in [sys.argv[0], *(argv or sys.argv[1:])])
+    text = "\n".join(
+        [
+            "# Region search alone vs random and DIRECT-L on the camera problem",
+            "",
+            f"Command: `taskset -c 1 {command}`  ",
+            f"Date: {datetime.date.today()}, Python {platform.python_version()}, "
+            f"{platform.machine()} (machine shared with other jobs); space: "
+            f"{args.space or 'each scenes own'}; median best badness over seeds "
+            f"0..{args.seeds - 1} (DIRECT-L is deterministic: one run).",
+            "",
+            *header,
+            *lines,
+            "",
+        ]
+    )
+    print(text)
+    if args.out:
+        Path(args.out).write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
