@@ -18,7 +18,17 @@ the live simplices, not the ids ever issued.  The id -> row map is a sorted tabl
 (id, row) pairs, appended as ids are issued (so its tail, the ids issued since the last
 compaction, is contiguous: O(1) lookups there, binary search before it); an entry is
 valid while ``_id_of[row]`` still equals its id, and the table drops invalid entries
-once they exceed a quarter of the live ones (12 bytes an entry).
+once they exceed a quarter of the live ones (12 bytes an entry).  Removed rows wait on a
+stack (``_free``) for reuse, the most recent first.
+
+Speed
+-----
+The walk, the conflict-region search and the retriangulation run as compiled kernels
+(:mod:`viewplan.optimize.delaunay_kernels`, numba) on these arrays, a handful of calls an
+insertion; the exact predicates stay here, in Python, for the rare cases the float
+filter cannot decide.  Memory: per storage row (the peak number of alive simplices)
+(d+1) * 8 bytes of vertices and neighbours, (d+2) * 8 of sphere, d*d*8 of walking
+transform (d <= 4) and 8 * 7 of flags and scratch; per vertex (d + 1) * 8.
 
 Robustness rule
 ---------------
@@ -37,6 +47,7 @@ circumspheres (the co-spherical box corners, grids) simply stay outside the cavi
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass
@@ -55,6 +66,15 @@ _DUPLICATE_RTOL = 1e-12  # relative to the box diagonal
 _WALK_TOL = 1e-10  # barycentric slack accepted by the walk
 _CACHE_BARYCENTRIC_DIM = 4  # highest dimension caching the barycentric transforms
 _LOOKAHEAD_DIM = 3  # highest dimension whose cavity search tests two rings at once
+
+
+@functools.cache
+def _kernels():
+    """The compiled kernels, imported on first use (numba loads in ~0.3 s; the first
+    call of each kernel compiles it or loads it from numba's on-disk cache)."""
+    from viewplan.optimize import delaunay_kernels
+
+    return delaunay_kernels
 
 
 @dataclass(frozen=True)
@@ -79,7 +99,7 @@ class DelaunayTriangulation:
     """
 
     _ROW_ARRAYS = ("_vertices", "_neighbors", "_spheres", "_to_barycentric")
-    _ROW_FLAGS = ("_mark", "_slot")
+    _ROW_FLAGS = ("_mark", "_slot", "_verdict_stamp", "_verdict", "_free", "_cavity", "_scratch")
 
     def __init__(self, lower, upper):
         lower = np.asarray(lower, dtype=float).ravel()
@@ -116,7 +136,13 @@ class DelaunayTriangulation:
         self._id_of = np.full(capacity, -1, dtype=np.int64)  # -1: a free row
         self._mark = np.zeros(capacity, dtype=np.int64)
         self._slot = np.zeros(capacity, dtype=np.int64)  # scratch for de-duplication
-        self._free = np.empty(0, dtype=np.int64)  # rows of removed simplices
+        self._verdict_stamp = np.zeros(capacity, dtype=np.int64)  # exact in-sphere verdicts
+        self._verdict = np.zeros(capacity, dtype=np.int8)  # ... valid for _exact_stamp
+        self._exact_stamp = 0
+        self._free = np.zeros(capacity, dtype=np.int64)  # stack of removed simplices' rows
+        self._n_free = 0
+        self._cavity = np.zeros(capacity, dtype=np.int64)  # scratch: a cavity's rows
+        self._scratch = np.zeros(capacity, dtype=np.int64)  # scratch: rows handed back
         self._n_rows = 0  # rows ever used
         self._table_ids = np.empty(capacity, dtype=np.int64)  # issued ids, increasing
         self._table_rows = np.empty(capacity, dtype=np.int32)  # the row each id was given
@@ -127,7 +153,7 @@ class DelaunayTriangulation:
         self._stamp = 0
         self._n_alive = 0
         rows = self._allocate(len(kuhn))
-        local = self._match_facets(kuhn, skip=None)
+        local = self._match_facets(kuhn)
         self._write(rows, kuhn, np.where(local >= 0, rows[local], -1))
         self._last = int(rows[-1])
 
@@ -236,36 +262,38 @@ class DelaunayTriangulation:
         row = -1 if start is None else self._alive_row(start)
         if row < 0:
             row = self._jump(point)
-        limit = 100 + 20 * int(round(self._n_alive ** (1.0 / self.dim)))
-        for _ in range(limit):
-            lam = self._edge_coordinates(row, point)
-            if np.isfinite(lam).all():
-                pos = int(lam.argmin())
-                lowest = lam[pos]
-                lam0 = 1.0 - lam.sum()
-                if lam0 < lowest:
-                    lowest, pos = lam0, 0
-                else:
-                    pos += 1
-            else:  # an overflowing sliver: decide with exact coordinates
+        steps = 100 + 20 * int(round(self._n_alive ** (1.0 / self.dim)))
+        kernels = _kernels()
+        while steps > 0:
+            row, status, steps = kernels.walk(
+                self._points, self._vertices, self._neighbors, self._to_barycentric,
+                self._cache_barycentric, row, point, steps, _WALK_TOL,
+            )  # fmt: skip
+            if status == kernels.FOUND:
+                return row
+            if status == kernels.OUT_OF_STEPS:
+                break
+            if status == kernels.NEEDS_EXACT:  # an overflowing sliver: exact coordinates
                 exact = self._barycentric_exact(row, point)
                 pos = min(range(len(exact)), key=exact.__getitem__)
-                lowest = 0.0 if exact[pos] >= 0 else -math.inf
-            if lowest >= -_WALK_TOL:
-                return row
-            ahead = int(self._neighbors[row, pos])
-            if ahead < 0:  # leaving the box: rounding; try the other negative coordinates
-                full = self._barycentric(row, point)
-                ahead = next(
-                    (
-                        int(self._neighbors[row, j])
-                        for j in np.argsort(full)
-                        if full[j] < -_WALK_TOL and self._neighbors[row, j] >= 0
-                    ),
-                    -1,
-                )
-                if ahead < 0:
+                if exact[pos] >= 0:
                     return row
+                ahead = int(self._neighbors[row, pos])
+                if ahead >= 0:
+                    row = ahead
+                    continue
+            # leaving the box: rounding; try the other negative coordinates
+            full = self._barycentric(row, point)
+            ahead = next(
+                (
+                    int(self._neighbors[row, j])
+                    for j in np.argsort(full)
+                    if full[j] < -_WALK_TOL and self._neighbors[row, j] >= 0
+                ),
+                -1,
+            )
+            if ahead < 0:
+                return row
             row = ahead
         return self._locate_by_scan(point)
 
@@ -331,53 +359,42 @@ class DelaunayTriangulation:
             raise ViewplanValueError(f"point {p.tolist()} lies outside the box")
         start = self._locate_row(p, hint)
         cavity = self._grow_cavity(p, start)
-        self._refuse_duplicate(p, self._vertices[cavity].ravel())
+        kernels = _kernels()
+        self._refuse_duplicate(p, cavity)
 
+        n_cav = len(cavity)
+        most = n_cav * (self.dim + 1)  # new simplices: at most one per cavity facet
+        if self._table_len - (self._n_alive - n_cav) > max((self._n_alive - n_cav) // 4, 4096):
+            self._compact_table()  # before issuing: the new ids start the dense tail
+        if self._n_rows + most > len(self._id_of):
+            self._grow_rows(max(self._n_rows + most, 2 * len(self._id_of)))
+        self._reserve_table(self._table_len + most)
         vid = self._add_point(p)
-        cavity_stamp = self._stamp  # members of the cavity carry this mark
-        inner = self._neighbors[cavity]
-        outside = (inner < 0) | (self._mark[np.maximum(inner, 0)] != cavity_stamp)
-        rows, pos = np.nonzero(outside)
-        source = cavity[rows]
-        outer = inner[rows, pos].astype(np.int64)
-        on_surface = outer < 0
-        if on_surface.any():
-            keep = ~on_surface
-            keep[on_surface] = ~self._coplanar_with(
-                p, self._vertices[source[on_surface]], pos[on_surface]
-            )
-            source, pos, outer = source[keep], pos[keep], outer[keep]
-
-        new_vertices = self._vertices[source]
-        new_vertices[np.arange(len(source)), pos] = vid
-        local = self._match_facets(new_vertices, skip=pos)
-        inward = outer >= 0
-        # which slot of each outer simplex pointed at the cavity (before rows are reused)
-        targets = outer[inward]
-        slots = np.argmax(self._neighbors[targets] == source[inward, None], axis=1)
-
-        removed = self._id_of[cavity]
-        self._id_of[cavity] = -1
-        self._free = np.concatenate([self._free, cavity])
-        self._n_alive -= len(cavity)
-        created = self._allocate(len(source))
-        new_neighbors = np.where(local >= 0, created[local], -1)
-        new_neighbors[np.arange(len(source)), pos] = outer
-        self._write(created, new_vertices, new_neighbors)
-        self._neighbors[targets, slots] = created[inward]
+        counters = np.array(
+            [self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive]
+        )
+        removed = np.empty(n_cav, dtype=np.int64)
+        created = np.empty(most, dtype=np.int64)
+        k = kernels.retriangulate(
+            self._points, self._vertices, self._neighbors, self._spheres,
+            self._to_barycentric, self._cache_barycentric, self._mark, self._id_of,
+            self._vertex_simplex, self._free, self._table_ids, self._table_rows, counters,
+            cavity, n_cav, self._stamp, p, vid, removed, created,
+        )  # fmt: skip
+        self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive = (
+            int(c) for c in counters
+        )
+        created = created[:k]
         self._last = int(created[-1])
         return Insertion(
             vertex=vid, removed=removed.tolist(), created=self._id_of[created].tolist()
         )
 
-    def _refuse_duplicate(self, p: np.ndarray, vertex_ids: np.ndarray) -> None:
-        gaps = self._points[vertex_ids] - p
-        gaps2 = np.einsum("ij,ij->i", gaps, gaps)
-        nearest = int(np.argmin(gaps2))
-        if gaps2[nearest] <= self._duplicate_dist**2:
+    def _refuse_duplicate(self, p: np.ndarray, rows: np.ndarray) -> None:
+        vertex, gap2 = _kernels().nearest_vertex(self._points, self._vertices, rows, len(rows), p)
+        if gap2 <= self._duplicate_dist**2:
             raise ViewplanValueError(
-                f"point {p.tolist()} duplicates vertex {int(vertex_ids[nearest])} "
-                f"{self._points[vertex_ids[nearest]].tolist()}"
+                f"point {p.tolist()} duplicates vertex {vertex} {self._points[vertex].tolist()}"
             )
 
     def _in_conflict(self, p: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -385,12 +402,12 @@ class DelaunayTriangulation:
         spheres = self._spheres[rows]
         d = self.dim
         inside, unsure = insphere_filter(p, spheres[:, :d], spheres[:, d], spheres[:, d + 1])
-        if unsure.any():
-            for k in np.flatnonzero(unsure):
-                inside[k] = (
-                    insphere_exact(self._points[self._vertices[rows[k]]], p, positive=True) > 0
-                )
+        for k in np.flatnonzero(unsure):
+            inside[k] = self._exact_conflict(p, int(rows[k]))
         return inside
+
+    def _exact_conflict(self, p: np.ndarray, row: int) -> bool:
+        return insphere_exact(self._points[self._vertices[row]], p, positive=True) > 0
 
     def _conflict_seed(self, p: np.ndarray, tested: np.ndarray) -> int:
         # The walk ends in (or within rounding of) a simplex containing p; such a simplex
@@ -416,57 +433,39 @@ class DelaunayTriangulation:
         """Rows of all simplices in conflict with ``p``, found from ``start`` outwards.
 
         The conflict region is connected, so a breadth-first search through conflicting
-        simplices finds all of it.  A round tests the unvisited neighbours of the last
-        round's conflicts; up to ``_LOOKAHEAD_DIM`` dimensions their unvisited neighbours
-        join the same batch.  Testing is exact, so a conflict found a ring early is still
-        a cavity member, and the search then goes on from the outer ring's conflicts only
-        (the inner ring's neighbours are all tested).  In 2-3D, cavities of ~10-30
-        simplices, fewer rounds mean fewer numpy calls on small arrays, which is what the
-        search costs there; in 6D (thousands) the look-ahead's extra in-sphere tests,
-        many of them exact, would cost more than the calls saved.
+        simplices finds all of it (:func:`~viewplan.optimize.delaunay_kernels.grow_cavity`).
+        A round tests the unvisited neighbours of the last round's conflicts; up to
+        ``_LOOKAHEAD_DIM`` dimensions their unvisited neighbours join the same batch.
+        Testing is exact, so a conflict found a ring early is still a cavity member, and
+        the search then goes on from the outer ring's conflicts only.  (The look-ahead
+        dates from the numpy version, where fewer rounds meant fewer calls; it is kept
+        because it fixes the order of the cavity and so the simplex ids.)  Rows the float
+        filter cannot decide are decided exactly here and the search is run again with
+        the verdicts recorded.
         """
-        queued = self._stamp + 1  # tested (or about to be), not in conflict
-        member = self._stamp + 2  # tested and in conflict
-        self._stamp = member
-        mark = self._mark
-        mark[start] = queued
-        inner = np.concatenate(([start], self._unvisited_neighbors(np.array([start]), queued)))
-        parts = []
-        look_ahead = self.dim <= _LOOKAHEAD_DIM
-        while inner.size:
-            outer = self._unvisited_neighbors(inner, queued) if look_ahead else inner[:0]
-            hit = self._in_conflict(p, np.concatenate((inner, outer)))
-            if not parts and not hit.any():  # the walk ended just beside the cavity
-                self._refuse_duplicate(p, self._vertices[start])
-                seed = np.array([self._conflict_seed(p, inner)])
-                mark[seed] = member
-                parts.append(seed)
-                inner = self._unvisited_neighbors(seed, queued)
-                continue
-            inner_hits, outer_hits = inner[hit[: len(inner)]], outer[hit[len(inner) :]]
-            mark[inner_hits] = member
-            mark[outer_hits] = member
-            parts += [inner_hits, outer_hits]
-            inner = self._unvisited_neighbors(outer_hits if look_ahead else inner_hits, queued)
-        return np.concatenate(parts)
-
-    def _unvisited_neighbors(self, rows: np.ndarray, queued: int) -> np.ndarray:
-        """(k,) int64, the distinct neighbours of ``rows`` not marked this search; marks them."""
-        ring = self._neighbors[rows].ravel()
-        ring = ring[ring >= 0]
-        ring = ring[self._mark[ring] < queued]
-        order = np.arange(len(ring))
-        self._slot[ring] = order  # the last write wins: keeps one copy of each row
-        ring = ring[self._slot[ring] == order].astype(np.int64)
-        self._mark[ring] = queued
-        return ring
-
-    def _coplanar_with(self, p: np.ndarray, vertex_rows: np.ndarray, pos: np.ndarray) -> np.ndarray:
-        """(k,) bool: box-surface facet (rows minus column ``pos``) lies in a face through p."""
-        corners = self._points[vertex_rows]  # (k, d+1, d)
-        same = corners == p
-        same[np.arange(len(pos)), pos] = True
-        return same.all(axis=1).any(axis=1)
+        kernels = _kernels()
+        self._exact_stamp += 1
+        seed, seeded = start, False
+        while True:
+            queued = self._stamp + 1  # tested (or about to be), not in conflict
+            self._stamp += 2  # queued + 1: tested and in conflict
+            status, count = kernels.grow_cavity(
+                self._points, self._vertices, self._neighbors, self._spheres, self._mark,
+                self._slot, self._verdict_stamp, self._verdict, self._exact_stamp, p, seed,
+                queued, self.dim <= _LOOKAHEAD_DIM, seeded, self._cavity, self._scratch,
+            )  # fmt: skip
+            if status == kernels.DONE:
+                return self._cavity[:count].copy()
+            rows = self._scratch[:count].copy()
+            if status == kernels.NEEDS_EXACT:
+                for row in rows.tolist():
+                    self._verdict[row] = self._exact_conflict(p, row)
+                self._verdict_stamp[rows] = self._exact_stamp
+                continue  # from scratch with new marks: same order as without the stop
+            # NO_SEED: the walk ended just beside the cavity
+            self._refuse_duplicate(p, np.array([start]))
+            seed, seeded = self._conflict_seed(p, rows), True
+            self._stamp -= 2  # keep the marks of the tested rows
 
     # ----------------------------------------------------------------- storage
     def _add_point(self, p: np.ndarray) -> int:
@@ -480,31 +479,30 @@ class DelaunayTriangulation:
         return self.n_points - 1
 
     def _allocate(self, k: int) -> np.ndarray:
-        """Rows for k new simplices (recycled first) and ids for them; returns the rows."""
-        if self._table_len - self._n_alive > max(self._n_alive // 4, 4096):
-            self._compact_table()  # before issuing: the new ids start the dense tail
-        reused = self._free[max(0, len(self._free) - k) :]
-        self._free = self._free[: len(self._free) - len(reused)]
-        fresh = np.arange(self._n_rows, self._n_rows + k - len(reused))
-        self._n_rows += len(fresh)
-        if self._n_rows > len(self._id_of):
-            self._grow_rows(max(self._n_rows, 2 * len(self._id_of)))
-        rows = np.concatenate([reused, fresh])
+        """Fresh rows and ids for the k simplices of the initial triangulation."""
+        if self._n_rows + k > len(self._id_of):
+            self._grow_rows(max(self._n_rows + k, 2 * len(self._id_of)))
+        rows = np.arange(self._n_rows, self._n_rows + k)
         ids = np.arange(self._n_ids, self._n_ids + k)
+        self._n_rows += k
         self._n_ids += k
         self._id_of[rows] = ids
         end = self._table_len + k
-        if end > len(self._table_ids):
-            capacity = max(end, 2 * len(self._table_ids))
+        self._reserve_table(end)
+        self._table_ids[self._table_len : end] = ids
+        self._table_rows[self._table_len : end] = rows
+        self._table_len = end
+        return rows
+
+    def _reserve_table(self, size: int) -> None:
+        """Room for ``size`` entries in the id table."""
+        if size > len(self._table_ids):
+            capacity = max(size, 2 * len(self._table_ids))
             for name in ("_table_ids", "_table_rows"):
                 old = getattr(self, name)
                 grown = np.empty(capacity, dtype=old.dtype)
                 grown[: self._table_len] = old[: self._table_len]
                 setattr(self, name, grown)
-        self._table_ids[self._table_len : end] = ids
-        self._table_rows[self._table_len : end] = rows
-        self._table_len = end
-        return rows
 
     def _compact_table(self) -> None:
         """Drop the id table's entries of removed simplices (order kept)."""
@@ -569,39 +567,15 @@ class DelaunayTriangulation:
         self._vertex_simplex[vertex_rows.ravel()] = np.repeat(rows, d + 1)
         self._n_alive += len(rows)
 
-    def _match_facets(self, vertex_rows: np.ndarray, skip: np.ndarray | None) -> np.ndarray:
-        """Neighbours among a batch of simplices by pairing equal facets.
-
-        Parameters
-        ----------
-        vertex_rows : (k, d+1) int.  skip : (k,) int, or None: the column of the newest
-            vertex (id ``n_points - 1``) in each simplex, a star around it; the facet
-            opposite it is not paired (the caller fills it in), all others hold it.
-
-        Returns
-        -------
-        (k, d+1) int64, the partner's index within the batch; -1 where a facet has none.
-        """
+    def _match_facets(self, vertex_rows: np.ndarray) -> np.ndarray:
+        """Neighbours among a batch of simplices (k, d+1) by pairing equal facets: (k, d+1)
+        int64, the partner's index within the batch, -1 where a facet has none."""
         k, width = vertex_rows.shape
         facets = np.sort(vertex_rows[:, self._facet_cols], axis=2).reshape(k * width, -1)
-        flat = np.arange(k * width)
-        if skip is not None:
-            keep = np.ones((k, width), dtype=bool)
-            keep[np.arange(k), skip] = False
-            facets, flat = facets[keep.ravel()], flat[keep.ravel()]
-        n = self.n_points
-        if skip is not None and (width - 2) * math.log2(n) < 62:
-            # every paired facet holds the new vertex, the largest id (sorted last):
-            # the other d-1 ids, base n, make one int64 key per facet
-            keys = facets[:, :-1].astype(np.int64) @ (n ** np.arange(width - 2, dtype=np.int64))
-            order = np.argsort(keys, kind="stable")
-            ranked = keys[order]
-            pair = np.flatnonzero(ranked[1:] == ranked[:-1])
-        else:
-            order = np.lexsort(facets.T[::-1])
-            ranked = facets[order]
-            pair = np.flatnonzero((ranked[1:] == ranked[:-1]).all(axis=1))
-        first, second = flat[order[pair]], flat[order[pair + 1]]
+        order = np.lexsort(facets.T[::-1])
+        ranked = facets[order]
+        pair = np.flatnonzero((ranked[1:] == ranked[:-1]).all(axis=1))
+        first, second = order[pair], order[pair + 1]
         neighbors = np.full(k * width, -1, dtype=np.int64)
         neighbors[first] = second // width
         neighbors[second] = first // width

@@ -1,0 +1,516 @@
+"""Compiled (numba) kernels of the incremental Delaunay triangulation.
+
+:class:`~viewplan.optimize.delaunay.DelaunayTriangulation` keeps its storage in numpy
+arrays; these functions walk, grow the conflict region and retriangulate it in place, one
+insertion at a time, so an insertion costs a few calls instead of ~100 numpy calls on
+arrays of 3-30 rows. They follow the numpy code they replaced step by step (the same
+breadth-first order, rows recycled in the same order), so the triangulation, its
+simplex ids and rows are the same.
+
+Exactness stays in Python: where the float in-sphere filter cannot decide
+(:func:`~viewplan.optimize.predicates.insphere_filter`'s bound), :func:`grow_cavity`
+returns the undecided rows; the caller decides them exactly, records the verdicts and
+calls again. Likewise :func:`walk` hands back the rare steps that need exact barycentric
+coordinates or leave the box. Status codes are the module constants below.
+
+Array arguments (k = d + 1): ``points`` (n, d) float; ``vertices``, ``neighbors`` (rows,
+k) int32; ``spheres`` (rows, d + 2) float (centre, squared radius, centre error bound);
+``to_bary`` (rows, d, d) float (or (rows, 0, 0) when not cached); ``mark``,
+``verdict_stamp``, ``id_of`` (rows,) int64; ``verdict`` (rows,) int8.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+EPS = float(np.finfo(float).eps)
+
+FOUND = 0  # walk: the row contains the point (within the slack)
+NEEDS_EXACT = 1  # walk: non-finite float coordinates; grow_cavity: rows to decide exactly
+LEAVES_BOX = 2  # walk: the step would leave the box (rounding)
+OUT_OF_STEPS = 3  # walk: the step limit was reached
+NO_SEED = 4  # grow_cavity: the start and its ring are not in conflict
+DONE = 5  # grow_cavity: the cavity is complete
+
+
+@njit(cache=True)
+def _edge_coordinates(points, vertices, to_bary, cached, row, p, lam, work):
+    """Barycentric coordinates 1..d of p in ``row`` into ``lam``; False if not finite."""
+    d = p.shape[0]
+    v0 = vertices[row, 0]
+    if cached:
+        for i in range(d):
+            acc = 0.0
+            for j in range(d):
+                acc += to_bary[row, i, j] * (p[j] - points[v0, j])
+            lam[i] = acc
+    else:  # solve sum_i lam_i (v_i - v0) = p - v0, partial pivoting
+        for r in range(d):
+            for c in range(d):
+                work[r, c] = points[vertices[row, c + 1], r] - points[v0, r]
+            work[r, d] = p[r] - points[v0, r]
+        for c in range(d):
+            best = c
+            for r in range(c + 1, d):
+                if abs(work[r, c]) > abs(work[best, c]):
+                    best = r
+            if work[best, c] == 0.0:
+                return False
+            if best != c:
+                for t in range(d + 1):
+                    work[c, t], work[best, t] = work[best, t], work[c, t]
+            for r in range(c + 1, d):
+                factor = work[r, c] / work[c, c]
+                for t in range(c, d + 1):
+                    work[r, t] -= factor * work[c, t]
+        for r in range(d - 1, -1, -1):
+            acc = work[r, d]
+            for t in range(r + 1, d):
+                acc -= work[r, t] * lam[t]
+            lam[r] = acc / work[r, r]
+    return np.all(np.isfinite(lam))
+
+
+@njit(cache=True)
+def walk(points, vertices, neighbors, to_bary, cached, row, p, steps, tol):
+    """Walk from ``row`` towards ``p``, leaving through the most negative coordinate.
+
+    Returns (row, status, steps left): FOUND, NEEDS_EXACT (``row``'s float coordinates
+    are not finite), LEAVES_BOX (the exit facet of ``row`` is on the box surface) or
+    OUT_OF_STEPS.
+    """
+    d = p.shape[0]
+    lam = np.empty(d)
+    work = np.empty((d, d + 1))
+    while steps > 0:
+        steps -= 1
+        if not _edge_coordinates(points, vertices, to_bary, cached, row, p, lam, work):
+            return row, NEEDS_EXACT, steps
+        pos = 0
+        total = 0.0
+        for i in range(d):
+            total += lam[i]
+            if lam[i] < lam[pos]:
+                pos = i
+        lowest = lam[pos]
+        lam0 = 1.0 - total
+        if lam0 < lowest:
+            lowest, pos = lam0, 0
+        else:
+            pos += 1
+        if lowest >= -tol:
+            return row, FOUND, steps
+        ahead = neighbors[row, pos]
+        if ahead < 0:
+            return row, LEAVES_BOX, steps
+        row = ahead
+    return row, OUT_OF_STEPS, steps
+
+
+@njit(cache=True)
+def _unvisited(neighbors, mark, slot, rows, n_rows, queued, out):
+    """Distinct neighbours of ``rows[:n_rows]`` not marked this search, the last copy of
+    each kept, in order, written to ``out`` (grown if needed); marks them. Returns
+    (out, count)."""
+    k = neighbors.shape[1]
+    need = n_rows * k
+    if out.shape[0] < need:
+        out = np.empty(max(need, 2 * out.shape[0]), dtype=np.int64)
+    ring = np.empty(need, dtype=np.int64)
+    n = 0
+    for a in range(n_rows):
+        for j in range(k):
+            nb = neighbors[rows[a], j]
+            if nb >= 0 and mark[nb] < queued:
+                ring[n] = nb
+                n += 1
+    for i in range(n):
+        slot[ring[i]] = i  # the last write wins
+    count = 0
+    for i in range(n):
+        if slot[ring[i]] == i:
+            out[count] = ring[i]
+            count += 1
+    for i in range(count):
+        mark[out[i]] = queued
+    return out, count
+
+
+@njit(cache=True)
+def grow_cavity(
+    points, vertices, neighbors, spheres, mark, slot, verdict_stamp, verdict,
+    exact_stamp, p, start, queued, look_ahead, seeded, cavity, pending,
+):  # fmt: skip
+    """Rows of all simplices in conflict with ``p`` (breadth-first from ``start``).
+
+    Each round tests the unvisited neighbours of the last round's conflicts (and, with
+    ``look_ahead``, their unvisited neighbours in the same batch). ``queued`` and
+    ``queued + 1`` are this search's marks (tested / in conflict). With ``seeded``,
+    ``start`` is a known conflict. Rows the float filter cannot decide use the verdict
+    recorded with ``exact_stamp``, else they are returned for an exact decision.
+
+    Returns (status, count): DONE with the cavity in ``cavity[:count]``; NEEDS_EXACT
+    with the undecided rows in ``pending[:count]``; NO_SEED with the tested rows in
+    ``pending[:count]``.
+    """
+    d = p.shape[0]
+    member = queued + 1
+    n_cav = 0
+    inner = np.empty(16, dtype=np.int64)
+    outer = np.empty(16, dtype=np.int64)
+    hits = np.empty(16, dtype=np.int64)
+    first = np.empty(1, dtype=np.int64)
+    first[0] = start
+    if seeded:
+        mark[start] = member
+        cavity[0] = start
+        n_cav = 1
+        inner, n_inner = _unvisited(neighbors, mark, slot, first, 1, queued, inner)
+    else:
+        mark[start] = queued
+        ring, n_ring = _unvisited(neighbors, mark, slot, first, 1, queued, outer)
+        if inner.shape[0] < n_ring + 1:
+            inner = np.empty(n_ring + 1, dtype=np.int64)
+        inner[0] = start
+        inner[1 : n_ring + 1] = ring[:n_ring]
+        n_inner = n_ring + 1
+    bound_scale = 4 * (d + 2) * EPS
+    while n_inner > 0:
+        n_outer = 0
+        if look_ahead:
+            outer, n_outer = _unvisited(neighbors, mark, slot, inner, n_inner, queued, outer)
+        total = n_inner + n_outer
+        if hits.shape[0] < total:
+            hits = np.empty(2 * total, dtype=np.int64)
+        n_pending = 0
+        n_hits = 0
+        for i in range(total):
+            row = inner[i] if i < n_inner else outer[i - n_inner]
+            dist2 = 0.0
+            for t in range(d):
+                diff = spheres[row, t] - p[t]
+                dist2 += diff * diff
+            radii2 = spheres[row, d]
+            power = radii2 - dist2
+            bound = (
+                bound_scale * (radii2 + dist2)
+                + 2.01 * (math.sqrt(radii2) + math.sqrt(dist2)) * spheres[row, d + 1]
+            )
+            if power > bound:
+                inside = True
+            elif abs(power) > bound:
+                inside = False
+            elif verdict_stamp[row] == exact_stamp:
+                inside = verdict[row] > 0
+            else:
+                pending[n_pending] = row
+                n_pending += 1
+                continue
+            if inside:
+                hits[n_hits] = i
+                n_hits += 1
+        if n_pending:
+            return NEEDS_EXACT, n_pending
+        if n_cav == 0 and n_hits == 0:  # the walk ended just beside the cavity
+            pending[:n_inner] = inner[:n_inner]
+            return NO_SEED, n_inner
+        grow_from = n_cav
+        for h in range(n_hits):
+            i = hits[h]
+            row = inner[i] if i < n_inner else outer[i - n_inner]
+            mark[row] = member
+            cavity[n_cav] = row
+            n_cav += 1
+            if look_ahead and i < n_inner:
+                grow_from += 1
+        # the next round: neighbours of this round's outer-ring hits (with look-ahead the
+        # inner ring's neighbours are all tested already) or of all its hits
+        inner, n_inner = _unvisited(
+            neighbors, mark, slot, cavity[grow_from:n_cav], n_cav - grow_from, queued, inner
+        )
+    return DONE, n_cav
+
+
+@njit(cache=True)
+def nearest_vertex(points, vertices, rows, n_rows, p):
+    """(vertex id, squared distance) of the vertex of ``rows[:n_rows]`` nearest to p."""
+    best, best_d2 = -1, np.inf
+    for a in range(n_rows):
+        for j in range(vertices.shape[1]):
+            v = vertices[rows[a], j]
+            d2 = 0.0
+            for t in range(p.shape[0]):
+                diff = points[v, t] - p[t]
+                d2 += diff * diff
+            if d2 < best_d2:
+                best, best_d2 = v, d2
+    return best, best_d2
+
+
+@njit(cache=True)
+def _invert(edges, inverse):
+    """Float inverse of the (d, d) ``edges`` into ``inverse`` (Gauss-Jordan, partial
+    pivoting); the pseudo-inverse of a float-singular sliver (the a-posteriori error
+    bound measures either)."""
+    d = edges.shape[0]
+    work = np.empty((d, 2 * d))
+    for r in range(d):
+        for c in range(d):
+            work[r, c] = edges[r, c]
+            work[r, d + c] = 1.0 if r == c else 0.0
+    for c in range(d):
+        best = c
+        for r in range(c + 1, d):
+            if abs(work[r, c]) > abs(work[best, c]):
+                best = r
+        if work[best, c] == 0.0:
+            inverse[:, :] = np.linalg.pinv(edges)
+            return
+        if best != c:
+            for t in range(2 * d):
+                work[c, t], work[best, t] = work[best, t], work[c, t]
+        pivot = work[c, c]
+        for t in range(2 * d):
+            work[c, t] /= pivot
+        for r in range(d):
+            if r != c and work[r, c] != 0.0:
+                factor = work[r, c]
+                for t in range(2 * d):
+                    work[r, t] -= factor * work[c, t]
+    for r in range(d):
+        for c in range(d):
+            inverse[r, c] = work[r, d + c]
+
+
+@njit(cache=True)
+def write_sphere(points, vertices, spheres, to_bary, cached, row):
+    """Cache the circumsphere of ``row`` with a bound on its centre's error (the
+    computation of :func:`viewplan.optimize.predicates.circumspheres`, one simplex); a
+    non-finite sphere gets a finite stand-in with an infinite bound (always exact)."""
+    d = points.shape[1]
+    v0 = vertices[row, 0]
+    edges = np.empty((d, d))
+    rhs = np.empty(d)
+    for i in range(d):
+        acc = 0.0
+        for t in range(d):
+            e = points[vertices[row, i + 1], t] - points[v0, t]
+            edges[i, t] = e
+            acc += e * e
+        rhs[i] = acc
+    inverse = np.empty((d, d))
+    _invert(edges, inverse)
+    centre = np.empty(d)
+    offset = np.empty(d)  # the float centre minus v0, as the bound needs it
+    radii2 = 0.0
+    for t in range(d):
+        acc = 0.0
+        for i in range(d):
+            acc += inverse[t, i] * rhs[i]
+        centre[t] = points[v0, t] + 0.5 * acc
+        offset[t] = centre[t] - points[v0, t]
+        radii2 += offset[t] * offset[t]
+    residual2 = 0.0
+    edges_norm2 = 0.0
+    for i in range(d):
+        acc = 0.0
+        for t in range(d):
+            acc += edges[i, t] * offset[t]
+        r = 2.0 * acc - rhs[i]
+        residual2 += r * r
+        edges_norm2 += rhs[i]
+    edges_norm = math.sqrt(edges_norm2)
+    residual_norm = math.sqrt(residual2) + (4 * (d + 3) * EPS) * (
+        2.02 * math.sqrt(radii2) * edges_norm + edges_norm2
+    )
+    inverse_norm2 = 0.0
+    defect2 = 0.0
+    for r in range(d):
+        for c in range(d):
+            inverse_norm2 += inverse[r, c] * inverse[r, c]
+            acc = 0.0
+            for t in range(d):
+                acc += inverse[r, t] * edges[t, c]
+            if r == c:
+                acc -= 1.0
+            defect2 += acc * acc
+    inverse_norm = math.sqrt(inverse_norm2)
+    defect_norm = math.sqrt(defect2) + (2.02 * (d + 2) * EPS) * (inverse_norm * edges_norm)
+    err = np.inf
+    if defect_norm < 0.5:
+        err = 0.505 * inverse_norm * residual_norm / (1.0 - defect_norm)
+        if not math.isfinite(err):
+            err = np.inf
+    finite = math.isfinite(radii2)
+    for t in range(d):
+        spheres[row, t] = centre[t]
+        finite = finite and math.isfinite(spheres[row, t])
+    spheres[row, d] = radii2
+    spheres[row, d + 1] = err
+    if not finite:  # a finite stand-in; the infinite error bound forces exact tests
+        for t in range(d):
+            spheres[row, t] = points[v0, t]
+        spheres[row, d] = 1.0
+        spheres[row, d + 1] = np.inf
+    if cached:
+        for r in range(d):
+            for c in range(d):
+                to_bary[row, r, c] = inverse[c, r]
+
+
+@njit(cache=True)
+def _match_facets(new_vertices, skip, k, local):
+    """Neighbours among ``k`` new simplices around the newest vertex by pairing their
+    facets through it (all but the one opposite it, column ``skip``): ``local[i, j]`` is
+    the index of the simplex across facet j of simplex i, -1 if none."""
+    width = new_vertices.shape[1]
+    n_facets = k * (width - 1)
+    keys = np.empty(n_facets, dtype=np.int64)
+    owner = np.empty(n_facets, dtype=np.int64)
+    sorted_ids = np.empty((n_facets, max(width - 2, 1)), dtype=np.int64)
+    f = 0
+    for i in range(k):
+        for j in range(width):
+            local[i, j] = -1
+            if j == skip[i]:
+                continue
+            # the facet opposite j, minus the new vertex (column skip[i])
+            n = 0
+            for c in range(width):
+                if c != j and c != skip[i]:
+                    sorted_ids[f, n] = new_vertices[i, c]
+                    n += 1
+            ids = sorted_ids[f, :n]
+            ids.sort()
+            h = np.int64(n)
+            for t in range(n):
+                h = h * np.int64(1000003) ^ ids[t]
+            keys[f] = h
+            owner[f] = i * width + j
+            f += 1
+    order = np.argsort(keys)
+    a = 0
+    while a < n_facets:
+        b = a + 1
+        while b < n_facets and keys[order[b]] == keys[order[a]]:
+            b += 1
+        for x in range(a, b):  # pair equal facets within a run of equal keys
+            fx = order[x]
+            ix, jx = owner[fx] // width, owner[fx] % width
+            if local[ix, jx] >= 0:
+                continue
+            for y in range(x + 1, b):
+                fy = order[y]
+                iy, jy = owner[fy] // width, owner[fy] % width
+                same = np.all(sorted_ids[fx, : width - 2] == sorted_ids[fy, : width - 2])
+                if local[iy, jy] < 0 and same:
+                    local[ix, jx] = iy
+                    local[iy, jy] = ix
+                    break
+        a = b
+    return local
+
+
+@njit(cache=True)
+def retriangulate(
+    points, vertices, neighbors, spheres, to_bary, cached, mark, id_of, vertex_simplex,
+    free, table_ids, table_rows, counters, cavity, n_cav, member, p, vid, removed, created,
+):  # fmt: skip
+    """Replace the cavity ``cavity[:n_cav]`` (rows marked ``member``) by the star of
+    vertex ``vid`` at ``p`` over its boundary, in place.
+
+    ``counters`` (int64): n_free, n_rows, n_ids, table_len, n_alive, updated. The cavity's
+    rows join the free stack and its ids go to ``removed[:n_cav]``; the new simplices take
+    rows from the top of the free stack, then fresh rows, and the next ids; their rows go
+    to ``created``. The caller guarantees room: ``n_rows + n_cav * (d + 1)`` rows and
+    table entries. Box-surface facets lying in a box face through ``p`` are skipped.
+    Returns the number of new simplices.
+    """
+    d = p.shape[0]
+    width = d + 1
+    most = n_cav * width
+    source = np.empty(most, dtype=np.int64)
+    pos = np.empty(most, dtype=np.int64)
+    outer = np.empty(most, dtype=np.int64)
+    k = 0
+    for a in range(n_cav):
+        row = cavity[a]
+        for j in range(width):
+            nb = neighbors[row, j]
+            if nb >= 0 and mark[nb] == member:
+                continue
+            if nb < 0:  # a box-surface facet: skip it if it lies in a face through p
+                coplanar = False
+                for t in range(d):
+                    same = True
+                    for c in range(width):
+                        if c != j and points[vertices[row, c], t] != p[t]:
+                            same = False
+                            break
+                    if same:
+                        coplanar = True
+                        break
+                if coplanar:
+                    continue
+            source[k], pos[k], outer[k] = row, j, nb
+            k += 1
+    new_vertices = np.empty((k, width), dtype=np.int32)
+    slots = np.empty(k, dtype=np.int64)
+    for i in range(k):
+        for c in range(width):
+            new_vertices[i, c] = vertices[source[i], c]
+        new_vertices[i, pos[i]] = vid
+        slots[i] = -1
+        if outer[i] >= 0:  # which slot of the outer simplex points at the cavity
+            for s in range(width):
+                if neighbors[outer[i], s] == source[i]:
+                    slots[i] = s
+                    break
+    local = np.empty((k, width), dtype=np.int64)
+    _match_facets(new_vertices, pos, k, local)
+
+    n_free, n_rows, n_ids, table_len, n_alive = (
+        counters[0], counters[1], counters[2], counters[3], counters[4],
+    )  # fmt: skip
+    for a in range(n_cav):
+        removed[a] = id_of[cavity[a]]
+        id_of[cavity[a]] = -1
+        free[n_free] = cavity[a]
+        n_free += 1
+    n_alive -= n_cav
+    reused = min(k, n_free)
+    for i in range(reused):
+        created[i] = free[n_free - reused + i]
+    n_free -= reused
+    for i in range(reused, k):
+        created[i] = n_rows
+        n_rows += 1
+    for i in range(k):
+        row = created[i]
+        id_of[row] = n_ids
+        table_ids[table_len] = n_ids
+        table_rows[table_len] = row
+        n_ids += 1
+        table_len += 1
+    for i in range(k):
+        row = created[i]
+        for c in range(width):
+            vertices[row, c] = new_vertices[i, c]
+            partner = local[i, c]
+            neighbors[row, c] = created[partner] if partner >= 0 else -1
+        neighbors[row, pos[i]] = outer[i]
+        write_sphere(points, vertices, spheres, to_bary, cached, row)
+        mark[row] = 0
+        for c in range(width):
+            vertex_simplex[new_vertices[i, c]] = row
+    n_alive += k
+    for i in range(k):
+        if outer[i] >= 0:
+            neighbors[outer[i], slots[i]] = created[i]
+    counters[0], counters[1], counters[2], counters[3], counters[4] = (
+        n_free, n_rows, n_ids, table_len, n_alive,
+    )  # fmt: skip
+    return k
