@@ -2,8 +2,8 @@
 
 The functions of ``heldout_functions.py`` (never used for tuning) in one process for: the
 region search alone (``probabilistic`` with ``polish=False``), the polish alone
-(multistart local search from scrambled Sobol points, written here with scipy's
-L-BFGS-B and finite-difference gradients), the hybrid (``probabilistic`` defaults), the
+(the hybrid's own polish component restarted from successive scrambled Sobol points),
+the hybrid (``probabilistic`` defaults), the
 ``tree`` search, nlopt's DIRECT and DIRECT-L, scipy's shgo with its default
 (simplicial) and Sobol sampling, scipy's dual_annealing, cma with IPOP restarts, and
 uniform random sampling (the ``random`` driver).
@@ -38,6 +38,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from heldout_functions import HELDOUT, HeldoutFunction  # noqa: E402
 from provenance import provenance  # noqa: E402
 from viewplan.optimize import minimize  # noqa: E402
+from viewplan.optimize.polish import Polish  # noqa: E402
 
 THRESHOLDS = (1e-2, 1e-4)
 
@@ -82,13 +83,19 @@ def run_driver(method: str, **options) -> Callable[[Recorder, int], None]:
     return run
 
 
-def multistart_lbfgsb(recorder: Recorder, seed: int) -> None:
-    """L-BFGS-B (finite-difference gradients) from successive scrambled Sobol points."""
+def multistart_polish(recorder: Recorder, seed: int) -> None:
+    """The hybrid's own polish (:class:`viewplan.optimize.polish.Polish`, defaults: the
+    BFGS + Nelder-Mead chain, 30 d evaluations) from successive scrambled Sobol points."""
     box = np.array(recorder.function.bounds)
     sobol = qmc.Sobol(recorder.function.dim, scramble=True, rng=seed)
+    rng = np.random.default_rng(seed)
     while True:  # until the recorder raises Done
         start = qmc.scale(sobol.random(1), box[:, 0], box[:, 1])[0]
-        scipy.optimize.minimize(recorder, start, method="L-BFGS-B", bounds=box)
+        polish = Polish(box, rng)
+        polish.observe(1, recorder(start), start, spread=1.0, converged=True)
+        while polish.active:
+            asked = polish.ask(1)
+            polish.tell(asked, np.array([recorder(x) for x in asked.x]))
 
 
 def nlopt_direct(algorithm: str) -> Callable[[Recorder, int], None]:
@@ -137,7 +144,7 @@ def cma_ipop(recorder: Recorder, seed: int) -> None:
 
 METHODS: dict[str, Callable[[Recorder, int], None]] = {
     "region only (probabilistic, polish=False)": run_driver("probabilistic", polish=False),
-    "polish only (multistart L-BFGS-B from Sobol)": multistart_lbfgsb,
+    "polish only (multistart polish from Sobol)": multistart_polish,
     "hybrid (probabilistic, defaults)": run_driver("probabilistic"),
     "tree": run_driver("tree"),
     "nlopt GN_DIRECT": nlopt_direct("GN_DIRECT"),
@@ -150,7 +157,7 @@ METHODS: dict[str, Callable[[Recorder, int], None]] = {
 }
 SHORT = {  # column labels of the summary
     "region only (probabilistic, polish=False)": "region",
-    "polish only (multistart L-BFGS-B from Sobol)": "polish",
+    "polish only (multistart polish from Sobol)": "polish",
     "hybrid (probabilistic, defaults)": "hybrid",
     "tree": "tree",
     "nlopt GN_DIRECT": "DIRECT",
@@ -240,6 +247,8 @@ def main(argv: list[str] | None = None) -> None:
                         "heldout.md")  # fmt: skip
     args = parser.parse_args(argv)
 
+    # compile (or load) the triangulation's numba kernels outside the timed runs
+    minimize(lambda x: float(np.sum(x**2)), [(0.0, 1.0)] * 3, "probabilistic", max_evals=40)
     rows: dict[str, dict[str, np.ndarray]] = {}
     for name in args.methods:
         seeds = 1 if name in DETERMINISTIC else args.seeds
@@ -262,9 +271,10 @@ def main(argv: list[str] | None = None) -> None:
         f"over seeds 0..{args.seeds - 1} for {', '.join(stochastic)}; one run for the "
         'deterministic DIRECT, DIRECT-L and shgo. "fail": the median run did not get '
         'there within the budget; "(k/n)": only k of the n seeds did. Bold: fewest. '
-        "Options: viewplan defaults except `polish=False` for region; polish: L-BFGS-B "
-        "(scipy defaults, finite differences) restarted from successive scrambled Sobol "
-        "points (the polish is not yet a separate viewplan component); DIRECT / DIRECT-L: "
+        "Options: viewplan defaults except `polish=False` for region; polish: "
+        "`viewplan.optimize.polish.Polish` with its defaults (BFGS then Nelder-Mead, at "
+        "most 30 d evaluations) started from each successive scrambled Sobol point; "
+        "DIRECT / DIRECT-L: "
         "nlopt `GN_DIRECT` / `GN_DIRECT_L` with maxeval and stopval; shgo and "
         "dual_annealing: scipy defaults (dual_annealing maxfun = budget); cma.fmin2 on "
         "the unit cube, sigma0 0.3, up to 9 IPOP restarts; random: uniform samples. "
