@@ -4,11 +4,12 @@ The function is trivial (a few microseconds, measured and subtracted), so what i
 is the driver's ``ask`` + ``tell``. ``probabilistic`` and ``tree`` run beside ``random``
 (the floor: no model at all) and beside ``scipy.spatial.Delaunay(incremental=True)``
 adding the probabilistic run's own points one at a time (the cost of the triangulation
-alone, done by qhull). Times are per sample within each size interval (the marginal
-cost at that size), in milliseconds. The region searches run with ``gain_tol=0`` so
-they never stop on their own.
+alone, done by qhull). Times are CPU time (``time.process_time``) per sample within each
+size interval (the marginal cost at that size), in milliseconds. The region searches
+run with ``gain_tol=0`` so they never stop on their own. ``tree`` also runs on to
+100,000 samples.
 
-    python benchmarks/overhead.py [--quick] [--out benchmarks/results/overhead.md]
+    taskset -c 1 python benchmarks/overhead.py [--quick] [--out benchmarks/results/overhead.md]
 """
 
 from __future__ import annotations
@@ -28,11 +29,13 @@ from provenance import provenance  # noqa: E402
 from viewplan.optimize import get_method  # noqa: E402
 
 SIZES = (100, 500, 1000, 2000, 5000)
+TREE_SIZES = (1000, 2000, 10_000, 50_000, 100_000)
 DIMS = (2, 3, 6)
 METHODS = ("probabilistic", "tree", "random")
 OPTIONS = {"probabilistic": {"gain_tol": 0.0}, "tree": {"gain_tol": 0.0}}
-SCIPY_TIME_CAP = 60.0  # seconds; the qhull run stops once past this
+SCIPY_TIME_CAP = 20.0  # CPU seconds; the qhull run stops once past this
 DRIVER_TIME_CAP = 300.0  # seconds; a timed driver run stops once past this
+TREE_TIME_CAP = 600.0  # seconds; the long tree runs
 MEMORY_TIME_CAP = 900.0  # seconds; the same under tracemalloc, which slows allocation
 
 
@@ -42,15 +45,16 @@ def bumpy(x: np.ndarray) -> float:
 
 
 def seconds_per_call(fun, dim: int, calls: int = 2000) -> float:
+    """CPU seconds of one call of ``fun`` at a (dim,) point."""
     x = np.full(dim, 0.5)
-    start = time.perf_counter()
+    start = time.process_time()
     for _ in range(calls):
         fun(x)
-    return (time.perf_counter() - start) / calls
+    return (time.process_time() - start) / calls
 
 
 def driver_times(method: str, dim: int, sizes, seed: int = 0, cap: float = DRIVER_TIME_CAP):
-    """Cumulative driver seconds at each size reached, the points, and a stop note.
+    """Cumulative driver CPU seconds at each size reached, the points, and a stop note.
 
     Stops at the first size the driver cannot reach: it converged, or its run passed
     ``cap`` seconds.
@@ -58,19 +62,19 @@ def driver_times(method: str, dim: int, sizes, seed: int = 0, cap: float = DRIVE
     driver = get_method(method)([(0.0, 1.0)] * dim, rng=seed, **OPTIONS.get(method, {}))
     fun_cost = seconds_per_call(bumpy, dim)
     checkpoints, points, note = {}, [], ""
-    start = time.perf_counter()
+    start = time.process_time()
     for size in sizes:
         while len(driver.history) < size and not note:
-            xs = driver.ask(1)
-            driver.tell(xs, [bumpy(x) for x in xs])
-            points.extend(xs)
-            if driver.finished_message is not None:
+            asked = driver.ask(1)
+            driver.tell(asked, [bumpy(x) for x in asked.x])
+            points.extend(asked.x)
+            if driver.finished is not None:
                 note = f"stopped by itself after {len(driver.history)} samples"
-            elif time.perf_counter() - start > cap:
+            elif time.process_time() - start > cap:
                 note = f"stopped past {cap:.0f} s after {len(driver.history)} samples"
         if len(driver.history) < size:
             break
-        checkpoints[size] = time.perf_counter() - start - fun_cost * len(driver.history)
+        checkpoints[size] = time.process_time() - start - fun_cost * len(driver.history)
     return checkpoints, np.array(points), note
 
 
@@ -92,7 +96,7 @@ def _initial_simplex_rows(points: np.ndarray) -> list[int]:
 
 def _qhull_worker(points: np.ndarray, sizes, connection) -> None:
     """Send (size, seconds) at each size, then a final (size, note) when stopping early."""
-    start = time.perf_counter()
+    start = time.process_time()
     first = _initial_simplex_rows(points)
     rest = np.delete(np.arange(len(points)), first)
     triangulation = Delaunay(points[first], incremental=True)
@@ -102,7 +106,7 @@ def _qhull_worker(points: np.ndarray, sizes, connection) -> None:
         except QhullError as error:
             connection.send((added, f"{str(error).splitlines()[0][:90]}... at point {added}"))
             break
-        elapsed = time.perf_counter() - start
+        elapsed = time.process_time() - start
         if added in sizes:
             connection.send((added, elapsed))
         if elapsed > SCIPY_TIME_CAP:
@@ -206,6 +210,16 @@ def main(argv: list[str] | None = None) -> None:
             f"- {dim}D: " + crossover(results["tree"], results["probabilistic"], sizes)
         )
 
+    tree_sizes = () if args.quick else TREE_SIZES
+    tree_lines = ["| dim | " + " | ".join(f"n ≤ {n}" for n in tree_sizes) + " |"]
+    tree_lines.append("|" + "---|" * (len(tree_sizes) + 1))
+    for dim in dims if tree_sizes else ():
+        checkpoints, _, note = driver_times("tree", dim, tree_sizes, cap=TREE_TIME_CAP)
+        tree_lines.append(f"| {dim} | " + " | ".join(per_sample_ms(checkpoints, tree_sizes)) + " |")
+        print("tree", tree_lines[-1], note, flush=True)
+        if note:
+            notes.append(f"- {dim}D tree to {tree_sizes[-1]}: {note}.")
+
     memory = ["| dim | method | peak MB | note |", "|---|---|---|---|"]
     for dim in memory_dims:
         for method in METHODS:
@@ -218,7 +232,8 @@ def main(argv: list[str] | None = None) -> None:
         "",
         *provenance("overhead.py", argv),
         "",
-        "Milliseconds of driver time (ask + tell, function cost subtracted) per sample, "
+        "Milliseconds of driver CPU time (time.process_time; ask + tell, function cost "
+        "subtracted) per sample, "
         "averaged over the samples of each size interval (e.g. the column n ≤ 1000 covers "
         "samples 501..1000), one run, seed 0, unit cube, options "
         f"{OPTIONS}. qhull add_points: scipy's incremental Delaunay adding the "
@@ -230,13 +245,21 @@ def main(argv: list[str] | None = None) -> None:
         "",
         *notes,
         "",
+        f"## tree up to {tree_sizes[-1] if tree_sizes else '—'} samples",
+        "",
+        "Milliseconds of driver CPU time per sample in each size interval, as above.",
+        "",
+        *tree_lines,
+        "",
         "## Where tree overtakes probabilistic",
         "",
         *crossovers,
         "",
         f"## Peak traced memory at {memory_size} samples",
         "",
-        "tracemalloc peak (Python and numpy allocations) of one run to that size.",
+        "tracemalloc peak (Python and numpy allocations) of one run to that size; the "
+        "triangulation's arrays are numpy arrays (traced), its kernels' scratch is small "
+        "and freed per insertion (numba's allocator, not traced).",
         "",
         *memory,
         "",
