@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from scipy.spatial import Delaunay
 
 from viewplan.errors import ViewplanValueError
+from viewplan.optimize import delaunay_kernels
 from viewplan.optimize.delaunay import DelaunayTriangulation
 from viewplan.optimize.predicates import (
     barycentric_exact,
@@ -167,16 +168,30 @@ def test_insphere_exact_matches_rational_circumcentre(seed, d, flip):
 
 
 @settings(max_examples=60, deadline=None)
+def kernel_circumspheres(vertices: np.ndarray):
+    """The compiled kernel's cached spheres of simplices (k, d+1, d), as circumspheres()."""
+    k, width, d = vertices.shape
+    points = vertices.reshape(k * width, d).copy()
+    rows = np.arange(k * width, dtype=np.int32).reshape(k, width)
+    spheres = np.empty((k, d + 2))
+    to_bary = np.empty((k, d, d))
+    for row in range(k):
+        delaunay_kernels.write_sphere(points, rows, spheres, to_bary, True, row)
+    return spheres[:, :d], spheres[:, d], spheres[:, d + 1], to_bary
+
+
+@pytest.mark.parametrize("spheres_of", [circumspheres, kernel_circumspheres])
+@settings(deadline=None)
 @given(
     seed=st.integers(0, 2**32 - 1),
     d=st.integers(2, 5),
     squash=st.sampled_from([1.0, 1e-4, 1e-8]),
 )
-def test_circumcentre_error_bound_holds(seed, d, squash):
+def test_circumcentre_error_bound_holds(spheres_of, seed, d, squash):
     rng = np.random.default_rng(seed)
     vertices = rng.random((3, d + 1, d))
     vertices[:, -1] = vertices[:, :-1].mean(axis=1) + squash * vertices[:, -1]  # slivers
-    centres, radii2, err, _ = circumspheres(vertices)
+    centres, radii2, err, _ = spheres_of(vertices)
     for k in range(3):
         exact = exact_circumcentre(vertices[k])
         gap = math.sqrt(
@@ -185,13 +200,14 @@ def test_circumcentre_error_bound_holds(seed, d, squash):
         assert gap <= err[k]
 
 
+@pytest.mark.parametrize("spheres_of", [circumspheres, kernel_circumspheres])
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), d=st.integers(2, 4), shift=st.integers(-60, 60))
-def test_insphere_filter_never_contradicts_exact(seed, d, shift):
+def test_insphere_filter_never_contradicts_exact(spheres_of, seed, d, shift):
     # points on, and a few ulps off, the circumsphere of a random simplex
     rng = np.random.default_rng(seed)
     vertices = rng.random((1, d + 1, d))
-    centres, radii2, err, _ = circumspheres(vertices)
+    centres, radii2, err, _ = spheres_of(vertices)
     direction = rng.normal(size=d)
     direction /= np.linalg.norm(direction)
     point = centres[0] + direction * math.sqrt(radii2[0]) * (1 + shift * 2**-52)

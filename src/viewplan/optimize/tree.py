@@ -56,7 +56,12 @@ class TreeSearch(RegionSearch):
         self._box_alive = np.zeros(64, dtype=bool)
         self._box_complete = np.zeros(64, dtype=bool)
         self._n_boxes = 0
-        self._waiting: list[int] = []  # boxes whose corners are not all evaluated
+        # boxes whose corners are not all evaluated: a count of the unknown corners per
+        # box and, per unknown vertex, the boxes waiting on it (no scan of the boxes)
+        self._box_missing = np.zeros(64, dtype=np.int64)
+        self._waiting_on: dict[int, list[int]] = {}
+        self._n_waiting = 0
+        self._ready: list[int] = []  # boxes whose last corner has just become known
         self._add_box(np.zeros(d, dtype=np.int64), np.full(d, 2**GRID_BITS, dtype=np.int64))
 
     # -- region structure -------------------------------------------------------
@@ -77,6 +82,7 @@ class TreeSearch(RegionSearch):
         vertex = self._vertex_of.get(key)
         if vertex is None:
             vertex = self._vertex_of[key] = len(self._vertex_of)
+            self._waiting_on[vertex] = []
             if vertex >= len(self._vertex_f):
                 self._vertex_f = np.concatenate([self._vertex_f, np.full(vertex + 1, np.nan)])
             self._to_ask.append(key)
@@ -85,15 +91,25 @@ class TreeSearch(RegionSearch):
     def _add_box(self, lo: np.ndarray, hi: np.ndarray) -> None:
         box = self._n_boxes
         if box >= len(self._box_alive):
-            for name in ("_box_lo", "_box_hi", "_box_corners", "_box_alive", "_box_complete"):
+            for name in ("_box_lo", "_box_hi", "_box_corners", "_box_alive", "_box_complete",
+                         "_box_missing"):  # fmt: skip
                 old = getattr(self, name)
                 setattr(self, name, np.concatenate([old, np.zeros_like(old)]))
         corners = lo + self._offsets * (hi - lo)
         self._box_lo[box], self._box_hi[box] = lo, hi
-        self._box_corners[box] = [self._vertex(tuple(c)) for c in corners.tolist()]
+        vertices = [self._vertex(tuple(c)) for c in corners.tolist()]
+        self._box_corners[box] = vertices
         self._box_alive[box] = True
         self._n_boxes += 1
-        self._waiting.append(box)
+        missing = 0
+        for vertex in vertices:
+            if vertex in self._waiting_on:
+                self._waiting_on[vertex].append(box)
+                missing += 1
+        self._box_missing[box] = missing
+        self._n_waiting += 1
+        if not missing:
+            self._ready.append(box)
 
     def _bisect(self, box: int) -> None:
         """Replace ``box`` by its two halves across its longest side (if it has room)."""
@@ -127,12 +143,12 @@ class TreeSearch(RegionSearch):
         return self.to_box(np.array(keys, dtype=float) / 2.0**GRID_BITS)
 
     def _collect_complete(self) -> list[int]:
-        """Mark and queue waiting boxes whose corners are all known; return them."""
-        known = [
-            b for b in self._waiting if not np.isnan(self._vertex_f[self._box_corners[b]]).any()
-        ]
+        """Mark the boxes whose corners have all become known complete; return them, in
+        the order they were made."""
+        known = sorted(self._ready)
         if known:
-            self._waiting = [b for b in self._waiting if b not in set(known)]
+            self._ready = []
+            self._n_waiting -= len(known)
             self._box_complete[known] = True
         return known
 
@@ -141,9 +157,14 @@ class TreeSearch(RegionSearch):
         for key, value in zip(map(tuple, keys.tolist()), fs.tolist(), strict=True):
             if key in self._awaiting:  # points the tree did not ask for are only recorded
                 self._awaiting.discard(key)
-                self._vertex_f[self._vertex_of[key]] = value
+                vertex = self._vertex_of[key]
+                self._vertex_f[vertex] = value
+                for box in self._waiting_on.pop(vertex):
+                    self._box_missing[box] -= 1
+                    if not self._box_missing[box]:
+                        self._ready.append(box)
         complete = self._collect_complete()
         if not self._observe(fs):
             self._enqueue(complete)
-        if not self._waiting:
+        if not self._n_waiting:
             self._check_converged()
