@@ -186,6 +186,7 @@ def main(argv: list[str] | None = None) -> None:
         "overhead_quick.md" if args.quick else "overhead.md"
     )
 
+    driver_times("probabilistic", 3, (50,))  # compile (or load) the numba kernels untimed
     header = "| dim | method | " + " | ".join(f"n ≤ {n}" for n in sizes) + " |"
     lines = [header, "|" + "---|" * (len(sizes) + 2)]
     crossovers, notes = [], []
