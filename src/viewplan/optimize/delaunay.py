@@ -50,6 +50,7 @@ from __future__ import annotations
 import functools
 import itertools
 import math
+import types
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,7 +70,7 @@ _LOOKAHEAD_DIM = 3  # highest dimension whose cavity search tests two rings at o
 
 
 @functools.cache
-def _kernels():
+def _kernels() -> types.ModuleType:
     """The compiled kernels, imported on first use (numba loads in ~0.3 s; the first
     call of each kernel compiles it or loads it from numba's on-disk cache)."""
     from viewplan.optimize import delaunay_kernels

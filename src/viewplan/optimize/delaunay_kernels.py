@@ -22,9 +22,20 @@ k) int32; ``spheres`` (rows, d + 2) float (centre, squared radius, centre error 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
 
 import numpy as np
 from numba import njit
+
+Array = np.ndarray[Any, Any]
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def _compiled(function: _F) -> _F:
+    """``numba.njit(cache=True)``, typed for mypy (numba ships no type hints)."""
+    return cast(_F, njit(cache=True)(function))
+
 
 EPS = float(np.finfo(float).eps)
 
@@ -36,8 +47,11 @@ NO_SEED = 4  # grow_cavity: the start and its ring are not in conflict
 DONE = 5  # grow_cavity: the cavity is complete
 
 
-@njit(cache=True)
-def _edge_coordinates(points, vertices, to_bary, cached, row, p, lam, work):
+@_compiled
+def _edge_coordinates(
+    points: Array, vertices: Array, to_bary: Array, cached: bool, row: int, p: Array,
+    lam: Array, work: Array,
+) -> bool:  # fmt: skip
     """Barycentric coordinates 1..d of p in ``row`` into ``lam``; False if not finite."""
     d = p.shape[0]
     v0 = vertices[row, 0]
@@ -71,11 +85,14 @@ def _edge_coordinates(points, vertices, to_bary, cached, row, p, lam, work):
             for t in range(r + 1, d):
                 acc -= work[r, t] * lam[t]
             lam[r] = acc / work[r, r]
-    return np.all(np.isfinite(lam))
+    return bool(np.all(np.isfinite(lam)))
 
 
-@njit(cache=True)
-def walk(points, vertices, neighbors, to_bary, cached, row, p, steps, tol):
+@_compiled
+def walk(
+    points: Array, vertices: Array, neighbors: Array, to_bary: Array, cached: bool, row: int,
+    p: Array, steps: int, tol: float,
+) -> tuple[int, int, int]:  # fmt: skip
     """Walk from ``row`` towards ``p``, leaving through the most negative coordinate.
 
     Returns (row, status, steps left): FOUND, NEEDS_EXACT (``row``'s float coordinates
@@ -110,8 +127,10 @@ def walk(points, vertices, neighbors, to_bary, cached, row, p, steps, tol):
     return row, OUT_OF_STEPS, steps
 
 
-@njit(cache=True)
-def _unvisited(neighbors, mark, slot, rows, n_rows, queued, out):
+@_compiled
+def _unvisited(
+    neighbors: Array, mark: Array, slot: Array, rows: Array, n_rows: int, queued: int, out: Array
+) -> tuple[Array, int]:  # fmt: skip
     """Distinct neighbours of ``rows[:n_rows]`` not marked this search, the last copy of
     each kept, in order, written to ``out`` (grown if needed); marks them. Returns
     (out, count)."""
@@ -139,11 +158,12 @@ def _unvisited(neighbors, mark, slot, rows, n_rows, queued, out):
     return out, count
 
 
-@njit(cache=True)
+@_compiled
 def grow_cavity(
-    points, vertices, neighbors, spheres, mark, slot, verdict_stamp, verdict,
-    exact_stamp, p, start, queued, look_ahead, seeded, cavity, pending,
-):  # fmt: skip
+    points: Array, vertices: Array, neighbors: Array, spheres: Array, mark: Array,
+    slot: Array, verdict_stamp: Array, verdict: Array, exact_stamp: int, p: Array,
+    start: int, queued: int, look_ahead: bool, seeded: bool, cavity: Array, pending: Array,
+) -> tuple[int, int]:  # fmt: skip
     """Rows of all simplices in conflict with ``p`` (breadth-first from ``start``).
 
     Each round tests the unvisited neighbours of the last round's conflicts (and, with
@@ -234,8 +254,10 @@ def grow_cavity(
     return DONE, n_cav
 
 
-@njit(cache=True)
-def nearest_vertex(points, vertices, rows, n_rows, p):
+@_compiled
+def nearest_vertex(
+    points: Array, vertices: Array, rows: Array, n_rows: int, p: Array
+) -> tuple[int, float]:  # fmt: skip
     """(vertex id, squared distance) of the vertex of ``rows[:n_rows]`` nearest to p."""
     best, best_d2 = -1, np.inf
     for a in range(n_rows):
@@ -250,8 +272,8 @@ def nearest_vertex(points, vertices, rows, n_rows, p):
     return best, best_d2
 
 
-@njit(cache=True)
-def _invert(edges, inverse):
+@_compiled
+def _invert(edges: Array, inverse: Array) -> None:
     """Float inverse of the (d, d) ``edges`` into ``inverse`` (Gauss-Jordan, partial
     pivoting); the pseudo-inverse of a float-singular sliver (the a-posteriori error
     bound measures either)."""
@@ -285,8 +307,10 @@ def _invert(edges, inverse):
             inverse[r, c] = work[r, d + c]
 
 
-@njit(cache=True)
-def write_sphere(points, vertices, spheres, to_bary, cached, row):
+@_compiled
+def write_sphere(
+    points: Array, vertices: Array, spheres: Array, to_bary: Array, cached: bool, row: int
+) -> None:  # fmt: skip
     """Cache the circumsphere of ``row`` with a bound on its centre's error (the
     computation of :func:`viewplan.optimize.predicates.circumspheres`, one simplex); a
     non-finite sphere gets a finite stand-in with an infinite bound (always exact)."""
@@ -361,8 +385,8 @@ def write_sphere(points, vertices, spheres, to_bary, cached, row):
                 to_bary[row, r, c] = inverse[c, r]
 
 
-@njit(cache=True)
-def _match_facets(new_vertices, skip, k, local):
+@_compiled
+def _match_facets(new_vertices: Array, skip: Array, k: int, local: Array) -> Array:
     """Neighbours among ``k`` new simplices around the newest vertex by pairing their
     facets through it (all but the one opposite it, column ``skip``): ``local[i, j]`` is
     the index of the simplex across facet j of simplex i, -1 if none."""
@@ -414,11 +438,13 @@ def _match_facets(new_vertices, skip, k, local):
     return local
 
 
-@njit(cache=True)
+@_compiled
 def retriangulate(
-    points, vertices, neighbors, spheres, to_bary, cached, mark, id_of, vertex_simplex,
-    free, table_ids, table_rows, counters, cavity, n_cav, member, p, vid, removed, created,
-):  # fmt: skip
+    points: Array, vertices: Array, neighbors: Array, spheres: Array, to_bary: Array,
+    cached: bool, mark: Array, id_of: Array, vertex_simplex: Array, free: Array,
+    table_ids: Array, table_rows: Array, counters: Array, cavity: Array, n_cav: int,
+    member: int, p: Array, vid: int, removed: Array, created: Array,
+) -> int:  # fmt: skip
     """Replace the cavity ``cavity[:n_cav]`` (rows marked ``member``) by the star of
     vertex ``vid`` at ``p`` over its boundary, in place.
 
