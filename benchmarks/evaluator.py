@@ -11,12 +11,14 @@ Rates are per CPU second of this process (``time.process_time``), so other work 
 shared machine inflates them less than wall-clock rates would; each is the best of
 ``--repeat`` runs (as timeit does), and the wall-clock rate of that run is printed too.
 
-    python benchmarks/evaluator.py [--evaluations N] [--batch N] [--repeat R] [--seed S]
+    python benchmarks/evaluator.py [--demo] [--evaluations N] [--batch N] [--repeat R] [--seed S]
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
+import pstats
 import time
 from collections import defaultdict
 
@@ -24,7 +26,7 @@ import numpy as np
 
 from viewplan.evaluation.evaluator import Evaluator
 from viewplan.geometry.transforms import look_at
-from viewplan.scene.io import scene_from_dict
+from viewplan.scene.io import demo_scene, scene_from_dict
 
 
 def box(name, xyz, size, **extra):
@@ -120,16 +122,39 @@ class _Timed:
         return result
 
 
+def floor_per_evaluation(evaluator: Evaluator, cam2world: np.ndarray) -> dict[str, float]:
+    """CPU seconds per full evaluation of ``evaluate_many(cam2world, full=True)`` spent
+    in the raw GEOS and fcl work: the own time of shapely's API functions (they only
+    check arguments and call GEOS; its ``decorators`` wrapper excluded) and of the two
+    methods of :class:`~viewplan.geometry.collision.CollisionWorld` that call fcl
+    (``check``, ``self_contacts``). This is the floor no Python around that work can
+    beat. Measured with cProfile (whose overhead falls on the Python frames; the
+    profiled total is reported beside it)."""
+    profile = cProfile.Profile(time.process_time)
+    start = time.process_time()
+    profile.runcall(evaluator.evaluate_many, cam2world, full=True)
+    total = time.process_time() - start
+    floor = {"shapely (GEOS)": 0.0, "fcl": 0.0}
+    for (filename, _, function), (_, _, own, _, _) in pstats.Stats(profile).stats.items():
+        if "/shapely/" in filename and not filename.endswith("decorators.py"):
+            floor["shapely (GEOS)"] += own
+        elif filename.endswith("geometry/collision.py") and function in ("check", "self_contacts"):
+            floor["fcl"] += own
+    floor["profiled total"] = total
+    return {name: seconds / len(cam2world) for name, seconds in floor.items()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--evaluations", type=int, default=2000)
     parser.add_argument("--batch", type=int, default=100_000)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--demo", action="store_true", help="the demo scene, not WORKCELL")
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     start = time.perf_counter()
-    evaluator = Evaluator(scene_from_dict(WORKCELL))
+    evaluator = Evaluator(demo_scene() if args.demo else scene_from_dict(WORKCELL))
     print(f"build: {1e3 * (time.perf_counter() - start):.1f} ms")
 
     poses = candidates(evaluator, args.evaluations, rng)
@@ -153,6 +178,13 @@ def main() -> None:
     rate = args.evaluations / cpu
     print(f"evaluate_many with early discard: {rate:,.0f} evaluations/s per CPU second")
 
+    floor = floor_per_evaluation(evaluator, poses[:1000])
+    raw = floor["shapely (GEOS)"] + floor["fcl"]
+    print(
+        "floor: raw GEOS + fcl work inside evaluate_many(full=True), CPU us per evaluation: "
+        + ", ".join(f"{name} {1e6 * seconds:.0f}" for name, seconds in floor.items())
+        + f"; floor {1e6 * raw:.0f} us = {1 / raw:,.0f} evaluations/s at most"
+    )
     print("time per test in evaluate (CPU us per call, mean over 500 full cascades, best run):")
     runs = [time_per_test(evaluator, poses[:500]) for _ in range(args.repeat)]
     for name in runs[0]:

@@ -19,7 +19,6 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from viewplan.geometry.projection import clip_to_image, silhouette
-from viewplan.geometry.transforms import invert
 
 if TYPE_CHECKING:
     import shapely
@@ -167,12 +166,18 @@ class Context:
 
     @cached_property
     def world2cam(self) -> np.ndarray:
-        return invert(self.cam2world)
+        """(4, 4) world -> camera (the rigid inverse of :attr:`cam2world`)."""
+        rotation = self.cam2world[:3, :3].T
+        world2cam = np.eye(4)
+        world2cam[:3, :3] = rotation
+        world2cam[:3, 3] = -rotation @ self.cam2world[:3, 3]
+        return world2cam
 
     @cached_property
     def task_cam(self) -> np.ndarray:
-        """(v, 3) task vertices in the camera frame (m)."""
-        return self.batch.task_cam[0]
+        """(v, 3) task vertices in the camera frame (m); set by ``evaluate_many`` from
+        its batch."""
+        return (self.workcell.task_vertices - self.cam2world[:3, 3]) @ self.cam2world[:3, :3]
 
     @cached_property
     def task_polygon(self) -> shapely.Polygon:

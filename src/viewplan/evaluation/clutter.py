@@ -34,9 +34,9 @@ class Clutter(ViewTest):
         behind_area = union_area(analysis.overlaps[touching & ~analysis.in_front])
         surround = shapely.buffer(analysis.task, analysis.margin, join_style="mitre")
         near = clutters & shapely.intersects(analysis.silhouettes, surround)
-        near_parts = shapely.intersection(analysis.silhouettes[near], surround)
-        around_area = union_area(near_parts) - union_area(analysis.overlaps[touching])
-        fraction = (behind_area + max(around_area, 0.0)) / analysis.task_area
+        band = shapely.difference(surround, analysis.task)  # the ring around the task
+        around_area = union_area(shapely.intersection(analysis.silhouettes[near], band))
+        fraction = (behind_area + around_area) / analysis.task_area
         names = [name for name, hit in zip(analysis.names, near, strict=True) if hit]
         detail = {
             "clutter_fraction": fraction,

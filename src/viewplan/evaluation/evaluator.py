@@ -133,8 +133,10 @@ class Evaluator:
             test.name: test.measure(batch) for test in self.cheap_tests if test is not kinematics
         }
         evaluations = []
+        task_cam = batch.task_cam
         for index, pose in enumerate(cam2world):
             context = Context(self.workcell, pose)
+            context.task_cam = task_cam[index]  # seeds the cached property
             known = {kinematics.name: settled(context, index)}
             for name, values in measured.items():
                 known[name] = ViewTest.result_at(values, index)

@@ -29,16 +29,16 @@ def unreachable_badness(shortfall: np.ndarray, settings) -> np.ndarray:
     return settings.infeasible + soft
 
 
-def shortfall(robot, flange2world: np.ndarray) -> np.ndarray:
+def shortfall(robot, flange2world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(n,) how far poses (n, 4, 4) no branch reaches within the limits are from
     reachable: the reach deficit (m) when out of reach, else the least joint-limit
-    excess (rad; 0 where the model cannot measure it)."""
+    excess (rad; 0 where the model cannot measure it); and (n,) out of reach."""
     deficit = robot.reach_deficit(flange2world)
     in_reach = deficit <= 0
     if in_reach.any():
         excess = robot.limit_excess(flange2world[in_reach])
         deficit[in_reach] = np.where(np.isfinite(excess), excess, 0.0)
-    return deficit
+    return deficit, ~in_reach
 
 
 @register("kinematics")
@@ -49,22 +49,26 @@ class Kinematics(ViewTest):
     binary = True
 
     def measure(self, batch: CandidateBatch) -> dict[str, np.ndarray]:
-        _, _, valid, deficit = self._ik(batch)
+        _, _, valid, deficit, _ = self._ik(batch)
         reachable = valid.any(axis=1)
         badness = np.where(reachable, 0.0, unreachable_badness(deficit, self.workcell.settings))
         return {"badness": badness, "shortfall": deficit, "reachable": reachable}
 
-    def _ik(self, batch: CandidateBatch) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _ik(self, batch: CandidateBatch):
         """IK of every candidate: flange2world (n, 4, 4), solutions (n, k, dof), valid
-        (n, k) and :func:`shortfall` (n,) (0 for reachable candidates)."""
+        (n, k) and :func:`shortfall`'s (n,) deficit (0 for reachable candidates) and
+        (n,) out of reach."""
         robot = self.workcell.camera_robot
         flange2world = batch.cam2world @ self.workcell.flange2cam
         solutions, valid = robot.ik_batch(flange2world)
         deficit = np.zeros(len(batch))
+        out_of_reach = np.zeros(len(batch), dtype=bool)
         unreachable = ~valid.any(axis=1)
         if unreachable.any():
-            deficit[unreachable] = shortfall(robot, flange2world[unreachable])
-        return flange2world, solutions, valid, deficit
+            deficit[unreachable], out_of_reach[unreachable] = shortfall(
+                robot, flange2world[unreachable]
+            )
+        return flange2world, solutions, valid, deficit, out_of_reach
 
     def __call__(self, context: Context) -> TestResult:
         """Fill in the missing cam2world / flange2world / joints of ``context``."""
@@ -82,28 +86,29 @@ class Kinematics(ViewTest):
         """IK for every candidate of ``batch`` at once; returns ``settle(context, i)``,
         which fills candidate i's ``context`` (made from ``batch.cam2world[i]``) and
         gives the result :meth:`__call__` would."""
-        flange2world, solutions, valid, deficit = self._ik(batch)
+        flange2world, solutions, valid, deficit, out_of_reach = self._ik(batch)
 
         def settle(context: Context, index: int) -> TestResult:
             context.flange2world = flange2world[index]
-            return self._settle(context, solutions[index], valid[index], deficit[index])
+            shortfall_of = (deficit[index], out_of_reach[index])
+            return self._settle(context, solutions[index], valid[index], shortfall_of)
 
         return settle
 
-    def _settle(self, context: Context, solutions, valid, deficit) -> TestResult:
-        """Set ``context``'s branches and joints from one pose's IK; ``deficit`` (m) is
-        computed when None and needed."""
+    def _settle(self, context: Context, solutions, valid, known_shortfall) -> TestResult:
+        """Set ``context``'s branches and joints from one pose's IK; ``known_shortfall``
+        ((deficit, out of reach) of :func:`shortfall`) is computed when None and needed."""
         context.branches = solutions[valid]
         if len(context.branches):
             context.joints = context.branches[0]
             return TestResult(0.0, {"branches": len(context.branches)})
-        robot = self.workcell.camera_robot
-        reach = float(robot.reach_deficit(context.flange2world[None])[0])
-        if deficit is None:
-            deficit = shortfall(robot, context.flange2world[None])[0]
+        if known_shortfall is None:
+            deficits, out = shortfall(self.workcell.camera_robot, context.flange2world[None])
+            known_shortfall = (deficits[0], out[0])
+        deficit, out_of_reach = known_shortfall
         badness = float(unreachable_badness(np.array(deficit), self.workcell.settings))
-        if reach > 0:
-            return TestResult(badness, {"reach_deficit": reach, "reason": "out of reach"})
+        if out_of_reach:
+            return TestResult(badness, {"reach_deficit": float(deficit), "reason": "out of reach"})
         return TestResult(badness, {"limit_excess": float(deficit), "reason": "joint limits"})
 
     def _from_joints(self, context: Context) -> TestResult:
