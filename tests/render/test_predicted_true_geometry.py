@@ -36,7 +36,9 @@ def test_the_task_under_an_arch_is_drawn_as_judged(tmp_path):
     )
     ax = figure.axes[0]
     (visible,) = [p for p in patches(ax, COLOURS["task"]) if p.get_linewidth() > 2]
-    drawn_visible = shapely.Polygon(visible.get_path().vertices[:-1])
+    drawn_visible = shapely.union_all(
+        [shapely.Polygon(ring) for ring in visible.get_path().to_polygons() if len(ring) > 2]
+    )
     task_area = evaluation.details["visibility"]["task_polygon"].area
     assert drawn_visible.area == pytest.approx((1 - occluded) * task_area, rel=0.02)
     # the arch is drawn by its front faces: the opening under the beam stays open

@@ -30,7 +30,8 @@ class Occlusion(ViewTest):
         front = np.flatnonzero(analysis.in_front)
         if len(front) == 0:
             return TestResult(0.0, {"occluded_fraction": 0.0, "worst_occluder": None})
-        covered = shapely.union_all(analysis.overlaps[front])
+        overlaps = analysis.overlaps[front]
+        covered = overlaps[0] if len(front) == 1 else shapely.union_all(overlaps)
         fraction = min(covered.area / analysis.task_area, 1.0)
         areas = analysis.area_by_name(front)
         detail = {

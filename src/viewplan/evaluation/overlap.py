@@ -94,7 +94,11 @@ def image_overlap(context: Context) -> ImageOverlap:
     analysis.silhouettes = np.concatenate([outlines[~concave], facets.outlines])
     # The predicate is far cheaper than an overlay; only touching pairs get one.
     analysis.overlaps = np.full(len(owners), EMPTY, dtype=object)
-    touching = shapely.intersects(analysis.silhouettes, task)
+    low, high = np.asarray(task.bounds[:2]), np.asarray(task.bounds[2:])
+    boxes = shapely.bounds(analysis.silhouettes)  # (m, 4): only overlapping boxes may touch
+    maybe = np.all((boxes[:, 2:] >= low) & (boxes[:, :2] <= high), axis=1)
+    touching = np.zeros(len(owners), dtype=bool)
+    touching[maybe] = shapely.intersects(analysis.silhouettes[maybe], task)
     analysis.overlaps[touching] = shapely.intersection(analysis.silhouettes[touching], task)
     analysis.overlap_areas = shapely.area(analysis.overlaps)
     covering = analysis.overlap_areas > 0
