@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
+import pickle
 import sys
 import time
 from collections.abc import Callable
@@ -245,7 +246,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--budget", type=int, default=1000)
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" /
                         "heldout.md")  # fmt: skip
+    parser.add_argument("--raw", type=Path, default=None,
+                        help="also save the per-run counts here (pickle)")  # fmt: skip
+    parser.add_argument("--merge", type=Path, nargs="+", default=None,
+                        help="write the table from --raw files of runs on disjoint function "
+                        "subsets (same methods, seeds, budget) instead of running")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.merge:
+        rows, runs, args.seeds, args.budget = merge(args.merge)
+        args.functions = [f for f in HELDOUT if f in rows[next(iter(rows))]]
+        write_table(rows, args, argv, runs)
+        return
 
     # compile (or load) the triangulation's numba kernels outside the timed runs
     minimize(lambda x: float(np.sum(x**2)), [(0.0, 1.0)] * 3, "probabilistic", max_evals=40)
@@ -259,12 +270,41 @@ def main(argv: list[str] | None = None) -> None:
             cells = f"{cell(result[:, 0]):>12s} {cell(result[:, 1]):>12s}"
             print(f"{SHORT[name]:10s} {f:17s} {cells} {result[:, -1].mean():7.3f} s", flush=True)
 
+    if args.raw:
+        saved = {"rows": rows, "argv": argv or sys.argv[1:], "seeds": args.seeds,
+                 "budget": args.budget}  # fmt: skip
+        args.raw.write_bytes(pickle.dumps(saved))
+    write_table(rows, args, argv, [])
+
+
+def merge(paths: list[Path]) -> tuple[dict[str, dict[str, np.ndarray]], list[str], int, int]:
+    """Rows of several --raw files (disjoint functions), each run's arguments, and the
+    (common) seeds and budget."""
+    rows: dict[str, dict[str, np.ndarray]] = {}
+    runs = []
+    for path in paths:
+        saved = pickle.loads(path.read_bytes())
+        runs.append(" ".join(saved["argv"]))
+        for method, per_function in saved["rows"].items():
+            rows.setdefault(method, {}).update(per_function)
+    return rows, runs, saved["seeds"], saved["budget"]
+
+
+def write_table(rows: dict, args: argparse.Namespace, argv: list[str] | None, runs: list[str]):
+    args.methods = list(rows)
     stochastic = [SHORT[m] for m in args.methods if m not in DETERMINISTIC]
+    parts = (
+        ["The functions were run in separate processes on disjoint subsets (all methods of a "
+         "function in one process), merged from their --raw files; the runs: "
+         + "; ".join(f"`python benchmarks/heldout.py {r}`" for r in runs) + ".", ""]
+        if runs else []
+    )  # fmt: skip
     lines = [
         "# Held-out suite: evaluations to within 1 % and 0.01 % of the minimum",
         "",
         *provenance("heldout.py", argv),
         "",
+        *parts,
         f"{len(args.functions)} functions of `benchmarks/heldout_functions.py` (never used "
         f"for tuning). A run stops at the 0.01 % target or after {args.budget} "
         "evaluations; the gap is (f - f\\*)/max(|f\\*|, 1). Cells: median evaluations "

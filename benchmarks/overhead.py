@@ -178,10 +178,17 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="sizes up to 1,000, no 6D")
     parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--dims", type=int, nargs="+", default=None)
+    parser.add_argument("--sizes", type=int, nargs="+", default=None)
+    parser.add_argument("--tree-dims", type=int, nargs="*", default=None)
+    parser.add_argument("--tree-sizes", type=int, nargs="+", default=None)
+    parser.add_argument("--memory-size", type=int, default=None, help="0: no memory runs")
     args = parser.parse_args(argv)
-    sizes = SIZES[:3] if args.quick else SIZES
-    dims = DIMS[:2] if args.quick else DIMS
+    sizes = args.sizes or (SIZES[:3] if args.quick else SIZES)
+    dims = args.dims or (DIMS[:2] if args.quick else DIMS)
     memory_dims, memory_size = ((3,), 1000) if args.quick else ((3, 6), 5000)
+    if args.memory_size is not None:
+        memory_dims, memory_size = (memory_dims if args.memory_size else ()), args.memory_size
     out = args.out or Path(__file__).parent / "results" / (
         "overhead_quick.md" if args.quick else "overhead.md"
     )
@@ -211,10 +218,11 @@ def main(argv: list[str] | None = None) -> None:
             f"- {dim}D: " + crossover(results["tree"], results["probabilistic"], sizes)
         )
 
-    tree_sizes = () if args.quick else TREE_SIZES
+    tree_sizes = args.tree_sizes or (() if args.quick else TREE_SIZES)
+    tree_dims = dims if args.tree_dims is None else args.tree_dims
     tree_lines = ["| dim | " + " | ".join(f"n ≤ {n}" for n in tree_sizes) + " |"]
     tree_lines.append("|" + "---|" * (len(tree_sizes) + 1))
-    for dim in dims if tree_sizes else ():
+    for dim in tree_dims if tree_sizes else ():
         checkpoints, _, note = driver_times("tree", dim, tree_sizes, cap=TREE_TIME_CAP)
         tree_lines.append(f"| {dim} | " + " | ".join(per_sample_ms(checkpoints, tree_sizes)) + " |")
         print("tree", tree_lines[-1], note, flush=True)
