@@ -13,7 +13,12 @@ from viewplan.planner import plan
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 #: Evaluation budgets: the URDF arm's numerical IK makes its evaluations ~50x dearer.
-BUDGETS = {"inspection_urdf.yaml": 30, "servoing.yaml": 120, "monitoring.yaml": 120}
+BUDGETS = {
+    "inspection_urdf.yaml": 30,
+    "servoing.yaml": 120,
+    "monitoring.yaml": 120,
+    "path_round_wall.yaml": 60,
+}
 
 
 #: Examples of several tasks, coverage sets and fixed cameras: planned as view sets
