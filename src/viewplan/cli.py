@@ -87,29 +87,10 @@ def _scene_default(key: str, default) -> str:
     return f"default: the scene's search.{key}, else {default}"
 
 
-def _add_search_options(parser: argparse.ArgumentParser) -> None:
+def _add_search_settings(parser: argparse.ArgumentParser) -> None:
+    """--method, --space, --max-evals, --time-limit, --seed, --target, --gain-tol."""
     from viewplan.settings import DEFAULT_MAX_EVALS, DEFAULT_METHOD, DEFAULT_SEED, DEFAULT_SPACE
 
-    parser.add_argument(
-        "--out",
-        metavar="DIR",
-        default=None,
-        help="write result.json, predicted.png, scene.png, convergence.png here "
-        "(a view set: result.json, view1.png ..., coverage.png)",
-    )
-    parser.add_argument(
-        "--views",
-        type=_positive_int,
-        metavar="K",
-        help="plan a set of K views that serve the tasks between them (greedy, then "
-        "refined jointly; --max-evals is per view)",
-    )
-    parser.add_argument(
-        "--coverage",
-        type=_fraction,
-        metavar="F",
-        help="plan as few views as cover the fraction F of a mesh task's surface",
-    )
     parser.add_argument(
         "--method",
         type=_method_name,
@@ -155,6 +136,30 @@ def _add_search_options(parser: argparse.ArgumentParser) -> None:
         help="stop when the largest expected gain <= TOL x the badness scale "
         "(diminishing returns; probabilistic and tree drivers)",
     )
+
+
+def _add_search_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="write result.json, predicted.png, scene.png, convergence.png here "
+        "(a view set: result.json, view1.png ..., coverage.png)",
+    )
+    parser.add_argument(
+        "--views",
+        type=_positive_int,
+        metavar="K",
+        help="plan a set of K views that serve the tasks between them (greedy, then "
+        "refined jointly; --max-evals is per view)",
+    )
+    parser.add_argument(
+        "--coverage",
+        type=_fraction,
+        metavar="F",
+        help="plan as few views as cover the fraction F of a mesh task's surface",
+    )
+    _add_search_settings(parser)
     parser.add_argument(
         "--batch",
         type=_positive_int,
@@ -282,6 +287,41 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", metavar="FILE", default=None, help="write the YAML here (default: stdout)"
     )
     export.set_defaults(run=_run_export)
+
+    batch = commands.add_parser(
+        "batch",
+        help="plan many scenes, or one scene for many task poses",
+        description="Plan every SCENE (YAML files, folders of them, or text lists of scene "
+        "paths), or with --task-poses one SCENE for each task pose; one result per plan and "
+        "a summary table (name, feasible, badness, evaluations, seconds, reason). A failing "
+        "scene is a row with its reason; the others go on.",
+    )
+    batch.add_argument("scenes", nargs="+", metavar="SCENE", help="scene file, folder or list")
+    batch.add_argument(
+        "--task-poses",
+        metavar="FILE",
+        help="YAML list of task poses ({xyz, rpy} or {matrix}, optional name): plan the one "
+        "SCENE once per pose",
+    )
+    batch.add_argument(
+        "--out",
+        metavar="DIR",
+        help="write DIR/<name>/result.json per plan and DIR/summary.csv, DIR/summary.json",
+    )
+    batch.add_argument(
+        "--workers",
+        type=_positive_int,
+        metavar="N",
+        help="local processes (default: one per CPU, at most one per plan)",
+    )
+    batch.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the plans on a Dask cluster (e.g. tcp://host:8786) instead of locally",
+    )
+    _add_search_settings(batch)
+    _add_stream_options(batch, "print the summary as JSON instead of a table")
+    batch.set_defaults(run=_run_batch)
     return parser
 
 
@@ -446,6 +486,75 @@ def _run_evaluate(args) -> int:
         written = write_evaluation(evaluation, scene, args.out, robots=evaluator.workcell.robots)
         _note(args, "wrote " + ", ".join(str(path) for path in written))
     return 0
+
+
+def _run_batch(args) -> int:
+    import time
+    from pathlib import Path
+
+    from viewplan import batch
+
+    if args.task_poses is not None:
+        if len(args.scenes) != 1:
+            raise ViewplanError("--task-poses takes exactly one SCENE")
+        jobs = batch.task_pose_jobs(_load(args.scenes[0]), args.task_poses)
+    else:
+        jobs = batch.scene_jobs(args.scenes)
+    options = dict(method=args.method, space=args.space, max_evals=args.max_evals)
+    options.update(seed=args.seed, time_limit=args.time_limit)
+    options.update(target=args.target, gain_tol=args.gain_tol)
+    workers = args.workers or max(1, min(os.cpu_count() or 1, len(jobs)))
+    results: dict[str, str] = {}
+    progress = None
+    if sys.stderr.isatty() and not args.quiet:
+        from viewplan.progress import ProgressBar
+
+        progress = ProgressBar(len(jobs), "plans", "plans/min")
+    start = time.perf_counter()
+
+    def done(row, result) -> None:
+        if result is not None:
+            results[row["name"]] = result
+        if progress is not None:
+            failed = len([r for r in rows_so_far if not r["feasible"]]) + (not row["feasible"])
+            rows_so_far.append(row)
+            progress.update(len(rows_so_far), time.perf_counter() - start, f"{failed} failed")
+
+    rows_so_far: list = []
+    try:
+        rows = batch.run_batch(
+            jobs, options, workers=workers, scheduler=args.scheduler, on_done=done
+        )
+    finally:
+        if progress is not None:
+            progress.close()
+    print(batch.summary_json(rows) if args.json else format_summary(rows))
+    if args.out is not None:
+        out = Path(args.out)
+        for name, text in results.items():
+            (out / name).mkdir(parents=True, exist_ok=True)
+            (out / name / "result.json").write_text(text + "\n")
+        (out / "summary.csv").write_text(batch.summary_csv(rows))
+        (out / "summary.json").write_text(batch.summary_json(rows) + "\n")
+        _note(
+            args,
+            f"wrote {out / 'summary.csv'}, {out / 'summary.json'} and {len(results)} result.json",
+        )
+    return 0
+
+
+def format_summary(rows) -> str:
+    """The batch summary as a text table, one row per plan."""
+    lines = [f"{'name':<20} {'feasible':<8} {'badness':>10} {'evals':>6} {'seconds':>8}  reason"]
+    for row in rows:
+        badness = "-" if row["badness"] is None else f"{row['badness']:.4g}"
+        lines.append(
+            f"{row['name']:<20} {'yes' if row['feasible'] else 'NO':<8} {badness:>10} "
+            f"{row['evaluations']:>6} {row['seconds']:>8.2f}  {row['reason'] or ''}"
+        )
+    feasible = sum(1 for row in rows if row["feasible"])
+    lines.append(f"{feasible} of {len(rows)} plans feasible")
+    return "\n".join(lines)
 
 
 def _run_methods(args) -> int:

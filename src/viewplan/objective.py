@@ -109,5 +109,6 @@ def _start_worker(scene, space_name: str, space_options: dict) -> None:
 
 
 def _worker_badness(params: np.ndarray) -> np.ndarray:
+    assert _WORKER is not None, "the pool's initializer sets the worker's evaluator"
     evaluator, space = _WORKER
     return badness_of(evaluator, space, params)
