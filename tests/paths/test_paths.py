@@ -145,3 +145,23 @@ def test_colliding_start_is_a_scene_error():
     winner = evaluator.evaluate(joints=TURNED, full=True)
     with pytest.raises(SceneError, match="robots.0.joints: the camera robot 'arm' collides"):
         reachable_view(scene, evaluator, space, winner, [(TURNED, 0.0)])
+
+
+def test_no_reachable_candidate_is_a_one_line_error():
+    from dataclasses import dataclass
+
+    from viewplan.paths.reach import NoPathError, with_path
+
+    scene = arm_scene(radial_wall(np.pi / 4, 0.6, 1.1, 0.4, 1.0))
+    evaluator = Evaluator(scene)
+    space = make_space("joints", scene, evaluator.workcell.camera_robot)
+    winner = evaluator.evaluate(joints=TURNED, full=True)
+
+    @dataclass
+    class Found:  # the fields of a Plan that with_path reads and replaces
+        evaluation: object
+
+    # A budget of one collision check cannot get round the wall.
+    with pytest.raises(NoPathError, match="no collision-free joint path") as caught:
+        with_path(Found(winner), scene, evaluator, space, [(TURNED, 0.0)], max_checks=1)
+    assert "\n" not in str(caught.value)
