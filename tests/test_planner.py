@@ -390,8 +390,8 @@ def test_a_caller_choice_overrides_a_bad_or_inapplicable_section_value(demo):
 
 
 def test_the_plan_for_a_seed_is_the_same_for_every_number_of_workers(demo):
-    # batch 5 over 1 and 3 workers: chunks of 5 and of 2+2+1 points.
-    runs = [plan(demo, max_evals=20, batch=5, workers=n, check=False) for n in (1, 3)]
+    # batch 10: chunks of 4 + 4 + 2 points, in this process or shared by 2 workers.
+    runs = [plan(demo, max_evals=20, batch=10, workers=n, check=False) for n in (1, 2)]
     for other in runs[1:]:
         np.testing.assert_array_equal(other.history_params, runs[0].history_params)
         np.testing.assert_array_equal(other.history_f, runs[0].history_f)

@@ -174,7 +174,7 @@ def _add_search_options(parser: argparse.ArgumentParser) -> None:
         default=1,
         metavar="N",
         help="processes evaluating each batch (default 1; the plan does not depend on "
-        "it; give --batch K >= N)",
+        "it; workers share chunks of 4 points: give --batch K >= 4N)",
     )
     parser.add_argument(
         "--require-path",

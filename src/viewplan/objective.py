@@ -1,11 +1,12 @@
 """The planner's objective: badness (k,) of k search-space points, in this process or in
 ``workers`` processes.
 
-Each batch the driver asks for is evaluated with ``Evaluator.evaluate_many`` (one
-vectorised kinematics pass, then each candidate's cascade). With ``workers > 1`` the
-batch is split into contiguous chunks evaluated by a pool of processes, each holding its
-own evaluator of the scene; every candidate's value is computed alone, so the values —
-and the plan — do not depend on the number of workers, only on the batch size.
+Each batch the driver asks for is cut into chunks of :data:`CHUNK` consecutive points,
+each evaluated with ``Evaluator.evaluate_many`` (one vectorised kinematics pass, then
+each candidate's cascade). With ``workers > 1`` the chunks are shared by a pool of
+processes, each holding its own evaluator of the scene. The chunks do not depend on the
+number of workers, so neither do the values (vectorised numpy can differ in the last
+bit between array lengths) nor the plan: only the batch size matters.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ import numpy as np
 
 from viewplan.errors import ViewplanValueError
 
+#: Points per ``evaluate_many`` call, the unit of work handed to a worker.
+CHUNK = 4
 #: The worker process's (evaluator, search space), set by :func:`_start_worker`.
 _WORKER: tuple[Any, Any] | None = None
 
@@ -71,11 +74,12 @@ class BatchObjective:
 
     def __call__(self, params: np.ndarray) -> np.ndarray:
         params = np.atleast_2d(params)
+        chunks = [params[start : start + CHUNK] for start in range(0, len(params), CHUNK)]
         if self._pool is None:
-            values = badness_of(self.evaluator, self.space, params)
+            parts = [badness_of(self.evaluator, self.space, chunk) for chunk in chunks]
         else:
-            chunks = np.array_split(params, min(self.workers, len(params)))
-            values = np.concatenate(list(self._pool.map(_worker_badness, chunks)))
+            parts = list(self._pool.map(_worker_badness, chunks))
+        values = np.concatenate(parts)
         now = time.perf_counter() - self.start
         self.seconds.extend([now] * len(params))
         return values

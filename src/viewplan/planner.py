@@ -65,7 +65,7 @@ def plan(
     batch : points asked of the driver at a time, evaluated together
         (``Evaluator.evaluate_many``); the plan depends on it.
     workers : processes evaluating each batch; the plan does not depend on it (give
-        ``batch >= workers`` for them to share the work).
+        ``batch >= 4 * workers``: they share chunks of 4 points).
     bounds : (d, 2) box overriding the space's derived bounds.
     method_options, space_options : extra keyword options for the driver / space.
     check : probe the space first and refuse hopeless problems (unreachable
