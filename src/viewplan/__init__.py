@@ -9,7 +9,15 @@ from viewplan.errors import SceneError, ViewplanError
 
 __version__ = "0.1.0"
 
-__all__ = ["SceneError", "ViewplanError", "__version__", "demo_scene", "load_scene", "plan"]
+__all__ = [
+    "SceneError",
+    "ViewplanError",
+    "__version__",
+    "demo_scene",
+    "load_scene",
+    "plan",
+    "plan_views",
+]
 
 
 def load_scene(path):
@@ -26,8 +34,21 @@ def demo_scene():
     return _demo()
 
 
-def plan(scene, **options):
-    """Plan a camera pose for ``scene``; see :func:`viewplan.planner.plan`."""
+def plan(scene, *, views=None, coverage=None, **options):
+    """Plan a camera pose for ``scene`` (:func:`viewplan.planner.plan`), or, as
+    ``viewplan plan`` does, a view set (:func:`viewplan.view_sets.plan_views`, returning
+    a ``ViewSet``) when ``views`` or ``coverage`` is given or the scene has several
+    tasks."""
+    if views is not None or coverage is not None or len(scene.task_list()) > 1:
+        return plan_views(scene, views, coverage=coverage, **options)
     from viewplan.planner import plan as _plan
 
     return _plan(scene, **options)
+
+
+def plan_views(scene, views=None, **options):
+    """Plan a set of views (several tasks, coverage, camera networks); see
+    :func:`viewplan.view_sets.plan_views`."""
+    from viewplan.view_sets import plan_views as _plan_views
+
+    return _plan_views(scene, views, **options)

@@ -127,6 +127,11 @@ def run_search(
     """
     from viewplan.evaluation.evaluator import Evaluator
 
+    if len(scene.task_list()) > 1:
+        raise ViewplanValueError(
+            "a scene with several tasks is planned as a view set: viewplan.plan_views()"
+        )
+
     if time_limit is not None and not time_limit > 0:
         raise ViewplanValueError(f"time_limit must be positive seconds, got {time_limit}")
     driver_cls = get_method(choice.method)
