@@ -62,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
         "",
         *provenance("view_sets.py", argv),
         "",
+        "Run pinned to one core (`taskset -c 1`); CPU time is `time.process_time()`. "
         f"Budget per view search: the scene's `search.max_evals` "
         f"({scene.search.max_evals}); refinement searches get half.",
         "",
