@@ -42,7 +42,6 @@ from collections.abc import Callable
 from typing import ClassVar
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.geometry.transforms import MIN_LOOK_DISTANCE, level_up, look_at
@@ -256,6 +255,8 @@ class PoseSpace(UprightSpace):
     def to_cam2world(self, params) -> np.ndarray:
         params = np.atleast_2d(np.asarray(params, dtype=float))
         cam2world = super().to_cam2world(params[:, :3])
+        from scipy.spatial.transform import Rotation  # scipy.spatial: ~0.4 s to import
+
         offset = Rotation.from_rotvec(params[:, 3:6]).as_matrix()
         cam2world[:, :3, :3] = cam2world[:, :3, :3] @ offset
         return cam2world
@@ -356,6 +357,8 @@ class MountSpace(SearchSpace):
         target[at_target] = eye[at_target] - [0.0, 0.0, 1.0]
         cam2world = look_at(eye, target)
         pan, tilt = params[:, -2], params[:, -1]
+        from scipy.spatial.transform import Rotation
+
         turn = Rotation.from_euler("YX", np.stack([pan, tilt], axis=1)).as_matrix()
         cam2world[:, :3, :3] = cam2world[:, :3, :3] @ turn
         return cam2world
