@@ -233,3 +233,23 @@ def test_a_support_with_clutter_false_still_occludes_but_is_no_clutter(tmp_path)
     assert judged[False]["clutter"]["clutter_fraction"] == 0.0
     occluded = judged[False]["occlusion"]["occluded_fraction"]
     assert occluded == judged[True]["occlusion"]["occluded_fraction"] > 0.05
+
+
+def test_a_part_resting_on_a_table_is_not_hidden_by_it_from_low_views():
+    # the task given by vertices (a mesh hull for fcl, whose contact normal is zero)
+    corners = np.asarray(task_mesh().vertices) - TASK_CENTRE
+    resting = Task(vertices=corners.tolist(), frame={"xyz": tuple(TASK_CENTRE)})
+    # the table's centre far off to one side of the part (fcl's fallback plane tilts)
+    table = box((0.6, 0.3, -0.025), (2.0, 2.0, 0.05))
+    obstacles = [
+        Obstacle(name="table", pose={"xyz": (0.6, 0.3, -0.025)}, box={"size": (2, 2, 0.05)})
+    ]
+    evaluator = Evaluator(
+        make_scene(task=resting, obstacles=obstacles), robots={"pointer": PointerRobot()}
+    )
+    azimuth = np.linspace(0.0, 2 * np.pi, 6, endpoint=False)
+    eyes = TASK_CENTRE + np.column_stack(
+        [0.5 * np.cos(azimuth), 0.5 * np.sin(azimuth), np.linspace(0.03, 0.12, 6)]
+    )
+    fractions = check_against_ray_casting(evaluator, [table], cam2world=look_at(eyes, TASK_CENTRE))
+    assert fractions.max() < 0.05

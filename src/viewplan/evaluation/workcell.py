@@ -41,7 +41,7 @@ from viewplan.geometry.collision import (
 )
 from viewplan.geometry.link_mesh import link_shape_mesh
 from viewplan.geometry.projection import Z_NEAR
-from viewplan.geometry.separation import polytope_axes, triangle_planes
+from viewplan.geometry.separation import polytope_axes, polytope_plane, triangle_planes
 from viewplan.geometry.transforms import invert, transform_points
 from viewplan.robots.base import LinkShape, RobotModel
 from viewplan.scene.model import Scene
@@ -219,7 +219,7 @@ class Workcell:
                 image_names.append(obstacle.name)
                 image_hulls.append(mesh.convex_hull)
                 image_frames.append(obstacle2world)
-                image_planes.append(self._task_plane(geometry, obstacle2world))
+                image_planes.append(self._task_plane(mesh.convex_hull, obstacle2world))
                 clutters.append(obstacle.clutter)
         for robot in self.robots.values():
             carries_camera = robot is self.camera_robot
@@ -241,7 +241,7 @@ class Workcell:
                 image_names.append(name)
                 image_hulls.append(mesh.convex_hull)
                 image_frames.append(link2world[shape.link])
-                image_planes.append(self._task_plane(geometry, shape2world))
+                image_planes.append(self._task_plane(mesh.convex_hull, link2world[shape.link]))
                 clutters.append(True)
         self.environment = environment
         self.static_objects = ImageObjects.stack(image_names, image_hulls, image_frames)
@@ -253,10 +253,12 @@ class Workcell:
             self.static_facets.triangles, self.task_vertices, *self.task_axes
         )
 
-    def _task_plane(self, geometry, shape2world) -> tuple[np.ndarray, float]:
-        """Plane separating the task (negative side) from a fixed shape (positive side)."""
-        shape = placed_object(geometry, shape2world)
-        return separating_plane_of(self._task_object, shape, self.task_centre)
+    def _task_plane(self, hull: trimesh.Trimesh, hull2world) -> tuple[np.ndarray, float]:
+        """Plane separating the task's hull (negative side) from a fixed object's hull
+        (positive side), by the separating axis theorem (exact, also for touching
+        shapes such as a part resting on a table)."""
+        vertices = transform_points(hull2world, np.asarray(hull.vertices, dtype=float))
+        return polytope_plane(vertices, self.task_vertices, self.task_axes)
 
     # -- the moving camera robot ------------------------------------------------------
     def _init_moving(self) -> None:

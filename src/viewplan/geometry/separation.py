@@ -86,3 +86,37 @@ def _unique_directions(vectors: np.ndarray) -> np.ndarray:
     first = np.argmax(np.abs(units) > 1e-9, axis=1)
     units = units * np.sign(units[np.arange(len(units)), first])[:, None]
     return np.unique(np.round(units, 9), axis=0)
+
+
+def polytope_plane(
+    vertices: np.ndarray, other: np.ndarray, other_axes: tuple[np.ndarray, np.ndarray]
+) -> tuple[np.ndarray, float]:
+    """Plane ``normal . x = offset`` between two convex polytopes, ``other`` on its
+    negative side, ``vertices``' hull on its positive side: the separating axis of
+    largest gap among both face normals and the edge cross products (for touching or
+    overlapping polytopes the axis of least overlap: for a box resting on a table,
+    the table top).
+
+    Parameters
+    ----------
+    vertices : (n, 3) points whose convex hull is one polytope (m).
+    other : (V, 3) the other polytope's vertices; other_axes : its
+        :func:`polytope_axes`.
+
+    Returns
+    -------
+    normal : (3,) unit vector toward ``vertices``' hull. offset : float (m).
+    """
+    normals, edges = polytope_axes(vertices)
+    other_normals, other_edges = other_axes
+    crossed = np.cross(edges[:, None, :], other_edges[None, :, :]).reshape(-1, 3)
+    axes = np.concatenate([normals, other_normals, crossed])
+    length = np.linalg.norm(axes, axis=1)
+    axes = axes[length**2 > PARALLEL] / length[length**2 > PARALLEL, None]
+    mine, theirs = axes @ vertices.T, axes @ other.T
+    ahead = mine.min(axis=1) - theirs.max(axis=1)
+    behind = theirs.min(axis=1) - mine.max(axis=1)
+    best = int(np.argmax(np.maximum(ahead, behind)))
+    if ahead[best] >= behind[best]:
+        return axes[best], float(0.5 * (mine[best].min() + theirs[best].max()))
+    return -axes[best], float(-0.5 * (theirs[best].min() + mine[best].max()))
