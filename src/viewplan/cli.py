@@ -6,7 +6,8 @@ outputs. Streams: the result (the summary, or JSON with ``--json``) goes to stdo
 diagnostics (progress, "wrote ...", warnings, errors) go to stderr, and ``--quiet``
 keeps only warnings and errors. Every error a user can cause ends as one line on
 stderr and exit status 2 (130 for Ctrl-C before any result or while writing the
-outputs).
+outputs). ``plan`` that finds no feasible view exits with status 3
+(:data:`EXIT_INFEASIBLE`) after reporting the least bad one and why it fails.
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ from viewplan import __version__
 from viewplan.errors import ViewplanError
 
 EXIT_USAGE = 2
+#: ``plan`` found no feasible view (the least bad one is still reported and written).
+EXIT_INFEASIBLE = 3
 EXIT_INTERRUPTED = 130
 
 
@@ -421,7 +424,12 @@ def _run_plan(args) -> int:
     if result.interrupted:
         print("viewplan: search interrupted; reported the best pose found", file=sys.stderr)
     if not result.feasible:
-        print("viewplan: warning: no feasible pose found; reported the least bad", file=sys.stderr)
+        print(
+            f"viewplan: warning: no feasible pose found; reported the least bad "
+            f"({_why(result.evaluation)})",
+            file=sys.stderr,
+        )
+        return EXIT_INFEASIBLE
     return 0
 
 
@@ -581,6 +589,12 @@ def _first_line(doc: str | None) -> str:
     return (doc or "").strip().splitlines()[0] if doc and doc.strip() else ""
 
 
+def _why(evaluation) -> str:
+    from viewplan.evaluation.why import infeasible_reason
+
+    return infeasible_reason(evaluation) or "feasible"
+
+
 def format_plan(result) -> str:
     """Terminal summary of a :class:`viewplan.planner.Plan`."""
     position = result.cam2world[:3, 3]
@@ -594,7 +608,8 @@ def format_plan(result) -> str:
         f"optical axis     {_vector(axis)}",
         "joints (rad)     " + ("unreachable" if result.joints is None else _vector(result.joints)),
         *_path_lines(result),
-        f"feasible {'yes' if result.feasible else 'NO'}, badness {result.badness:.4g}, "
+        f"feasible {'yes' if result.feasible else 'NO (' + _why(result.evaluation) + ')'}, "
+        f"badness {result.badness:.4g}, "
         f"worst occluder {result.worst_occluder or 'none'}",
         _breakdown_table(result.breakdown),
     ]
@@ -617,7 +632,8 @@ def format_evaluation(evaluation) -> str:
         f"camera position  {_vector(evaluation.cam2world[:3, 3])} m",
         "joints (rad)     "
         + ("unreachable" if evaluation.joints is None else _vector(evaluation.joints)),
-        f"feasible {'yes' if evaluation.feasible else 'NO'}, badness {evaluation.badness:.4g}"
+        f"feasible {'yes' if evaluation.feasible else 'NO (' + _why(evaluation) + ')'}, "
+        f"badness {evaluation.badness:.4g}"
         + (f", discarded at {evaluation.discarded_at}" if evaluation.discarded_at else "")
         + f", worst occluder {evaluation.worst_occluder or 'none'}",
         _breakdown_table(evaluation.breakdown),

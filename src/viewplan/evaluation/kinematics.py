@@ -117,10 +117,14 @@ class Kinematics(ViewTest):
         context.flange2world = robot.flange2world(joints)
         context.cam2world = context.flange2world @ workcell.cam2flange
         low, high = robot.joint_limits[:, 0], robot.joint_limits[:, 1]
-        violation = float(np.sum(np.maximum(low - joints, 0) + np.maximum(joints - high, 0)))
+        excess = np.maximum(low - joints, 0) + np.maximum(joints - high, 0)
+        violation = float(np.sum(excess))
         if robot.within_limits(joints):
             context.branches = joints[None]
             return TestResult(0.0, {"branches": 1})
         context.joints = None
         badness = float(unreachable_badness(np.array(violation), workcell.settings))
-        return TestResult(badness, {"limit_violation": violation, "reason": "joint limits"})
+        worst = int(np.argmax(excess))
+        joint = getattr(robot, "joint_names", [f"q{i + 1}" for i in range(robot.dof)])[worst]
+        detail = {"limit_violation": violation, "reason": "joint limits", "joint": joint}
+        return TestResult(badness, detail)
