@@ -206,8 +206,8 @@ def robust_scale(values: np.ndarray) -> tuple[float, float]:
     clipped to it so they do not poison the interpolant). ``F = max(IQR / 1.349,
     (max - min) / 4)`` of the capped values: a Gaussian-consistent spread, floored by
     the range so that it is positive whenever the values are not all equal (ties among
-    penalties make the IQR 0) and does not collapse as samples crowd into one basin (on
-    Shubert's function the floor halves the evaluations needed). All values equal:
+    penalties make the IQR 0) and does not collapse as samples crowd into one basin
+    (benchmarks/results/tuning.md). All values equal:
     ``F = 0`` (no variation is expected).
 
     Parameters
@@ -282,11 +282,9 @@ class VariationModel:
         the empirical distribution function of the values observed at the last refresh
         (:func:`empirical_rank`): 0 at the lowest, 1 at the highest, with ``F = RANK_F``.
         Depth is replaced by order, so a deep narrow well is no more surprising than a
-        shallow one and huge penalties weigh no more than the worst ordinary value. On
-        the Jones et al. test set (median of 5 seeds, budget 1000, evaluations to
-        0.01 %), ranks alone (nu = 1, Nelder–Mead polish, no margin) took Shubert from
-        394 to 147-219 and Shekel 10 from 801 to 137-143 (Shekel 5: 486 to 166-533,
-        seed-sensitive), over F = 0.1 / 0.3 / 1 on the rank scale. Ranks have no
+        shallow one and huge penalties weigh no more than the worst ordinary value
+        (measured in benchmarks/results/tuning.md). Censored values
+        (:func:`plateau_level`) rank as the worst ordinary one. Ranks have no
         natural floor, so ``f_min`` is not used in the density (it is still tracked
         and reported).
     ``"cap"``
@@ -315,10 +313,9 @@ class VariationModel:
     margin : a sample counts as a gain only below ``f_best - margin * F`` (>= 0). The local
         polish refines the basin of the best sample far faster than region splitting,
         so the region search should value only clear improvements; without a margin it
-        keeps splitting ever smaller simplices around its best sample (on Shekel 5, the
-        median evaluations to 0.01 %, 10 seeds, fell from 540 to 98 with ``margin =
-        0.1`` under a steepest-descent polish; under BFGS, 0.05 / 0.1 / 0.2 measured
-        216 / 106 / 237).
+        keeps splitting ever smaller simplices around its best sample
+        (benchmarks/results/tuning.md). On the cap scale the margin never takes the
+        reference below halfway from ``f_best`` to ``f_min``.
 
     Attributes
     ----------

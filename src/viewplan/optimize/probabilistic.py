@@ -41,9 +41,8 @@ class RegionSearch(Optimizer):
     --------------
     nu : volatility index of ``mu = F (dx / L)^nu`` (default 0.5). On ranks a smooth
         function looks cusp-like near its minima (ranks stretch the lowest values), and
-        the fractional index the paper suggests for such functions measured best: 20
-        seeds, evaluations to 0.01 %, nu = 0.5 / 0.6 / 1: Shekel 5 83 / 75 (17/20) /
-        159, Shubert 296 (17/20) / 414 / 418 (18/20), Hartmann 6 205 / 194 / 187.
+        the fractional index the paper suggests for such functions measured best
+        (benchmarks/results/tuning.md; docs/algorithm.md).
     density : ``"linexp"`` (the paper's, default), ``"exponential"`` or ``"gaussian"``.
     f_min : lower bound on f; ``None`` (default) means 0 while all values are >= 0 (the
         paper's nonnegative badness) and no bound once a negative value is seen; ``-inf``
