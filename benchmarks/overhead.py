@@ -94,7 +94,7 @@ def _initial_simplex_rows(points: np.ndarray) -> list[int]:
     return list(range(dim + 2))
 
 
-def _qhull_worker(points: np.ndarray, sizes, connection) -> None:
+def _qhull_worker(points: np.ndarray, sizes, connection, cap: float) -> None:
     """Send (size, seconds) at each size, then a final (size, note) when stopping early."""
     start = time.process_time()
     first = _initial_simplex_rows(points)
@@ -109,19 +109,19 @@ def _qhull_worker(points: np.ndarray, sizes, connection) -> None:
         elapsed = time.process_time() - start
         if added in sizes:
             connection.send((added, elapsed))
-        if elapsed > SCIPY_TIME_CAP:
-            connection.send((added, f"stopped past {SCIPY_TIME_CAP:.0f} s after {added} points"))
+        if elapsed > cap:
+            connection.send((added, f"stopped past {cap:.0f} CPU s after {added} points"))
             break
     connection.close()
 
 
-def qhull_times(points: np.ndarray, sizes) -> tuple[dict[int, float], str]:
+def qhull_times(points: np.ndarray, sizes, cap: float) -> tuple[dict[int, float], str]:
     """Cumulative seconds of incremental qhull adding ``points`` one at a time.
 
     Runs in a child process: qhull can also exit the whole process on precision trouble.
     """
     receiver, sender = multiprocessing.Pipe(duplex=False)
-    child = multiprocessing.Process(target=_qhull_worker, args=(points, sizes, sender))
+    child = multiprocessing.Process(target=_qhull_worker, args=(points, sizes, sender, cap))
     child.start()
     sender.close()
     checkpoints, note = {}, ""
@@ -183,6 +183,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--tree-dims", type=int, nargs="*", default=None)
     parser.add_argument("--tree-sizes", type=int, nargs="+", default=None)
     parser.add_argument("--memory-size", type=int, default=None, help="0: no memory runs")
+    parser.add_argument("--qhull-cap", type=float, default=SCIPY_TIME_CAP, help="CPU seconds")
     args = parser.parse_args(argv)
     sizes = args.sizes or (SIZES[:3] if args.quick else SIZES)
     dims = args.dims or (DIMS[:2] if args.quick else DIMS)
@@ -208,7 +209,7 @@ def main(argv: list[str] | None = None) -> None:
             row = per_sample_ms(results[method], sizes)
             lines.append(f"| {dim} | {method} | " + " | ".join(row) + " |")
             print(lines[-1], flush=True)
-        qhull, note = qhull_times(probabilistic_points, sizes)
+        qhull, note = qhull_times(probabilistic_points, sizes, args.qhull_cap)
         row = " | ".join(per_sample_ms(qhull, sizes))
         lines.append(f"| {dim} | qhull add_points | {row} |")
         print(lines[-1], note, flush=True)
@@ -247,7 +248,7 @@ def main(argv: list[str] | None = None) -> None:
         "samples 501..1000), one run, seed 0, unit cube, options "
         f"{OPTIONS}. qhull add_points: scipy's incremental Delaunay adding the "
         "probabilistic run's points one at a time (stopped once past "
-        f"{SCIPY_TIME_CAP:.0f} s in total; — = not reached). A driver run stops once past "
+        f"{args.qhull_cap:.0f} CPU s in total; — = not reached). A driver run stops once past "
         f"{DRIVER_TIME_CAP:.0f} s, or when it converges; later sizes show —.",
         "",
         *lines,
