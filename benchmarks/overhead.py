@@ -27,6 +27,7 @@ from scipy.spatial import Delaunay, QhullError
 sys.path.insert(0, str(Path(__file__).parent))
 from provenance import provenance  # noqa: E402
 from viewplan.optimize import get_method  # noqa: E402
+from viewplan.optimize.delaunay import DelaunayTriangulation  # noqa: E402
 
 SIZES = (100, 500, 1000, 2000, 5000)
 TREE_SIZES = (1000, 2000, 10_000, 50_000, 100_000)
@@ -76,6 +77,20 @@ def driver_times(method: str, dim: int, sizes, seed: int = 0, cap: float = DRIVE
             break
         checkpoints[size] = time.process_time() - start - fun_cost * len(driver.history)
     return checkpoints, np.array(points), note
+
+
+def insert_times(points: np.ndarray, sizes) -> dict[int, float]:
+    """Cumulative CPU seconds of viewplan's own triangulation inserting ``points`` one at
+    a time (the box corners it starts from are skipped), checkpointed like the runs."""
+    triangulation = DelaunayTriangulation(np.zeros(points.shape[1]), np.ones(points.shape[1]))
+    checkpoints = {}
+    start = time.process_time()
+    for count, point in enumerate(points, start=1):
+        if not np.all((point == 0.0) | (point == 1.0)):
+            triangulation.insert(point)
+        if count in sizes:
+            checkpoints[count] = time.process_time() - start
+    return checkpoints
 
 
 def _initial_simplex_rows(points: np.ndarray) -> list[int]:
@@ -209,6 +224,9 @@ def main(argv: list[str] | None = None) -> None:
             row = per_sample_ms(results[method], sizes)
             lines.append(f"| {dim} | {method} | " + " | ".join(row) + " |")
             print(lines[-1], flush=True)
+        ours = " | ".join(per_sample_ms(insert_times(probabilistic_points, sizes), sizes))
+        lines.append(f"| {dim} | viewplan insert | {ours} |")
+        print(lines[-1], flush=True)
         qhull, note = qhull_times(probabilistic_points, sizes, args.qhull_cap)
         row = " | ".join(per_sample_ms(qhull, sizes))
         lines.append(f"| {dim} | qhull add_points | {row} |")
@@ -246,9 +264,11 @@ def main(argv: list[str] | None = None) -> None:
         "subtracted) per sample, "
         "averaged over the samples of each size interval (e.g. the column n ≤ 1000 covers "
         "samples 501..1000), one run, seed 0, unit cube, options "
-        f"{OPTIONS}. qhull add_points: scipy's incremental Delaunay adding the "
-        "probabilistic run's points one at a time (stopped once past "
-        f"{args.qhull_cap:.0f} CPU s in total; — = not reached). A driver run stops once past "
+        f"{OPTIONS}. viewplan insert: the triangulation alone "
+        "(`DelaunayTriangulation.insert`, numba kernels) inserting the probabilistic run's "
+        "points one at a time, no walk hint. qhull add_points: scipy's incremental "
+        "Delaunay adding the probabilistic run's points one at a time (stopped once past "
+        f"{args.qhull_cap:.0f} CPU s in total; — = not reached). A driver run stops past "
         f"{DRIVER_TIME_CAP:.0f} s, or when it converges; later sizes show —.",
         "",
         *lines,
