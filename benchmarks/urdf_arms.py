@@ -1,0 +1,67 @@
+"""Full-evaluation cost of URDF arms against the built-in arm (one core, CPU time).
+
+Cell: the arm standing on a table (z = 0) with a small inspection task on it
+(tests/robots/published.table_cell); candidates are look-at views of the task from
+0.3-1.2 m above the table. Each arm gets the same candidates; ``evaluate(full=True)``
+one at a time, best of ``--repeat`` runs, CPU seconds (``time.process_time``).
+
+    taskset -c 1 python benchmarks/urdf_arms.py [--evaluations N] [--repeat R]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from tests.robots.published import table_cell  # noqa: E402
+
+from viewplan.evaluation.evaluator import Evaluator  # noqa: E402
+from viewplan.geometry.transforms import look_at  # noqa: E402
+from viewplan.scene.io import scene_from_dict  # noqa: E402
+
+
+def builtin_cell() -> dict:
+    scene = table_cell("ur5")
+    scene["robots"] = [{"name": "puma560", "model": "puma560"}]
+    scene["camera"]["robot"] = "puma560"
+    return scene
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--evaluations", type=int, default=200)
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    rng = np.random.default_rng(0)
+    cells = {"puma560 (built-in)": builtin_cell(), "ur5": table_cell("ur5")}
+    cells["panda"] = table_cell("panda")
+    print("| arm | us per full evaluation (CPU) | ratio to built-in | feasible |")
+    print("|-----|------------------------------|-------------------|----------|")
+    base = None
+    for name, cell in cells.items():
+        evaluator = Evaluator(scene_from_dict(cell))
+        origin = evaluator.workcell.task_origin
+        direction = rng.normal(size=(args.evaluations, 3))
+        direction[:, 2] = np.abs(direction[:, 2]) + 0.3
+        direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+        eyes = origin + direction * rng.uniform(0.3, 1.2, (args.evaluations, 1))
+        poses = look_at(eyes, np.broadcast_to(origin, eyes.shape))
+        best = np.inf
+        for _ in range(args.repeat):
+            start = time.process_time()
+            results = [evaluator.evaluate(pose, full=True) for pose in poses]
+            best = min(best, time.process_time() - start)
+        cost = 1e6 * best / args.evaluations
+        base = cost if base is None else base
+        feasible = sum(result.feasible for result in results)
+        print(f"| {name} | {cost:,.0f} | {cost / base:.1f}x | {feasible}/{args.evaluations} |")
+
+
+if __name__ == "__main__":
+    main()
