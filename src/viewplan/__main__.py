@@ -1,5 +1,5 @@
 """``python -m viewplan``: the command line."""
 
-from viewplan.cli import main
+from viewplan.entry import main
 
 raise SystemExit(main())

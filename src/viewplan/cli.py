@@ -56,6 +56,10 @@ _positive_float = _number_type(
     float, lambda value: value > 0 and math.isfinite(value), "a positive number"
 )
 _finite_float = _number_type(float, math.isfinite, "a finite number")
+# Positions within the scene format's coordinate bound (MAX_COORDINATE, m).
+_coordinate = _number_type(
+    float, lambda value: math.isfinite(value) and abs(value) <= 1.0e4, "a number within +-10000 (m)"
+)
 _nonnegative_float = _number_type(
     float, lambda value: value >= 0 and math.isfinite(value), "a number >= 0"
 )
@@ -238,7 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument(
         "--camera",
         nargs=3,
-        type=_finite_float,
+        type=_coordinate,
         required=True,
         metavar=("X", "Y", "Z"),
         help="camera position (m, world)",
@@ -246,7 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument(
         "--look-at",
         nargs=3,
-        type=_finite_float,
+        type=_coordinate,
         default=None,
         metavar=("X", "Y", "Z"),
         help="aim point (default: task origin)",

@@ -39,3 +39,8 @@ class SceneError(ViewplanError, ValueError):
 class ViewplanNotImplementedError(ViewplanError, NotImplementedError):
     """An operation this component does not support (e.g. ``ask`` on a driver that only
     runs to completion)."""
+
+
+class OutputError(ViewplanError, OSError):
+    """The output folder (``--out``) is refused or cannot be written; the message names
+    the folder as given, never the hidden staging folder beside it."""

@@ -151,8 +151,8 @@ def test_search_section_values_load_and_default_to_unset():
     assert all(value is None for value in unset.model_dump().values())
 
 
-finite = st.floats(-1e6, 1e6, allow_nan=False, allow_subnormal=True)
-positive = st.floats(1e-6, 1e3)
+finite = st.floats(-1e4, 1e4, allow_nan=False, allow_subnormal=True)  # MAX_COORDINATE
+positive = st.floats(1e-4, 1e3)  # MIN_SIZE (0.1 mm) and up
 
 
 @settings(max_examples=40, deadline=None)

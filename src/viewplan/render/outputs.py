@@ -16,8 +16,10 @@ import json
 import os
 import shutil
 import tempfile
+import time
 from pathlib import Path
 
+from viewplan.errors import OutputError
 from viewplan.render.convergence import render_convergence
 from viewplan.render.figures import save_figure
 from viewplan.render.predicted import render_predicted
@@ -163,12 +165,18 @@ def _publish(out, names, write) -> list[Path]:
     """Run ``write(staged)`` in a fresh hidden directory beside ``out``, then put
     ``names`` in ``out`` as the whole managed set; the staging directory is always
     removed."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), str(out))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.viewplan-", dir=out.parent))
+    given = str(out)
+    out = check_out(out)
     try:
+        if out.exists() and not out.is_dir():
+            raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), given)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        remove_stale_staging(out)
+        staging = Path(tempfile.mkdtemp(prefix=_staging_prefix(out), dir=out.parent))
+    except OSError as error:
+        raise OutputError(f"--out {given}: {error.strerror or error}") from None
+    try:
+        (staging / OWNER_FILE).write_text(f"{os.getpid()}\n")
         staged = staging / "new"
         staged.mkdir()
         write(staged)
@@ -176,9 +184,69 @@ def _publish(out, names, write) -> list[Path]:
             _swap_in(staged, out, names, staging / "previous")
         else:
             os.rename(staged, out)
+    except OSError as error:
+        if isinstance(error, OutputError):
+            raise
+        raise OutputError(f"--out {given}: cannot write: {error.strerror or error}") from None
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return [out / name for name in names]
+
+
+#: File in a staging folder holding the writing process's id.
+OWNER_FILE = "owner.pid"
+#: A staging folder without an owner file is stale after this many seconds.
+STALE_AFTER = 60.0
+
+
+def check_out(out) -> Path:
+    """``out`` as a Path; refuses ``''`` (the current folder's files would be
+    replaced) and the filesystem root (OutputError naming ``--out``)."""
+    text = str(out)
+    if text.strip() == "":
+        raise OutputError("--out '': give a folder name (an empty name means no folder)")
+    path = Path(text).expanduser()
+    resolved = path.absolute()
+    if resolved.parent == resolved or Path(os.path.normpath(resolved)) == Path(resolved.anchor):
+        raise OutputError(f"--out {text}: refusing to write into the filesystem root")
+    return path
+
+
+def _staging_prefix(out: Path) -> str:
+    return f".{out.name}.viewplan-"
+
+
+def remove_stale_staging(out: Path) -> list[Path]:
+    """Remove staging folders beside ``out`` left by killed runs (SIGKILL, power loss):
+    those whose owner process is gone, or without an owner file after STALE_AFTER
+    seconds. A live run's staging folder is left alone. Returns the removed folders."""
+    removed = []
+    for candidate in out.parent.glob(_staging_prefix(out) + "*"):
+        if not candidate.is_dir() or candidate.is_symlink():
+            continue
+        if _is_stale(candidate):
+            shutil.rmtree(candidate, ignore_errors=True)
+            removed.append(candidate)
+    return removed
+
+
+def _is_stale(staging: Path) -> bool:
+    try:
+        pid = int((staging / OWNER_FILE).read_text().strip())
+    except (OSError, ValueError):
+        try:
+            return time.time() - staging.stat().st_mtime > STALE_AFTER
+        except OSError:
+            return False
+    if pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except OSError:
+        return False  # exists, owned by someone else
+    return False
 
 
 def _swap_in(staged: Path, out: Path, names, previous: Path) -> None:

@@ -10,7 +10,9 @@ directory.
 from __future__ import annotations
 
 import difflib
+import os
 import reprlib
+import stat
 import typing
 from collections.abc import Hashable, Mapping
 from importlib.resources import as_file, files
@@ -38,15 +40,58 @@ def load_scene(path: str | Path) -> Scene:
     """
     file = str(path)
     path = Path(path).expanduser()
-    if not path.exists():
-        raise SceneError("file not found", file=file)
-    if path.is_dir():
-        raise SceneError("is a directory, expected a YAML scene file", file=file)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"cannot read file: {exc}", file=file) from None
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        raise SceneError("file not found", file=file) from None
+    except OSError as exc:
+        raise SceneError(f"cannot read file: {exc.strerror or exc}", file=file) from None
+    if stat.S_ISDIR(mode):
+        raise SceneError("is a directory, expected a YAML scene file", file=file)
+    if not stat.S_ISREG(mode):
+        # A FIFO would block, /dev/zero or /dev/urandom never end.
+        raise SceneError("is not a regular file, expected a YAML scene file", file=file)
+    limit = max_scene_bytes()
+    try:
+        with path.open("rb") as stream:
+            raw = stream.read(limit + 1)
+    except OSError as exc:
+        raise SceneError(f"cannot read file: {exc.strerror or exc}", file=file) from None
+    if len(raw) > limit:
+        raise SceneError(
+            f"is larger than {limit} bytes (raise the limit with {MAX_BYTES_VARIABLE})",
+            file=file,
+        )
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"cannot read file: not UTF-8 text ({exc.reason})", file=file) from None
     return scene_from_text(text, file=file, source=path)
+
+
+#: Environment variable overriding :data:`MAX_SCENE_BYTES`.
+MAX_BYTES_VARIABLE = "VIEWPLAN_MAX_SCENE_BYTES"
+#: Largest scene file read, bytes (10 MB; meshes and URDFs are separate files).
+MAX_SCENE_BYTES = 10_000_000
+#: Deepest nesting of lists and mappings in a scene (a 4x4 matrix in a list is 4 deep).
+MAX_NESTING = 32
+#: Most lists, mappings and values in a scene, aliases counted at each use (so an
+#: alias "billion laughs" is refused before it is expanded).
+MAX_NODES = 1_000_000
+
+
+def max_scene_bytes() -> int:
+    """The scene size cap: ``$VIEWPLAN_MAX_SCENE_BYTES`` if set, else MAX_SCENE_BYTES."""
+    text = os.environ.get(MAX_BYTES_VARIABLE)
+    if text is None:
+        return MAX_SCENE_BYTES
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value <= 0:
+        raise SceneError(f"{MAX_BYTES_VARIABLE} must be a positive integer, got {text!r}")
+    return value
 
 
 def scene_from_text(text: str, *, file: str = "<stdin>", source: str | Path | None = None) -> Scene:
@@ -58,8 +103,11 @@ def scene_from_text(text: str, *, file: str = "<stdin>", source: str | Path | No
         raise SceneError(_yaml_message(exc), file=file) from None
     except yaml.YAMLError as exc:
         raise SceneError(f"invalid YAML: {exc}", file=file) from None
+    except RecursionError:
+        raise SceneError(f"nested deeper than {MAX_NESTING} levels", file=file) from None
     if data is None:
         raise SceneError("file is empty, expected a scene mapping", file=file)
+    _check_size(data, file)
     try:
         return scene_from_dict(data, source=source)
     except SceneError as error:
@@ -124,6 +172,27 @@ def scene_schema() -> dict:
     }
 
 
+def _check_size(data, file: str | None) -> None:
+    """Refuse data nested deeper than MAX_NESTING or with more than MAX_NODES nodes
+    (walked without recursion, stopping at the first excess)."""
+    stack = [(data, 1, "")]
+    nodes = 0
+    while stack:
+        value, depth, where = stack.pop()
+        nodes += 1
+        if nodes > MAX_NODES:
+            raise SceneError(f"has more than {MAX_NODES} values", file=file)
+        if isinstance(value, Mapping):
+            children = [(item, f"{where}.{key}".lstrip(".")) for key, item in value.items()]
+        elif isinstance(value, list):
+            children = [(item, f"{where}.{i}".lstrip(".")) for i, item in enumerate(value)]
+        else:
+            continue
+        if depth > MAX_NESTING:
+            raise SceneError(f"nested deeper than {MAX_NESTING} levels", file=file, field=where)
+        stack.extend((item, depth + 1, path) for item, path in children)
+
+
 # --- files named in the scene ----------------------------------------------------------
 
 
@@ -170,11 +239,14 @@ def _require_file(scene: Scene, name: str, file: str | None, field: str, what: s
 
 class _UniqueKeyLoader(yaml.SafeLoader):
     """pyyaml's SafeLoader, but a key repeated in one mapping is an error (pyyaml
-    silently keeps the last)."""
+    silently keeps the last). Merge keys (``<<: *defaults``) work as in YAML 1.1: the
+    mapping's own keys win over merged ones."""
 
     def construct_mapping(self, node, deep=False):
         seen = set()
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue  # `<<: *anchor` merge keys: SafeLoader merges them below
             key = self.construct_object(key_node, deep=deep)
             if not isinstance(key, Hashable):
                 continue  # SafeLoader reports unhashable keys itself

@@ -101,19 +101,40 @@ def _matrix_shape(value):
     return value
 
 
-Real = Annotated[float, Field(strict=True, allow_inf_nan=False)]
-"""A finite number (ints accepted; strings, booleans, NaN and inf rejected)."""
+#: Largest magnitude of any number in a scene: larger values (1e308, say) overflow the
+#: geometry libraries (fcl, Qhull, GEOS) instead of meaning anything.
+MAX_MAGNITUDE = 1.0e6
+#: Coordinates, sizes and bounds (m; rad for angles and joint values) lie within
+#: +-MAX_COORDINATE: 10 km is far beyond any workcell.
+MAX_COORDINATE = 1.0e4
+#: Smallest size of a solid (box edge, radius, length, task thickness), m: 0.1 mm,
+#: below which collision and hull computations lose their precision.
+MIN_SIZE = 1.0e-4
+#: Longest name (scene, robot, obstacle, task ...), characters.
+MAX_NAME_LENGTH = 200
+
+Real = Annotated[
+    float, Field(strict=True, allow_inf_nan=False, ge=-MAX_MAGNITUDE, le=MAX_MAGNITUDE)
+]
+"""A finite number within +-MAX_MAGNITUDE (ints accepted; strings, booleans, NaN and
+inf rejected)."""
+Coordinate = Annotated[Real, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+"""A coordinate (m) or angle (rad) within +-MAX_COORDINATE."""
+Size = Annotated[Real, Field(ge=MIN_SIZE, le=MAX_COORDINATE)]
+"""A size of a solid (m) in [MIN_SIZE, MAX_COORDINATE]."""
 Positive = Annotated[Real, Field(gt=0.0)]
 NonNegative = Annotated[Real, Field(ge=0.0)]
 Fraction = Annotated[Real, Field(ge=0.0, le=1.0)]
 Reals = Annotated[tuple[Real, ...], BeforeValidator(_as_list)]
-Vec3 = Annotated[tuple[Real, Real, Real], _length(3, "[x, y, z] (3 numbers)")]
+Vec3 = Annotated[
+    tuple[Coordinate, Coordinate, Coordinate], _length(3, "[x, y, z] (3 numbers)")
+]
 Direction = Annotated[Vec3, AfterValidator(_nonzero)]
-Size3 = Annotated[tuple[Positive, Positive, Positive], _length(3, "[x, y, z] sizes (3 numbers)")]
-Row4 = tuple[Real, Real, Real, Real]
+Size3 = Annotated[tuple[Size, Size, Size], _length(3, "[x, y, z] sizes (3 numbers)")]
+Row4 = tuple[Coordinate, Coordinate, Coordinate, Coordinate]
 Matrix4 = Annotated[tuple[Row4, Row4, Row4, Row4], BeforeValidator(_matrix_shape)]
 Interval = Annotated[
-    tuple[Real, Real], _length(2, "[low, high] (2 numbers)"), _ordered(strict=True)
+    tuple[Coordinate, Coordinate], _length(2, "[low, high] (2 numbers)"), _ordered(strict=True)
 ]
 DistanceRange = Annotated[
     tuple[Positive, Positive], _length(2, "[near, far] (2 numbers)"), _ordered(strict=True)
@@ -122,7 +143,10 @@ FillRange = Annotated[
     tuple[Fraction, Fraction], _length(2, "[low, high] (2 numbers)"), _ordered(strict=False)
 ]
 Angle = Annotated[Real, Field(gt=0.0, le=math.pi)]
-Name = Annotated[str, Field(min_length=1)]
+#: Largest image side, pixels.
+MAX_IMAGE_SIDE = 20_000
+Pixels = Annotated[int, Field(gt=0, le=MAX_IMAGE_SIDE)]
+Name = Annotated[str, Field(min_length=1, max_length=MAX_NAME_LENGTH)]
 
 
 class Model(BaseModel):
@@ -268,7 +292,7 @@ class Camera(Model):
     box (m) centred on the camera frame, used for collision.
     """
 
-    image_size: tuple[Annotated[int, Field(gt=0)], Annotated[int, Field(gt=0)]] = (640, 480)
+    image_size: tuple[Pixels, Pixels] = (640, 480)
     intrinsics: Intrinsics | None = None
     horizontal_fov: Annotated[Real, Field(gt=0.0, lt=math.pi)] | None = None
     lens: Lens = Lens()
@@ -393,8 +417,8 @@ class BoxShape(Model):
 class CylinderShape(Model):
     """Cylinder along its local z axis, centred on its frame: ``radius``, ``length`` (m)."""
 
-    radius: Positive
-    length: Positive
+    radius: Size
+    length: Size
 
     def primitive(self) -> tuple[str, tuple[float, ...]]:
         """(kind, size) as :func:`viewplan.geometry.collision.shape_geometry` takes them."""
@@ -404,7 +428,7 @@ class CylinderShape(Model):
 class SphereShape(Model):
     """Sphere of ``radius`` (m) centred on its frame."""
 
-    radius: Positive
+    radius: Size
 
     def primitive(self) -> tuple[str, tuple[float, ...]]:
         """(kind, size) as :func:`viewplan.geometry.collision.shape_geometry` takes them."""
@@ -415,7 +439,7 @@ class MeshShape(Model):
     """A mesh file (STL, OBJ, PLY, ...), path relative to the scene file; vertex
     coordinates are multiplied by ``scale`` (e.g. 0.001 for a file in millimetres)."""
 
-    file: Name
+    file: Annotated[str, Field(min_length=1, max_length=4096)]
     scale: Positive = 1.0
 
     def primitive(self) -> tuple[str, tuple[float, ...]]:
@@ -530,14 +554,22 @@ class Task(Model):
 def _check_solid(vertices: np.ndarray) -> None:
     """Raise FieldError unless ``vertices`` (n, 3) span a hull of nonzero volume: the
     centred point cloud must have rank 3 (relative tolerance 1e-9 on its singular
-    values, i.e. flatness below a billionth of its extent counts as flat)."""
+    values, i.e. flatness below a billionth of its extent counts as flat), and its
+    thickness across its thinnest principal axis must be at least MIN_SIZE."""
     if len(vertices) < 4:
         raise FieldError("vertices", f"need at least 4 vertices for a solid, got {len(vertices)}")
-    singular = np.linalg.svd(vertices - vertices.mean(axis=0), compute_uv=False)
+    centred = vertices - vertices.mean(axis=0)
+    _, singular, axes = np.linalg.svd(centred)
     rank = int(np.count_nonzero(singular > 1e-9 * singular[0])) if singular[0] > 0 else 0
     if rank < 3:
         kind = ("coincident", "collinear", "coplanar")[rank]
         raise FieldError("vertices", f"vertices are {kind}: their convex hull has zero volume")
+    thickness = float(np.ptp(centred @ axes[2]))
+    if thickness < MIN_SIZE:
+        raise FieldError(
+            "vertices",
+            f"the region is {thickness:.3g} m thin; a solid must be at least {MIN_SIZE} m",
+        )
 
 
 # --- evaluator -------------------------------------------------------------------------
@@ -556,7 +588,7 @@ class EvaluatorSettings(Model):
     infeasible: Positive = 1.0e4
     soft_kinematics: bool = True
     clearance: NonNegative = 0.03
-    clutter_margin: NonNegative = 0.1
+    clutter_margin: Annotated[NonNegative, Field(le=10.0)] = 0.1
 
     @model_validator(mode="after")
     def _known_tests(self) -> EvaluatorSettings:
@@ -609,7 +641,7 @@ class Scene(Model):
     file it was loaded from (relative paths resolve against its directory); two scenes
     are equal when content and source are."""
 
-    name: str = "scene"
+    name: Annotated[str, Field(max_length=MAX_NAME_LENGTH)] = "scene"
     camera: Camera
     robots: tuple[Robot, ...] = ()
     obstacles: tuple[Obstacle, ...] = ()

@@ -1,0 +1,66 @@
+"""The console entry point (``viewplan`` and ``python -m viewplan``) around
+:func:`viewplan.cli.main`: signals and library noise.
+
+* SIGINT and SIGTERM at any moment end in one line on stderr and exit status 130: both
+  raise :class:`KeyboardInterrupt`, which the search turns into "best plan so far",
+  the output writer into "left as it was" and everything else (start-up, imports,
+  argument parsing) into "interrupted" here.
+* Library warnings (numpy RuntimeWarnings, ...) and log records (yourdfpy, trimesh)
+  are silenced, so an error is the one line the CLI prints.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import signal
+import sys
+import threading
+import warnings
+
+EXIT_INTERRUPTED = 130
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _quiet_and_interruptible():
+    """SIGINT/SIGTERM raise KeyboardInterrupt, warnings and log records are dropped;
+    everything is restored on exit (the CLI also runs in-process, in tests)."""
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        for number in (signal.SIGINT, signal.SIGTERM):
+            previous[number] = signal.signal(number, _interrupt)
+    root = logging.getLogger()
+    silent = logging.NullHandler()  # keeps logging's last-resort stderr handler away
+    root.addHandler(silent)
+    level = logging.root.manager.disable
+    logging.disable(logging.CRITICAL)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            yield
+    finally:
+        logging.disable(level)
+        root.removeHandler(silent)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run :func:`viewplan.cli.main` quietly and interruptibly; returns the exit status."""
+    try:
+        with _quiet_and_interruptible():
+            from viewplan.cli import main as cli_main
+
+            return cli_main(argv)
+    except KeyboardInterrupt:
+        sys.stderr.write("viewplan: interrupted\n")
+        return EXIT_INTERRUPTED
+
+
+def run() -> None:
+    """``viewplan`` console script."""
+    sys.exit(main())

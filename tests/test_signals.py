@@ -1,0 +1,72 @@
+"""SIGINT and SIGTERM end the CLI in one line with exit 130 (or the best plan during the
+search); a staging folder left by a killed run is removed by the next run (issue 13)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+SRC = str(Path(__file__).resolve().parent.parent / "src")
+
+
+def start(*args, cwd):
+    env = {**os.environ, "PYTHONPATH": SRC}
+    return subprocess.Popen(
+        [sys.executable, "-m", "viewplan", *args],
+        cwd=cwd,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+@pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM])
+def test_signal_at_start_up_gives_one_line_and_130(number, tmp_path):
+    process = start("demo", "--max-evals", "100000", "--quiet", cwd=tmp_path)
+    time.sleep(0.3)  # inside the imports or the scene load
+    process.send_signal(number)
+    out, err = process.communicate(timeout=120)
+    assert process.returncode in (0, 130), err
+    lines = err.splitlines()
+    assert "Traceback" not in err
+    if process.returncode == 130:
+        assert len(lines) == 1 and lines[0].startswith("viewplan: interrupted")
+
+
+def test_sigterm_mid_search_reports_the_best_plan_and_writes_out(tmp_path):
+    out = tmp_path / "out"
+    process = start("demo", "--max-evals", "100000", "--quiet", "--out", str(out), cwd=tmp_path)
+    time.sleep(8.0)  # well into the search
+    process.send_signal(signal.SIGTERM)
+    stdout, err = process.communicate(timeout=180)
+    assert "Traceback" not in err
+    assert process.returncode in (0, 130), err
+    if process.returncode == 0:
+        assert "interrupted" in err
+        assert (out / "result.json").is_file()
+    assert not list(tmp_path.glob(".out.viewplan-*"))
+
+
+def test_stale_staging_folder_of_a_killed_run_is_removed(tmp_path):
+    from viewplan.render.outputs import OWNER_FILE, remove_stale_staging
+
+    out = tmp_path / "out"
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = tmp_path / ".out.viewplan-abc123"
+    (stale / "new").mkdir(parents=True)
+    (stale / OWNER_FILE).write_text(f"{dead.pid}\n")
+    live = tmp_path / ".out.viewplan-live"
+    live.mkdir()
+    (live / OWNER_FILE).write_text(f"{os.getpid()}\n")
+    other = tmp_path / ".other.viewplan-x"
+    other.mkdir()
+    assert remove_stale_staging(out) == [stale]
+    assert not stale.exists() and live.exists() and other.exists()
