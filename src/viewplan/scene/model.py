@@ -126,9 +126,7 @@ Positive = Annotated[Real, Field(gt=0.0)]
 NonNegative = Annotated[Real, Field(ge=0.0)]
 Fraction = Annotated[Real, Field(ge=0.0, le=1.0)]
 Reals = Annotated[tuple[Real, ...], BeforeValidator(_as_list)]
-Vec3 = Annotated[
-    tuple[Coordinate, Coordinate, Coordinate], _length(3, "[x, y, z] (3 numbers)")
-]
+Vec3 = Annotated[tuple[Coordinate, Coordinate, Coordinate], _length(3, "[x, y, z] (3 numbers)")]
 Direction = Annotated[Vec3, AfterValidator(_nonzero)]
 Size3 = Annotated[tuple[Size, Size, Size], _length(3, "[x, y, z] sizes (3 numbers)")]
 Row4 = tuple[Coordinate, Coordinate, Coordinate, Coordinate]
