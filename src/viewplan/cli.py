@@ -58,7 +58,9 @@ _positive_float = _number_type(
 _finite_float = _number_type(float, math.isfinite, "a finite number")
 # Positions within the scene format's coordinate bound (MAX_COORDINATE, m).
 _coordinate = _number_type(
-    float, lambda value: math.isfinite(value) and abs(value) <= 1.0e4, "a number within +-10000 (m)"
+    float,
+    lambda value: math.isfinite(value) and abs(value) <= 1.0e4,
+    "a finite number within +-10000 (m)",
 )
 _nonnegative_float = _number_type(
     float, lambda value: value >= 0 and math.isfinite(value), "a number >= 0"

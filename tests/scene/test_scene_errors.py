@@ -315,7 +315,7 @@ CASES = [
         "negative box size",
         edit("obstacles.0.box.size", [-1, 1, 1]),
         "obstacles.0.box.size.0",
-        "greater than or equal to 0.0001",
+        "greater than or equal to 0.000001",
     ),
     ("two shapes", edit("obstacles.1.sphere", {"radius": 0.1}), "obstacles.1", "exactly one shape"),
     ("coincident task", edit("task.vertices", [[1, 1, 1]] * 5), "task.vertices", "coincident"),

@@ -152,7 +152,7 @@ def test_search_section_values_load_and_default_to_unset():
 
 
 finite = st.floats(-1e4, 1e4, allow_nan=False, allow_subnormal=True)  # MAX_COORDINATE
-positive = st.floats(1e-4, 1e3)  # MIN_SIZE (0.1 mm) and up
+positive = st.floats(1e-6, 1e3)  # MIN_SIZE (1 um) and up
 
 
 @settings(max_examples=40, deadline=None)

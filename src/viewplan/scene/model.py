@@ -107,9 +107,9 @@ MAX_MAGNITUDE = 1.0e6
 #: Coordinates, sizes and bounds (m; rad for angles and joint values) lie within
 #: +-MAX_COORDINATE: 10 km is far beyond any workcell.
 MAX_COORDINATE = 1.0e4
-#: Smallest size of a solid (box edge, radius, length, task thickness), m: 0.1 mm,
+#: Smallest size of a solid (box edge, radius, length, task thickness), m: 1 um,
 #: below which collision and hull computations lose their precision.
-MIN_SIZE = 1.0e-4
+MIN_SIZE = 1.0e-6
 #: Longest name (scene, robot, obstacle, task ...), characters.
 MAX_NAME_LENGTH = 200
 
