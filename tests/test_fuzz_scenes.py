@@ -1,7 +1,7 @@
 """Seeded scene fuzzer: mutants of every example scene and the demo, run in-process
-through the console entry (``viewplan plan - --max-evals 1``), must end with exit 0 or 2,
-and exit 2 with exactly one stderr line naming the field -- never a traceback, a
-signal or a hang (issue 13)."""
+through the console entry (``viewplan plan - --max-evals 1``), must end with exit 0,
+2 or 3 (no feasible view), and exit 2 with exactly one stderr line naming the field --
+never a traceback, a signal or a hang (issue 13)."""
 
 from __future__ import annotations
 
@@ -107,7 +107,8 @@ def test_mutants_end_in_one_line_or_success(base, monkeypatch, capsys):
         text = text.replace(DEEP, "[" * levels + "1" + "]" * levels)
         status, err = run_cli(monkeypatch, capsys, text, base.parent)
         lines = err.splitlines()
-        ok = status in (0, 2) and "Traceback" not in err
+        # 3: planned, but no feasible view (cli.EXIT_INFEASIBLE, a documented result).
+        ok = status in (0, 2, 3) and "Traceback" not in err
         ok = ok and (
             len(lines) == 1 if status == 2 else all(x.startswith("viewplan") for x in lines)
         )
