@@ -226,6 +226,18 @@ CASES = [
         "cannot be read",
     ),
     (
+        "mesh vertices at 1e308",
+        edit("obstacles.3.mesh.file", "meshes/huge.stl"),
+        "obstacles.3.mesh.file",
+        "at most 10000 m",
+    ),
+    (
+        "mesh scaled beyond the coordinate bound",
+        edit("obstacles.3.mesh.scale", 1.0e6),
+        "obstacles.3.mesh.file",
+        "after scale 1e+06",
+    ),
+    (
         "3 task vertices",
         edit("task.vertices", [[0, 0, 0], [1, 0, 0], [0, 1, 0]]),
         "task.vertices",
@@ -396,12 +408,26 @@ CASES = [
 ]
 
 
+#: One triangle with a vertex at 1e308 m: finite, but it overflows fcl and Qhull natively.
+HUGE_STL = """solid huge
+facet normal 0 0 1
+outer loop
+vertex 0 0 0
+vertex 1e308 0 0
+vertex 0 1 0
+endloop
+endfacet
+endsolid huge
+"""
+
+
 @pytest.mark.parametrize(
     ("apply", "field", "text"), [c[1:] for c in CASES], ids=[c[0] for c in CASES]
 )
 def test_bad_field_names_file_and_field(scene_dir, full_data, apply, field, text):
     (scene_dir / "meshes" / "garbage.stl").write_bytes(b"solid nothing here\n")
     (scene_dir / "meshes" / "notes.xyzw").write_text("not a mesh\n")
+    (scene_dir / "meshes" / "huge.stl").write_text(HUGE_STL)
     apply(full_data)
     path = write(scene_dir / "bad.yaml", full_data)
     error = load_error(path)

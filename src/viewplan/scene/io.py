@@ -22,7 +22,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from viewplan.errors import SceneError
-from viewplan.scene.model import FieldError, Scene
+from viewplan.scene.model import MAX_COORDINATE, FieldError, MeshShape, Scene
 
 _short = reprlib.Repr()  # keyword arguments need Python 3.12
 _short.maxstring = _short.maxother = 40
@@ -198,29 +198,37 @@ def _check_size(data, file: str | None) -> None:
 
 def _check_files(scene: Scene, file: str | None) -> None:
     """Every URDF and mesh file must exist; meshes must load as non-empty meshes."""
-    from viewplan.scene.shapes import read_mesh_file  # trimesh: imported only when needed
-
     for index, robot in enumerate(scene.robots):
         if robot.urdf is not None:
             _require_file(scene, robot.urdf, file, f"robots.{index}.urdf", "URDF")
     for index, obstacle in enumerate(scene.obstacles):
         if obstacle.mesh is not None:
-            field = f"obstacles.{index}.mesh.file"
-            path = _require_file(scene, obstacle.mesh.file, file, field, "mesh")
-            try:
-                read_mesh_file(path)
-            except SceneError as exc:
-                message = f"mesh file {obstacle.mesh.file!r} {exc.message}"
-                raise SceneError(message, file=file, field=field) from None
+            _check_mesh(scene, obstacle.mesh, file, f"obstacles.{index}.mesh.file")
     for index, task in enumerate(scene.task_list()):
         if task.mesh is not None:
-            field = ("task" if scene.task is not None else f"tasks.{index}") + ".mesh.file"
-            path = _require_file(scene, task.mesh.file, file, field, "mesh")
-            try:
-                read_mesh_file(path)
-            except SceneError as exc:
-                message = f"mesh file {task.mesh.file!r} {exc.message}"
-                raise SceneError(message, file=file, field=field) from None
+            prefix = "task" if scene.task is not None else f"tasks.{index}"
+            _check_mesh(scene, task.mesh, file, f"{prefix}.mesh.file")
+
+
+def _check_mesh(scene: Scene, shape: MeshShape, file: str | None, field: str) -> None:
+    """The mesh file loads as a non-empty mesh whose scaled vertices lie within
+    +-MAX_COORDINATE metres (larger ones overflow fcl and Qhull natively)."""
+    from viewplan.scene.shapes import read_mesh_file  # trimesh: imported only when needed
+
+    path = _require_file(scene, shape.file, file, field, "mesh")
+    try:
+        mesh = read_mesh_file(path)
+    except SceneError as exc:
+        message = f"mesh file {shape.file!r} {exc.message}"
+        raise SceneError(message, file=file, field=field) from None
+    extent = float(abs(mesh.vertices).max()) * shape.scale
+    if extent > MAX_COORDINATE:
+        raise SceneError(
+            f"mesh file {shape.file!r} has vertices {extent:.3g} m from its origin after "
+            f"scale {shape.scale:g} (at most {MAX_COORDINATE:g} m)",
+            file=file,
+            field=field,
+        )
 
 
 def _require_file(scene: Scene, name: str, file: str | None, field: str, what: str) -> Path:
