@@ -243,6 +243,17 @@ def test_unwritable_out_is_one_line_exit_2(tmp_path, capsys):
     assert len(error) == 1 and str(blocker) in error[0]
 
 
+@pytest.mark.parametrize("out", ["", "/", "//"])
+def test_out_empty_or_root_is_refused_before_the_search(out, monkeypatch, capsys):
+    def searched(*args, **kwargs):
+        raise AssertionError("the search ran although --out is refused")
+
+    monkeypatch.setattr("viewplan.planner.run_search", searched)
+    assert main(["demo", "--out", out, *FAST]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "--out" in error[0]
+
+
 def test_ctrl_c_before_any_result_exits_130(monkeypatch, capsys):
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt

@@ -392,9 +392,11 @@ def _note(args, message: str) -> None:
 
 def _run_plan(args) -> int:
     from viewplan.planner import resolve_search, run_search
-    from viewplan.render.outputs import write_plan
+    from viewplan.render.outputs import check_out, write_plan
 
     scene = _load(args.scene)
+    if args.out is not None:
+        check_out(args.out)  # refuse '' and / before the search, not after it
     if args.views is not None or args.coverage is not None or len(scene.task_list()) > 1:
         return _run_view_set(args, scene)
     # Flags left out are None: the scene's search section, else the defaults, decide.
