@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import fcl
 import numpy as np
 import trimesh
+from numpy.typing import ArrayLike
 
 _PAIR_REQUEST = fcl.CollisionRequest()
 """Yes/no collision of one pair (fcl requests are read-only, so shared)."""
@@ -21,7 +22,9 @@ _CONTACT_REQUEST = fcl.CollisionRequest(num_max_contacts=1, enable_contact=True)
 _NEAREST_POINTS_REQUEST = fcl.DistanceRequest(enable_nearest_points=True)
 
 
-def shape_geometry(kind: str, size: Sequence[float], mesh: trimesh.Trimesh | None = None):
+def shape_geometry(
+    kind: str, size: Sequence[float], mesh: trimesh.Trimesh | None = None
+) -> fcl.CollisionGeometry:
     """fcl geometry for a primitive or a mesh, in its own shape frame.
 
     Parameters
@@ -61,7 +64,9 @@ def fcl_transform(a2world: np.ndarray) -> fcl.Transform:
     return fcl.Transform(a2world[:3, :3], a2world[:3, 3])
 
 
-def placed_object(geometry, a2world: np.ndarray | None = None) -> fcl.CollisionObject:
+def placed_object(
+    geometry: fcl.CollisionGeometry, a2world: np.ndarray | None = None
+) -> fcl.CollisionObject:
     """fcl object of ``geometry`` at ``a2world`` (4, 4) (identity when None; move it
     later with ``setTransform(fcl_transform(...))``)."""
     if a2world is None:
@@ -155,14 +160,20 @@ class CollisionWorld:
         nearest = self._ordered_pair(distance.result.o1, distance.result.o2)
         return CollisionReport(False, None, max(float(distance.result.min_distance), 0.0), nearest)
 
-    def _ordered_pair(self, geometry_a, geometry_b) -> tuple[str, str]:
+    def _ordered_pair(
+        self, geometry_a: fcl.CollisionGeometry, geometry_b: fcl.CollisionGeometry
+    ) -> tuple[str, str]:
         """(moving name, environment name) of two fcl geometries."""
         name_a, name_b = self._names[id(geometry_a)], self._names[id(geometry_b)]
         return (name_a, name_b) if id(geometry_a) in self._moving_ids else (name_b, name_a)
 
 
 def separating_plane(
-    geometry_a, a2world: np.ndarray, geometry_b, b2world: np.ndarray, inside_a
+    geometry_a: fcl.CollisionGeometry,
+    a2world: np.ndarray,
+    geometry_b: fcl.CollisionGeometry,
+    b2world: np.ndarray,
+    inside_a: ArrayLike,
 ) -> tuple[np.ndarray, float]:
     """A plane ``normal . x = offset`` with shape a on its negative side, b on its positive.
 
@@ -187,7 +198,7 @@ def separating_plane(
 
 
 def separating_plane_of(
-    object_a: fcl.CollisionObject, object_b: fcl.CollisionObject, inside_a
+    object_a: fcl.CollisionObject, object_b: fcl.CollisionObject, inside_a: ArrayLike
 ) -> tuple[np.ndarray, float]:
     """:func:`separating_plane` of two placed fcl objects (reusable across calls: set
     their transforms and ask again, without building new objects)."""

@@ -7,8 +7,14 @@ exactly as the image tests saw them.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, cast
+
 import numpy as np
 import trimesh
+
+if TYPE_CHECKING:
+    from viewplan.robots.base import LinkShape
 
 ROUND_SECTIONS = 12
 """Facets around cylinders and capsules (an inscribed 12-gon: silhouettes at most
@@ -21,7 +27,7 @@ CAP_RINGS = 4
 """Latitude rings per capsule cap."""
 
 
-def link_shape_mesh(shape) -> trimesh.Trimesh:
+def link_shape_mesh(shape: LinkShape) -> trimesh.Trimesh:
     """Mesh of a robot ``LinkShape`` in its link frame (m).
 
     Parameters
@@ -33,14 +39,18 @@ def link_shape_mesh(shape) -> trimesh.Trimesh:
     -------
     trimesh.Trimesh, a new mesh (the caller may transform it in place).
     """
-    mesh = shape.mesh.copy() if shape.kind == "mesh" else primitive_mesh(shape.kind, shape.size)
+    mesh = (
+        cast(trimesh.Trimesh, shape.mesh).copy()
+        if shape.kind == "mesh"
+        else primitive_mesh(shape.kind, shape.size)
+    )
     mesh.apply_transform(np.asarray(shape.shape2link, dtype=float))
     return mesh
 
 
 def primitive_mesh(
     kind: str,
-    size,
+    size: Sequence[float],
     *,
     sections: int = ROUND_SECTIONS,
     sphere_subdivisions: int = SPHERE_SUBDIVISIONS,
@@ -55,13 +65,19 @@ def primitive_mesh(
     sections : facets around round shapes. sphere_subdivisions : icosphere level.
     """
     if kind == "box":
-        return trimesh.creation.box(extents=size)
+        return cast(trimesh.Trimesh, trimesh.creation.box(extents=size))
     if kind == "sphere":
-        return trimesh.creation.icosphere(subdivisions=sphere_subdivisions, radius=size[0])
+        return cast(
+            trimesh.Trimesh,
+            trimesh.creation.icosphere(subdivisions=sphere_subdivisions, radius=size[0]),
+        )
     if kind == "capsule":
         radius, length = size
         return trimesh.creation.capsule(height=length, radius=radius, count=[sections, CAP_RINGS])
     if kind == "cylinder":
         radius, length = size
-        return trimesh.creation.cylinder(radius=radius, height=length, sections=sections)
+        return cast(
+            trimesh.Trimesh,
+            trimesh.creation.cylinder(radius=radius, height=length, sections=sections),
+        )
     raise ValueError(f"unknown shape kind {kind!r}")

@@ -7,11 +7,14 @@ the origin at the top-left image corner.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from functools import lru_cache
 from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 import shapely
+from numpy.typing import ArrayLike
 
 Z_NEAR = 1.0e-2
 """Default near clipping distance (m) in front of the camera centre."""
@@ -20,7 +23,9 @@ EMPTY = shapely.Polygon()
 """The empty polygon (shared: building one costs a WKT parse)."""
 
 
-def project_points(points_world, camera_matrix, world2cam) -> tuple[np.ndarray, np.ndarray]:
+def project_points(
+    points_world: ArrayLike, camera_matrix: ArrayLike, world2cam: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Project world points to pixels.
 
     Parameters
@@ -38,14 +43,15 @@ def project_points(points_world, camera_matrix, world2cam) -> tuple[np.ndarray, 
     return project_camera_points(points_cam, camera_matrix), points_cam[:, 2]
 
 
-def project_camera_points(points_cam, camera_matrix) -> np.ndarray:
+def project_camera_points(points_cam: ArrayLike, camera_matrix: ArrayLike) -> np.ndarray:
     """Pixels (n, 2) of camera-frame points (n, 3) with z > 0 (m)."""
-    points_cam = np.asarray(points_cam, dtype=float)
-    homogeneous = points_cam @ np.asarray(camera_matrix, dtype=float).T
-    return homogeneous[:, :2] / homogeneous[:, 2:3]
+    points = np.asarray(points_cam, dtype=float)
+    homogeneous = points @ np.asarray(camera_matrix, dtype=float).T
+    pixels: np.ndarray = homogeneous[:, :2] / homogeneous[:, 2:3]
+    return pixels
 
 
-def clip_to_near_plane(points_cam, z_near: float = Z_NEAR) -> np.ndarray:
+def clip_to_near_plane(points_cam: ArrayLike, z_near: float = Z_NEAR) -> np.ndarray:
     """Points whose convex hull is the hull of ``points_cam`` cut by ``z >= z_near``.
 
     The kept points are those with ``z >= z_near`` plus, for every pair of one point in
@@ -62,11 +68,12 @@ def clip_to_near_plane(points_cam, z_near: float = Z_NEAR) -> np.ndarray:
     -------
     (m, 3) points with ``z >= z_near``; m = 0 when the whole set is behind the plane.
     """
-    points_cam = np.asarray(points_cam, dtype=float)
-    in_front = points_cam[:, 2] >= z_near
+    points = np.asarray(points_cam, dtype=float)
+    in_front = points[:, 2] >= z_near
     if in_front.all():
-        return points_cam
-    front, behind = points_cam[in_front], points_cam[~in_front]
+        return points
+    front: np.ndarray = points[in_front]
+    behind = points[~in_front]
     if len(front) == 0:
         return front
     # Segment front_i -> behind_j crosses z = z_near at parameter t in (0, 1].
@@ -78,7 +85,9 @@ def clip_to_near_plane(points_cam, z_near: float = Z_NEAR) -> np.ndarray:
     return np.concatenate([front, crossings])
 
 
-def silhouette(points_cam, camera_matrix, z_near: float = Z_NEAR) -> shapely.Polygon:
+def silhouette(
+    points_cam: ArrayLike, camera_matrix: ArrayLike, z_near: float = Z_NEAR
+) -> shapely.Polygon:
     """Image of the convex hull of a camera-frame point set, clipped at the near plane.
 
     Parameters
@@ -100,7 +109,7 @@ def silhouette(points_cam, camera_matrix, z_near: float = Z_NEAR) -> shapely.Pol
     return hull if isinstance(hull, shapely.Polygon) else EMPTY
 
 
-def image_polygon(image_size) -> shapely.Polygon:
+def image_polygon(image_size: Sequence[float]) -> shapely.Polygon:
     """The image rectangle ``[0, width] x [0, height]`` (pixels) as a polygon."""
     width, height = image_size
     return _image_rectangle(float(width), float(height))
@@ -112,7 +121,7 @@ def _image_rectangle(width: float, height: float) -> shapely.Polygon:
     return shapely.box(0.0, 0.0, width, height)
 
 
-def clip_to_image(polygon: shapely.Geometry, image_size) -> shapely.Geometry:
+def clip_to_image(polygon: shapely.Geometry, image_size: Sequence[float]) -> shapely.Geometry:
     """Part of ``polygon`` (pixels) inside the image rectangle (``polygon`` itself
     when it already lies inside)."""
     width, height = image_size
@@ -122,7 +131,9 @@ def clip_to_image(polygon: shapely.Geometry, image_size) -> shapely.Geometry:
     return shapely.intersection(polygon, image_polygon(image_size))
 
 
-def hull_silhouettes(points_cam, hulls, camera_matrix, z_near: float, bounds):
+def hull_silhouettes(
+    points_cam: np.ndarray, hulls: Any, camera_matrix: ArrayLike, z_near: float, bounds: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Silhouettes of the convex hulls among stacked ones whose image box nears
     ``bounds``, all at once.
 
@@ -143,8 +154,8 @@ def hull_silhouettes(points_cam, hulls, camera_matrix, z_near: float, bounds):
     """
     if len(hulls.starts) == 0:
         return np.empty(0, int), np.empty(0, object)
-    camera_matrix = np.asarray(camera_matrix, dtype=float)
-    focal, principal = camera_matrix[[0, 1], [0, 1]], camera_matrix[:2, 2]
+    calibration = np.asarray(camera_matrix, dtype=float)
+    focal, principal = calibration[[0, 1], [0, 1]], calibration[:2, 2]
     depth = points_cam[:, 2]
     in_front = depth >= z_near
     pixels = points_cam[:, :2] / np.maximum(depth, z_near)[:, None] * focal + principal
@@ -176,7 +187,12 @@ def hull_silhouettes(points_cam, hulls, camera_matrix, z_near: float, bounds):
     return candidate, outlines
 
 
-def triangle_silhouettes(triangles_cam, camera_matrix, z_near: float, bounds=None):
+def triangle_silhouettes(
+    triangles_cam: ArrayLike,
+    camera_matrix: ArrayLike,
+    z_near: float,
+    bounds: ArrayLike | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Image polygons of triangles, each cut by the near plane, all at once.
 
     Parameters
@@ -190,12 +206,12 @@ def triangle_silhouettes(triangles_cam, camera_matrix, z_near: float, bounds=Non
     index : (m,) the triangles kept (some part in front of the near plane, and near
         ``bounds``). outlines : (m,) their image polygons (pixels).
     """
-    triangles_cam = np.asarray(triangles_cam, dtype=float).reshape(-1, 3, 3)
+    triangles = np.asarray(triangles_cam, dtype=float).reshape(-1, 3, 3)
     if bounds is None:
         bounds = np.array([-np.inf, -np.inf, np.inf, np.inf])
-    layout = _triangle_layout(len(triangles_cam))
+    layout = _triangle_layout(len(triangles))
     return hull_silhouettes(
-        triangles_cam.reshape(-1, 3), layout, camera_matrix, z_near, np.asarray(bounds)
+        triangles.reshape(-1, 3), layout, camera_matrix, z_near, np.asarray(bounds)
     )
 
 
