@@ -70,6 +70,23 @@ def test_a_bad_urdf_is_one_scene_error_line_naming_the_file(tmp_path, case):
     assert caught.value.file == str(path)
 
 
+def test_a_collision_mesh_beyond_the_coordinate_bound_is_one_line(tmp_path):
+    # A vertex at 1e308 m is finite but overflows fcl natively (a crash, not an error).
+    (tmp_path / "huge.stl").write_text(
+        "solid huge\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1e308 0 0\n"
+        "vertex 0 1 0\nendloop\nendfacet\nendsolid huge\n"
+    )
+    path = tmp_path / "robot.urdf"
+    path.write_text(
+        '<robot name="r"><link name="a"/><link name="b"><collision><geometry>'
+        f'<mesh filename="huge.stl"/></geometry></collision></link>{REVOLUTE}</robot>'
+    )
+    with pytest.raises(SceneError) as caught:
+        UrdfRobot(path, n_seeds=1)
+    assert "at most 10000 m" in str(caught.value) and "\n" not in str(caught.value)
+    assert caught.value.file == str(path)
+
+
 def write_scene(tmp_path, scene: dict):
     path = tmp_path / "scene.yaml"
     path.write_text(yaml.safe_dump(scene))

@@ -43,6 +43,7 @@ from viewplan.robots.urdf_structure import (
     joint_limits_of,
     load_urdf,
 )
+from viewplan.scene.model import MAX_COORDINATE
 
 POSITION_ONLY_ITERATIONS = 12
 """Iteration budget of the position-only solves behind :meth:`UrdfRobot.reach_deficit`
@@ -106,6 +107,14 @@ def load_mesh(mesh_geometry, urdf_path: Path, package_dirs: Sequence[Path] = ())
         )
     if mesh_geometry.scale is not None:
         mesh.apply_scale(mesh_geometry.scale)
+    extent = float(np.abs(mesh.vertices).max())
+    if not extent <= MAX_COORDINATE:  # also NaN from a non-finite scale
+        raise SceneError(
+            f"collision mesh {mesh_geometry.filename!r} has vertices {extent:.3g} m from its "
+            f"origin after scaling (at most {MAX_COORDINATE:g} m)",
+            file=str(urdf_path),
+            field="mesh",
+        )
     return mesh
 
 
