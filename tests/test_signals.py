@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -15,8 +16,9 @@ import pytest
 SRC = str(Path(__file__).resolve().parent.parent / "src")
 
 
-def start(*args, cwd):
-    env = {**os.environ, "PYTHONPATH": SRC}
+def start(*args, cwd, hook=None):
+    path = SRC if hook is None else f"{hook}{os.pathsep}{SRC}"
+    env = {**os.environ, "PYTHONPATH": path}
     return subprocess.Popen(
         [sys.executable, "-m", "viewplan", *args],
         cwd=cwd,
@@ -51,6 +53,44 @@ def test_sigterm_mid_search_reports_the_best_plan_and_writes_out(tmp_path):
     if process.returncode == 0:
         assert "interrupted" in err
         assert (out / "result.json").is_file()
+    assert not list(tmp_path.glob(".out.viewplan-*"))
+
+
+#: sitecustomize for the child: the first picture written announces itself in the file
+#: READY, then waits, so the signal surely lands while the outputs are being written.
+SLOW_WRITE = """
+import pathlib, time
+import viewplan.render.outputs as outputs
+_save = outputs.save_figure
+def save_figure(figure, path):
+    pathlib.Path({ready!r}).write_text("writing")
+    time.sleep(60)
+    return _save(figure, path)
+outputs.save_figure = save_figure
+"""
+
+
+def test_sigterm_mid_write_keeps_the_previous_out_and_leaves_no_staging(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "result.json").write_text("previous run")
+    hook, ready = tmp_path / "hook", tmp_path / "READY"
+    hook.mkdir()
+    (hook / "sitecustomize.py").write_text(textwrap.dedent(SLOW_WRITE.format(ready=str(ready))))
+    process = start(
+        "demo", "--method", "sobol", "--max-evals", "20", "--quiet", "--out", str(out),
+        cwd=tmp_path, hook=hook,
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not ready.exists() and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert ready.exists(), process.communicate(timeout=5)
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    assert err.splitlines() == [f"viewplan: interrupted writing {out}; left as it was"]
+    assert sorted(path.name for path in out.iterdir()) == ["result.json"]
+    assert (out / "result.json").read_text() == "previous run"
     assert not list(tmp_path.glob(".out.viewplan-*"))
 
 
