@@ -16,9 +16,9 @@ import inspect
 import math
 import numbers
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any, ClassVar, cast
 
 import numpy as np
 
@@ -106,13 +106,13 @@ class Asked:
     def __len__(self) -> int:
         return len(self.x)
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Any]:
         return iter(self.x)
 
-    def __getitem__(self, index):
+    def __getitem__(self, index: Any) -> Any:
         return self.x[index]
 
-    def __array__(self, dtype=None, copy=None):
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
         return self.x if dtype is None else self.x.astype(dtype)
 
     @property
@@ -173,7 +173,7 @@ def check_bounds(bounds: Sequence[Sequence[float]]) -> np.ndarray:
     return box
 
 
-def check_max_evals(max_evals) -> int:
+def check_max_evals(max_evals: Any) -> int:
     """Validate an evaluation budget and return it as an int >= 1."""
     if isinstance(max_evals, (float, np.floating)) and float(max_evals).is_integer():
         max_evals = int(max_evals)
@@ -184,7 +184,7 @@ def check_max_evals(max_evals) -> int:
     return int(max_evals)
 
 
-def check_positive(name: str, value) -> float:
+def check_positive(name: str, value: Any) -> float:
     """Validate a driver option that must be a finite number > 0; return it as float."""
     try:
         number = math.nan if isinstance(value, (bool, str)) else float(value)
@@ -195,7 +195,7 @@ def check_positive(name: str, value) -> float:
     return number
 
 
-def check_time_limit(time_limit) -> float | None:
+def check_time_limit(time_limit: Any) -> float | None:
     """Validate a wall-time limit: ``None`` (none) or finite seconds > 0."""
     if time_limit is None:
         return None
@@ -208,7 +208,7 @@ def check_time_limit(time_limit) -> float | None:
     return seconds
 
 
-def check_rng(rng) -> np.random.Generator:
+def check_rng(rng: Any) -> np.random.Generator:
     """A numpy Generator from ``rng``: None, a seed (int >= 0), a SeedSequence, a
     BitGenerator or a Generator (used as it is)."""
     if isinstance(rng, np.random.Generator):
@@ -223,7 +223,7 @@ def check_rng(rng) -> np.random.Generator:
     )
 
 
-def check_value(value) -> float:
+def check_value(value: Any) -> float:
     """A value returned by the objective as a float: a real number (numpy scalars and
     0-d arrays included), NaN counting as +inf; ViewplanValueError for anything else
     (None, strings, arrays of several numbers, -inf)."""
@@ -237,7 +237,7 @@ def check_value(value) -> float:
     return math.inf if math.isnan(number) else number
 
 
-def check_values(fs) -> np.ndarray:
+def check_values(fs: Any) -> np.ndarray:
     """Values (k,) float from a sequence or array of objective values (each as
     :func:`check_value`)."""
     if isinstance(fs, np.ndarray) and fs.dtype.kind in "fiu":
@@ -250,16 +250,18 @@ def check_values(fs) -> np.ndarray:
 
 
 # -- coordinates ------------------------------------------------------------------
-def to_box(bounds: np.ndarray, unit_points) -> np.ndarray:
+def to_box(bounds: np.ndarray, unit_points: Any) -> np.ndarray:
     """Map (..., d) unit-cube points to the box ``bounds`` (d, 2)."""
     low, high = bounds[:, 0], bounds[:, 1]
-    return low + np.asarray(unit_points, dtype=float) * (high - low)
+    points: np.ndarray = low + np.asarray(unit_points, dtype=float) * (high - low)
+    return points
 
 
-def to_unit(bounds: np.ndarray, points) -> np.ndarray:
+def to_unit(bounds: np.ndarray, points: Any) -> np.ndarray:
     """Map (..., d) points of the box ``bounds`` (d, 2) to the unit cube."""
     low, high = bounds[:, 0], bounds[:, 1]
-    return (np.asarray(points, dtype=float) - low) / (high - low)
+    units: np.ndarray = (np.asarray(points, dtype=float) - low) / (high - low)
+    return units
 
 
 class Optimizer:
@@ -288,7 +290,7 @@ class Optimizer:
     max_dim: ClassVar[int | None] = None
     dim_reason: ClassVar[str] = ""
 
-    def __init__(self, bounds, *, rng=None, **options):
+    def __init__(self, bounds: Any, *, rng: Any = None, **options: Any) -> None:
         self.bounds = check_bounds(bounds)
         self.dim = self.bounds.shape[0]
         if self.dim < self.min_dim or (self.max_dim is not None and self.dim > self.max_dim):
@@ -323,7 +325,7 @@ class Optimizer:
             )
 
     # -- what a driver writes -------------------------------------------------
-    def _configure(self, **options) -> None:
+    def _configure(self, **options: Any) -> None:
         """Take the driver's options as keyword parameters; here, none are left."""
         if options:
             raise ViewplanValueError(f"{self.name}: unknown option(s) {', '.join(sorted(options))}")
@@ -369,7 +371,7 @@ class Optimizer:
             self._pending[i] = (x, tag)
         return Asked(xs.copy(), ids)
 
-    def tell(self, asked: Asked | np.ndarray, fs: Sequence[float]) -> None:
+    def tell(self, asked: Asked | np.ndarray, fs: Sequence[float] | np.ndarray) -> None:
         """Report the values ``fs`` (k,) of the points ``asked`` from :meth:`ask` (found
         by their ids), or of any other points (k, d) of the box (only recorded, and
         used by drivers that can use them)."""
@@ -377,8 +379,9 @@ class Optimizer:
             known = [self._pending.pop(i, None) for i in asked.ids.tolist()]
             if any(entry is None for entry in known):
                 raise ViewplanValueError("tell got an id that was not asked or already told")
-            xs = np.array([x for x, _ in known]).reshape(len(known), self.dim)
-            tags = [tag for _, tag in known]
+            entries = cast("list[tuple[np.ndarray, Any]]", known)
+            xs = np.array([x for x, _ in entries]).reshape(len(known), self.dim)
+            tags = [tag for _, tag in entries]
         else:
             xs = np.atleast_2d(np.asarray(asked, dtype=float))
             if xs.ndim != 2 or xs.shape[1] != self.dim:
@@ -399,7 +402,13 @@ class Optimizer:
         """The current state as an :class:`OptimizeResult` (history copied)."""
         return self._result(message, seconds, status, list(self.history))
 
-    def _result(self, message, seconds, status, history) -> OptimizeResult:
+    def _result(
+        self,
+        message: str,
+        seconds: float,
+        status: Status,
+        history: list[tuple[np.ndarray, float]],
+    ) -> OptimizeResult:
         x = self.best_x if self.best_x is not None else self.bounds.mean(axis=1)
         return OptimizeResult(
             x=x.copy(),
@@ -416,15 +425,15 @@ class Optimizer:
 
     def run(
         self,
-        fun,
+        fun: Callable[[np.ndarray], Any],
         *,
-        max_evals,
-        target=None,
-        time_limit=None,
-        callback=None,
-        batch=1,
-        vectorized=False,
-    ):
+        max_evals: Any,
+        target: float | None = None,
+        time_limit: Any = None,
+        callback: Callable[[OptimizeResult], object] | None = None,
+        batch: Any = 1,
+        vectorized: bool = False,
+    ) -> OptimizeResult:
         """Minimise ``fun`` until budget, target, time limit, convergence or callback stop.
 
         ``batch`` points are asked at a time; with ``vectorized`` ``fun`` takes them all,
@@ -452,7 +461,7 @@ class Optimizer:
 
     # -- stopping rules, shared by every run loop -------------------------------
     def stop_before_evaluating(
-        self, max_evals: int, time_limit, start: float
+        self, max_evals: int, time_limit: float | None, start: float
     ) -> tuple[Status, str] | None:
         """Why no further evaluation may start (budget, convergence, time), or None."""
         if len(self.history) >= max_evals:
@@ -463,7 +472,12 @@ class Optimizer:
             return Status.TIME_LIMIT, f"reached time_limit={time_limit} s"
         return None
 
-    def stop_after_telling(self, target, callback, start: float) -> tuple[Status, str] | None:
+    def stop_after_telling(
+        self,
+        target: float | None,
+        callback: Callable[[OptimizeResult], object] | None,
+        start: float,
+    ) -> tuple[Status, str] | None:
         """Why to stop after the latest tell (target reached, callback), or None.
 
         Calls ``callback`` with the intermediate result (its history shared, not
@@ -488,9 +502,9 @@ def minimize(
     max_evals: int = 1000,
     target: float | None = None,
     time_limit: float | None = None,
-    rng=None,
+    rng: Any = None,
     callback: Callable[[OptimizeResult], None] | None = None,
-    **options,
+    **options: Any,
 ) -> OptimizeResult:
     """Minimise ``fun`` over the box ``bounds`` with the driver ``method``.
 

@@ -25,6 +25,7 @@ no large terms cancel (series for small ``beta - alpha``, scaled Mills ratios).
 from __future__ import annotations
 
 import math
+from typing import Any, cast
 
 import numpy as np
 from scipy.special import erfcx, gammainc, ndtr
@@ -42,7 +43,7 @@ _SERIES_BELOW = 0.5  # use the power series of the ramp integrals for D < this
 _SERIES_TERMS = 18
 
 
-def variation_scale(dx, F: float, L: float, nu: float) -> np.ndarray:
+def variation_scale(dx: Any, F: float, L: float, nu: float) -> np.ndarray:
     """``mu = F * (dx / L) ** nu`` for distances ``dx`` (any shape, same units as ``L``)."""
     return F * (np.asarray(dx, dtype=float) / L) ** nu
 
@@ -59,14 +60,19 @@ def _ramp_integral(D: np.ndarray, n: int) -> np.ndarray:
         for j in reversed(range(_SERIES_TERMS)):
             series = (-1) ** j / (math.factorial(j) * (j + n + 1) * (j + n + 2)) + Ds * series
         out[small] = series * Ds ** (n + 2)
-    return out
+    return cast(np.ndarray, out)
 
 
 def _laplace_gain(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
     """Standardised gain for the Laplace density truncated at ``alpha`` (may be -inf)."""
     if np.all(alpha == -np.inf):  # untruncated: E[max(beta - t, 0)] for t ~ Laplace(0, 1)
-        return np.where(
-            beta <= 0.0, 0.5 * np.exp(np.minimum(beta, 0.0)), beta + 0.5 * np.exp(-np.abs(beta))
+        return cast(
+            np.ndarray,
+            np.where(
+                beta <= 0.0,
+                0.5 * np.exp(np.minimum(beta, 0.0)),
+                beta + 0.5 * np.exp(-np.abs(beta)),
+            ),
         )
     D = np.maximum(beta - alpha, 0.0)
     A = np.maximum(-alpha, 0.0)  # 0 when alpha >= 0
@@ -100,7 +106,7 @@ def _psi(x: np.ndarray) -> np.ndarray:
     y = np.abs(x)
     phi = np.exp(-0.5 * x * x) * _INV_SQRT_2PI
     negative = phi * (1.0 - y * _SQRT_HALF_PI * erfcx(y / math.sqrt(2.0)))
-    return np.where(x < 0.0, np.maximum(negative, 0.0), x * ndtr(x) + phi)
+    return cast(np.ndarray, np.where(x < 0.0, np.maximum(negative, 0.0), x * ndtr(x) + phi))
 
 
 def _gaussian_gain(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
@@ -129,7 +135,9 @@ def _gaussian_gain(alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
 _STANDARD_GAINS = {"exponential": _laplace_gain, "gaussian": _gaussian_gain}
 
 
-def expected_gain(f_lin, mu, f_best, f_min=-np.inf, density: str = "linexp") -> np.ndarray:
+def expected_gain(
+    f_lin: Any, mu: Any, f_best: Any, f_min: Any = -np.inf, density: str = "linexp"
+) -> np.ndarray:
     """Expected improvement ``E[max(f_best - f, 0)]`` under a subjective density.
 
     Parameters
@@ -172,7 +180,7 @@ def expected_gain(f_lin, mu, f_best, f_min=-np.inf, density: str = "linexp") -> 
     else:
         gain = _STANDARD_GAINS[density](alpha, beta)
     certain = np.maximum(f_best - np.maximum(f_lin, f_min), 0.0)
-    return np.where(positive, safe_mu * gain, certain).reshape(shape)
+    return cast(np.ndarray, np.where(positive, safe_mu * gain, certain).reshape(shape))
 
 
 def plateau_level(values: np.ndarray) -> float:
@@ -228,7 +236,7 @@ def robust_scale(values: np.ndarray) -> tuple[float, float]:
     return float(F), cap
 
 
-def empirical_rank(values, levels: np.ndarray) -> np.ndarray:
+def empirical_rank(values: Any, levels: np.ndarray) -> np.ndarray:
     """Empirical distribution function of ``levels`` at ``values``, by order alone.
 
     The ``n`` sorted ``levels`` get ranks ``i / (n - 1)``, tied levels their mean rank.
@@ -255,12 +263,12 @@ class RankTable:
     distinct levels and their ranks worked out once (a search ranks against the same
     levels until its model is refreshed)."""
 
-    def __init__(self, levels: np.ndarray):
+    def __init__(self, levels: np.ndarray) -> None:
         self.distinct, counts = np.unique(levels, return_counts=True)
         mean_rank = (np.cumsum(counts) - 0.5 * (counts + 1)) / max(levels.size - 1, 1)
         self.padded = np.concatenate([[0.0], mean_rank, [1.0]])  # below / above every level
 
-    def __call__(self, values) -> np.ndarray:
+    def __call__(self, values: Any) -> np.ndarray:
         values = np.asarray(values, dtype=float)
         distinct, padded = self.distinct, self.padded
         if distinct.size < 2:
@@ -268,9 +276,8 @@ class RankTable:
         upper = np.searchsorted(distinct, values, side="left")  # first level >= value
         hit = distinct[np.minimum(upper, distinct.size - 1)] == values
         between = 0.5 * (padded[upper] + padded[upper + 1])
-        return np.where(hit, padded[upper + 1], np.where(upper == 0, 0.0, between)).reshape(
-            values.shape
-        )
+        ranks = np.where(hit, padded[upper + 1], np.where(upper == 0, 0.0, between))
+        return cast(np.ndarray, ranks.reshape(values.shape))
 
 
 class VariationModel:
@@ -327,14 +334,14 @@ class VariationModel:
         self,
         dim: int,
         *,
-        nu=1.0,
-        density="linexp",
-        f_min=None,
-        F=None,
-        L=None,
-        transform="rank",
-        margin=0.1,
-    ):
+        nu: float = 1.0,
+        density: str = "linexp",
+        f_min: float | None = None,
+        F: float | None = None,
+        L: float | None = None,
+        transform: str = "rank",
+        margin: float = 0.1,
+    ) -> None:
         if density not in DENSITIES:
             raise ViewplanValueError(f"option density must be one of {DENSITIES}, got {density!r}")
         if transform not in TRANSFORMS:
@@ -395,11 +402,11 @@ class VariationModel:
                 self._ranks = RankTable(np.sort(ordinary))
         return moved
 
-    def model_values(self, values) -> np.ndarray:
+    def model_values(self, values: Any) -> np.ndarray:
         """Values as the model sees them: ranks, or clipped to ``cap`` (inf included)."""
         if self.transform == "rank":
             return self._ranks(values)
-        return np.minimum(values, self.cap)
+        return cast(np.ndarray, np.minimum(values, self.cap))
 
     def gain(self, f_lin: np.ndarray, dx: np.ndarray, f_best: float) -> np.ndarray:
         """Expected gain (m,), model units, at candidates with (model-unit) interpolant

@@ -11,6 +11,7 @@ structure and the model.
 from __future__ import annotations
 
 import math
+from typing import Any, cast
 
 import numpy as np
 
@@ -51,8 +52,9 @@ class Polish:
     evals : samples per polish (default 30 d).
     """
 
-    def __init__(self, bounds: np.ndarray, rng, *, method="bfgs+neldermead", patience=None,
-                 evals=None):  # fmt: skip
+    def __init__(self, bounds: np.ndarray, rng: np.random.Generator, *,
+                 method: str = "bfgs+neldermead", patience: Any = None,
+                 evals: Any = None) -> None:  # fmt: skip
         dim = len(bounds)
         if not set(str(method).split("+")) <= set(STAGE_OPTIONS):
             raise ViewplanValueError(
@@ -76,7 +78,14 @@ class Polish:
         """A polish is under way: ask and tell go to it."""
         return self.stage is not None
 
-    def observe(self, count: int, record_f: float, record_x, spread: float, converged: bool):
+    def observe(
+        self,
+        count: int,
+        record_f: float,
+        record_x: np.ndarray | None,
+        spread: float,
+        converged: bool,
+    ) -> None:
         """``count`` new global samples; the global record is ``record_f`` at ``record_x``
         (box); ``spread`` the values' robust spread. Starts a polish when it is due."""
         if record_f < self._record - STALL_FRACTION * spread:
@@ -93,17 +102,18 @@ class Polish:
 
     def ask(self, n: int) -> Asked:
         """Points of the current stage (the polish must be active)."""
-        return self.stage.ask(n)
+        return cast(Optimizer, self.stage).ask(n)
 
     def tell(self, asked: Asked, fs: np.ndarray) -> None:
         """Values of points from :meth:`ask`; ends the stage or the polish when due."""
-        self.stage.tell(asked, fs)
+        stage = cast(Optimizer, self.stage)
+        stage.tell(asked, fs)
         self._spent += len(fs)
-        done = self.stage.finished is not None and self.stage.finished[0] is Status.STAGE_FINISHED
+        done = stage.finished is not None and stage.finished[0] is Status.STAGE_FINISHED
         if self._spent >= self.evals or (done and not self._stages_left):
             self.stage = None
         elif done:  # hand the best point on to the next stage
-            best_x, best_f = self.stage.best_x, self.stage.best_f
+            best_x, best_f = cast(np.ndarray, stage.best_x), stage.best_f
             self.stage = self._stage(self._stages_left.pop(0), best_x, best_f)
 
     def _stage(self, method: str, start_x: np.ndarray, start_f: float) -> Optimizer:

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 from functools import cache
+from typing import cast
 
 import numpy as np
 
@@ -81,7 +82,8 @@ def circumspheres(vertices: np.ndarray) -> tuple[np.ndarray, ...]:
 
 def _row_norms2(rows: np.ndarray) -> np.ndarray:
     """(..., n) -> (...,) squared Euclidean norms of the last axis."""
-    return (rows * rows).sum(axis=-1)
+    norms2: np.ndarray = (rows * rows).sum(axis=-1)
+    return norms2
 
 
 def _inverse(matrices: np.ndarray) -> np.ndarray:
@@ -200,7 +202,7 @@ def barycentric_exact(vertices: np.ndarray, point: np.ndarray) -> list[Fraction]
     system = [[rows[i + 1][j] - v0[j] for i in range(d)] for j in range(d)]
     rhs = [Fraction(x) - a for x, a in zip(point.tolist(), v0, strict=True)]
     lam = solve_exact(system, rhs)
-    return [1 - sum(lam), *lam]
+    return [cast(Fraction, 1 - sum(lam)), *lam]
 
 
 def solve_exact(matrix: list[list[Fraction]], rhs: list[Fraction]) -> list[Fraction]:

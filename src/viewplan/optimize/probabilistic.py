@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -76,20 +76,20 @@ class RegionSearch(Optimizer):
     def _configure(
         self,
         *,
-        nu=0.5,
-        density="linexp",
-        f_min=None,
-        gain_tol=0.0,
-        F=None,
-        L=None,
-        transform="rank",
-        margin=0.1,
-        polish=True,
-        polish_patience=None,
-        polish_evals=None,
-        polish_method="bfgs+neldermead",
-        **rest,
-    ):
+        nu: float = 0.5,
+        density: str = "linexp",
+        f_min: float | None = None,
+        gain_tol: float = 0.0,
+        F: float | None = None,
+        L: float | None = None,
+        transform: str = "rank",
+        margin: float = 0.1,
+        polish: bool = True,
+        polish_patience: Any = None,
+        polish_evals: Any = None,
+        polish_method: str = "bfgs+neldermead",
+        **rest: Any,
+    ) -> None:
         self.model = VariationModel(
             self.dim,
             nu=nu,
@@ -126,7 +126,7 @@ class RegionSearch(Optimizer):
         self._configure_structure(**rest)
 
     # -- what a region structure writes ----------------------------------------
-    def _configure_structure(self, **options) -> None:
+    def _configure_structure(self, **options: Any) -> None:
         """Take the structure's own options; pass the rest on (unknown ones raise)."""
         super()._configure(**options)
 
@@ -140,24 +140,24 @@ class RegionSearch(Optimizer):
     def _is_alive(self, region: int) -> bool:
         raise NotImplementedError
 
-    def _ask_regions(self, n: int) -> np.ndarray:
+    def _ask_regions(self, n: int) -> np.ndarray | tuple[np.ndarray, list[Any]]:
         raise NotImplementedError
 
-    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
+    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         raise NotImplementedError
 
     # -- ask / tell with the optional local polish ----------------------------------
-    def _ask(self, n: int):
+    def _ask(self, n: int) -> np.ndarray | tuple[np.ndarray, list[Any]]:
         if self.polisher is not None and self.polisher.active:
             asked = self.polisher.ask(n)
             return asked.x, [("polish", i) for i in asked.ids.tolist()]
         return self._ask_regions(n)
 
-    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
+    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         polished = np.array([isinstance(t, tuple) and t[0] == "polish" for t in tags], bool)
         if polished.any():
             ids = np.array([t[1] for t, p in zip(tags, polished, strict=True) if p])
-            self.polisher.tell(Asked(xs[polished], ids), fs[polished])
+            cast(Polish, self.polisher).tell(Asked(xs[polished], ids), fs[polished])
         if polished.all():
             return
         xs, fs = xs[~polished], fs[~polished]
@@ -182,7 +182,7 @@ class RegionSearch(Optimizer):
     def _prune_level(self) -> float:
         return PRUNE_FRACTION * self.gain_tol * self.model.F
 
-    def _enqueue(self, ids) -> None:
+    def _enqueue(self, ids: Any) -> None:
         """Score regions ``ids`` and push those that can still matter."""
         ids = np.asarray(ids, dtype=int)
         if ids.size == 0:
@@ -246,7 +246,7 @@ class RegionSearch(Optimizer):
                 if self._is_alive(region):
                     return -key, region
                 continue
-            stale = []
+            stale: list[int] = []
             while self._heap and len(stale) < 16 and self._heap[0][2] != self._stamp:
                 region = heapq.heappop(self._heap)[1]
                 if self._is_alive(region):
@@ -260,7 +260,7 @@ class RegionSearch(Optimizer):
 
     def _best_regions(self, n: int) -> list[int]:
         """Pop the up-to-``n`` regions of largest exact expected gain, best first."""
-        chosen = []
+        chosen: list[int] = []
         while len(chosen) < n and (top := self._pop_top()) is not None:
             if not chosen:
                 self.max_gain = top[0]
@@ -319,7 +319,7 @@ class DelaunaySearch(RegionSearch):
     max_dim = 6
     dim_reason = "the Delaunay triangulation of the box starts from d! simplices"
 
-    def _configure_structure(self, *, jitter=1e-3, **options) -> None:
+    def _configure_structure(self, *, jitter: float = 1e-3, **options: Any) -> None:
         super()._configure_structure(**options)
         if not (math.isfinite(float(jitter)) and 0.0 <= float(jitter) < 0.5):
             raise ViewplanValueError(f"option jitter must lie in [0, 0.5), got {jitter!r}")
@@ -347,7 +347,7 @@ class DelaunaySearch(RegionSearch):
     def _is_alive(self, region: int) -> bool:
         return self.tri.is_alive(region)
 
-    def _region_inputs(self, ids):
+    def _region_inputs(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         rows = self.tri.rows_of(ids)
         values = self.model.model_values(self._vertex_f[self._sx_verts[rows]])
         f_lin = np.einsum("ij,ij->i", self._sx_weights[rows], values)
@@ -373,12 +373,12 @@ class DelaunaySearch(RegionSearch):
         self._sx_dx[rows], self._sx_cand[rows] = dx, cand
 
     # -- ask / tell -------------------------------------------------------------
-    def _hand_out(self, units: np.ndarray, tags: list) -> tuple[np.ndarray, list]:
+    def _hand_out(self, units: np.ndarray, tags: list[Any]) -> tuple[np.ndarray, list[Any]]:
         """Box points (k, d) for unit points ``units`` (k, d), each tagged with its
         source: ``("design", index)``, ``("simplex", sid)`` or None (a random point)."""
         return np.clip(self.to_box(units), self.bounds[:, 0], self.bounds[:, 1]), tags
 
-    def _ask_regions(self, n: int) -> np.ndarray:
+    def _ask_regions(self, n: int) -> tuple[np.ndarray, list[Any]]:
         if not self._ready:
             pending = np.flatnonzero(~self._design_told)[:n]
             return self._hand_out(self._design[pending], [("design", i) for i in pending])
@@ -404,8 +404,10 @@ class DelaunaySearch(RegionSearch):
             points = points + self.jitter * self._sx_dx[kept][:, None] * shake
         return self._hand_out(np.clip(points, 0.0, 1.0), [("simplex", s) for s in kept_sids])
 
-    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
+    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         created: list[int] = []
+        kind: str | None
+        index: Any
         for x, value, tag in zip(xs, fs, tags, strict=True):
             kind, index = (None, None) if tag is None else tag
             unit = np.clip(self.to_unit(x), 0.0, 1.0)
