@@ -52,6 +52,8 @@ import itertools
 import math
 import types
 from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any, cast
 
 import numpy as np
 
@@ -102,7 +104,7 @@ class DelaunayTriangulation:
     _ROW_ARRAYS = ("_vertices", "_neighbors", "_spheres", "_to_barycentric")
     _ROW_FLAGS = ("_mark", "_slot", "_verdict_stamp", "_verdict", "_free", "_cavity", "_scratch")
 
-    def __init__(self, lower, upper):
+    def __init__(self, lower: Any, upper: Any) -> None:
         lower = np.asarray(lower, dtype=float).ravel()
         upper = np.asarray(upper, dtype=float).ravel()
         if lower.shape != upper.shape or lower.size == 0:
@@ -173,12 +175,12 @@ class DelaunayTriangulation:
 
     def simplex_vertices(self, sid: int) -> np.ndarray:
         """(d+1,) int, vertex ids of simplex ``sid`` (positively oriented order)."""
-        return self._vertices[self._rows([sid])[0]].astype(np.int64)
+        return cast(np.ndarray, self._vertices[self._rows([sid])[0]].astype(np.int64))
 
-    def vertices_of(self, sids) -> np.ndarray:
+    def vertices_of(self, sids: Any) -> np.ndarray:
         """(k, d+1) int, vertex ids of alive simplices ``sids`` (vectorised
         :meth:`simplex_vertices`)."""
-        return self._vertices[self._rows(sids)].astype(np.int64)
+        return cast(np.ndarray, self._vertices[self._rows(sids)].astype(np.int64))
 
     def is_alive(self, sid: int) -> bool:
         """Whether simplex ``sid`` is still part of the triangulation."""
@@ -187,7 +189,7 @@ class DelaunayTriangulation:
     def alive_simplices(self) -> np.ndarray:
         """(m,) int, ids of all alive simplices, increasing."""
         self._compact_table()
-        return self._table_ids[: self._table_len].copy()
+        return cast(np.ndarray, self._table_ids[: self._table_len].copy())
 
     def simplices(self) -> np.ndarray:
         """(m, d+1) int, vertex ids of the alive simplices (rows match ``alive_simplices``)."""
@@ -200,7 +202,7 @@ class DelaunayTriangulation:
         peak number of alive simplices, not the number of ids issued."""
         return self._n_rows
 
-    def rows_of(self, sids) -> np.ndarray:
+    def rows_of(self, sids: Any) -> np.ndarray:
         """(k,) int, the storage rows of alive simplices ``sids``, in ``[0, n_rows)``.
 
         A row stays with its simplex while it is alive and is then recycled for a newer
@@ -214,7 +216,7 @@ class DelaunayTriangulation:
         row = self._rows([sid])[0]
         return self._spheres[row, : self.dim].copy(), float(self._spheres[row, self.dim])
 
-    def circumspheres(self, sids) -> tuple[np.ndarray, np.ndarray]:
+    def circumspheres(self, sids: Any) -> tuple[np.ndarray, np.ndarray]:
         """Circumcentres (k, d) and squared circumradii (k,) of alive simplices ``sids``."""
         spheres = self._spheres[self._rows(sids)]
         return spheres[:, : self.dim], spheres[:, self.dim]
@@ -228,13 +230,13 @@ class DelaunayTriangulation:
         """Volume of alive simplex ``sid`` (units of the box coordinates to the power d)."""
         return float(self.volumes([sid])[0])
 
-    def volumes(self, sids) -> np.ndarray:
+    def volumes(self, sids: Any) -> np.ndarray:
         """(k,) float, volumes of alive simplices ``sids``."""
         corners = self._points[self._vertices[self._rows(sids)]]
         edges = corners[:, 1:] - corners[:, :1]
-        return np.abs(np.linalg.det(edges)) / math.factorial(self.dim)
+        return cast(np.ndarray, np.abs(np.linalg.det(edges)) / math.factorial(self.dim))
 
-    def contains(self, sid: int, point, tol: float = 0.0) -> bool:
+    def contains(self, sid: int, point: Any, tol: float = 0.0) -> bool:
         """Whether ``point`` (d,) lies in the closed simplex ``sid``.
 
         With ``tol == 0`` the answer is exact; ``tol > 0`` accepts barycentric coordinates
@@ -248,7 +250,7 @@ class DelaunayTriangulation:
         return min(self._barycentric_exact(row, point)) >= 0
 
     # ----------------------------------------------------------------- location
-    def locate(self, point, start: int | None = None) -> int:
+    def locate(self, point: Any, start: int | None = None) -> int:
         """Id of an alive simplex containing ``point`` (up to ~1e-10 barycentric slack).
 
         Walks from ``start`` towards the point, always leaving through the facet with the
@@ -271,14 +273,14 @@ class DelaunayTriangulation:
                 self._cache_barycentric, row, point, steps, _WALK_TOL,
             )  # fmt: skip
             if status == kernels.FOUND:
-                return row
+                return cast(int, row)
             if status == kernels.OUT_OF_STEPS:
                 break
             if status == kernels.NEEDS_EXACT:  # an overflowing sliver: exact coordinates
                 exact = self._barycentric_exact(row, point)
                 pos = min(range(len(exact)), key=exact.__getitem__)
                 if exact[pos] >= 0:
-                    return row
+                    return cast(int, row)
                 ahead = int(self._neighbors[row, pos])
                 if ahead >= 0:
                     row = ahead
@@ -294,7 +296,7 @@ class DelaunayTriangulation:
                 -1,
             )
             if ahead < 0:
-                return row
+                return cast(int, row)
             row = ahead
         return self._locate_by_scan(point)
 
@@ -320,7 +322,7 @@ class DelaunayTriangulation:
         lowest = np.minimum(1.0 - coords.sum(axis=1), coords.min(axis=1))
         return int(rows[np.nanargmax(np.where(np.isfinite(lowest), lowest, -np.inf))])
 
-    def _barycentric_exact(self, row: int, point: np.ndarray) -> list:
+    def _barycentric_exact(self, row: int, point: np.ndarray) -> list[Fraction]:
         return barycentric_exact(self._points[self._vertices[row]], point)
 
     def _barycentric(self, row: int, point: np.ndarray) -> np.ndarray:
@@ -332,14 +334,14 @@ class DelaunayTriangulation:
         """(d,) float barycentric coordinates 1..d (non-finite for a float-singular sliver)."""
         corners = self._points[self._vertices[row]]
         if self._cache_barycentric:
-            return self._to_barycentric[row] @ (point - corners[0])
+            return cast(np.ndarray, self._to_barycentric[row] @ (point - corners[0]))
         try:
             return np.linalg.solve((corners[1:] - corners[0]).T, point - corners[0])
         except np.linalg.LinAlgError:
             return np.full(self.dim, np.nan)
 
     # ----------------------------------------------------------------- insertion
-    def insert(self, point, hint: int | None = None) -> Insertion:
+    def insert(self, point: Any, hint: int | None = None) -> Insertion:
         """Insert ``point`` (d,), retriangulating its conflict region.
 
         Parameters
@@ -456,7 +458,7 @@ class DelaunayTriangulation:
                 queued, self.dim <= _LOOKAHEAD_DIM, seeded, self._cavity, self._scratch,
             )  # fmt: skip
             if status == kernels.DONE:
-                return self._cavity[:count].copy()
+                return cast(np.ndarray, self._cavity[:count].copy())
             rows = self._scratch[:count].copy()
             if status == kernels.NEEDS_EXACT:
                 for row in rows.tolist():
@@ -477,7 +479,7 @@ class DelaunayTriangulation:
             )
         self._points[self.n_points] = p
         self.n_points += 1
-        return self.n_points - 1
+        return cast(int, self.n_points - 1)
 
     def _allocate(self, k: int) -> np.ndarray:
         """Fresh rows and ids for the k simplices of the initial triangulation."""
@@ -546,7 +548,7 @@ class DelaunayTriangulation:
         grown[:used] = self._id_of
         self._id_of = grown
 
-    def _write(self, rows: np.ndarray, vertex_rows: np.ndarray, neighbor_rows: np.ndarray):
+    def _write(self, rows: np.ndarray, vertex_rows: np.ndarray, neighbor_rows: np.ndarray) -> None:
         """Fill allocated rows with simplices, caching their circumspheres."""
         d = self.dim
         self._vertices[rows] = vertex_rows
@@ -582,7 +584,7 @@ class DelaunayTriangulation:
         neighbors[second] = first // width
         return neighbors.reshape(k, width)
 
-    def _rows(self, sids) -> np.ndarray:
+    def _rows(self, sids: Any) -> np.ndarray:
         """Storage rows of alive simplex ids; ViewplanValueError for unknown or removed."""
         sids = np.asarray(sids, dtype=np.int64).ravel()
         n = self._table_len
@@ -591,7 +593,7 @@ class DelaunayTriangulation:
         bad = (n == 0) | (self._table_ids[pos] != sids) | (self._id_of[rows] != sids)
         if bad.any():
             raise ViewplanValueError(f"no alive simplex with id {int(sids[bad][0])}")
-        return rows
+        return cast(np.ndarray, rows)
 
 
 def _kuhn_simplices(d: int) -> np.ndarray:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections import deque
 from itertools import product
+from typing import Any
 
 import numpy as np
 
@@ -42,7 +43,7 @@ class TreeSearch(RegionSearch):
         :class:`~viewplan.optimize.probabilistic.RegionSearch`.
     """
 
-    def _configure_structure(self, **options) -> None:
+    def _configure_structure(self, **options: Any) -> None:
         super()._configure_structure(**options)
         d = self.dim
         self._offsets = np.array(list(product((0, 1), repeat=d)), dtype=np.int64)  # (2^d, d)
@@ -72,7 +73,7 @@ class TreeSearch(RegionSearch):
     def _is_alive(self, region: int) -> bool:
         return bool(self._box_alive[region])
 
-    def _region_inputs(self, ids):
+    def _region_inputs(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         values = self.model.model_values(self._vertex_f[self._box_corners[ids]])
         sides = (self._box_hi[ids] - self._box_lo[ids]) / 2.0**GRID_BITS
         return values.mean(axis=1), 0.5 * np.sqrt(np.sum(sides**2, axis=1))
@@ -152,7 +153,7 @@ class TreeSearch(RegionSearch):
             self._box_complete[known] = True
         return known
 
-    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
+    def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         keys = np.rint(np.clip(self.to_unit(xs), 0.0, 1.0) * 2.0**GRID_BITS).astype(np.int64)
         for key, value in zip(map(tuple, keys.tolist()), fs.tolist(), strict=True):
             if key in self._awaiting:  # points the tree did not ask for are only recorded
