@@ -23,4 +23,5 @@ def wide_puma():
 
 @pytest.fixture
 def arm6():
-    return UrdfRobot(ARM6_URDF, rng=np.random.default_rng(3))
+    """The UR-shaped test arm with numerical IK (its closed form is tested apart)."""
+    return UrdfRobot(ARM6_URDF, rng=np.random.default_rng(3), closed_form=False)

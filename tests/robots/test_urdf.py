@@ -123,12 +123,14 @@ def test_sphere_deficit_beyond_bounding_sphere(arm6):
     assert deficit[0] >= 0.3 and deficit[1] == 0.0  # the second point is reachable
 
 
-def test_reach_deficit_between_sphere_bound_and_sampled_distance(arm6):
+def test_numerical_reach_deficit_between_sphere_bound_and_sampled_distance():
+    # The numerical (position-only) estimate, used for arms without a closed form.
     # Second method: the distance to the nearest of many sampled flange positions
     # bounds the true deficit from above (the search should find at least as close a
     # configuration); the bounding sphere bounds it from below.
     from scipy.spatial import cKDTree
 
+    arm6 = UrdfRobot(ARM6_URDF, rng=np.random.default_rng(3), closed_form=False)
     rng = np.random.default_rng(20)
     reached = arm6.flange2world(random_joints(arm6, 100_000, rng))[:, :3, 3]
     # On the shoulder-pan axis (the arm's lateral offsets keep the flange off it),

@@ -25,7 +25,14 @@ import trimesh
 import yourdfpy
 
 from viewplan.errors import SceneError, ViewplanValueError
-from viewplan.robots.base import LinkShape, RobotModel, as_batch
+from viewplan.robots.analytic import UrGeometry, ur_ik
+from viewplan.robots.base import (
+    LinkShape,
+    RobotModel,
+    as_batch,
+    limit_violation,
+    wrap_into_limits,
+)
 from viewplan.robots.dh import chain_link_frames
 from viewplan.robots.numerical_ik import (
     DEFAULT_DLS_SETTINGS,
@@ -149,6 +156,8 @@ class UrdfRobot(RobotModel):
         repeated IK calls on the same poses agree.
     n_seeds : IK seeds per pose: ``home`` plus ``n_seeds - 1`` uniform in the limits.
     ik_settings : damped-least-squares settings.
+    closed_form : use closed-form IK when the arm's axes have a known shape
+        (:attr:`closed_form` holds it, None for numerical IK); False forces numerical.
     """
 
     def __init__(
@@ -162,6 +171,7 @@ class UrdfRobot(RobotModel):
         rng: np.random.Generator | None = None,
         n_seeds: int = 8,
         ik_settings: DlsSettings = DEFAULT_DLS_SETTINGS,
+        closed_form: bool = True,
     ):
         path = Path(path)
         file = str(path)
@@ -210,6 +220,17 @@ class UrdfRobot(RobotModel):
         self._rot_sin, self._rot_cos = origin_rot @ cross, origin_rot @ cross_sq
         sliding_rot = self._origins[self._sliding_chain, :3, :3]
         self._slide_directions = (sliding_rot @ self._moving_axes[self._sliding, :, None])[..., 0]
+        self.closed_form = self._detect_closed_form() if closed_form else None
+
+    def _detect_closed_form(self) -> UrGeometry | None:
+        """The UR-type geometry (:mod:`viewplan.robots.analytic`) of a 6R arm whose
+        zero-configuration axes have that shape, else None (numerical IK)."""
+        if self.dof != 6 or self._is_prismatic.any():
+            return None
+        link2world, axes, points = self.joint_axes(np.zeros(self.dof))
+        rotation, shift = self.world2base[:3, :3], self.world2base[:3, 3]
+        flange2base = self.world2base @ link2world[0, -1]
+        return UrGeometry.detect(axes[0] @ rotation.T, points[0] @ rotation.T + shift, flange2base)
 
     @property
     def prismatic(self) -> np.ndarray:
@@ -271,14 +292,24 @@ class UrdfRobot(RobotModel):
         return link2world, axes, child2world[..., :3, 3]
 
     def ik_batch(self, flange2world, reference=None) -> tuple[np.ndarray, np.ndarray]:
-        """Numerical IK from ``ik_seeds`` (``reference`` (dof,) replaces the home seed).
+        """Closed-form IK (8 branches) if :attr:`closed_form`, else numerical IK from
+        ``ik_seeds`` (``reference`` (dof,) replaces the home seed).
 
-        Poses beyond the reach sphere (:meth:`sphere_deficit` > 0) are not attempted.
+        ``reference`` (default ``home``) gives the closed form its free angles at
+        singularities. Numerically, poses beyond the reach sphere
+        (:meth:`sphere_deficit` > 0) are not attempted.
 
-        Returns (n, n_seeds, dof) solutions and (n, n_seeds) valid; see
+        Returns (n, m, dof) solutions and (n, m) valid (m = 8 or ``n_seeds``); see
         :meth:`RobotModel.ik_batch`.
         """
         flange2world, _ = as_batch(flange2world, 2)
+        if self.closed_form is not None:
+            reference = self.home if reference is None else reference
+            joints, reachable, _ = ur_ik(
+                self.closed_form, self.world2base @ flange2world, reference
+            )
+            joints, inside = wrap_into_limits(joints, self.joint_limits, self.home)
+            return self.sort_solutions(joints, reachable & inside)
         seeds = self.ik_seeds
         if reference is not None:
             seeds = np.concatenate([np.asarray(reference, float)[None], seeds[1:]])
@@ -293,19 +324,36 @@ class UrdfRobot(RobotModel):
         return solutions, valid
 
     def reach_deficit(self, flange2world) -> np.ndarray:
-        """Distance (m) the flange position stays from the target, orientation ignored.
+        """Distance (m) the pose stays out of reach, joint limits ignored.
 
-        The larger of two estimates: how far the flange is beyond a sphere that
-        bounds the reachable set (:meth:`sphere_deficit`, a lower bound), and the
-        smallest position residual that position-only damped least squares from the
-        IK seeds reaches (within the joint limits: a numerical search cannot ignore
-        them; an upper bound on the distance if it found the best local minimum).
+        With the closed form (:attr:`closed_form`): the least, over the 8 branches, of
+        how far (m) the wrist point misses the shoulder equation plus how far the
+        axis-4 point lies outside the elbow's annulus (0 iff some branch reaches).
+        Else, orientation ignored, the larger of two estimates: how far the flange
+        is beyond a sphere that bounds the reachable set (:meth:`sphere_deficit`, a
+        lower bound), and the smallest position residual that position-only damped
+        least squares from the IK seeds reaches (within the joint limits: a
+        numerical search cannot ignore them; an upper bound on the distance if it
+        found the best local minimum).
         0 when the position-only search converges.
         """
         flange2world, _ = as_batch(flange2world, 2)
         if len(flange2world) == 0:
             return np.zeros(0)
+        if self.closed_form is not None:
+            _, _, gap = ur_ik(self.closed_form, self.world2base @ flange2world, self.home)
+            return gap.min(axis=1)
         return np.maximum(self.sphere_deficit(flange2world), self.position_residual(flange2world))
+
+    def limit_excess(self, flange2world) -> np.ndarray:
+        """See :meth:`RobotModel.limit_excess`: with the closed form, the least summed
+        limit violation over the branches that reach the pose; else ``inf``."""
+        if self.closed_form is None:
+            return super().limit_excess(flange2world)
+        flange2world, _ = as_batch(flange2world, 2)
+        joints, reachable, _ = ur_ik(self.closed_form, self.world2base @ flange2world, self.home)
+        excess = np.where(reachable, limit_violation(joints, self.joint_limits), np.inf)
+        return excess.min(axis=1)
 
     def position_residual(self, flange2world) -> np.ndarray:
         """(n,) smallest flange-position error (m) of position-only DLS from the IK seeds
