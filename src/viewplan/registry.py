@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar, cast
 
 from viewplan.errors import ViewplanValueError
 
@@ -28,7 +28,7 @@ class Registry(Generic[T]):
         def add(cls: T) -> T:
             if name in self._classes:
                 raise ViewplanValueError(f"{self.kind} name {name!r} is already registered")
-            cls.name = name
+            cast(Any, cls).name = name
             self._classes[name] = cls
             return cls
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import inspect
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 from viewplan.errors import SceneError, ViewplanValueError
 
@@ -176,9 +176,10 @@ def check_scene_bounds(scene, choice: SearchChoice, robot) -> None:
     from viewplan.spaces import get_space
 
     names = get_space(choice.space).parameter_names(robot)
-    if "bounds" in choice.from_scene and len(choice.bounds) != len(names):
+    bounds = cast("np.ndarray", choice.bounds)  # set when taken from the scene
+    if "bounds" in choice.from_scene and len(bounds) != len(names):
         raise SceneError(
-            f"has {len(choice.bounds)} [low, high] pair(s) but the {choice.space} space "
+            f"has {len(bounds)} [low, high] pair(s) but the {choice.space} space "
             f"has {len(names)} parameters ({', '.join(names)})",
             file=scene_file(scene),
             field="search.bounds",

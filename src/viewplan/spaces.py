@@ -198,7 +198,7 @@ class UprightSpace(SearchSpace):
     """Camera position (x, y, z) in metres, aimed at the task's aim point; image up =
     world z, or u along the task's long side near the vertical."""
 
-    names = ("x", "y", "z")
+    names: tuple[str, ...] = ("x", "y", "z")
 
     def __init__(self, scene, robot, *, bounds=None, distance_margin: float = 1.25):
         self.distance_margin = check_positive("distance_margin", distance_margin)

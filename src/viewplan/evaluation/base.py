@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
 
@@ -159,25 +159,31 @@ class Context:
         """Drop the shared results (after the joints changed)."""
         self._shared.clear()
 
+    @property
+    def _pose(self) -> np.ndarray:
+        """:attr:`cam2world` once known (the camera tests run after kinematics set it)."""
+        return cast(np.ndarray, self.cam2world)
+
     @cached_property
     def batch(self) -> CandidateBatch:
         """This candidate as a batch of one (for the vectorised tests)."""
-        return CandidateBatch(self.workcell, self.cam2world[None])
+        return CandidateBatch(self.workcell, self._pose[None])
 
     @cached_property
     def world2cam(self) -> np.ndarray:
         """(4, 4) world -> camera (the rigid inverse of :attr:`cam2world`)."""
-        rotation = self.cam2world[:3, :3].T
+        rotation = self._pose[:3, :3].T
         world2cam = np.eye(4)
         world2cam[:3, :3] = rotation
-        world2cam[:3, 3] = -rotation @ self.cam2world[:3, 3]
+        world2cam[:3, 3] = -rotation @ self._pose[:3, 3]
         return world2cam
 
     @cached_property
     def task_cam(self) -> np.ndarray:
         """(v, 3) task vertices in the camera frame (m); set by ``evaluate_many`` from
         its batch."""
-        return (self.workcell.task_vertices - self.cam2world[:3, 3]) @ self.cam2world[:3, :3]
+        cam2world = self._pose
+        return (self.workcell.task_vertices - cam2world[:3, 3]) @ cam2world[:3, :3]
 
     @cached_property
     def task_polygon(self) -> shapely.Polygon:

@@ -9,8 +9,13 @@ candidate's joints. Binary: ``settings.infeasible`` when every branch collides
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, cast
+
 from viewplan.evaluation.base import Context, TestResult, ViewTest
 from viewplan.evaluation.registry import register
+
+if TYPE_CHECKING:
+    from viewplan.geometry.collision import CollisionReport
 
 
 @register("collision")
@@ -36,5 +41,7 @@ class Collision(ViewTest):
                 badness = (gap / settings.clearance) ** 2 if settings.clearance > 0 else 0.0
                 return TestResult(badness, detail)
         context.joints = context.branches[0]
-        detail = {"colliding_pair": first_report.pair, "branches_tried": len(link2world)}
+        # Every branch was checked (there is at least one), so a report exists.
+        pair = cast("CollisionReport", first_report).pair
+        detail = {"colliding_pair": pair, "branches_tried": len(link2world)}
         return TestResult(settings.infeasible, detail)

@@ -28,6 +28,7 @@ face centre's ray then costs three dot products per triangle, done as matrix pro
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -225,6 +226,6 @@ class Coverage(ViewTest):
     def __call__(self, context: Context) -> TestResult:
         if self.part is None:
             return TestResult(0.0, {"skipped": "the task is not a mesh"})
-        seen = self.seen(context.cam2world)
+        seen = self.seen(cast(np.ndarray, context.cam2world))
         fraction = covered_fraction(self.part[0], seen)
         return TestResult(coverage_badness(fraction), {"covered_fraction": fraction, "seen": seen})

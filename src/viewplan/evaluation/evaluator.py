@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import shapely
@@ -182,8 +182,9 @@ class Evaluator:
             feasible=feasible,
             discarded_at=discarded_at,
             joints=None if context.joints is None else context.joints.copy(),
-            cam2world=context.cam2world,
-            flange2world=context.flange2world,
+            # Kinematics, the first stage, sets both poses.
+            cam2world=cast(np.ndarray, context.cam2world),
+            flange2world=cast(np.ndarray, context.flange2world),
             worst_occluder=details.get("occlusion", {}).get("worst_occluder"),
             details=details,
         )

@@ -14,6 +14,7 @@ robot models that cannot measure it (numerical IK).
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import cast
 
 import numpy as np
 
@@ -103,7 +104,8 @@ class Kinematics(ViewTest):
             context.joints = context.branches[0]
             return TestResult(0.0, {"branches": len(context.branches)})
         if known_shortfall is None:
-            deficits, out = shortfall(self.workcell.camera_robot, context.flange2world[None])
+            flange2world = cast(np.ndarray, context.flange2world)  # set with the IK pose
+            deficits, out = shortfall(self.workcell.camera_robot, flange2world[None])
             known_shortfall = (deficits[0], out[0])
         deficit, out_of_reach = known_shortfall
         badness = float(unreachable_badness(np.array(deficit), self.workcell.settings))
@@ -113,7 +115,7 @@ class Kinematics(ViewTest):
 
     def _from_joints(self, context: Context) -> TestResult:
         workcell, robot = self.workcell, self.workcell.camera_robot
-        joints = context.joints
+        joints = cast(np.ndarray, context.joints)  # given in joint space
         context.flange2world = robot.flange2world(joints)
         context.cam2world = context.flange2world @ workcell.cam2flange
         low, high = robot.joint_limits[:, 0], robot.joint_limits[:, 1]

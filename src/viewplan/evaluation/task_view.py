@@ -22,10 +22,15 @@ badness = angle term + distance term + fill term, each weighted 1:
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, cast
+
 import numpy as np
 
 from viewplan.evaluation.base import CandidateBatch, ViewTest
 from viewplan.evaluation.registry import register
+
+if TYPE_CHECKING:
+    from viewplan.scene.model import Task
 
 
 def silhouette_areas(task_cam: np.ndarray, triangles: np.ndarray, camera_matrix) -> np.ndarray:
@@ -59,7 +64,7 @@ class TaskView(ViewTest):
         low, high = view.fill
         below = np.maximum(low - fill, 0.0) / low if low > 0 else np.zeros_like(fill)
         above = np.maximum(fill - high, 0.0) / (1.0 - high) if high < 1 else np.zeros_like(fill)
-        surface = workcell.scene.task.mesh is not None
+        surface = cast("Task", workcell.scene.task).mesh is not None
         terms = {
             "angle_term": np.zeros_like(angle) if surface else (angle / view.cone) ** 2,
             "distance_term": (outside / (far - near)) ** 2,

@@ -8,7 +8,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -70,7 +70,7 @@ def build_robot(spec: Robot, scene=None) -> RobotModel:
         from viewplan.robots.urdf import UrdfRobot
 
         robot = UrdfRobot(
-            resolved(spec.urdf),
+            resolved(cast(str, spec.urdf)),  # no model: the scene gives a urdf
             name=spec.name,
             base2world=base2world,
             flange_link=spec.flange_link,

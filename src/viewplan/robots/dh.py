@@ -62,7 +62,11 @@ class DHTable:
         cos_rows = np.stack([[one, zero, zero, self.a], [zero, ca, -sa, zero]])
         sin_rows = np.stack([[zero, -ca, sa, zero], [one, zero, zero, self.a]])
         constant_rows = np.stack([[zero, sa, ca, self.d], [zero, zero, zero, one]])
-        return tuple(np.moveaxis(rows, -1, 0) for rows in (cos_rows, sin_rows, constant_rows))
+        return (
+            np.moveaxis(cos_rows, -1, 0),
+            np.moveaxis(sin_rows, -1, 0),
+            np.moveaxis(constant_rows, -1, 0),
+        )
 
 
 def dh_joint_transforms(table: DHTable, joints: np.ndarray) -> np.ndarray:

@@ -15,6 +15,7 @@ clamped to its limits.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -175,14 +176,16 @@ def damped_least_squares(
         group_going = np.bincount(groups, weights=converged | ~retired, minlength=n_groups) > 0
         restart = retired & ~group_going[groups] & (restarts_left > 0)
         retired[restart] = False
-        restart = np.flatnonzero(restart)
-        if len(restart):
-            restarts_left[restart] -= 1
-            joints[restart] = rng.uniform(low, high, size=(len(restart), robot.dof))
-            damping[restart] = settings.damping
-            flange2world, jacobian[restart] = weighted_jacobian(robot, joints[restart], settings)
-            error[restart] = weighted_error(target2world[restart], flange2world, settings)
-            norm[restart] = row_norms(error[restart])
+        again = np.flatnonzero(restart)
+        if len(again):
+            # Restarts are left only when rng was given.
+            draw = cast(np.random.Generator, rng)
+            restarts_left[again] -= 1
+            joints[again] = draw.uniform(low, high, size=(len(again), robot.dof))
+            damping[again] = settings.damping
+            flange2world, jacobian[again] = weighted_jacobian(robot, joints[again], settings)
+            error[again] = weighted_error(target2world[again], flange2world, settings)
+            norm[again] = row_norms(error[again])
         window_start = norm.copy()
     return joints, within_tolerance(error, settings)
 
