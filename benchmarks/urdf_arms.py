@@ -4,6 +4,8 @@ Cell: the arm standing on a table (z = 0) with a small inspection task on it
 (tests/robots/published.table_cell); candidates are look-at views of the task from
 0.3-1.2 m above the table. Each arm gets the same candidates; ``evaluate(full=True)``
 one at a time, best of ``--repeat`` runs, CPU seconds (``time.process_time``).
+A second table times ``ik_batch`` alone on one pose at a time (FK of random joints):
+the built-in arm, the UR5 with its closed form and with numerical IK forced.
 
     taskset -c 1 python benchmarks/urdf_arms.py [--evaluations N] [--repeat R]
 """
@@ -31,6 +33,31 @@ def builtin_cell() -> dict:
     scene["robots"] = [{"name": "puma560", "model": "puma560"}]
     scene["camera"]["robot"] = "puma560"
     return scene
+
+
+def ik_table(n_poses: int, rng: np.random.Generator) -> None:
+    """Print the CPU cost of ``ik_batch`` on one pose at a time."""
+    from tests.robots.helpers import random_joints
+    from tests.robots.published import PUBLISHED
+
+    from viewplan.robots.puma import puma560
+    from viewplan.robots.urdf import UrdfRobot
+
+    urdf, flange, srdf = PUBLISHED["ur5"]
+    robots = {
+        "puma560 (built-in, closed form)": puma560(),
+        "ur5 closed form": UrdfRobot(urdf, flange_link=flange, srdf=srdf),
+        "ur5 numerical (closed_form=False)": UrdfRobot(
+            urdf, flange_link=flange, srdf=srdf, closed_form=False
+        ),
+    }
+    print("\n| IK of | us per pose (CPU) |\n|-------|-------------------|")
+    for name, robot in robots.items():
+        poses = robot.flange2world(random_joints(robot, n_poses, rng))
+        start = time.process_time()
+        for pose in poses:
+            robot.ik_batch(pose[None])
+        print(f"| {name} | {1e6 * (time.process_time() - start) / n_poses:,.0f} |")
 
 
 def main() -> None:
@@ -61,6 +88,7 @@ def main() -> None:
         base = cost if base is None else base
         feasible = sum(result.feasible for result in results)
         print(f"| {name} | {cost:,.0f} | {cost / base:.1f}x | {feasible}/{args.evaluations} |")
+    ik_table(args.evaluations, rng)
 
 
 if __name__ == "__main__":
