@@ -292,7 +292,7 @@ class Optimizer:
 
     def __init__(self, bounds: Any, *, rng: Any = None, **options: Any) -> None:
         self.bounds = check_bounds(bounds)
-        self.dim = self.bounds.shape[0]
+        self.dim: int = self.bounds.shape[0]
         if self.dim < self.min_dim or (self.max_dim is not None and self.dim > self.max_dim):
             most = "" if self.max_dim is None else f" and at most {self.max_dim}"
             raise ViewplanValueError(

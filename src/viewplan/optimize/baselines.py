@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any, cast
 
 import numpy as np
 
@@ -18,7 +19,7 @@ class RandomSearch(Optimizer):
     def _ask(self, n: int) -> np.ndarray:
         return self.rng.uniform(self.bounds[:, 0], self.bounds[:, 1], size=(n, self.dim))
 
-    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
+    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         pass
 
 
@@ -29,7 +30,7 @@ class SobolSearch(Optimizer):
     the sequence keeps its balance properties there (no options).
     """
 
-    def _configure(self) -> None:
+    def _configure(self) -> None:  # type: ignore[override]  # no options
         from scipy.stats import qmc  # scipy.stats is slow to import: only when used
 
         self.sequence = qmc.Sobol(self.dim, scramble=True, rng=self.rng)
@@ -43,14 +44,14 @@ class SobolSearch(Optimizer):
         unit_points, self.block = self.block[:n], self.block[n:]
         return self.to_box(unit_points)
 
-    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
+    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         pass
 
 
 def _reflect_into_unit(points: np.ndarray) -> np.ndarray:
     """Fold (..., d) points into [0, 1]^d by mirror reflection at the faces."""
     folded = np.abs(points) % 2.0
-    return np.where(folded > 1.0, 2.0 - folded, folded)
+    return cast(np.ndarray, np.where(folded > 1.0, 2.0 - folded, folded))
 
 
 class SimulatedAnnealing(RestartingDescent):
@@ -76,16 +77,16 @@ class SimulatedAnnealing(RestartingDescent):
     min_scale : proposal scale at which the chain restarts (default 1e-9).
     """
 
-    def _configure(
+    def _configure(  # type: ignore[override]  # a driver's own options
         self,
         *,
-        x0=None,
-        proposal="gaussian",
-        step=0.1,
-        temperature=1.0,
-        cooling=0.99,
-        min_scale=1e-9,
-    ):
+        x0: Any = None,
+        proposal: str = "gaussian",
+        step: float = 0.1,
+        temperature: float = 1.0,
+        cooling: float = 0.99,
+        min_scale: float = 1e-9,
+    ) -> None:
         self.x0 = self.start_point(x0)
         if proposal not in ("gaussian", "cauchy"):
             raise ViewplanValueError(f"option proposal must be gaussian or cauchy: {proposal!r}")

@@ -9,6 +9,9 @@ stage of the region searches' polish).
 
 from __future__ import annotations
 
+from collections.abc import Generator
+from typing import Any, cast
+
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
@@ -26,8 +29,11 @@ class RestartingDescent(SequentialOptimizer):
     armijo = 1e-4  # sufficient-decrease constant of the line search
     min_step = 1e-9  # unit-cube move length at which a line search has converged
     max_backtracks: int | None = None  # halvings after which a line search gives up
+    fd_step: float  # set by a subclass's _configure where it uses :meth:`_gradient`
 
-    def __init__(self, bounds, *, rng=None, restart=True, **options):
+    def __init__(
+        self, bounds: Any, *, rng: Any = None, restart: bool = True, **options: Any
+    ) -> None:
         self.restarts = 0
         self.restart = bool(restart)
         super().__init__(bounds, rng=rng, **options)
@@ -35,23 +41,32 @@ class RestartingDescent(SequentialOptimizer):
     def finished_why(self) -> str:
         return f"{self.name} converged (no restart)"
 
-    def diagnostics(self):
+    def diagnostics(self) -> dict[str, Any]:
         return {"restarts": self.restarts}
 
     def _descend(self, start: np.ndarray) -> Search:
         """Yield unit-cube batches of one descent from ``start`` (d,); return on convergence."""
         raise NotImplementedError
 
-    def _gradient(self, point: np.ndarray, value: float) -> Search:
+    def _gradient(
+        self, point: np.ndarray, value: float
+    ) -> Generator[np.ndarray, np.ndarray, np.ndarray]:
         """Forward-difference gradient at ``point`` (d,) with value ``value``: ``d``
         evaluations, a backward difference where a forward probe would leave the cube
         (needs ``self.fd_step``). Not finite when a probe is infinite."""
         increments = np.where(point + self.fd_step <= 1.0, 1.0, -1.0) * self.fd_step
         probe_values = yield point + np.diag(increments)
         with np.errstate(invalid="ignore"):  # inf - inf: not finite, so the descent ends
-            return (probe_values - value) / increments
+            return cast(np.ndarray, (probe_values - value) / increments)
 
-    def _line_search(self, point, value, gradient, direction, step: float) -> Search:
+    def _line_search(
+        self,
+        point: np.ndarray,
+        value: float,
+        gradient: np.ndarray,
+        direction: np.ndarray,
+        step: float,
+    ) -> Generator[np.ndarray, np.ndarray, tuple[np.ndarray, float, float] | None]:
         """Projected backtracking (Armijo) search from ``point`` (value ``value``,
         gradient ``gradient``) along ``direction``, first trial ``step``, halving.
 
@@ -106,7 +121,15 @@ class GradientDescent(RestartingDescent):
     restart : restart after convergence (default True) or end the run.
     """
 
-    def _configure(self, *, x0=None, fd_step=1e-7, initial_step=0.1, min_step=1e-9, armijo=1e-4):
+    def _configure(  # type: ignore[override]  # a driver's own options
+        self,
+        *,
+        x0: Any = None,
+        fd_step: float = 1e-7,
+        initial_step: float = 0.1,
+        min_step: float = 1e-9,
+        armijo: float = 1e-4,
+    ) -> None:
         self.x0 = self.start_point(x0)
         self.fd_step = check_positive("fd_step", fd_step)
         self.initial_step = check_positive("initial_step", initial_step)
@@ -118,7 +141,7 @@ class GradientDescent(RestartingDescent):
     def _descend(self, point: np.ndarray) -> Search:
         (value,) = yield point[None]
         step = self.initial_step
-        previous = None  # (point, gradient) before the last accepted move
+        previous: tuple[np.ndarray, np.ndarray] | None = None  # before the last accepted move
         while True:
             gradient = yield from self._gradient(point, value)
             norm = np.linalg.norm(gradient)
@@ -156,7 +179,14 @@ class NelderMead(RestartingDescent):
     restart : restart after convergence (default True) or end the run.
     """
 
-    def _configure(self, *, x0=None, initial_size=0.1, xtol=1e-9, ftol=1e-14):
+    def _configure(  # type: ignore[override]  # a driver's own options
+        self,
+        *,
+        x0: Any = None,
+        initial_size: float = 0.1,
+        xtol: float = 1e-9,
+        ftol: float = 1e-14,
+    ) -> None:
         self.x0 = self.start_point(x0)
         self.initial_size = check_positive("initial_size", initial_size)
         self.xtol = check_positive("xtol", xtol)

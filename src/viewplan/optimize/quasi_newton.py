@@ -8,6 +8,8 @@ default polish (:mod:`viewplan.optimize.polish`).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from viewplan.optimize.api import check_positive
@@ -41,9 +43,15 @@ class QuasiNewton(RestartingDescent):
     restart : restart after convergence (default True) or end the run.
     """
 
-    def _configure(
-        self, *, x0=None, fd_step=1e-7, initial_step=0.02, min_step=1e-8, max_backtracks=None
-    ):
+    def _configure(  # type: ignore[override]  # a driver's own options
+        self,
+        *,
+        x0: Any = None,
+        fd_step: float = 1e-7,
+        initial_step: float = 0.02,
+        min_step: float = 1e-8,
+        max_backtracks: Any = None,
+    ) -> None:
         self.x0 = self.start_point(x0)
         self.fd_step = check_positive("fd_step", fd_step)
         self.initial_step = check_positive("initial_step", initial_step)

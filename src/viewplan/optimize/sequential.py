@@ -16,6 +16,7 @@ recorded in the history.
 from __future__ import annotations
 
 from collections.abc import Generator, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -28,7 +29,7 @@ Search = Generator[np.ndarray, np.ndarray, None]
 class SequentialOptimizer(Optimizer):
     """Base for drivers whose search is a generator on the unit cube [0, 1]^d."""
 
-    def __init__(self, bounds, *, rng=None, **options):
+    def __init__(self, bounds: Any, *, rng: Any = None, **options: Any) -> None:
         super().__init__(bounds, rng=rng, **options)
         self._steps = self._search()
         self._batch_no = 0
@@ -46,28 +47,28 @@ class SequentialOptimizer(Optimizer):
         return f"{self.name} converged"
 
     # -- helpers for drivers --------------------------------------------------
-    def start_point(self, x0: Sequence[float] | None) -> np.ndarray | None:
+    def start_point(self, x0: Sequence[float] | np.ndarray | None) -> np.ndarray | None:
         """Validate a user start point ``x0`` (d,) in the box; return it in unit cube."""
         if x0 is None:
             return None
-        x0 = np.asarray(x0, dtype=float).reshape(-1)
-        if x0.shape != (self.dim,) or not np.all(np.isfinite(x0)):
+        start = np.asarray(x0, dtype=float).reshape(-1)
+        if start.shape != (self.dim,) or not np.all(np.isfinite(start)):
             raise ViewplanValueError(f"{self.name}: x0 must be {self.dim} finite numbers")
-        if np.any(x0 < self.bounds[:, 0]) or np.any(x0 > self.bounds[:, 1]):
+        if np.any(start < self.bounds[:, 0]) or np.any(start > self.bounds[:, 1]):
             raise ViewplanValueError(f"{self.name}: x0 must lie inside the bounds")
-        return self.to_unit(x0)
+        return self.to_unit(start)
 
     # -- ask/tell plumbing ----------------------------------------------------
     def _next_batch(self, values: np.ndarray | None) -> np.ndarray:
         self._batch_no += 1
         try:
-            unit_points = self._steps.send(values)
+            unit_points = self._steps.send(values)  # type: ignore[arg-type]  # None primes it
         except StopIteration:  # a search that ends (a descent without restarts)
             self.finish(Status.STAGE_FINISHED, self.finished_why())
             return np.empty((0, self.dim))
         return self.to_box(np.clip(np.atleast_2d(unit_points), 0.0, 1.0))
 
-    def _ask(self, n: int):
+    def _ask(self, n: int) -> tuple[np.ndarray, list[Any]]:
         start = self._handed_out
         if self.finished is not None:
             raise ViewplanValueError(f"{self.name}: the search has finished ({self.finished[1]})")
@@ -77,7 +78,7 @@ class SequentialOptimizer(Optimizer):
         tags = [(self._batch_no, i) for i in range(start, self._handed_out)]
         return self._batch[start : self._handed_out], tags
 
-    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
+    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         for tag, value in zip(tags, fs.tolist(), strict=True):
             if tag is not None and tag[0] == self._batch_no:  # other points: history only
                 self._values[tag[1]] = value
