@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from viewplan.errors import SceneError
+from viewplan.optimize.api import to_box
 from viewplan.settings import scene_file
 from viewplan.spaces import SearchSpace
 
@@ -26,8 +27,7 @@ def probe_points(search_space: SearchSpace, n: int = PROBE_SAMPLES) -> np.ndarra
     costs about 0.7 s of CPU, more than probing and searching the demo together.
     """
     unit = np.random.default_rng(12345).random((n, search_space.dim))
-    low, high = search_space.bounds[:, 0], search_space.bounds[:, 1]
-    return low + unit * (high - low)
+    return to_box(search_space.bounds, unit)
 
 
 def check_space(scene, evaluator, search_space: SearchSpace) -> None:
