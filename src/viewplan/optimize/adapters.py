@@ -14,13 +14,15 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Any, ClassVar
+from typing import Any, ClassVar, cast
 
 import numpy as np
 
 from viewplan.errors import ViewplanError, ViewplanNotImplementedError, ViewplanValueError
 from viewplan.optimize.api import (
+    Asked,
     Optimizer,
+    OptimizeResult,
     Status,
     check_max_evals,
     check_time_limit,
@@ -49,7 +51,7 @@ class ScipyAdapter(Optimizer):
 
     defaults: ClassVar[dict[str, Any]] = {}
 
-    def _configure(self, **options) -> None:
+    def _configure(self, **options: Any) -> None:
         unknown = set(options) - set(self.defaults)
         if unknown:
             known = ", ".join(sorted(self.defaults)) or "none"
@@ -62,24 +64,24 @@ class ScipyAdapter(Optimizer):
         """Run the scipy optimiser on ``objective``; return its stop message."""
         raise NotImplementedError
 
-    def ask(self, n: int = 1):
+    def ask(self, n: int = 1) -> Asked:
         """Not available: scipy's optimisers call the function themselves."""
         raise ViewplanNotImplementedError(f"{self.name} runs only through run() or minimize()")
 
-    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list) -> None:
+    def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         pass  # the history and best point are all the bookkeeping an adapter needs
 
     def run(
         self,
-        fun,
+        fun: Callable[[np.ndarray], Any],
         *,
-        max_evals,
-        target=None,
-        time_limit=None,
-        callback=None,
-        batch=1,
-        vectorized=False,
-    ):
+        max_evals: Any,
+        target: float | None = None,
+        time_limit: Any = None,
+        callback: Callable[[OptimizeResult], object] | None = None,
+        batch: Any = 1,
+        vectorized: bool = False,
+    ) -> OptimizeResult:
         """Minimise ``fun`` with the scipy optimiser; same stopping rules as the base.
 
         ``batch`` is accepted for interface compatibility and ignored (scipy evaluates
@@ -135,7 +137,7 @@ class ScipyDirect(ScipyAdapter):
 
     defaults: ClassVar[dict[str, Any]] = {"locally_biased": True, "eps": 1e-4}
 
-    def _solve(self, objective, max_evals):
+    def _solve(self, objective: Callable[[np.ndarray], float], max_evals: int) -> str:
         import scipy.optimize
 
         result = scipy.optimize.direct(
@@ -147,7 +149,7 @@ class ScipyDirect(ScipyAdapter):
             vol_tol=0.0,
             **self.options,
         )
-        return result.message
+        return cast(str, result.message)
 
 
 class ScipyDifferentialEvolution(ScipyAdapter):
@@ -172,13 +174,13 @@ class ScipyDifferentialEvolution(ScipyAdapter):
         "polish": True,
     }
 
-    def _solve(self, objective, max_evals):
+    def _solve(self, objective: Callable[[np.ndarray], float], max_evals: int) -> str:
         import scipy.optimize
 
         result = scipy.optimize.differential_evolution(
             objective, self.bounds, maxiter=10**9, rng=self.rng, **self.options
         )
-        return result.message
+        return cast(str, result.message)
 
 
 class ScipyDualAnnealing(ScipyAdapter):
@@ -201,14 +203,14 @@ class ScipyDualAnnealing(ScipyAdapter):
         "no_local_search": False,
     }
 
-    def _solve(self, objective, max_evals):
+    def _solve(self, objective: Callable[[np.ndarray], float], max_evals: int) -> str:
         import scipy.optimize
 
         result = scipy.optimize.dual_annealing(
             objective, self.bounds, maxiter=10**9, maxfun=max_evals + 1, rng=self.rng,
             **self.options,
         )  # fmt: skip
-        return result.message[0] if isinstance(result.message, list) else result.message
+        return cast(str, result.message[0] if isinstance(result.message, list) else result.message)
 
 
 class CMAES(SequentialOptimizer):
@@ -231,7 +233,9 @@ class CMAES(SequentialOptimizer):
     min_dim = 2
     dim_reason = "cma does not run one-dimensional problems"
 
-    def _configure(self, *, x0=None, sigma=0.3, popsize=None, ipop=True):
+    def _configure(  # type: ignore[override]  # a driver's own options
+        self, *, x0: Any = None, sigma: float = 0.3, popsize: Any = None, ipop: bool = True
+    ) -> None:
         self.x0 = self.start_point(x0)
         self.sigma = float(sigma)
         if not 0 < self.sigma <= 1:
@@ -243,7 +247,7 @@ class CMAES(SequentialOptimizer):
         self.restarts = 0
         self.current_popsize = 0
 
-    def diagnostics(self):
+    def diagnostics(self) -> dict[str, Any]:
         return {"restarts": self.restarts, "popsize": self.current_popsize}
 
     def _search(self) -> Search:
