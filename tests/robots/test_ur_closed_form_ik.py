@@ -1,4 +1,5 @@
-"""Closed-form IK of UR-type URDF arms: detection, all branches, agreement with DLS."""
+"""Closed-form IK of UR-type and spherical-wrist URDF arms: detection, all branches,
+agreement with DLS."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from tests.robots.helpers import ARM6_URDF, angle_gap, random_joints
 from tests.robots.published import PUBLISHED
 
 from viewplan.geometry.transforms import make_transform, rpy_to_matrix
+from viewplan.robots.analytic import UrGeometry, WristGeometry
 from viewplan.robots.numerical_ik import DlsSettings, draw_seeds, numerical_ik_batch
 from viewplan.robots.urdf import UrdfRobot
 
@@ -15,22 +17,23 @@ TIGHT = DlsSettings(position_tolerance=1e-10, rotation_tolerance=1e-10)
 BASE2WORLD = make_transform(rpy_to_matrix([0.3, -0.2, 1.1]), [0.4, -0.1, 0.7])
 
 
-@pytest.fixture(scope="module", params=["ur5", "arm6"])
+@pytest.fixture(scope="module", params=["ur5", "arm6", "irb2400"])
 def ur_arm(request):
-    """A UR-type arm on a tilted, shifted base (nothing about it is hard-coded)."""
-    if request.param == "ur5":
-        urdf, flange, srdf = PUBLISHED["ur5"]
+    """A UR-type or spherical-wrist arm on a tilted, shifted base (nothing about it
+    is hard-coded)."""
+    if request.param in PUBLISHED:
+        urdf, flange, srdf = PUBLISHED[request.param]
         return UrdfRobot(urdf, flange_link=flange, srdf=srdf, base2world=BASE2WORLD)
     return UrdfRobot(ARM6_URDF, base2world=BASE2WORLD)
 
 
-DETECTED = [("ur5", True), ("panda", False), ("irb2400", False)]
+DETECTED = [("ur5", UrGeometry), ("panda", type(None)), ("irb2400", WristGeometry)]
 
 
 @pytest.mark.parametrize(("name", "expected"), DETECTED)
 def test_closed_form_detected_from_the_axes(name, expected):
     urdf, flange, srdf = PUBLISHED[name]
-    assert (UrdfRobot(urdf, flange_link=flange, srdf=srdf).closed_form is not None) is expected
+    assert type(UrdfRobot(urdf, flange_link=flange, srdf=srdf).closed_form) is expected
     assert UrdfRobot(urdf, flange_link=flange, closed_form=False).closed_form is None
 
 
@@ -46,8 +49,6 @@ def test_every_branch_reaches_the_pose_and_the_drawn_joints_are_among_them(ur_ar
     # The configuration the pose came from is one of the branches (modulo 2 pi).
     gap = np.where(valid, angle_gap(solutions, joints[:, None]), np.inf).min(axis=1)
     assert gap.max() < 1e-7
-    # Branches are distinct configurations (away from singularities: 8 of them
-    # here, joint limits of +-2 pi (UR5) or +-pi admit every branch's angles).
     assert np.all(ur_arm.reach_deficit(flange2world) == 0.0)
     assert np.all(ur_arm.limit_excess(flange2world) == 0.0)
 
@@ -66,10 +67,10 @@ def test_every_numerical_solution_is_a_closed_form_branch(ur_arm):
 
 
 def test_out_of_reach_pose_has_no_branch_and_a_positive_deficit(ur_arm):
-    far = ur_arm.base2world @ make_transform(np.eye(3), [3.0, 0.0, 0.5])
+    far = ur_arm.base2world @ make_transform(np.eye(3), [4.0, 0.0, 0.5])
     solutions, valid = ur_arm.ik_batch(far[None])
     assert not valid.any() and np.isnan(solutions).all()
-    # The wrist point alone is about 2 m beyond reach of any of these arms (< 1 m).
+    # The wrist point alone is about 2.5 m beyond reach of any of these arms (< 1.5 m).
     assert ur_arm.reach_deficit(far)[0] > 1.5
     assert ur_arm.limit_excess(far)[0] == np.inf
 

@@ -1,4 +1,6 @@
-"""Closed-form inverse kinematics of UR-type arms, detected from the joint screws.
+"""Closed-form inverse kinematics of UR-type and spherical-wrist arms, detected
+from the joint screws. The spherical-wrist (ortho-parallel) form is
+:class:`WristGeometry` / :func:`wrist_ik`; the UR-type form follows.
 
 The arm is described by its six revolute joint axes in the base frame at the zero
 configuration (unit directions ``w_i``, points ``p_i``) and the flange pose ``M`` there
@@ -237,3 +239,169 @@ def ur_ik(
         np.broadcast_to(reachable, (n, 2, 2, 2)).reshape(shape),
         np.where(reachable, 0.0, np.broadcast_to(gap, (n, 2, 2, 2))).reshape(shape),
     )
+
+
+def line_meeting(point_a, axis_a, point_b, axis_b) -> np.ndarray | None:
+    """The point (3,) where two lines meet (within ``INTERSECT_TOLERANCE``), else None
+    (also for near-parallel lines)."""
+    cross = np.cross(axis_a, axis_b)
+    cross_norm = np.linalg.norm(cross)
+    gap = point_b - point_a
+    if cross_norm < 0.1 or abs(gap @ cross) / cross_norm > INTERSECT_TOLERANCE:
+        return None
+    return point_a + (np.cross(gap, axis_b) @ cross) / cross_norm**2 * axis_a
+
+
+@dataclass(frozen=True)
+class WristGeometry:
+    """What the spherical-wrist (ortho-parallel, e.g. ABB IRB 2400) solver needs.
+
+    The arm: axes 2 and 3 parallel (direction ``normal``), axis 1 not parallel to
+    them, axes 4, 5 and 6 meeting at one point (the wrist centre). Attributes as
+    :class:`UrGeometry`; ``upper``/``fore`` are the in-plane vectors p3 - p2 and
+    c0 - p3 (c0 the wrist centre at zero joints).
+    """
+
+    axes: np.ndarray
+    points: np.ndarray
+    flange_rotation: np.ndarray
+    normal: np.ndarray
+    signs: np.ndarray
+    wrist: np.ndarray
+    wrist_in_flange: np.ndarray
+    shoulder_offset: float
+    upper: np.ndarray
+    fore: np.ndarray
+
+    @classmethod
+    def detect(
+        cls, axes: np.ndarray, points: np.ndarray, flange2base: np.ndarray
+    ) -> WristGeometry | None:
+        """The geometry if the arm has this shape, else None (see :meth:`UrGeometry.detect`)."""
+        axes, points = np.asarray(axes, float), np.asarray(points, float)
+        if axes.shape != (6, 3):
+            return None
+        normal = axes[1]
+        if np.linalg.norm(np.cross(axes[2], normal)) > PARALLEL_TOLERANCE:
+            return None
+        if np.linalg.norm(np.cross(axes[0], normal)) < 0.1:
+            return None
+        wrist = line_meeting(points[3], axes[3], points[4], axes[4])
+        other = line_meeting(points[4], axes[4], points[5], axes[5])
+        if wrist is None or other is None or np.linalg.norm(wrist - other) > INTERSECT_TOLERANCE:
+            return None
+        w4, w6 = axes[3], axes[5]
+        if np.hypot(w4 @ (w6 - (axes[4] @ w6) * axes[4]), w4 @ np.cross(axes[4], w6)) < 0.1:
+            return None
+        upper, fore = points[2] - points[1], wrist - points[2]
+        upper, fore = upper - (upper @ normal) * normal, fore - (fore @ normal) * normal
+        if min(np.linalg.norm(upper), np.linalg.norm(fore)) < 1e-6:
+            return None
+        rotation = np.asarray(flange2base, float)[:3, :3]
+        return cls(
+            axes=axes,
+            points=points,
+            flange_rotation=rotation,
+            normal=normal,
+            signs=np.sign(axes[1:3] @ normal),
+            wrist=wrist,
+            wrist_in_flange=rotation.T @ (wrist - flange2base[:3, 3]),
+            shoulder_offset=float(normal @ (wrist - points[0])),
+            upper=upper,
+            fore=fore,
+        )
+
+
+def wrist_ik(
+    geometry: WristGeometry, flange2base: np.ndarray, reference: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """All 8 branches of a spherical-wrist arm (:class:`WristGeometry`); as :func:`ur_ik`.
+
+    The wrist centre c depends on q1..q3 only: q1 from ``n(q1) . (c - p1) = offset``,
+    q2, q3 from the planar two-link problem of c in the plane _|_ n; then
+    ``R4 R5 R6 = Q = (R1 R2 R3)^T R M_R^T``: q5 from ``w4 . Q w6 = w4 . R5 w6``, q4 and
+    q6 as the turns about w4 and w6 that finish it (q4 from ``reference`` at q5
+    singularities). Branch = 4 * shoulder + 2 * elbow + wrist.
+    """
+    g = geometry
+    n = len(flange2base)
+    reference = np.broadcast_to(np.asarray(reference, dtype=float), (n, 6))
+    w1, w4, w5, w6, normal = g.axes[0], g.axes[3], g.axes[4], g.axes[5], g.normal
+    rot, pos = flange2base[:, :3, :3], flange2base[:, :3, 3]
+    wrist = pos + mat_vec(rot, g.wrist_in_flange)
+    along = (w1 @ normal) * w1
+    perp, side = normal - along, np.cross(w1, normal)
+    arm = wrist - g.points[0]
+    q1, shoulder_ok, shoulder_gap = solve_cos_sin(
+        arm @ perp, arm @ side, g.shoulder_offset - arm @ along, reference[:, 0]
+    )  # (n, 2)
+    rot1 = rotations(w1, q1)
+    wrist1 = mat_vec(np.swapaxes(rot1, -1, -2), arm[:, None]) + g.points[0]  # (n, 2, 3)
+    reach = wrist1 - g.points[1]
+    reach = reach - (reach @ normal)[..., None] * normal
+    length2, length3 = np.linalg.norm(g.upper), np.linalg.norm(g.fore)
+    distance = np.linalg.norm(reach, axis=-1)
+    cos_elbow = (distance**2 - length2**2 - length3**2) / (2.0 * length2 * length3)
+    elbow_ok = np.abs(cos_elbow) <= 1.0 + REACH_TOLERANCE
+    elbow_gap = np.maximum(distance - (length2 + length3), abs(length2 - length3) - distance)
+    bend = np.arccos(np.clip(cos_elbow, -1.0, 1.0))[..., None] * np.array([1.0, -1.0])
+    turn3 = bend - signed_angle(normal, g.upper, g.fore)  # s3 q3, (n, 2, 2)
+    folded = g.upper + mat_vec(rotations(normal, turn3), g.fore)
+    turn2 = signed_angle(normal, folded, reach[:, :, None])
+    rot123 = rot1[:, :, None] @ rotations(normal, turn2 + turn3)  # (n, 2, 2, 3, 3)
+    target = (rot @ g.flange_rotation.T)[:, None, None]
+    wrist_rot = np.swapaxes(rot123, -1, -2) @ target  # Q, (n, 2, 2, 3, 3)
+    q_w6 = mat_vec(wrist_rot, w6)  # Q w6
+    cos5, sin5 = w4 @ (w6 - (w5 @ w6) * w5), w4 @ np.cross(w5, w6)
+    q5, _, _ = solve_cos_sin(cos5, sin5, q_w6 @ w4 - (w5 @ w6) * (w4 @ w5), 0.0)  # (n, 2, 2, 2)
+    rot5 = rotations(w5, q5)
+    turned6 = mat_vec(rot5, w6)  # R5 w6
+    free = np.linalg.norm(np.cross(turned6, w4), axis=-1) < SINGULAR
+    q4 = np.where(
+        free, reference[:, 3, None, None, None], signed_angle(w4, turned6, q_w6[..., None, :])
+    )
+    rot4 = rotations(w4, q4)
+    rest = np.swapaxes(rot4 @ rot5, -1, -2) @ wrist_rot[..., None, :, :]  # R6
+    probe = np.cross(w6, w5)
+    probe = probe / np.linalg.norm(probe)
+    q6 = signed_angle(w6, probe, mat_vec(rest, probe))
+
+    joints = np.empty((n, 2, 2, 2, 6))
+    joints[..., 0] = q1[:, :, None, None]
+    joints[..., 1] = g.signs[0] * turn2[..., None]
+    joints[..., 2] = g.signs[1] * turn3[..., None]
+    joints[..., 3] = q4
+    joints[..., 4] = q5
+    joints[..., 5] = q6
+    reachable = (shoulder_ok[:, None] & elbow_ok)[:, :, None, None]  # (n, shoulder)
+    reachable = np.broadcast_to(reachable, (n, 2, 2, 2))
+    gap = (shoulder_gap[:, None] + np.maximum(elbow_gap, 0.0))[:, :, None, None]
+    gap = np.broadcast_to(gap, (n, 2, 2, 2))
+    shape = (n, N_BRANCHES)
+    return (
+        joints.reshape(n, N_BRANCHES, 6),
+        reachable.reshape(shape),
+        np.where(reachable, 0.0, gap).reshape(shape),
+    )
+
+
+ClosedForm = UrGeometry | WristGeometry
+
+
+def detect_closed_form(
+    axes: np.ndarray, points: np.ndarray, flange2base: np.ndarray
+) -> ClosedForm | None:
+    """The first closed form (UR-type, then spherical wrist) the arm's zero-joint
+    screws (6, 3) and flange pose (4, 4) fit, or None."""
+    return UrGeometry.detect(axes, points, flange2base) or WristGeometry.detect(
+        axes, points, flange2base
+    )
+
+
+def closed_form_ik(
+    geometry: ClosedForm, flange2base: np.ndarray, reference: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`ur_ik` or :func:`wrist_ik`, whichever fits ``geometry``."""
+    if isinstance(geometry, UrGeometry):
+        return ur_ik(geometry, flange2base, reference)
+    return wrist_ik(geometry, flange2base, reference)

@@ -25,7 +25,7 @@ import trimesh
 import yourdfpy
 
 from viewplan.errors import SceneError, ViewplanValueError
-from viewplan.robots.analytic import UrGeometry, ur_ik
+from viewplan.robots.analytic import ClosedForm, closed_form_ik, detect_closed_form
 from viewplan.robots.base import (
     LinkShape,
     RobotModel,
@@ -222,15 +222,15 @@ class UrdfRobot(RobotModel):
         self._slide_directions = (sliding_rot @ self._moving_axes[self._sliding, :, None])[..., 0]
         self.closed_form = self._detect_closed_form() if closed_form else None
 
-    def _detect_closed_form(self) -> UrGeometry | None:
-        """The UR-type geometry (:mod:`viewplan.robots.analytic`) of a 6R arm whose
-        zero-configuration axes have that shape, else None (numerical IK)."""
+    def _detect_closed_form(self) -> ClosedForm | None:
+        """The closed form (:mod:`viewplan.robots.analytic`: UR-type or spherical
+        wrist) of a 6R arm whose zero-configuration axes have that shape, else None."""
         if self.dof != 6 or self._is_prismatic.any():
             return None
         link2world, axes, points = self.joint_axes(np.zeros(self.dof))
         rotation, shift = self.world2base[:3, :3], self.world2base[:3, 3]
         flange2base = self.world2base @ link2world[0, -1]
-        return UrGeometry.detect(axes[0] @ rotation.T, points[0] @ rotation.T + shift, flange2base)
+        return detect_closed_form(axes[0] @ rotation.T, points[0] @ rotation.T + shift, flange2base)
 
     @property
     def prismatic(self) -> np.ndarray:
@@ -305,7 +305,7 @@ class UrdfRobot(RobotModel):
         flange2world, _ = as_batch(flange2world, 2)
         if self.closed_form is not None:
             reference = self.home if reference is None else reference
-            joints, reachable, _ = ur_ik(
+            joints, reachable, _ = closed_form_ik(
                 self.closed_form, self.world2base @ flange2world, reference
             )
             joints, inside = wrap_into_limits(joints, self.joint_limits, self.home)
@@ -328,7 +328,8 @@ class UrdfRobot(RobotModel):
 
         With the closed form (:attr:`closed_form`): the least, over the 8 branches, of
         how far (m) the wrist point misses the shoulder equation plus how far the
-        axis-4 point lies outside the elbow's annulus (0 iff some branch reaches).
+        axis-4 point (UR-type) or wrist centre (spherical wrist) lies outside the
+        elbow's annulus (0 iff some branch reaches).
         Else, orientation ignored, the larger of two estimates: how far the flange
         is beyond a sphere that bounds the reachable set (:meth:`sphere_deficit`, a
         lower bound), and the smallest position residual that position-only damped
@@ -341,7 +342,8 @@ class UrdfRobot(RobotModel):
         if len(flange2world) == 0:
             return np.zeros(0)
         if self.closed_form is not None:
-            _, _, gap = ur_ik(self.closed_form, self.world2base @ flange2world, self.home)
+            flange2base = self.world2base @ flange2world
+            _, _, gap = closed_form_ik(self.closed_form, flange2base, self.home)
             return gap.min(axis=1)
         return np.maximum(self.sphere_deficit(flange2world), self.position_residual(flange2world))
 
@@ -351,7 +353,9 @@ class UrdfRobot(RobotModel):
         if self.closed_form is None:
             return super().limit_excess(flange2world)
         flange2world, _ = as_batch(flange2world, 2)
-        joints, reachable, _ = ur_ik(self.closed_form, self.world2base @ flange2world, self.home)
+        joints, reachable, _ = closed_form_ik(
+            self.closed_form, self.world2base @ flange2world, self.home
+        )
         excess = np.where(reachable, limit_violation(joints, self.joint_limits), np.inf)
         return excess.min(axis=1)
 
