@@ -107,7 +107,15 @@ def test_interpolant_far_below_the_bound_matches_quadrature(density):
 )
 def test_gain_never_grows_as_f_best_falls(density, f_lin, mu, f_min, f_best, drop):
     high, low = expected_gain(f_lin, mu, [f_best, f_best - drop], f_min, density)
-    assert low <= high * (1 + 1e-9) + 1e-300
+    assert low >= 0.0 and high >= 0.0
+    # the closed forms cancel O(mu) terms: allow their round-off, 1e-14 mu, not more
+    assert low <= high * (1 + 1e-9) + 1e-14 * mu
+
+
+def test_gain_round_off_never_goes_negative():
+    # found by hypothesis: the closed form gave -2.2e-16 here
+    gain = expected_gain(3.68e-258, 1.0, 1.19e-7, 0.0, "linexp")
+    assert gain >= 0.0
 
 
 def test_unknown_density_is_a_user_error():

@@ -180,7 +180,9 @@ def expected_gain(
     else:
         gain = _STANDARD_GAINS[density](alpha, beta)
     certain = np.maximum(f_best - np.maximum(f_lin, f_min), 0.0)
-    return cast(np.ndarray, np.where(positive, safe_mu * gain, certain).reshape(shape))
+    # the closed forms cancel terms: round-off can leave a gain of -1e-16, never a true one
+    gain = np.maximum(safe_mu * gain, 0.0)
+    return cast(np.ndarray, np.where(positive, gain, certain).reshape(shape))
 
 
 def plateau_level(values: np.ndarray) -> float:
