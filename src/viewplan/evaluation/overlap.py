@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from types import SimpleNamespace
+from typing import cast
 
 import numpy as np
 import shapely
@@ -73,7 +74,7 @@ def image_overlap(context: Context) -> ImageOverlap:
         return analysis
     analysis.margin = workcell.settings.clutter_margin * np.sqrt(analysis.task_area)
     bounds = np.asarray(task.bounds) + analysis.margin * np.array([-1.0, -1.0, 1.0, 1.0])
-    camera_position = context.cam2world[:3, 3]
+    camera_position = cast(np.ndarray, context.cam2world)[:3, 3]
     static, link2world = workcell.static_objects, context.link2world()
     if link2world is None:
         objects, vertices = static, static.vertices
@@ -111,7 +112,10 @@ def image_overlap(context: Context) -> ImageOverlap:
         > workcell.static_plane_offsets[owners[hit]]
     )
     for slot in np.flatnonzero(covering[:hulls] & own[:hulls]):
-        normal, offset = workcell.own_task_plane(owners[slot] - len(static.names), link2world)
+        # Own slots exist only when the links are placed (link2world set).
+        normal, offset = workcell.own_task_plane(
+            owners[slot] - len(static.names), cast(np.ndarray, link2world)
+        )
         analysis.in_front[slot] = normal @ camera_position > offset
     analysis.in_front[hulls:] = facets.normals @ camera_position > facets.offsets
     return analysis
@@ -142,27 +146,27 @@ def _facet_parts(context: Context, chosen: np.ndarray, link2world, bounds) -> Si
     static_count = len(workcell.static_objects.names)
     static = workcell.static_facets
     pick = np.isin(static.owner, chosen)
-    triangles = [static.triangles[pick]]
-    normals = [static.normals[pick]]
-    closed, owner = [static.closed[pick]], [static.owner[pick]]
+    triangle_parts = [static.triangles[pick]]
+    normal_parts = [static.normals[pick]]
+    closed_parts, owner_parts = [static.closed[pick]], [static.owner[pick]]
     plane_normals = [workcell.static_facet_normals[pick]]
     plane_offsets = [workcell.static_facet_offsets[pick]]
     own = workcell.own_facets
     own_pick = np.isin(own.owner + static_count, chosen)
     if link2world is not None and own_pick.any():
         world, world_normals = workcell.own_facets_world(link2world)
-        triangles.append(world[own_pick])
-        normals.append(world_normals[own_pick])
-        closed.append(own.closed[own_pick])
-        owner.append(own.owner[own_pick] + static_count)
+        triangle_parts.append(world[own_pick])
+        normal_parts.append(world_normals[own_pick])
+        closed_parts.append(own.closed[own_pick])
+        owner_parts.append(own.owner[own_pick] + static_count)
         own_normals, own_offsets = triangle_planes(
             world[own_pick], workcell.task_vertices, *workcell.task_axes
         )
         plane_normals.append(own_normals)
         plane_offsets.append(own_offsets)
-    triangles, normals = np.concatenate(triangles), np.concatenate(normals)
-    closed, owner = np.concatenate(closed), np.concatenate(owner)
-    camera_position = context.cam2world[:3, 3]
+    triangles, normals = np.concatenate(triangle_parts), np.concatenate(normal_parts)
+    closed, owner = np.concatenate(closed_parts), np.concatenate(owner_parts)
+    camera_position = cast(np.ndarray, context.cam2world)[:3, 3]
     toward = np.einsum("pi,pi->p", normals, triangles.mean(axis=1) - camera_position)
     facing = ~closed | (toward < 0)
     triangles_cam = transform_points(context.world2cam, triangles[facing].reshape(-1, 3))

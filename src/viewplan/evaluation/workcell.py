@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from itertools import combinations
+from typing import cast
 
 import numpy as np
 import trimesh
@@ -44,7 +45,7 @@ from viewplan.geometry.projection import Z_NEAR
 from viewplan.geometry.separation import polytope_axes, polytope_plane, triangle_planes
 from viewplan.geometry.transforms import invert, transform_points
 from viewplan.robots.base import LinkShape, RobotModel
-from viewplan.scene.model import Scene
+from viewplan.scene.model import Scene, Task
 from viewplan.scene.presets import (
     task_aim_point,
     task_hull_vertices,
@@ -175,7 +176,7 @@ class Workcell:
 
     # -- task ------------------------------------------------------------------------
     def _init_task(self) -> None:
-        task = self.scene.task
+        task = cast(Task, self.scene.task)  # one-task scenes only (Scene.for_task)
         self.task2world = task.frame.matrix()
         self.task_origin = self.task2world[:3, 3].copy()
         self.task_vertices = task_hull_vertices(task, self.scene)
@@ -205,7 +206,8 @@ class Workcell:
 
     # -- environment -----------------------------------------------------------------
     def _init_environment(self) -> None:
-        environment, image_names, image_hulls, image_frames, image_planes = [], [], [], [], []
+        environment, image_hulls, image_frames, image_planes = [], [], [], []
+        image_names: list[str] = []
         clutters, concave = [], []
         for obstacle in self.scene.obstacles:
             obstacle2world = obstacle.pose.matrix()
