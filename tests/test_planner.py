@@ -408,3 +408,18 @@ def test_batched_values_equal_one_at_a_time_evaluation(demo, sobol_plan):
 def test_bad_worker_counts_are_one_clear_error(demo):
     with pytest.raises(ViewplanValueError, match="workers must be a positive integer"):
         plan(demo, max_evals=5, workers=0, check=False)
+
+
+def test_written_plans_draw_the_robots_the_evaluator_built(demo, sobol_plan, tmp_path, monkeypatch):
+    from viewplan.render.outputs import write_plan
+
+    assert set(sobol_plan.robots) == {robot.name for robot in demo.robots}
+
+    def rebuilt(*args, **kwargs):
+        raise AssertionError("write_plan rebuilt a robot the evaluator had built")
+
+    monkeypatch.setattr("viewplan.robots.build_robot", rebuilt)
+    written = write_plan(sobol_plan, demo, tmp_path / "out")
+    assert {path.name for path in written} == {
+        "result.json", "predicted.png", "scene.png", "convergence.png"
+    }  # fmt: skip

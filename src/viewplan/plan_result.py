@@ -56,6 +56,7 @@ class Plan:
     history_seconds : (n,) time since the search start at each evaluation (s).
     evaluation : the winner's full ``Evaluation``; result : the driver's ``OptimizeResult``.
     robot : the camera robot's model (joint names, frames and IK branch in result.json).
+    robots : name -> RobotModel of every robot, as the evaluator built them (for pictures).
     path : the :class:`~viewplan.paths.JointPath` from the current joints to ``joints``
         (planned with ``require_path``), or ``None``.
     """
@@ -81,6 +82,7 @@ class Plan:
     evaluation: Any = field(repr=False)
     result: Any = field(repr=False)
     robot: Any = field(default=None, repr=False)
+    robots: Any = field(default=None, repr=False)
     path: Any = None
 
     @property

@@ -204,4 +204,5 @@ def _make_plan(scene, evaluator, search_space, objective, result, choice) -> Pla
         evaluation=evaluation,
         result=result,
         robot=evaluator.workcell.camera_robot,
+        robots=evaluator.workcell.robots,
     )

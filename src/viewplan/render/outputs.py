@@ -95,10 +95,12 @@ def write_plan(plan, scene, out, *, html: bool = False, robots=None) -> list[Pat
     """Write :data:`OUTPUT_FILES` for ``plan`` into ``out`` (created if missing), and
     ``report.html`` (self-contained: 3-D view, pictures embedded) beside them if
     ``html``; other :data:`MANAGED_FILES` are removed.
-    ``robots``: as :func:`write_pictures`.
+    ``robots``: as :func:`write_pictures`; by default the ones the plan's evaluator built.
 
     Raises OSError if ``out`` cannot be created or written; ``out`` is then as before.
     """
+
+    robots = plan.robots if robots is None else robots
 
     def write(staging: Path) -> None:
         (staging / "result.json").write_text(plan.to_json() + "\n")
