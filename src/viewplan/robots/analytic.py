@@ -26,6 +26,7 @@ Branch index = 4 * shoulder + 2 * wrist + elbow, 8 in all.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -76,6 +77,39 @@ def solve_cos_sin(a, b, rhs, fallback) -> tuple[np.ndarray, np.ndarray, np.ndarr
 def mat_vec(matrix: np.ndarray, vector: np.ndarray) -> np.ndarray:
     """(..., 3) products of (..., 3, 3) matrices and (..., 3) vectors."""
     return np.einsum("...ij,...j->...i", matrix, vector)
+
+
+def planar_fields(
+    axes: np.ndarray,
+    points: np.ndarray,
+    normal: np.ndarray,
+    wrist: np.ndarray,
+    fore_end: np.ndarray,
+    flange2base: np.ndarray,
+    n_parallel: int,
+) -> dict[str, Any] | None:
+    """The fields both closed forms share (:class:`UrGeometry`), or None when a link of
+    the planar chain p2 -> p3 -> ``fore_end`` has no length across ``normal``.
+
+    ``n_parallel`` : how many axes from axis 2 on are parallel to ``normal`` (3 or 2).
+    """
+    upper, fore = points[2] - points[1], fore_end - points[2]
+    upper, fore = upper - (upper @ normal) * normal, fore - (fore @ normal) * normal
+    if min(np.linalg.norm(upper), np.linalg.norm(fore)) < 1e-6:
+        return None
+    rotation = np.asarray(flange2base, float)[:3, :3]
+    return {
+        "axes": axes,
+        "points": points,
+        "flange_rotation": rotation,
+        "normal": normal,
+        "signs": np.sign(axes[1 : 1 + n_parallel] @ normal),
+        "wrist": wrist,
+        "wrist_in_flange": rotation.T @ (wrist - flange2base[:3, 3]),
+        "shoulder_offset": float(normal @ (wrist - points[0])),
+        "upper": upper,
+        "fore": fore,
+    }
 
 
 @dataclass(frozen=True)
@@ -133,23 +167,8 @@ class UrGeometry:
         amplitude = np.hypot(normal @ (w6 - (w5 @ w6) * w5), normal @ np.cross(w5, w6))
         if abs(amplitude - 1.0) > 1e-9 or abs((w5 @ w6) * (normal @ w5)) > 1e-9:
             return None
-        upper, fore = points[2] - points[1], points[3] - points[2]
-        upper, fore = upper - (upper @ normal) * normal, fore - (fore @ normal) * normal
-        if min(np.linalg.norm(upper), np.linalg.norm(fore)) < 1e-6:
-            return None
-        rotation = np.asarray(flange2base, float)[:3, :3]
-        return cls(
-            axes=axes,
-            points=points,
-            flange_rotation=rotation,
-            normal=normal,
-            signs=np.sign(axes[1:4] @ normal),
-            wrist=wrist,
-            wrist_in_flange=rotation.T @ (wrist - flange2base[:3, 3]),
-            shoulder_offset=float(normal @ (wrist - points[0])),
-            upper=upper,
-            fore=fore,
-        )
+        fields = planar_fields(axes, points, normal, wrist, points[3], flange2base, 3)
+        return None if fields is None else cls(**fields)
 
 
 def ur_ik(
@@ -293,23 +312,8 @@ class WristGeometry:
         w4, w6 = axes[3], axes[5]
         if np.hypot(w4 @ (w6 - (axes[4] @ w6) * axes[4]), w4 @ np.cross(axes[4], w6)) < 0.1:
             return None
-        upper, fore = points[2] - points[1], wrist - points[2]
-        upper, fore = upper - (upper @ normal) * normal, fore - (fore @ normal) * normal
-        if min(np.linalg.norm(upper), np.linalg.norm(fore)) < 1e-6:
-            return None
-        rotation = np.asarray(flange2base, float)[:3, :3]
-        return cls(
-            axes=axes,
-            points=points,
-            flange_rotation=rotation,
-            normal=normal,
-            signs=np.sign(axes[1:3] @ normal),
-            wrist=wrist,
-            wrist_in_flange=rotation.T @ (wrist - flange2base[:3, 3]),
-            shoulder_offset=float(normal @ (wrist - points[0])),
-            upper=upper,
-            fore=fore,
-        )
+        fields = planar_fields(axes, points, normal, wrist, wrist, flange2base, 2)
+        return None if fields is None else cls(**fields)
 
 
 def wrist_ik(
