@@ -10,24 +10,38 @@ triangle lying on a polytope face, that face's plane).
 
 from __future__ import annotations
 
+import functools
+import types
+
 import numpy as np
 from scipy.spatial import ConvexHull
 
 PARALLEL = 1e-12
 """Squared length below which an edge cross product counts as zero (parallel edges)."""
 
+COPLANAR = 1e-9
+"""1 - cos of the angle below which two adjacent hull triangles count as one face."""
+
 
 def polytope_axes(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Unique unit face normals (F, 3) and edge directions (E, 3) of the convex hull
-    of ``vertices`` (n, 3), up to sign."""
+    of ``vertices`` (n, 3), up to sign.
+
+    Only true edges count (between two faces of different normals): the diagonals qhull
+    draws inside a face lie in the face's plane, so crossing a triangle side with one
+    gives no axis the separating axis theorem needs.
+    """
     hull = ConvexHull(vertices)
-    normals = _unique_directions(hull.equations[:, :3])
-    simplices = hull.simplices
-    edges = np.concatenate([simplices[:, [0, 1]], simplices[:, [1, 2]], simplices[:, [2, 0]]])
-    directions = vertices[edges[:, 1]] - vertices[edges[:, 0]]
-    # Triangulated faces add diagonals inside a face; they lie in the face plane and
-    # only add axes, never remove a separating one.
-    return normals, _unique_directions(directions)
+    normals = hull.equations[:, :3]
+    simplices, neighbours = hull.simplices, hull.neighbors  # neighbour k faces vertex k
+    corner = np.arange(3)
+    starts = simplices[:, (corner + 1) % 3].ravel()
+    ends = simplices[:, (corner + 2) % 3].ravel()
+    faces = np.repeat(np.arange(len(simplices)), 3)
+    bend = np.einsum("fi,fi->f", normals[faces], normals[neighbours.ravel()])
+    true_edge = bend < 1.0 - COPLANAR
+    directions = vertices[ends[true_edge]] - vertices[starts[true_edge]]
+    return _unique_directions(normals), _unique_directions(directions)
 
 
 def triangle_planes(
@@ -47,35 +61,29 @@ def triangle_planes(
     normal : (T, 3) unit vectors from the polytope toward each triangle.
     offset : (T,) metres.
     """
-    triangles = np.asarray(triangles, dtype=float).reshape(-1, 3, 3)
-    count = len(triangles)
-    if count == 0:
-        return np.empty((0, 3)), np.empty(0)
-    sides = triangles[:, [1, 2, 0]] - triangles  # (T, 3, 3)
-    face = np.cross(sides[:, 0], sides[:, 1])[:, None]  # (T, 1, 3)
-    crossed = np.cross(sides[:, :, None, :], edges[None, None]).reshape(count, -1, 3)
-    axes = np.concatenate([face, np.broadcast_to(normals, (count, *normals.shape)), crossed], 1)
-    length2 = np.einsum("tai,tai->ta", axes, axes)
-    usable = length2 > PARALLEL
-    axes = axes / np.sqrt(np.where(usable, length2, 1.0))[..., None]
-    on_triangle = np.einsum("tai,tki->tak", axes, triangles)
-    on_polytope = axes @ vertices.T  # (T, A, V)
-    ahead = on_triangle.min(axis=2) - on_polytope.max(axis=2)  # triangle on the + side
-    behind = on_polytope.min(axis=2) - on_triangle.max(axis=2)  # triangle on the - side
-    gap = np.where(usable, np.maximum(ahead, behind), -np.inf)
-    best = gap.argmax(axis=1)
-    rows = np.arange(count)
-    axis = axes[rows, best]
-    flip = behind[rows, best] > ahead[rows, best]
-    low_triangle = on_triangle.min(axis=2)[rows, best]
-    high_triangle = on_triangle.max(axis=2)[rows, best]
-    low_polytope = on_polytope.min(axis=2)[rows, best]
-    high_polytope = on_polytope.max(axis=2)[rows, best]
-    offset = np.where(
-        flip, -0.5 * (low_polytope + high_triangle), 0.5 * (low_triangle + high_polytope)
-    )
-    normal = np.where(flip[:, None], -axis, axis)
+    triangles = np.ascontiguousarray(triangles, dtype=float).reshape(-1, 3, 3)
+    normal = np.empty((len(triangles), 3))
+    offset = np.empty(len(triangles))
+    if len(triangles):
+        _kernels().triangle_planes_into(
+            triangles,
+            np.ascontiguousarray(vertices, dtype=float),
+            np.ascontiguousarray(normals, dtype=float).reshape(-1, 3),
+            np.ascontiguousarray(edges, dtype=float).reshape(-1, 3),
+            PARALLEL,
+            normal,
+            offset,
+        )
     return normal, offset
+
+
+@functools.cache
+def _kernels() -> types.ModuleType:
+    """The compiled kernels, imported on first use (numba loads in ~0.3 s; the first
+    call compiles the kernel or loads it from numba's on-disk cache)."""
+    from viewplan.geometry import separation_kernels
+
+    return separation_kernels
 
 
 def _unique_directions(vectors: np.ndarray) -> np.ndarray:
