@@ -574,12 +574,12 @@ def format_summary(rows) -> str:
 
 
 def _run_methods(args) -> int:
-    from viewplan.optimize import get_method, methods
+    from viewplan.optimize import method_summary, methods
     from viewplan.spaces import get_space, space_names
 
     print("search drivers (--method):")
     for name in methods():
-        print(f"  {name:<16} {_first_line(get_method(name).__doc__)}")
+        print(f"  {name:<16} {method_summary(name)}")
     print("search spaces (--space):")
     for name in space_names():
         print(f"  {name:<16} {_first_line(get_space(name).__doc__)}")

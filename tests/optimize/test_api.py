@@ -139,6 +139,34 @@ def test_listing_methods_imports_no_driver_module_nor_optional_back_end():
     assert out.stdout.strip() == "['viewplan.optimize.api']", out.stderr
 
 
+def test_viewplan_methods_lists_summaries_without_importing_drivers_or_scipy():
+    code = (
+        "import sys; from viewplan.cli import main; main(['methods']); "
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('cma', 'scipy', 'numba') "
+        "or m.startswith('viewplan.optimize.')), file=sys.stderr)"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.stderr.strip() == "['viewplan.optimize.api']"
+    # each summary is the first docstring line of the class, read here by importing it
+    for name in methods():
+        first = api.get_method(name).__doc__.strip().splitlines()[0].strip()
+        assert api.method_summary(name) == first
+        assert f"  {name:<16} {first}" in out.stdout.splitlines()
+
+
+def test_method_summary_of_a_registered_driver_is_its_docstring(registry):
+    @register("scripted-summary")
+    class Summarised(Scripted):
+        """One line here.
+
+        More text."""
+
+    assert api.method_summary("scripted-summary") == "One line here."
+    with pytest.raises(ViewplanValueError, match="unknown method"):
+        api.method_summary("no-such-driver")
+
+
 def test_tell_finds_asked_points_by_id_not_by_coordinates():
     driver = Scripted([(0, 1)], points=[(0.2,), (0.7,)])
     first, second = driver.ask(1), driver.ask(1)

@@ -13,7 +13,7 @@ from viewplan.evaluation.evaluator import Evaluator
 from viewplan.geometry.transforms import look_at
 from viewplan.render.colours import COLOURS
 from viewplan.render.convergence import FLOOR, render_convergence
-from viewplan.render.figures import new_figure, polygon_patch, save_figure
+from viewplan.render.figures import PAD, crop_margin, new_figure, polygon_patch, save_figure
 from viewplan.render.outputs import scene_robots, task_world_vertices
 from viewplan.render.predicted import draw_predicted, render_predicted
 from viewplan.render.scene_view import _shaded_faces, frustum_segments, render_scene
@@ -146,6 +146,41 @@ def test_scene_view_and_files_are_written_whole(demo, tmp_path):
     path = save_figure(figure, tmp_path / "scene.png")
     assert path.read_bytes()[:4] == b"\x89PNG"
     assert [p.name for p in tmp_path.iterdir()] == ["scene.png"]
+
+
+def test_crop_margin_keeps_every_non_white_pixel_and_the_pad():
+    pixels = np.full((40, 50, 4), 255, dtype=np.uint8)
+    pixels[10, 20, :3] = 0  # two marks: the box between them is rows 10..15, columns 8..20
+    pixels[15, 8, 1] = 100
+    np.testing.assert_array_equal(crop_margin(pixels, 3).shape, (6 + 6, 13 + 6, 4))
+    assert crop_margin(pixels, 3)[3, 15, 0] == 0  # (10, 20) moved by (-7, -5)
+    assert crop_margin(pixels, 30).shape == (40, 50, 4)  # the pad stops at the edges
+    blank = np.full((5, 5, 4), 255, dtype=np.uint8)
+    assert crop_margin(blank, 2).shape == (5, 5, 4)
+
+
+def test_save_figure_crops_to_the_drawing_in_one_draw(tmp_path, monkeypatch):
+    from PIL import Image
+
+    figure, ax = new_figure(4, 3)  # 440 x 330 pixels at 110 dpi
+    ax.set_axis_off()
+    square = polygon_patch(shapely.box(0.4, 0.4, 0.6, 0.6), facecolor="k", edgecolor="none")
+    ax.add_patch(square)
+    draws = []
+    draw = type(figure).draw
+
+    def counted(self, renderer):
+        draws.append(renderer)
+        return draw(self, renderer)
+
+    monkeypatch.setattr(type(figure), "draw", counted)
+    save_figure(figure, tmp_path / "box.png")
+    assert len(draws) == 1
+    # the axes span 0.125..0.9 x 0.11..0.88 of the figure; the square is 0.2 of each
+    pad = round(PAD * 110)
+    width, height = Image.open(tmp_path / "box.png").size
+    assert width == pytest.approx(0.2 * 0.775 * 440 + 2 * pad, abs=2)
+    assert height == pytest.approx(0.2 * 0.77 * 330 + 2 * pad, abs=2)
 
 
 def test_convergence_plots_the_running_minimum_on_a_log_axis():

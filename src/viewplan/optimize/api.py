@@ -9,6 +9,7 @@ optional back-end), third-party ones with :func:`register`.
 
 from __future__ import annotations
 
+import ast
 import enum
 import importlib
 import importlib.util
@@ -18,6 +19,7 @@ import numbers
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, ClassVar, cast
 
 import numpy as np
@@ -141,6 +143,26 @@ def methods() -> list[str]:
     sorted. Imports no driver module."""
     builtin = [name for name in BUILTIN_DRIVERS if _available(name)]
     return sorted({*builtin, *_DRIVERS.names()})
+
+
+def method_summary(name: str) -> str:
+    """The first line of driver ``name``'s docstring. A built-in driver's is read from
+    its module's source, which is not imported (nor its back-end, e.g. scipy)."""
+    if name in _DRIVERS.names() or name not in BUILTIN_DRIVERS:
+        return _first_line(get_method(name).__doc__)
+    module, attribute = BUILTIN_DRIVERS[name][0].split(":")
+    spec = importlib.util.find_spec(module)
+    origin = None if spec is None else spec.origin
+    tree = ast.parse(Path(origin).read_text(encoding="utf-8") if origin else "")
+    classes = [node for node in tree.body if isinstance(node, ast.ClassDef)]
+    return next(
+        (_first_line(ast.get_docstring(node)) for node in classes if node.name == attribute), ""
+    )
+
+
+def _first_line(doc: str | None) -> str:
+    lines = (doc or "").strip().splitlines()
+    return lines[0].strip() if lines else ""
 
 
 def get_method(name: str) -> type[Optimizer]:

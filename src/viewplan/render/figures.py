@@ -1,7 +1,12 @@
 """Small matplotlib helpers shared by the pictures.
 
 Figures are built with :class:`matplotlib.figure.Figure` directly (the Agg canvas, no
-pyplot state, no display needed)."""
+pyplot state, no display needed). :func:`save_figure` draws a figure once and crops
+the white margin from the pixels: ``savefig(bbox_inches="tight")`` gives the same crop
+but lays the figure out twice (a second, hidden draw to measure it; about 0.2 s of the
+demo's three pictures). So a figure must hold all it draws (a legend outside the axes
+needs room on the canvas).
+"""
 
 from __future__ import annotations
 
@@ -20,11 +25,34 @@ def new_figure(width: float, height: float):
     return figure, figure.add_subplot(1, 1, 1)
 
 
+#: White border kept around the drawn content by :func:`save_figure` (inches; the
+#: ``pad_inches`` of matplotlib's tight crop).
+PAD = 0.1
+
+
 def save_figure(figure, path) -> Path:
-    """Write ``figure`` as PNG to ``path`` (callers stage it; see ``render.outputs``)."""
+    """Write ``figure`` as PNG to ``path``, cropped to its non-white pixels plus
+    :data:`PAD` (callers stage it; see ``render.outputs``)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
     path = Path(path)
-    figure.savefig(path, format="png", bbox_inches="tight")
+    canvas = FigureCanvasAgg(figure)
+    canvas.draw()
+    pixels = np.asarray(canvas.buffer_rgba())
+    Image.fromarray(crop_margin(pixels, round(PAD * figure.dpi))).save(path, format="png")
     return path
+
+
+def crop_margin(pixels: np.ndarray, pad: int) -> np.ndarray:
+    """The (h, w, 4) RGBA ``pixels`` cut to the box of their non-white ones, grown by
+    ``pad`` pixels within the image; all of them if every pixel is white."""
+    ink = np.any(pixels[..., :3] != 255, axis=2)
+    rows, columns = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
+    if rows.size == 0:
+        return pixels
+    top, left = max(rows[0] - pad, 0), max(columns[0] - pad, 0)
+    return pixels[top : rows[-1] + pad + 1, left : columns[-1] + pad + 1]
 
 
 def polygon_patch(geometry, **style) -> PathPatch | None:

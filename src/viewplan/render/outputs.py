@@ -23,7 +23,6 @@ from viewplan.errors import OutputError
 from viewplan.render.convergence import render_convergence
 from viewplan.render.figures import save_figure
 from viewplan.render.predicted import render_predicted
-from viewplan.render.report import report_html
 from viewplan.render.scene_view import render_scene
 from viewplan.render.solids import scene_solids
 
@@ -80,6 +79,7 @@ def path_track(scene, robots: dict, plan):
 def write_report(plan, scene, directory, robots=None) -> Path:
     """Write the self-contained report.html for ``plan`` into ``directory``, which
     already holds its pictures (they are embedded)."""
+    from viewplan.render.report import report_html
     from viewplan.render.viewer import viewer_data
 
     robots = scene_robots(scene) if robots is None else robots

@@ -159,7 +159,9 @@ def render_predicted(scene, evaluation, solids, task_world, *, title=None):
     """A new figure holding :func:`draw_predicted`, titled with the evaluator's
     clipped and occluded fractions of the task and the total badness."""
     width, height = scene.camera.image_size
-    figure, ax = new_figure(7.5, 7.5 * height / width * 0.9 + 0.6)
+    # 1.7 in on the right for the legend beside the axes (save_figure keeps only the canvas)
+    figure, ax = new_figure(9.2, 7.5 * height / width * 0.9 + 0.6)
+    figure.subplots_adjust(left=0.1, right=0.76)
     draw_predicted(ax, scene, evaluation, solids, task_world)
     details = evaluation.details
     clipped = details.get("visibility", {}).get("clipped_fraction", 0.0)
