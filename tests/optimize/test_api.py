@@ -197,3 +197,33 @@ def test_callbacks_share_the_history_instead_of_copying_it():
     seen = []
     driver.run(lambda x: 0.0, max_evals=3, callback=lambda r: seen.append(r.history))
     assert all(history is driver.history for history in seen)
+
+
+def test_a_callback_costs_no_work_that_grows_with_the_run(monkeypatch):
+    """20,000 random-search evaluations with a callback: every intermediate result
+    shares the driver's history list (no copy) and asks the driver for diagnostics
+    only when a callback reads ``info`` (once per read result, never per sample)."""
+    driver = api.get_method("random")([(0, 1), (0, 1)], rng=0)
+    asked_diagnostics = []
+    monkeypatch.setattr(driver, "diagnostics", lambda: asked_diagnostics.append(1) or {"n": 1})
+    shared, sizes = [], []
+
+    def callback(result):
+        shared.append(result.history is driver.history)
+        sizes.append(result.nfev)
+        if result.nfev % 5000 == 0:
+            assert result.info["n"] == 1 and dict(result.info) == {"n": 1}
+
+    result = driver.run(lambda x: float(x @ x), max_evals=20_000, callback=callback, batch=1)
+    assert result.nfev == 20_000 and all(shared) and sizes == list(range(1, 20_001))
+    assert len(asked_diagnostics) == 4 + 1  # the four read results and the final one
+    assert result.history is not driver.history  # the final result is a copy
+
+
+def test_lazy_info_reads_diagnostics_once():
+    calls = []
+    info = api.LazyInfo(lambda: calls.append(1) or {"a": 1, "b": 2})
+    assert calls == []
+    assert info["a"] == 1 and info.get("c") is None and sorted(info) == ["a", "b"]
+    assert len(info) == 2 and "b" in info
+    assert calls == [1]

@@ -17,7 +17,7 @@ import inspect
 import math
 import numbers
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar, cast
@@ -80,7 +80,8 @@ class OptimizeResult:
     status : why the run stopped (:class:`Status`); branch on it, not on ``message``.
     message : why the run stopped, in words.  history : every evaluated ``(x, f)`` in
     order (shared with the driver in intermediate results given to callbacks: read it,
-    do not change it).  info : driver-specific diagnostics (e.g. ``"max_gain"``).
+    do not change it).  info : driver-specific diagnostics (e.g. ``"max_gain"``); in
+    intermediate results a read-only mapping that asks the driver on first access.
     """
 
     x: np.ndarray
@@ -91,8 +92,34 @@ class OptimizeResult:
     message: str
     history: list[tuple[np.ndarray, float]] = field(default_factory=list, repr=False)
     seconds: float = 0.0
-    info: dict[str, Any] = field(default_factory=dict)
+    info: Mapping[str, Any] = field(default_factory=dict)
     status: Status = Status.RUNNING
+
+
+class LazyInfo(Mapping[str, Any]):
+    """A read-only mapping filled by ``diagnostics()`` the first time it is read, so
+    a callback that does not look at ``info`` costs the driver nothing."""
+
+    def __init__(self, diagnostics: Callable[[], dict[str, Any]]) -> None:
+        self._diagnostics = diagnostics
+        self._values: dict[str, Any] | None = None
+
+    def _filled(self) -> dict[str, Any]:
+        if self._values is None:
+            self._values = self._diagnostics()
+        return self._values
+
+    def __getitem__(self, key: str) -> Any:
+        return self._filled()[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._filled())
+
+    def __len__(self) -> int:
+        return len(self._filled())
+
+    def __repr__(self) -> str:
+        return repr(self._filled())
 
 
 @dataclass(frozen=True)
@@ -362,7 +389,10 @@ class Optimizer:
         raise NotImplementedError
 
     def diagnostics(self) -> dict[str, Any]:
-        """Driver-specific numbers for progress displays (e.g. largest expected gain)."""
+        """Driver-specific numbers for progress displays (e.g. largest expected gain).
+
+        A progress display reads them after every evaluation batch: keep them O(1)
+        (counters kept up to date, never a walk over the history or the regions)."""
         return {}
 
     def finish(self, status: Status, message: str) -> None:
@@ -422,7 +452,7 @@ class Optimizer:
         self, message: str, seconds: float = 0.0, status: Status = Status.RUNNING
     ) -> OptimizeResult:
         """The current state as an :class:`OptimizeResult` (history copied)."""
-        return self._result(message, seconds, status, list(self.history))
+        return self._result(message, seconds, status, list(self.history), self.diagnostics())
 
     def _result(
         self,
@@ -430,6 +460,7 @@ class Optimizer:
         seconds: float,
         status: Status,
         history: list[tuple[np.ndarray, float]],
+        info: Mapping[str, Any],
     ) -> OptimizeResult:
         x = self.best_x if self.best_x is not None else self.bounds.mean(axis=1)
         return OptimizeResult(
@@ -441,7 +472,7 @@ class Optimizer:
             message=message,
             history=history,
             seconds=seconds,
-            info=self.diagnostics(),
+            info=info,
             status=Status(status),
         )
 
@@ -502,15 +533,17 @@ class Optimizer:
     ) -> tuple[Status, str] | None:
         """Why to stop after the latest tell (target reached, callback), or None.
 
-        Calls ``callback`` with the intermediate result (its history shared, not
-        copied); its StopIteration means stop.
+        Calls ``callback`` with the intermediate result, in O(d): its history is the
+        driver's own list (shared, not copied) and its ``info`` a :class:`LazyInfo`;
+        its StopIteration means stop.
         """
         if target is not None and self.best_f <= target:
             return Status.TARGET, f"reached target={target}"
         if callback is not None:
             seconds = time.perf_counter() - start
+            info = LazyInfo(self.diagnostics)
             try:
-                callback(self._result("running", seconds, Status.RUNNING, self.history))
+                callback(self._result("running", seconds, Status.RUNNING, self.history, info))
             except StopIteration:
                 return Status.CALLBACK, "stopped by callback"
         return None
