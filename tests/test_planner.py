@@ -192,7 +192,7 @@ def test_a_task_sealed_in_a_closed_box_is_refused_as_visible_nowhere(demo):
 
 
 def test_joint_space_plans_return_the_searched_joints(demo):
-    result = plan(demo, space="joints", method="sobol", max_evals=30)
+    result = plan(demo, space="joints", method="sobol", max_evals=30, staged=False)
     best = result.history_params[int(np.argmin(result.history_f))]
     np.testing.assert_allclose(result.joints, best)
     assert result.space == "joints"

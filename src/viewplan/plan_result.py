@@ -59,6 +59,10 @@ class Plan:
     robots : name -> RobotModel of every robot, as the evaluator built them (for pictures).
     path : the :class:`~viewplan.paths.JointPath` from the current joints to ``joints``
         (planned with ``require_path``), or ``None``.
+    stages : the search's :class:`~viewplan.staging.Stage` records in order, each with
+        its space, driver and own ``OptimizeResult`` (one for a search in one stage). In a
+        staged search ``history_params`` holds the upright stage's views in this space's
+        coordinates, NaN rows in joint space (a pose is no single joint vector).
     """
 
     cam2world: np.ndarray
@@ -84,6 +88,7 @@ class Plan:
     robot: Any = field(default=None, repr=False)
     robots: Any = field(default=None, repr=False)
     path: Any = None
+    stages: tuple[Any, ...] = ()
 
     @property
     def interrupted(self) -> bool:

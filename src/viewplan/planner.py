@@ -21,7 +21,8 @@ from viewplan.optimize.api import OptimizeResult, Status, get_method
 from viewplan.plan_result import Plan, stop_of
 from viewplan.probing import check_space
 from viewplan.settings import SearchChoice, check_scene_bounds, resolve_search, scene_file
-from viewplan.spaces import make_space
+from viewplan.spaces import SearchSpace, make_space
+from viewplan.staging import Stage, StagedRun
 
 
 def plan(
@@ -34,6 +35,7 @@ def plan(
     seed: int | None = None,
     target: float | None = None,
     gain_tol: float | None = None,
+    staged: bool | None = None,
     callback: Callable[[OptimizeResult], None] | None = None,
     batch: int = 1,
     workers: int = 1,
@@ -60,8 +62,13 @@ def plan(
     target : stop at the first view of badness <= ``target`` (good enough), or ``None``.
     gain_tol : stop when the largest expected gain <= ``gain_tol`` times the badness
         scale (diminishing returns; the probabilistic and tree drivers), or ``None``.
+    staged : search the pose and joints spaces in stages (default True): the upright
+        space first with the driver ``method``, then local descents in the space from its
+        best views, within the one budget (:mod:`viewplan.staging`; ``Plan.stages``);
+        False: the driver searches the whole box.
     callback : called with the driver's intermediate ``OptimizeResult`` after each
-        evaluation batch; raise ``StopIteration`` to stop early.
+        evaluation batch; raise ``StopIteration`` to stop early (in a staged search its
+        ``nfev`` and ``fun`` count every stage so far).
     batch : points asked of the driver at a time, evaluated together
         (``Evaluator.evaluate_many``); the plan depends on it.
     workers : processes evaluating each batch; the plan does not depend on it (give
@@ -94,6 +101,7 @@ def plan(
         space_options=space_options,
         target=target,
         gain_tol=gain_tol,
+        staged=staged,
     )
     return run_search(
         scene,
@@ -146,40 +154,60 @@ def run_search(
     if choice.gain_tol is not None:
         driver_options["gain_tol"] = choice.gain_tol
     rng = np.random.default_rng(choice.seed)
-    driver = driver_cls(search_space.bounds, rng=rng, **driver_options)
+    source = search_space.staged_from() if choice.staged else None
+    stage_space = (
+        search_space if source is None else make_space(source[0], scene, robot, **source[1])
+    )
+    driver = driver_cls(stage_space.bounds, rng=rng, **driver_options)
     if check:
         check_space(scene, evaluator, search_space)
 
-    spec = (scene, choice.space, options)
-    objective = BatchObjective(evaluator, search_space, workers=workers, space_spec=spec)
-    try:
-        result = driver.run(
-            objective,
-            max_evals=choice.max_evals,
-            target=choice.target,
-            time_limit=time_limit,
-            callback=callback,
-            batch=batch,
-            vectorized=True,
-        )
-    except KeyboardInterrupt:
-        if not driver.history:
-            raise
-        seconds = time.perf_counter() - objective.start
-        result = driver.result("interrupted by user", seconds, status=Status.INTERRUPTED)
-    finally:
-        objective.close()
+    def objective_of(space: SearchSpace) -> BatchObjective:
+        space_options = options if source is None or space is search_space else source[1]
+        spec = (scene, space.name, space_options)
+        return BatchObjective(evaluator, space, workers=workers, space_spec=spec)
+
+    limits: dict[str, Any] = {
+        "max_evals": choice.max_evals,
+        "target": choice.target,
+        "time_limit": time_limit,
+        "callback": callback,
+        "batch": batch,
+    }
+    if source is not None:
+        staged = StagedRun(search_space, stage_space, driver, choice.method, rng, objective_of)
+        try:
+            result = staged.run(**limits)
+        except KeyboardInterrupt:
+            if not staged.history:
+                raise
+            result = staged.interrupted("interrupted by user")
+        seconds, stages = staged.seconds, tuple(staged.stages)
+    else:
+        objective = objective_of(search_space)
+        try:
+            result = driver.run(objective, vectorized=True, **limits)
+        except KeyboardInterrupt:
+            if not driver.history:
+                raise
+            elapsed = time.perf_counter() - objective.start
+            result = driver.result("interrupted by user", elapsed, status=Status.INTERRUPTED)
+        finally:
+            objective.close()
+        seconds = objective.seconds
+        stages = (Stage(search_space.name, choice.method, result),)
     if not result.history:
         raise ViewplanValueError(f"the search stopped before any evaluation ({result.message})")
-    plan = _make_plan(scene, evaluator, search_space, objective, result, choice)
+    plan = _make_plan(scene, evaluator, search_space, result, choice, seconds, stages)
     if require_path:
         from viewplan.paths.reach import with_path
 
-        plan = with_path(plan, scene, evaluator, search_space, result.history, seed=choice.seed)
+        points = [(x, f) for x, f in result.history if np.isfinite(x).all()]  # NaN: not here
+        plan = with_path(plan, scene, evaluator, search_space, points, seed=choice.seed)
     return plan
 
 
-def _make_plan(scene, evaluator, search_space, objective, result, choice) -> Plan:
+def _make_plan(scene, evaluator, search_space, result, choice, seconds, stages) -> Plan:
     evaluation = evaluator.evaluate(**search_space.to_candidate(result.x), full=True)
     joints = None if scene.camera.mount is not None else evaluation.joints  # fixed: none
     return Plan(
@@ -200,9 +228,10 @@ def _make_plan(scene, evaluator, search_space, objective, result, choice) -> Pla
         message=result.message,
         history_params=np.array([x for x, _ in result.history]).reshape(result.nfev, -1),
         history_f=np.array([f for _, f in result.history], dtype=float),
-        history_seconds=np.array(objective.seconds[: result.nfev]),
+        history_seconds=np.array(seconds[: result.nfev]),
         evaluation=evaluation,
         result=result,
         robot=evaluator.workcell.camera_robot,
         robots=evaluator.workcell.robots,
+        stages=stages,
     )

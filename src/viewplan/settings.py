@@ -38,6 +38,8 @@ class SearchChoice:
     target : stop at the first view of badness <= target, or ``None``.
     gain_tol : driver option (probabilistic, tree): stop when the largest expected gain
         falls to ``gain_tol`` times the model's scale, or ``None`` (the driver's default).
+    staged : search a space that has a stage plan (pose, joints) in stages, the upright
+        space first (:mod:`viewplan.staging`); False: the whole box in one stage.
     """
 
     method: str
@@ -49,6 +51,7 @@ class SearchChoice:
     from_scene: frozenset[str]
     target: float | None = None
     gain_tol: float | None = None
+    staged: bool = True
 
 
 def resolve_search(
@@ -62,10 +65,12 @@ def resolve_search(
     space_options: dict[str, Any] | None = None,
     target: float | None = None,
     gain_tol: float | None = None,
+    staged: bool | None = None,
 ) -> SearchChoice:
     """Each search setting from the caller (not ``None``), else from ``scene.search``,
     else the built-in default (:data:`DEFAULT_METHOD`, :data:`DEFAULT_SPACE`,
-    :data:`DEFAULT_MAX_EVALS`, :data:`DEFAULT_SEED`, the space's own defaults).
+    :data:`DEFAULT_MAX_EVALS`, :data:`DEFAULT_SEED`, the space's own defaults;
+    ``staged`` True).
 
     The scene's ``bounds`` are in the coordinates of its own space (``search.space``,
     else ``upright``) and apply only when that space is searched. Its
@@ -79,7 +84,7 @@ def resolve_search(
         (naming ``search.<key>``) for an unknown method or space name, or an option the
         space does not take, coming from the scene.
     ViewplanValueError
-        for an unknown method or space name, a bad budget, seed, target or gain_tol given
+        for an unknown method or space name, a bad budget, seed, target, gain_tol or staged given
         by the caller.
     """
     import numpy as np
@@ -140,9 +145,12 @@ def resolve_search(
         raise ViewplanValueError(
             f"gain_tol needs a driver with an expected gain (probabilistic, tree), not {method}"
         )
+    if staged is not None and not isinstance(staged, bool):
+        raise ViewplanValueError(f"staged must be True or False, got {staged!r}")
     return SearchChoice(
-        method, space, max_evals, seed, bounds, options, frozenset(taken), target, gain_tol
-    )
+        method, space, max_evals, seed, bounds, options, frozenset(taken), target, gain_tol,
+        True if staged is None else staged,
+    )  # fmt: skip
 
 
 def _takes_option(method: str, option: str) -> bool:

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import inspect
 from collections.abc import Callable
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -131,6 +131,23 @@ class SearchSpace:
     def to_cam2world(self, params) -> np.ndarray:
         """cam2world (n, 4, 4) for params (n, d); only for spaces of camera poses."""
         raise NotImplementedError(f"the {self.name} space does not map params to poses")
+
+    def staged_from(self) -> tuple[str, dict[str, Any]] | None:
+        """Name and options of the space whose best views start a staged search of this
+        one (:mod:`viewplan.staging`), or None: searched in one stage."""
+        return None
+
+    def lift(self, source: SearchSpace, params) -> list[np.ndarray]:
+        """For each point of ``params`` (k, d0) of the space ``source``
+        (:meth:`staged_from`), the points (m, d) of this box giving its camera pose
+        (m may be 0)."""
+        raise NotImplementedError(f"the {self.name} space is not searched in stages")
+
+    def embed(self, source: SearchSpace, params) -> np.ndarray:
+        """(k, d) the one point of this space that is each point of ``params`` (k, d0) of
+        ``source``, the same candidate; NaN rows where there is none (a joint space has
+        no single joint vector for a pose)."""
+        return np.full((len(np.atleast_2d(params)), self.dim), np.nan)
 
 
 def task_origin(scene) -> np.ndarray:
@@ -248,9 +265,27 @@ class PoseSpace(UprightSpace):
         self.max_rotation = check_positive("max_rotation", max_rotation)
         super().__init__(scene, robot, bounds=bounds, distance_margin=distance_margin)
 
+    def staged_from(self) -> tuple[str, dict[str, Any]] | None:
+        """The upright space over this box's positions."""
+        return "upright", {"bounds": self.bounds[:3], "distance_margin": self.distance_margin}
+
     def _default_bounds(self) -> np.ndarray:
         rotation = np.tile([-self.max_rotation, self.max_rotation], (3, 1))
         return np.vstack([super()._default_bounds(), rotation])
+
+    def embed(self, source: SearchSpace, params) -> np.ndarray:
+        """Upright positions (k, 3) as poses with rotation offset 0 (the same cam2world);
+        NaN rows when the box's rotation range leaves out 0 or the position is outside."""
+        eye = np.atleast_2d(np.asarray(params, dtype=float))[:, :3]
+        points = np.hstack([eye, np.zeros((len(eye), 3))])
+        inside = np.all((points >= self.bounds[:, 0]) & (points <= self.bounds[:, 1]), axis=1)
+        points[~inside] = np.nan
+        return points
+
+    def lift(self, source: SearchSpace, params) -> list[np.ndarray]:
+        return [
+            row[None] if np.isfinite(row).all() else row[:0] for row in self.embed(source, params)
+        ]
 
     def to_cam2world(self, params) -> np.ndarray:
         params = np.atleast_2d(np.asarray(params, dtype=float))
@@ -274,8 +309,21 @@ class JointSpace(SearchSpace):
     def parameter_names(cls, robot) -> tuple[str, ...]:
         return tuple(f"q{i + 1}" for i in range(robot.dof))
 
+    def staged_from(self) -> tuple[str, dict[str, Any]] | None:
+        """The upright space with its default box."""
+        return "upright", {}
+
     def _default_bounds(self) -> np.ndarray:
         return finite_joint_limits(self.robot)
+
+    def lift(self, source: SearchSpace, params) -> list[np.ndarray]:
+        """Every IK branch (m, dof) inside the box reaching the camera pose of each
+        point of ``params`` (k, d0) of the pose space ``source``, nearest home first."""
+        cam2world = source.to_cam2world(params)
+        flange2cam = np.linalg.inv(self.scene.camera.camera_to_flange.matrix())
+        solutions, valid = self.robot.ik_batch(cam2world @ flange2cam)
+        inside = np.all((solutions >= self.bounds[:, 0]) & (solutions <= self.bounds[:, 1]), axis=2)
+        return [branches[ok] for branches, ok in zip(solutions, valid & inside, strict=True)]
 
     def to_candidate(self, params) -> dict[str, np.ndarray]:
         return {"joints": np.asarray(params, dtype=float).reshape(-1)[: self.dim].copy()}

@@ -16,12 +16,12 @@ recorded in the history.
 from __future__ import annotations
 
 from collections.abc import Generator, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
-from viewplan.optimize.api import Optimizer, Status
+from viewplan.optimize.api import Optimizer, Status, check_positive
 
 Search = Generator[np.ndarray, np.ndarray, None]
 
@@ -86,3 +86,94 @@ class SequentialOptimizer(Optimizer):
             values, self._handed_out = self._values, 0
             self._batch = self._next_batch(values)
             self._values = np.full(len(self._batch), np.nan)
+
+
+class MultiStart(SequentialOptimizer):
+    """Local descents from given start points, best first: the local stage of a staged
+    search (:mod:`viewplan.staging`).
+
+    The starts whose values are unknown are evaluated first, in one batch; then, in
+    order of value, each start begins a descent of the local driver chain ``method``
+    (``"neldermead"``, ``"bfgs"``, ``"gradient"`` or several joined by ``"+"``, each
+    run without restarts and handing its best point to the next). Once every start is
+    spent, descents restart from the best point found with the first step halved each
+    time, so a run uses its whole budget.
+
+    Options
+    -------
+    starts : (k, d) start points in the box (required).
+    start_values : (k,) their values where known (NaN: evaluate it); default all NaN.
+    method : the local driver chain (default ``"neldermead"``).
+    initial_size : first step (Nelder-Mead simplex edge, line-search trial), unit-cube
+        units (default 0.05).
+    xtol : a descent has converged when its moves are this short, unit-cube units
+        (default 1e-5).
+    """
+
+    name = "multistart"
+
+    def _configure(  # type: ignore[override]  # a driver's own options
+        self,
+        *,
+        starts: Any = None,
+        start_values: Any = None,
+        method: str = "neldermead",
+        initial_size: float = 0.05,
+        xtol: float = 1e-5,
+    ) -> None:
+        if starts is None:
+            raise ViewplanValueError(f"{self.name}: option starts is required")
+        points = np.asarray(starts, dtype=float)
+        if points.ndim != 2 or points.shape[1] != self.dim or len(points) == 0:
+            raise ViewplanValueError(f"{self.name}: starts must be (k, {self.dim}) points")
+        self.starts = np.array([cast(np.ndarray, self.start_point(p)) for p in points])
+        values = np.full(len(points), np.nan) if start_values is None else start_values
+        self.start_values = np.asarray(values, dtype=float).reshape(-1)
+        if self.start_values.shape != (len(points),):
+            raise ViewplanValueError(f"{self.name}: start_values must have one value per start")
+        self.chain = str(method).split("+")
+        if not set(self.chain) <= {"neldermead", "bfgs", "gradient"}:
+            raise ViewplanValueError(f"{self.name}: method must chain neldermead, bfgs, gradient")
+        self.initial_size = check_positive("initial_size", initial_size)
+        self.xtol = check_positive("xtol", xtol)
+        self.descents = 0
+
+    def diagnostics(self) -> dict[str, Any]:
+        return {"descents": self.descents}
+
+    def _search(self) -> Search:
+        values = self.start_values.copy()
+        unknown = np.flatnonzero(np.isnan(values))
+        if unknown.size:
+            values[unknown] = yield self.starts[unknown]
+        order = np.argsort(values, kind="stable")
+        starts = [(self.starts[i], float(values[i])) for i in order if np.isfinite(values[i])]
+        record = starts[0] if starts else (self.starts[order[0]], float(values[order[0]]))
+        size = self.initial_size
+        while True:
+            for start in starts or [record]:
+                end = yield from self._descend(*start, size)
+                record = min(record, end, key=lambda pair: pair[1])
+            starts, size = [record], 0.5 * size
+
+    def _descend(self, start: np.ndarray, value: float, size: float) -> Generator[
+        np.ndarray, np.ndarray, tuple[np.ndarray, float]
+    ]:  # fmt: skip
+        """One descent of the chain from ``start`` (unit cube), value known; returns
+        its best (point, value) in unit-cube coordinates."""
+        from viewplan.optimize.api import get_method
+
+        self.descents += 1
+        point = start
+        for method in self.chain:
+            steps = {"neldermead": {"initial_size": size, "xtol": self.xtol}}
+            options = steps.get(method, {"initial_step": size, "min_step": self.xtol})
+            driver = get_method(method)(
+                self.bounds, rng=self.rng, x0=self.to_box(point), restart=False, **options
+            )
+            driver.tell(driver.ask(1), [value])  # every local driver starts at x0, known
+            while driver.finished is None:
+                asked = driver.ask(len(self.starts) + self.dim + 1)
+                driver.tell(asked, (yield self.to_unit(asked.x)))
+            point, value = self.to_unit(cast(np.ndarray, driver.best_x)), driver.best_f
+        return point, value
