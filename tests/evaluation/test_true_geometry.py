@@ -98,9 +98,10 @@ def task_mesh() -> trimesh.Trimesh:
     return box(TASK_CENTRE, TASK_SIZE)
 
 
-def ray_cast_occluded_fraction(cam2world, camera_matrix, image_size, occluders) -> float:
-    """Fraction of the task's pixels (in the image) whose ray meets an occluder first."""
-    task = task_mesh()
+def ray_cast_occluded_fraction(cam2world, camera_matrix, image_size, occluders, task=None) -> float:
+    """Fraction of the task's pixels (in the image) whose ray meets an occluder first
+    (``task``: its mesh, default :func:`task_mesh`)."""
+    task = task_mesh() if task is None else task
     world2cam = invert(cam2world)
     corners = np.asarray(task.vertices) @ world2cam[:3, :3].T + world2cam[:3, 3]
     pixels = corners @ camera_matrix.T

@@ -24,6 +24,11 @@ PUBLISHED = {
 }
 
 
+#: camera offset (m) along the flange's z axis: clear of the Panda's hand and fingers
+#: (the hand's mesh reaches 0.066 m past panda_link8, the fingertips 0.112 m)
+CAMERA_OFFSET = {"ur5": 0.05, "panda": 0.12, "irb2400": 0.05}
+
+
 def robot_entry(name: str, **extra) -> dict:
     """The scene entry of published robot ``name`` (absolute paths)."""
     urdf, flange, srdf = PUBLISHED[name]
@@ -35,7 +40,11 @@ def table_cell(name: str, **robot_extra) -> dict:
     """A scene: robot ``name`` standing on a table top (z = 0), a small task on it."""
     return {
         "name": f"{name} on a table",
-        "camera": {"robot": name, "horizontal_fov": 0.9, "camera_to_flange": {"xyz": [0, 0, 0.05]}},
+        "camera": {
+            "robot": name,
+            "horizontal_fov": 0.9,
+            "camera_to_flange": {"xyz": [0, 0, CAMERA_OFFSET[name]]},
+        },
         "robots": [robot_entry(name, **robot_extra)],
         "obstacles": [
             {

@@ -149,21 +149,13 @@ def _facet_parts(context: Context, chosen: np.ndarray, link2world, bounds) -> Si
     triangle_parts = [static.triangles[pick]]
     normal_parts = [static.normals[pick]]
     closed_parts, owner_parts = [static.closed[pick]], [static.owner[pick]]
-    plane_normals = [workcell.static_facet_normals[pick]]
-    plane_offsets = [workcell.static_facet_offsets[pick]]
-    own = workcell.own_facets
-    own_pick = np.isin(own.owner + static_count, chosen)
-    if link2world is not None and own_pick.any():
-        world, world_normals = workcell.own_facets_world(link2world)
-        triangle_parts.append(world[own_pick])
-        normal_parts.append(world_normals[own_pick])
-        closed_parts.append(own.closed[own_pick])
-        owner_parts.append(own.owner[own_pick] + static_count)
-        own_normals, own_offsets = triangle_planes(
-            world[own_pick], workcell.task_vertices, *workcell.task_axes
-        )
-        plane_normals.append(own_normals)
-        plane_offsets.append(own_offsets)
+    own_objects = np.sort(chosen[chosen >= static_count]) - static_count
+    if link2world is not None and len(own_objects):
+        own = workcell.own_facets_world(link2world, own_objects)
+        triangle_parts.append(own.triangles)
+        normal_parts.append(own.normals)
+        closed_parts.append(own.closed)
+        owner_parts.append(own.owner + static_count)
     triangles, normals = np.concatenate(triangle_parts), np.concatenate(normal_parts)
     closed, owner = np.concatenate(closed_parts), np.concatenate(owner_parts)
     camera_position = cast(np.ndarray, context.cam2world)[:3, 3]
@@ -173,8 +165,16 @@ def _facet_parts(context: Context, chosen: np.ndarray, link2world, bounds) -> Si
     kept, outlines = triangle_silhouettes(
         triangles_cam.reshape(-1, 3, 3), workcell.camera_matrix, workcell.z_near, bounds
     )
-    parts.owner = owner[facing][kept]
+    rows = np.flatnonzero(facing)[kept]
+    parts.owner = owner[rows]
     parts.outlines = outlines
-    parts.normals = np.concatenate(plane_normals)[facing][kept]
-    parts.offsets = np.concatenate(plane_offsets)[facing][kept]
+    # task planes: precomputed for static facets, for own ones only on the rows kept
+    static_rows = rows < np.count_nonzero(pick)
+    picked_static = np.flatnonzero(pick)[rows[static_rows]]
+    parts.normals, parts.offsets = np.empty((len(rows), 3)), np.empty(len(rows))
+    parts.normals[static_rows] = workcell.static_facet_normals[picked_static]
+    parts.offsets[static_rows] = workcell.static_facet_offsets[picked_static]
+    parts.normals[~static_rows], parts.offsets[~static_rows] = triangle_planes(
+        triangles[rows[~static_rows]], workcell.task_vertices, *workcell.task_axes
+    )
     return parts

@@ -15,7 +15,9 @@ other robots' link shapes and all the camera robot's link shapes (its static lin
 static objects; not the camera body). Each images as the convex hull of its mesh; a mesh that
 is not convex (or not closed) also keeps its triangles as :class:`Facets`, which
 replace the hull wherever the hull comes near the task in the image (true silhouette
-and depth, see :mod:`viewplan.evaluation.overlap`). Obstacles with ``clutter: false``
+and depth, see :mod:`viewplan.evaluation.overlap`). A closed mesh within
+:data:`~viewplan.geometry.convexity.HULL_TOLERANCE` of its hull counts as convex
+(:func:`~viewplan.geometry.convexity.images_as_hull`). Obstacles with ``clutter: false``
 still occlude but are no clutter. Robot shapes are named ``"<robot>.<link>"`` (the URDF
 link name, or ``link<i>`` for built-in models).
 """
@@ -40,6 +42,7 @@ from viewplan.geometry.collision import (
     separating_plane_of,
     shape_geometry,
 )
+from viewplan.geometry.convexity import images_as_hull
 from viewplan.geometry.link_mesh import link_shape_mesh
 from viewplan.geometry.projection import Z_NEAR
 from viewplan.geometry.separation import polytope_axes, polytope_plane, triangle_planes
@@ -134,11 +137,6 @@ class Facets:
         )
 
 
-def is_convex(mesh: trimesh.Trimesh) -> bool:
-    """Whether ``mesh`` is a closed convex solid (so its hull is its image)."""
-    return bool(mesh.is_watertight and mesh.is_convex)
-
-
 def link_hull(shape: LinkShape) -> trimesh.Trimesh:
     """Convex hull (link frame, m) of a robot link shape's mesh, for projection."""
     return link_shape_mesh(shape).convex_hull
@@ -216,7 +214,7 @@ class Workcell:
             geometry = shape_geometry(kind, size, mesh)
             environment.append((obstacle.name, geometry, obstacle2world))
             if obstacle.occludes:
-                if kind == "mesh" and not is_convex(mesh):
+                if kind == "mesh" and not images_as_hull(mesh):
                     concave.append((len(image_names), mesh.copy().apply_transform(obstacle2world)))
                 image_names.append(obstacle.name)
                 image_hulls.append(mesh.convex_hull)
@@ -237,7 +235,7 @@ class Workcell:
                 if not carries_camera:  # the camera robot's base is in no collision test
                     environment.append((name, geometry, shape2world))
                 mesh = link_shape_mesh(shape)
-                if shape.kind == "mesh" and not is_convex(mesh):
+                if shape.kind == "mesh" and not images_as_hull(mesh):
                     world_mesh = mesh.copy().apply_transform(link2world[shape.link])
                     concave.append((len(image_names), world_mesh))
                 image_names.append(name)
@@ -286,10 +284,15 @@ class Workcell:
             [
                 (i, mesh)
                 for i, (shape, mesh) in enumerate(zip(moving_shapes, meshes, strict=True))
-                if shape.kind == "mesh" and not is_convex(mesh)
+                if shape.kind == "mesh" and not images_as_hull(mesh)
             ]
         )
-        self.own_facet_links = self.own_object_links[self.own_facets.owner]
+        # facets of own object i: rows _own_facet_ranges[0, i] .. [1, i] (Facets.of stacks
+        # them object after object)
+        every = np.arange(len(meshes))
+        self._own_facet_ranges = np.stack(
+            [np.searchsorted(self.own_facets.owner, every, side=s) for s in ("left", "right")]
+        )
         static_count = len(self.static_objects.names)
         self.concave = np.zeros(len(self.all_objects.names), dtype=bool)
         self.concave[self.static_facets.owner] = True
@@ -323,12 +326,28 @@ class Workcell:
             np.einsum("nij,nj->ni", frames[:, :3, :3], self.own_objects.vertices) + frames[:, :3, 3]
         )
 
-    def own_facets_world(self, link2world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World triangles (P, 3, 3) and normals (P, 3) of the own links' facets."""
-        frames = link2world[self.own_facet_links]
-        rotation, origin = frames[:, :3, :3], frames[:, None, :3, 3]
-        triangles = np.einsum("pij,pkj->pki", rotation, self.own_facets.triangles) + origin
-        return triangles, np.einsum("pij,pj->pi", rotation, self.own_facets.normals)
+    def own_facets_world(self, link2world: np.ndarray, objects: np.ndarray) -> Facets:
+        """World-frame facets of the own image objects ``objects`` (ascending indices
+        into ``own_objects``) at camera-robot link frames (n_links, 4, 4); ``owner`` as
+        in ``own_facets``. One matrix product per object, on its facets only."""
+        own, triangle_parts, normal_parts, rows = self.own_facets, [], [], []
+        for index in objects:
+            start, stop = self._own_facet_ranges[:, index]
+            frame = link2world[self.own_object_links[index]]
+            rotation = frame[:3, :3].T
+            corners = own.triangles[start:stop].reshape(-1, 3) @ rotation + frame[:3, 3]
+            triangle_parts.append(corners.reshape(-1, 3, 3))
+            normal_parts.append(own.normals[start:stop] @ rotation)
+            rows.append(np.arange(start, stop))
+        if not rows:
+            return Facets.of([])
+        picked = np.concatenate(rows)
+        return Facets(
+            np.concatenate(triangle_parts),
+            np.concatenate(normal_parts),
+            own.closed[picked],
+            own.owner[picked],
+        )
 
     def own_task_plane(self, index: int, link2world: np.ndarray) -> tuple[np.ndarray, float]:
         """Plane separating the task from own moving link ``index`` at ``link2world``."""

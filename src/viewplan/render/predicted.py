@@ -17,6 +17,7 @@ import numpy as np
 import shapely
 from matplotlib.patches import Patch
 
+from viewplan.geometry.convexity import images_as_hull
 from viewplan.geometry.projection import Z_NEAR, image_polygon, silhouette, triangle_silhouettes
 from viewplan.geometry.transforms import invert, transform_points
 from viewplan.render.colours import COLOURS
@@ -50,10 +51,10 @@ def project_solid(vertices_world, world2cam, camera_matrix, name="", colour=""):
 
 
 def project_mesh(mesh, world2cam, camera_matrix, name="", colour=""):
-    """:class:`ImageRegion` of a world mesh: its hull's silhouette when it is a closed
-    convex solid, else the union of its front faces' images (all faces if it is not
-    closed); None if unseen."""
-    if mesh.is_watertight and mesh.is_convex:
+    """:class:`ImageRegion` of a world mesh: its hull's silhouette when the evaluator
+    images it so (:func:`~viewplan.geometry.convexity.images_as_hull`), else the union
+    of its front faces' images (all faces if it is not closed); None if unseen."""
+    if images_as_hull(mesh):
         return project_solid(mesh.vertices, world2cam, camera_matrix, name, colour)
     triangles = np.asarray(mesh.triangles, dtype=float)
     if mesh.is_watertight:
