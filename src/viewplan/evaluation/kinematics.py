@@ -7,8 +7,9 @@ joint-space candidates), so a search is pulled back toward the reachable region.
 
 IK-reachable poses whose every branch is outside the joint limits (reach deficit 0)
 pay ``infeasible`` per radian of the least limit violation over the branches
-(:meth:`~viewplan.robots.base.RobotModel.limit_excess`), or ``infeasible`` only for
-robot models that cannot measure it (numerical IK).
+(:meth:`~viewplan.robots.base.RobotModel.limit_excess`: exact for the closed forms,
+the least over the solutions found with the limits lifted for numerical-IK URDF
+arms), or ``infeasible`` only where the model cannot measure it (``inf``).
 """
 
 from __future__ import annotations

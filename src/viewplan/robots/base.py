@@ -56,6 +56,28 @@ class LinkShape:
         return self.link_name or f"link{self.link}"
 
 
+@dataclass(frozen=True)
+class JointChain:
+    """A serial chain as arrays, for the compiled kinematics of
+    :mod:`viewplan.robots.chain_kernels`: chain joint j (of m) maps its child link to
+    its parent by the origin (``origin_rotations[j]``, ``origin_shifts[j]``) times its
+    motion about (revolute) or along (prismatic) ``axes[j]`` (child frame, unit) by
+    joint value ``columns[j]``.
+
+    Parameters
+    ----------
+    origin_rotations : (m, 3, 3); origin_shifts : (m, 3) m.
+    kinds : (m,) int64, 0 fixed, 1 revolute, 2 prismatic.
+    axes : (m, 3); columns : (m,) int64 dof index (-1 for fixed joints).
+    """
+
+    origin_rotations: np.ndarray
+    origin_shifts: np.ndarray
+    kinds: np.ndarray
+    axes: np.ndarray
+    columns: np.ndarray
+
+
 def as_batch(array: np.ndarray, item_ndim: int) -> tuple[np.ndarray, bool]:
     """View ``array`` with one leading batch axis; also say whether it had none.
 
@@ -192,6 +214,11 @@ class RobotModel(ABC):
         axes : (n, dof, 3) unit axis of each joint (world).
         points : (n, dof, 3) a point on each joint axis (world, m).
         """
+
+    def joint_chain(self) -> JointChain | None:
+        """The chain as arrays for compiled kinematics, or None (this default: numerical
+        IK then runs on :meth:`jacobian`)."""
+        return None
 
     @property
     def prismatic(self) -> np.ndarray:

@@ -10,17 +10,24 @@ with the geometric Jacobian J from the link frames; lambda shrinks after a step 
 lowers |e| and grows after one that does not (the step is then rejected). Revolute
 joints are wrapped by 2*pi into their limits where possible, then every joint is
 clamped to its limits.
+
+A robot that gives its chain as arrays (:meth:`~viewplan.robots.base.RobotModel.joint_chain`,
+URDF arms) runs the same algorithm compiled (:mod:`viewplan.robots.chain_kernels`,
+numba), pose group after pose group; any other robot runs the numpy loop here, one
+batched forward-kinematics call per iteration.
 """
 
 from __future__ import annotations
 
+import functools
+import types
 from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from viewplan.robots.base import RobotModel, wrap_into_limits
+from viewplan.robots.base import JointChain, RobotModel, wrap_into_limits
 
 
 @dataclass(frozen=True)
@@ -39,8 +46,10 @@ class DlsSettings:
         in a local minimum, often against a limit) and retired; when every run of a
         pose is retired unconverged, they restart (see :func:`damped_least_squares`).
     stall_ratio : see ``stall_window``.
-    max_restarts : restarts allowed per run (1: a pose none of whose seeds reached
-        it gets one more round from as many random configurations).
+    max_restarts : restarts allowed per run (3: a pose none of whose seeds reached
+        it gets up to three more rounds from as many random configurations; on 1,000
+        reachable Panda poses 1 restart solved 976, 3 solved 992, at no cost for the
+        solved ones, see benchmarks/results/ik_speed.md).
     rotation_weight : weight (m per rad) of the rotation error against the position
         error; 0 solves for the flange position only (the rotation is then ignored).
     first_solution_only : stop a pose's other runs as soon as one converges (for
@@ -54,7 +63,7 @@ class DlsSettings:
     duplicate_tolerance: float = 1e-4
     stall_window: int = 10
     stall_ratio: float = 0.5
-    max_restarts: int = 1
+    max_restarts: int = 3
     rotation_weight: float = 1.0
     first_solution_only: bool = False
 
@@ -93,12 +102,16 @@ def pose_error(target2world: np.ndarray, flange2world: np.ndarray) -> np.ndarray
     return error
 
 
-def project_into_limits(robot: RobotModel, joints: np.ndarray) -> np.ndarray:
-    """Wrap revolute joints into their limits (nearest home), then clamp all joints."""
-    wrapped, _ = wrap_into_limits(joints, robot.joint_limits, robot.home)
+def project_into_limits(
+    robot: RobotModel, joints: np.ndarray, joint_limits: np.ndarray | None = None
+) -> np.ndarray:
+    """Wrap revolute joints into their limits (nearest home), then clamp all joints;
+    ``joint_limits`` (dof, 2) replaces the robot's."""
+    limits = robot.joint_limits if joint_limits is None else joint_limits
+    wrapped, _ = wrap_into_limits(joints, limits, robot.home)
     if robot.prismatic.any():
         wrapped = np.where(robot.prismatic, joints, wrapped)
-    return np.minimum(np.maximum(wrapped, robot.joint_limits[:, 0]), robot.joint_limits[:, 1])
+    return np.minimum(np.maximum(wrapped, limits[:, 0]), limits[:, 1])
 
 
 def damped_least_squares(
@@ -108,6 +121,7 @@ def damped_least_squares(
     settings: DlsSettings = DEFAULT_DLS_SETTINGS,
     rng: np.random.Generator | None = None,
     groups: np.ndarray | None = None,
+    joint_limits: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Run DLS from each seed toward its target.
 
@@ -126,13 +140,21 @@ def damped_least_squares(
     rng : draws restart configurations (uniform within the limits); None: no restarts.
     groups : (b,) int, runs with the same value solve the same pose (default: each
         run its own group).
+    joint_limits : (dof, 2) the limits runs are kept within and restarts drawn from
+        (default the robot's).
 
     Returns
     -------
     joints : (b, dof) final joints, within limits.
     converged : (b,) bool, True where both tolerances were met.
     """
-    joints = project_into_limits(robot, np.array(seeds, dtype=float))
+    limits = robot.joint_limits if joint_limits is None else np.asarray(joint_limits, float)
+    chain = robot.joint_chain()
+    if chain is not None:
+        return compiled_least_squares(
+            robot, chain, target2world, seeds, settings, rng, groups, limits
+        )
+    joints = project_into_limits(robot, np.array(seeds, dtype=float), limits)
     groups = np.arange(len(joints)) if groups is None else np.unique(groups, return_inverse=True)[1]
     n_groups = int(groups.max()) + 1 if len(groups) else 0
     damping = np.full(len(joints), settings.damping)
@@ -142,7 +164,7 @@ def damped_least_squares(
     window_start = norm.copy()
     retired = np.zeros(len(joints), dtype=bool)
     restarts_left = np.full(len(joints), settings.max_restarts if rng is not None else 0)
-    low, high = robot.joint_limits[:, 0], robot.joint_limits[:, 1]
+    low, high = limits[:, 0], limits[:, 1]
     for iteration in range(1, settings.max_iterations + 1):
         converged = within_tolerance(error, settings)
         going = ~converged & ~retired
@@ -155,7 +177,7 @@ def damped_least_squares(
         jac_t = np.swapaxes(jac, 1, 2)
         normal = jac @ jac_t + (damping[active] ** 2)[:, None, None] * IDENTITY_6
         step = (jac_t @ np.linalg.solve(normal, error[active][..., None]))[..., 0]
-        trial = project_into_limits(robot, joints[active] + step)
+        trial = project_into_limits(robot, joints[active] + step, limits)
         trial_flange2world, trial_jacobian = weighted_jacobian(robot, trial, settings)
         trial_error = weighted_error(target2world[active], trial_flange2world, settings)
         trial_norm = row_norms(trial_error)
@@ -188,6 +210,75 @@ def damped_least_squares(
             norm[again] = row_norms(error[again])
         window_start = norm.copy()
     return joints, within_tolerance(error, settings)
+
+
+@functools.cache
+def _kernels() -> types.ModuleType:
+    """The compiled kernels, imported on first use (numba loads in ~0.3 s; the first
+    call compiles them or loads them from numba's on-disk cache)."""
+    from viewplan.robots import chain_kernels
+
+    return chain_kernels
+
+
+def compiled_least_squares(
+    robot: RobotModel,
+    chain: JointChain,
+    target2world: np.ndarray,
+    seeds: np.ndarray,
+    settings: DlsSettings = DEFAULT_DLS_SETTINGS,
+    rng: np.random.Generator | None = None,
+    groups: np.ndarray | None = None,
+    joint_limits: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`damped_least_squares` compiled, for a robot with a :class:`JointChain`.
+
+    The restart configurations (``settings.max_restarts`` per run, uniform within
+    the limits) are drawn from ``rng`` before the solve, run by run.
+    """
+    n_runs = len(seeds)
+    groups = np.arange(n_runs) if groups is None else np.asarray(groups)
+    order = np.argsort(groups, kind="stable")
+    ordered = groups[order]
+    boundaries = np.flatnonzero(ordered[1:] != ordered[:-1]) + 1
+    group_starts = np.concatenate([[0], boundaries, [n_runs]]).astype(np.int64)
+    limits = robot.joint_limits if joint_limits is None else joint_limits
+    limits = np.ascontiguousarray(limits, dtype=float)
+    n_restarts = settings.max_restarts if rng is not None else 0
+    restart_joints = np.empty((n_runs, n_restarts, robot.dof))
+    if n_restarts:
+        draw = cast(np.random.Generator, rng)
+        restart_joints[:] = draw.uniform(limits[:, 0], limits[:, 1], restart_joints.shape)
+    values = np.array(
+        [
+            settings.position_tolerance,
+            settings.rotation_tolerance,
+            settings.max_iterations,
+            settings.damping,
+            settings.stall_window,
+            settings.stall_ratio,
+            settings.rotation_weight,
+        ],
+        dtype=float,
+    )
+    arrays = (chain.origin_rotations, chain.origin_shifts, chain.kinds, chain.axes)
+    base2world = np.ascontiguousarray(robot.base2world, dtype=float)
+    ordered_joints, ordered_converged = _kernels().solve_groups(
+        (*arrays, chain.columns, base2world),
+        limits,
+        np.ascontiguousarray(robot.home, dtype=float),
+        ~np.asarray(robot.prismatic, dtype=bool),
+        np.ascontiguousarray(target2world, dtype=float)[order],
+        np.asarray(seeds, dtype=float)[order],
+        group_starts,
+        restart_joints[order],
+        values,
+        settings.first_solution_only,
+    )
+    joints = np.empty_like(ordered_joints)
+    converged = np.empty_like(ordered_converged)
+    joints[order], converged[order] = ordered_joints, ordered_converged
+    return joints, converged
 
 
 def row_norms(vectors: np.ndarray) -> np.ndarray:

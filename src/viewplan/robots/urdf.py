@@ -27,6 +27,7 @@ import yourdfpy
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.robots.analytic import ClosedForm, closed_form_ik, detect_closed_form
 from viewplan.robots.base import (
+    JointChain,
     LinkShape,
     RobotModel,
     as_batch,
@@ -220,6 +221,21 @@ class UrdfRobot(RobotModel):
         self._rot_sin, self._rot_cos = origin_rot @ cross, origin_rot @ cross_sq
         sliding_rot = self._origins[self._sliding_chain, :3, :3]
         self._slide_directions = (sliding_rot @ self._moving_axes[self._sliding, :, None])[..., 0]
+        kinds = {"fixed": 0, "revolute": 1, "prismatic": 2}
+        columns = np.full(len(self.chain), -1, dtype=np.int64)
+        columns[moving] = np.arange(self.dof)
+        self._joint_chain = JointChain(
+            origin_rotations=np.ascontiguousarray(self._origins[:, :3, :3]),
+            origin_shifts=np.ascontiguousarray(self._origins[:, :3, 3]),
+            kinds=np.array([kinds[joint.kind] for joint in self.chain], dtype=np.int64),
+            axes=np.stack([joint.axis for joint in self.chain]).astype(float),
+            columns=columns,
+        )
+        # The reach sphere (sphere_deficit): centre the first moving joint's origin
+        # (base frame; only fixed joints before it), radius the later joint offsets.
+        first = self.moving[0]
+        self._reach_centre = np.linalg.multi_dot([np.eye(4), *self._origins[: first + 1]])[:3, 3]
+        self._reach_radius = float(np.linalg.norm(self._origins[first + 1 :, :3, 3], axis=1).sum())
         self.closed_form = self._detect_closed_form() if closed_form else None
 
     def _detect_closed_form(self) -> ClosedForm | None:
@@ -235,6 +251,11 @@ class UrdfRobot(RobotModel):
     @property
     def prismatic(self) -> np.ndarray:
         return self._is_prismatic
+
+    def joint_chain(self) -> JointChain:
+        """The chain as arrays: numerical IK runs compiled
+        (:func:`~viewplan.robots.numerical_ik.compiled_least_squares`)."""
+        return self._joint_chain
 
     def allow_touching(self, pairs: Iterable[tuple[str, str]]) -> None:
         """Skip the self-collision check of these URDF link-name pairs.
@@ -349,15 +370,35 @@ class UrdfRobot(RobotModel):
 
     def limit_excess(self, flange2world) -> np.ndarray:
         """See :meth:`RobotModel.limit_excess`: with the closed form, the least summed
-        limit violation over the branches that reach the pose; else ``inf``."""
-        if self.closed_form is None:
-            return super().limit_excess(flange2world)
+        limit violation over the branches that reach the pose. Numerically, the least
+        over the solutions that damped least squares finds from the IK seeds with the
+        limits lifted (revolute joints within half a turn of ``home``, prismatic ones
+        free): an upper bound on the least violation, ``inf`` where no run converged."""
         flange2world, _ = as_batch(flange2world, 2)
-        joints, reachable, _ = closed_form_ik(
-            self.closed_form, self.world2base @ flange2world, self.home
+        if self.closed_form is not None:
+            joints, reachable, _ = closed_form_ik(
+                self.closed_form, self.world2base @ flange2world, self.home
+            )
+            excess = np.where(reachable, limit_violation(joints, self.joint_limits), np.inf)
+            return excess.min(axis=1)
+        n, n_seeds = len(flange2world), len(self.ik_seeds)
+        lifted = np.column_stack([self.home - np.pi, self.home + np.pi])
+        lifted[self._is_prismatic] = [-np.inf, np.inf]
+        joints, converged = damped_least_squares(
+            self,
+            np.repeat(flange2world, n_seeds, axis=0),
+            np.tile(self.ik_seeds, (n, 1)),
+            replace(self.ik_settings, first_solution_only=False),
+            None,
+            np.arange(n * n_seeds) // n_seeds,
+            lifted,
         )
-        excess = np.where(reachable, limit_violation(joints, self.joint_limits), np.inf)
-        return excess.min(axis=1)
+        revolute, limits = ~self._is_prismatic, self.joint_limits
+        excess = limit_violation(joints[:, revolute], limits[revolute])
+        sliding = joints[:, self._is_prismatic]
+        low, high = limits[self._is_prismatic, 0], limits[self._is_prismatic, 1]
+        excess += (np.maximum(low - sliding, 0.0) + np.maximum(sliding - high, 0.0)).sum(axis=1)
+        return np.where(converged, excess, np.inf).reshape(n, n_seeds).min(axis=1)
 
     def position_residual(self, flange2world) -> np.ndarray:
         """(n,) smallest flange-position error (m) of position-only DLS from the IK seeds
@@ -389,11 +430,7 @@ class UrdfRobot(RobotModel):
         0 for every reachable pose; poses inside the sphere may still be unreachable.
         """
         flange2world, _ = as_batch(flange2world, 2)
-        flange2base = self.world2base @ flange2world
-        first = self.moving[0]
-        joint2world = self.link_frames(self.home)[0, first] @ self._origins[first]
-        joint2base = self.world2base @ joint2world
-        radius = sum(np.linalg.norm(j.child2joint_zero[:3, 3]) for j in self.chain[first + 1 :])
+        centre = self.base2world[:3, :3] @ self._reach_centre + self.base2world[:3, 3]
         travel = np.abs(self.joint_limits[self._is_prismatic]).max(axis=1, initial=0.0).sum()
-        distance = np.linalg.norm(flange2base[:, :3, 3] - joint2base[:3, 3], axis=1)
-        return np.maximum(distance - radius - travel, 0.0)
+        distance = np.linalg.norm(flange2world[:, :3, 3] - centre, axis=1)
+        return np.maximum(distance - self._reach_radius - travel, 0.0)

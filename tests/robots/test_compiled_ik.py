@@ -1,0 +1,109 @@
+"""Compiled damped least squares (robots/chain_kernels.py) against the numpy loop."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+from tests.robots.helpers import DATA, random_joints
+from tests.robots.published import PUBLISHED
+
+from viewplan.robots import chain_kernels
+from viewplan.robots.numerical_ik import DlsSettings, damped_least_squares
+from viewplan.robots.urdf import UrdfRobot
+
+NO_RESTART = DlsSettings(max_restarts=0)
+
+
+class NumpyLoop(UrdfRobot):
+    """The same URDF arm without its joint chain: IK runs the numpy loop."""
+
+    def joint_chain(self):
+        return None
+
+
+def panda(cls=UrdfRobot, **options):
+    urdf, flange, srdf = PUBLISHED["panda"]
+    return cls(urdf, flange_link=flange, srdf=srdf, **options)
+
+
+@pytest.fixture(scope="module")
+def panda_arm():
+    return panda()
+
+
+@pytest.mark.parametrize("name", ["panda", "slider"])
+def test_forward_kinematics_and_jacobian_match_the_link_frames(name):
+    robot = panda() if name == "panda" else UrdfRobot(DATA / "slider_tree.urdf")
+    chain = robot.joint_chain()
+    joints = random_joints(robot, 20, np.random.default_rng(1))
+    expected_flange, expected_jacobian = robot.jacobian(joints)
+    flange, jacobian = np.empty((4, 4)), np.empty((6, robot.dof))
+    work = np.empty((2 * robot.dof + 10, 3))
+    for q, want_flange, want_jacobian in zip(
+        joints, expected_flange, expected_jacobian, strict=True
+    ):
+        chain_kernels.forward(
+            chain.origin_rotations, chain.origin_shifts, chain.kinds, chain.axes,
+            chain.columns, robot.base2world, q, flange, jacobian, 1.0, work,
+        )  # fmt: skip
+        np.testing.assert_allclose(flange, want_flange, atol=1e-12)
+        np.testing.assert_allclose(jacobian, want_jacobian, atol=1e-12)
+
+
+def test_rotation_vector_matches_scipy_near_zero_and_pi():
+    rng = np.random.default_rng(2)
+    axes = Rotation.random(300, random_state=3).apply([0.0, 0.0, 1.0])
+    angles = np.concatenate([rng.uniform(0, np.pi, 100), 1e-9 * rng.random(100)])
+    angles = np.concatenate([angles, np.pi - 1e-7 * rng.random(100)])
+    rotvecs = axes * angles[:, None]
+    out = np.empty(3)
+    for rotvec in rotvecs:
+        chain_kernels.rotation_vector(Rotation.from_rotvec(rotvec).as_matrix(), out)
+        # At pi the axis sign is free: compare the rotations, and the angle.
+        want = Rotation.from_rotvec(rotvec).as_matrix()
+        np.testing.assert_allclose(Rotation.from_rotvec(out).as_matrix(), want, atol=1e-9)
+        assert abs(np.linalg.norm(out) - np.linalg.norm(rotvec)) < 1e-9
+
+
+@pytest.mark.parametrize("rotation_weight", [1.0, 0.0])
+def test_compiled_runs_the_numpy_loop_step_for_step(panda_arm, rotation_weight):
+    # Same seeds, no restarts: every run converges (or not) to the same joints.
+    reference = panda(NumpyLoop)
+    poses = panda_arm.flange2world(random_joints(panda_arm, 40, np.random.default_rng(4)))
+    targets = np.repeat(poses, 8, axis=0)
+    seeds = np.tile(panda_arm.ik_seeds, (40, 1))
+    groups = np.repeat(np.arange(40), 8)
+    settings = DlsSettings(max_restarts=0, rotation_weight=rotation_weight)
+    joints, converged = damped_least_squares(panda_arm, targets, seeds, settings, None, groups)
+    want_joints, want_converged = damped_least_squares(
+        reference, targets, seeds, settings, None, groups
+    )
+    np.testing.assert_array_equal(converged, want_converged)
+    np.testing.assert_allclose(joints, want_joints, atol=1e-8)
+    assert converged.mean() > 0.2  # not a vacuous comparison
+
+
+def test_a_thousand_reachable_panda_poses_are_solved_at_least_as_often_as_before(panda_arm):
+    # Poses: FK of joints within the limits, so each is reachable within them. The
+    # old solver (numpy loop, one restart) is the reference.
+    old = panda(NumpyLoop, ik_settings=DlsSettings(max_restarts=1))
+    poses = panda_arm.flange2world(random_joints(panda_arm, 1000, np.random.default_rng(5)))
+    solutions, valid = panda_arm.ik_batch(poses)
+    _, old_valid = old.ik_batch(poses)
+    assert valid.any(axis=1).sum() >= old_valid.any(axis=1).sum()
+    reached = panda_arm.flange2world(solutions[valid])
+    targets = np.broadcast_to(poses[:, None], valid.shape + (4, 4))[valid]
+    position_error = np.linalg.norm(reached[:, :3, 3] - targets[:, :3, 3], axis=1)
+    relative = Rotation.from_matrix(reached[:, :3, :3] @ np.swapaxes(targets[:, :3, :3], 1, 2))
+    assert position_error.max() <= 1e-6
+    assert relative.magnitude().max() <= 1e-6
+    assert np.all(panda_arm.within_limits(solutions[valid]))
+
+
+def test_restarts_are_deterministic(panda_arm):
+    poses = panda_arm.flange2world(random_joints(panda_arm, 30, np.random.default_rng(6)))
+    first = panda_arm.ik_batch(poses)
+    second = panda_arm.ik_batch(poses)
+    np.testing.assert_array_equal(first[1], second[1])
+    np.testing.assert_array_equal(first[0], second[0])
