@@ -3,9 +3,10 @@
 Cell: the arm standing on a table (z = 0) with a small inspection task on it
 (tests/robots/published.table_cell); candidates are look-at views of the task from
 0.3-1.2 m above the table. Each arm gets the same candidates; ``evaluate(full=True)``
-one at a time, best of ``--repeat`` runs, CPU seconds (``time.process_time``).
-A second table times ``ik_batch`` alone on one pose at a time (FK of random joints):
-the built-in arm, the UR5 with its closed form and with numerical IK forced.
+one at a time, best of ``--repeat`` runs, CPU seconds (``time.process_time``). Then
+the CPU time per test (mean per full evaluation, best run; as benchmarks/evaluator.py
+measures it), and ``ik_batch`` alone on one pose at a time (FK of random joints): the
+built-in arm, the UR5 with its closed form and with numerical IK forced.
 
     taskset -c 1 python benchmarks/urdf_arms.py [--evaluations N] [--repeat R]
 """
@@ -21,11 +22,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from benchmarks.evaluator import time_per_test  # noqa: E402
 from tests.robots.published import table_cell  # noqa: E402
 
 from viewplan.evaluation.evaluator import Evaluator  # noqa: E402
 from viewplan.geometry.transforms import look_at  # noqa: E402
 from viewplan.scene.io import scene_from_dict  # noqa: E402
+
+ARMS = ("ur5", "panda", "irb2400")
 
 
 def builtin_cell() -> dict:
@@ -33,6 +37,16 @@ def builtin_cell() -> dict:
     scene["robots"] = [{"name": "puma560", "model": "puma560"}]
     scene["camera"]["robot"] = "puma560"
     return scene
+
+
+def views(evaluator: Evaluator, count: int, rng: np.random.Generator) -> np.ndarray:
+    """(count, 4, 4) look-at views of the task from 0.3-1.2 m, above the table."""
+    origin = evaluator.workcell.task_origin
+    direction = rng.normal(size=(count, 3))
+    direction[:, 2] = np.abs(direction[:, 2]) + 0.3
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    eyes = origin + direction * rng.uniform(0.3, 1.2, (count, 1))
+    return look_at(eyes, np.broadcast_to(origin, eyes.shape))
 
 
 def ik_table(n_poses: int, rng: np.random.Generator) -> None:
@@ -66,19 +80,14 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     rng = np.random.default_rng(0)
-    cells = {"puma560 (built-in)": builtin_cell(), "ur5": table_cell("ur5")}
-    cells["panda"] = table_cell("panda")
+    cells = {"puma560 (built-in)": builtin_cell()} | {arm: table_cell(arm) for arm in ARMS}
     print("| arm | us per full evaluation (CPU) | ratio to built-in | feasible |")
     print("|-----|------------------------------|-------------------|----------|")
-    base = None
+    base, per_test = None, {}
     for name, cell in cells.items():
         evaluator = Evaluator(scene_from_dict(cell))
-        origin = evaluator.workcell.task_origin
-        direction = rng.normal(size=(args.evaluations, 3))
-        direction[:, 2] = np.abs(direction[:, 2]) + 0.3
-        direction /= np.linalg.norm(direction, axis=1, keepdims=True)
-        eyes = origin + direction * rng.uniform(0.3, 1.2, (args.evaluations, 1))
-        poses = look_at(eyes, np.broadcast_to(origin, eyes.shape))
+        poses = views(evaluator, args.evaluations, rng)
+        evaluator.evaluate(poses[0], full=True)  # compiled kernels loaded
         best = np.inf
         for _ in range(args.repeat):
             start = time.process_time()
@@ -88,6 +97,19 @@ def main() -> None:
         base = cost if base is None else base
         feasible = sum(result.feasible for result in results)
         print(f"| {name} | {cost:,.0f} | {cost / base:.1f}x | {feasible}/{args.evaluations} |")
+        runs = [time_per_test(evaluator, poses) for _ in range(args.repeat)]
+        per_test[name] = {test: min(run[test] for run in runs) for test in runs[0]}
+    names = list(per_test)
+    print("\nCPU us per full evaluation spent in each test (mean, best run):\n")
+    print("| test | " + " | ".join(names) + " |")
+    print("|------|" + "|".join("-" * (len(n) + 2) for n in names) + "|")
+    tests = dict.fromkeys(test for costs in per_test.values() for test in costs)
+    for test in [*tests, "sum"]:
+        cells_us = [
+            sum(per_test[n].values()) if test == "sum" else per_test[n].get(test, 0.0)
+            for n in names
+        ]
+        print(f"| {test} | " + " | ".join(f"{1e6 * c:,.0f}" for c in cells_us) + " |")
     ik_table(args.evaluations, rng)
 
 
