@@ -88,7 +88,7 @@ def planar_fields(
     flange2base: np.ndarray,
     n_parallel: int,
 ) -> dict[str, Any] | None:
-    """The fields both closed forms share (:class:`UrGeometry`), or None when a link of
+    """The fields of a :class:`PlanarArm`, or None when a link of
     the planar chain p2 -> p3 -> ``fore_end`` has no length across ``normal``.
 
     ``n_parallel`` : how many axes from axis 2 on are parallel to ``normal`` (3 or 2).
@@ -112,19 +112,66 @@ def planar_fields(
     }
 
 
+def shoulder(
+    geometry: PlanarArm, flange2base: np.ndarray, reference: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Step 1 of both closed forms: the wrist point c of (n, 4, 4) poses and the two q1
+    roots of ``n(q1) . (c - p1) = offset`` with ``n(q1) = R(w1, q1) n``.
+
+    Returns arm (n, 3) = c - p1, q1 (n, 2) (``reference[:, 0]`` where c is on axis 1),
+    ok (n,) and gap (n,) m as :func:`solve_cos_sin`.
+    """
+    w1, normal = geometry.axes[0], geometry.normal
+    wrist = flange2base[:, :3, 3] + mat_vec(flange2base[:, :3, :3], geometry.wrist_in_flange)
+    along = (w1 @ normal) * w1
+    perp, side = normal - along, np.cross(w1, normal)
+    arm = wrist - geometry.points[0]
+    rhs = geometry.shoulder_offset - arm @ along
+    q1, ok, gap = solve_cos_sin(arm @ perp, arm @ side, rhs, reference[:, 0])
+    return arm, q1, ok, gap
+
+
+def planar_two_link(
+    geometry: PlanarArm, target: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Both elbows of the planar two-link chain ``upper``, ``fore`` from p2 to the
+    in-plane (_|_ n) part of ``target`` (..., 3), base frame rotated back by q1.
+
+    Returns turn2, turn3 (..., 2) the signed turns (s2 q2, s3 q3) about n, elbow ok
+    (...) and the gap (...) m the target lies outside the reachable annulus (<= 0 inside).
+    """
+    normal, upper, fore = geometry.normal, geometry.upper, geometry.fore
+    reach = target - geometry.points[1]
+    reach = reach - (reach @ normal)[..., None] * normal
+    length2, length3 = np.linalg.norm(upper), np.linalg.norm(fore)
+    distance = np.linalg.norm(reach, axis=-1)
+    cos_elbow = (distance**2 - length2**2 - length3**2) / (2.0 * length2 * length3)
+    elbow_ok = np.abs(cos_elbow) <= 1.0 + REACH_TOLERANCE
+    elbow_gap = np.maximum(distance - (length2 + length3), abs(length2 - length3) - distance)
+    bend = np.arccos(np.clip(cos_elbow, -1.0, 1.0))[..., None] * np.array([1.0, -1.0])
+    turn3 = bend - signed_angle(normal, upper, fore)
+    folded = upper + mat_vec(rotations(normal, turn3), fore)
+    turn2 = signed_angle(normal, folded, reach[..., None, :])
+    return turn2, turn3, elbow_ok, elbow_gap
+
+
 @dataclass(frozen=True)
-class UrGeometry:
-    """What the UR-type solver needs, from the zero-configuration screws.
+class PlanarArm:
+    """What both closed forms need, from the zero-configuration screws: an arm whose
+    axis 2 and the next one or two are parallel (a planar chain), turned by axis 1.
 
     Attributes
     ----------
     axes : (6, 3) unit joint axes (base frame); points : (6, 3) a point on each (m).
     flange_rotation : (3, 3) flange -> base rotation at zero joints.
-    normal : (3,) the direction ``n`` of axes 2-4; signs : (3,) ``w_i . n`` for i = 2..4.
-    wrist : (3,) intersection of axes 5 and 6 at zero joints (base, m).
+    normal : (3,) the direction ``n`` of the parallel axes; signs : ``w_i . n`` for
+        each of them (i = 2..4 UR-type, 2..3 spherical wrist).
+    wrist : (3,) the wrist point at zero joints (base, m): where axes 5 and 6 meet
+        (UR-type) or the wrist centre (spherical wrist).
     wrist_in_flange : (3,) the same point in the flange frame (m).
     shoulder_offset : ``n . (wrist - p1)`` (m).
-    upper, fore : (3,) the in-plane (_|_ n) vectors p3 - p2 and p4 - p3 (m).
+    upper, fore : (3,) the in-plane (_|_ n) vectors p3 - p2 and p4 - p3 (UR-type) or
+        wrist - p3 (spherical wrist) (m).
     """
 
     axes: np.ndarray
@@ -137,6 +184,11 @@ class UrGeometry:
     shoulder_offset: float
     upper: np.ndarray
     fore: np.ndarray
+
+
+@dataclass(frozen=True)
+class UrGeometry(PlanarArm):
+    """The UR-type arm (module docstring): axes 2-4 parallel, 5 and 6 meeting."""
 
     @classmethod
     def detect(
@@ -194,16 +246,10 @@ def ur_ik(
     n = len(flange2base)
     reference = np.broadcast_to(np.asarray(reference, dtype=float), (n, 6))
     w1, w5, w6, normal = g.axes[0], g.axes[4], g.axes[5], g.normal
-    rot, pos = flange2base[:, :3, :3], flange2base[:, :3, 3]
-    wrist = pos + mat_vec(rot, g.wrist_in_flange)  # (n, 3)
+    rot = flange2base[:, :3, :3]
 
     # 1. Shoulder: n(q1) . (c - p1) = offset, n(q1) = R(w1, q1) n.
-    along = (w1 @ normal) * w1
-    perp, side = normal - along, np.cross(w1, normal)
-    arm = wrist - g.points[0]
-    q1, shoulder_ok, shoulder_gap = solve_cos_sin(
-        arm @ perp, arm @ side, g.shoulder_offset - arm @ along, reference[:, 0]
-    )  # (n, 2)
+    arm, q1, shoulder_ok, shoulder_gap = shoulder(g, flange2base, reference)
     rot1 = rotations(w1, q1)  # (n, 2, 3, 3)
     normal1 = mat_vec(rot1, normal)  # (n, 2, 3)
 
@@ -230,17 +276,7 @@ def ur_ik(
     # Planar two-link: axis-4 point p4' = c' - R234 (c0 - p4) with c' = R1^T (c - p1) + p1.
     wrist1 = mat_vec(np.swapaxes(rot1, -1, -2), arm[:, None]) + g.points[0]  # (n, 2, 3)
     point4 = wrist1[:, :, None] - mat_vec(rot234, g.wrist - g.points[3])  # (n, 2, 2, 3)
-    reach = point4 - g.points[1]
-    reach = reach - (reach @ normal)[..., None] * normal
-    length2, length3 = np.linalg.norm(g.upper), np.linalg.norm(g.fore)
-    distance = np.linalg.norm(reach, axis=-1)
-    cos_elbow = (distance**2 - length2**2 - length3**2) / (2.0 * length2 * length3)
-    elbow_ok = np.abs(cos_elbow) <= 1.0 + REACH_TOLERANCE
-    elbow_gap = np.maximum(distance - (length2 + length3), abs(length2 - length3) - distance)
-    bend = np.arccos(np.clip(cos_elbow, -1.0, 1.0))[..., None] * np.array([1.0, -1.0])
-    turn3 = bend - signed_angle(normal, g.upper, g.fore)  # s3 q3, (n, 2, 2, 2)
-    folded = g.upper + mat_vec(rotations(normal, turn3), g.fore)
-    turn2 = signed_angle(normal, folded, reach[..., None, :])
+    turn2, turn3, elbow_ok, elbow_gap = planar_two_link(g, point4)  # s2 q2, s3 q3 (n, 2, 2, 2)
     turn4 = theta[..., None] - turn2 - turn3
 
     joints = np.empty((n, 2, 2, 2, 6))
@@ -272,25 +308,10 @@ def line_meeting(point_a, axis_a, point_b, axis_b) -> np.ndarray | None:
 
 
 @dataclass(frozen=True)
-class WristGeometry:
-    """What the spherical-wrist (ortho-parallel, e.g. ABB IRB 2400) solver needs.
-
-    The arm: axes 2 and 3 parallel (direction ``normal``), axis 1 not parallel to
-    them, axes 4, 5 and 6 meeting at one point (the wrist centre). Attributes as
-    :class:`UrGeometry`; ``upper``/``fore`` are the in-plane vectors p3 - p2 and
-    c0 - p3 (c0 the wrist centre at zero joints).
-    """
-
-    axes: np.ndarray
-    points: np.ndarray
-    flange_rotation: np.ndarray
-    normal: np.ndarray
-    signs: np.ndarray
-    wrist: np.ndarray
-    wrist_in_flange: np.ndarray
-    shoulder_offset: float
-    upper: np.ndarray
-    fore: np.ndarray
+class WristGeometry(PlanarArm):
+    """The spherical-wrist (ortho-parallel, e.g. ABB IRB 2400) arm: axes 2 and 3
+    parallel (direction ``normal``), axis 1 not parallel to them, axes 4, 5 and 6
+    meeting at one point (the wrist centre)."""
 
     @classmethod
     def detect(
@@ -331,27 +352,11 @@ def wrist_ik(
     n = len(flange2base)
     reference = np.broadcast_to(np.asarray(reference, dtype=float), (n, 6))
     w1, w4, w5, w6, normal = g.axes[0], g.axes[3], g.axes[4], g.axes[5], g.normal
-    rot, pos = flange2base[:, :3, :3], flange2base[:, :3, 3]
-    wrist = pos + mat_vec(rot, g.wrist_in_flange)
-    along = (w1 @ normal) * w1
-    perp, side = normal - along, np.cross(w1, normal)
-    arm = wrist - g.points[0]
-    q1, shoulder_ok, shoulder_gap = solve_cos_sin(
-        arm @ perp, arm @ side, g.shoulder_offset - arm @ along, reference[:, 0]
-    )  # (n, 2)
+    rot = flange2base[:, :3, :3]
+    arm, q1, shoulder_ok, shoulder_gap = shoulder(g, flange2base, reference)
     rot1 = rotations(w1, q1)
     wrist1 = mat_vec(np.swapaxes(rot1, -1, -2), arm[:, None]) + g.points[0]  # (n, 2, 3)
-    reach = wrist1 - g.points[1]
-    reach = reach - (reach @ normal)[..., None] * normal
-    length2, length3 = np.linalg.norm(g.upper), np.linalg.norm(g.fore)
-    distance = np.linalg.norm(reach, axis=-1)
-    cos_elbow = (distance**2 - length2**2 - length3**2) / (2.0 * length2 * length3)
-    elbow_ok = np.abs(cos_elbow) <= 1.0 + REACH_TOLERANCE
-    elbow_gap = np.maximum(distance - (length2 + length3), abs(length2 - length3) - distance)
-    bend = np.arccos(np.clip(cos_elbow, -1.0, 1.0))[..., None] * np.array([1.0, -1.0])
-    turn3 = bend - signed_angle(normal, g.upper, g.fore)  # s3 q3, (n, 2, 2)
-    folded = g.upper + mat_vec(rotations(normal, turn3), g.fore)
-    turn2 = signed_angle(normal, folded, reach[:, :, None])
+    turn2, turn3, elbow_ok, elbow_gap = planar_two_link(g, wrist1)  # s2 q2, s3 q3 (n, 2, 2)
     rot123 = rot1[:, :, None] @ rotations(normal, turn2 + turn3)  # (n, 2, 2, 3, 3)
     target = (rot @ g.flange_rotation.T)[:, None, None]
     wrist_rot = np.swapaxes(rot123, -1, -2) @ target  # Q, (n, 2, 2, 3, 3)
