@@ -149,8 +149,8 @@ class UrdfRobot(RobotModel):
     path : URDF file.
     name : robot name (default: the URDF's).
     base2world : (4, 4) root link -> world.
-    flange_link : the link the camera is mounted on (default: the deepest leaf, see
-        :mod:`viewplan.robots.urdf_structure`).
+    flange_link : the link the camera is mounted on (default: ``tool0`` or the arm's
+        end, see :func:`~viewplan.robots.urdf_structure.default_flange`).
     package_dirs : folders searched first for ``package://`` URIs.
     srdf : an SRDF file whose ``disable_collisions`` pairs are skipped.
     rng : draws the random IK seeds and the seed of the restart generator once, so

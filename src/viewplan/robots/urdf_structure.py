@@ -7,9 +7,15 @@ Rules (also in docs/scene-format.md):
   Every number used (origins, axes, limits, shape sizes, mesh scales) is finite, and
   shape sizes are positive.
 * The **chain** runs from the root link to the flange: ``flange_link`` if given, else
-  the last link of the longest root-to-leaf path (most joints; ties go to the leaf
-  that comes first in the file). Chain joints may be revolute, continuous, prismatic
-  or fixed, and at least one must move.
+  the default flange: (1) the arm's end is the child link of the moving joint with
+  the most moving joints from the root (ties: first in the file), where a hand's
+  fingers (moving joints that share their parent link with another moving joint)
+  do not count; (2) if a link named ``tool0`` (the ROS-Industrial tool flange, z
+  out) rides on the arm's end through fixed joints, it is the flange; (3) else the
+  flange is the arm's end, followed along fixed joints while a link has exactly one
+  child (a tool plate, a bracket; not past a branch such as a hand with fingers).
+  Chain joints may be revolute, continuous, prismatic or fixed, and at least one
+  must move. (Without any moving joint: the deepest leaf, and an error.)
 * Links **off the chain** (tool plates, camera brackets, fixed grippers, the fingers
   of a hand) ride rigidly with the chain link they hang from, their own joints frozen
   at 0 (clipped into the joint limits); their collision shapes belong to that chain
@@ -162,32 +168,70 @@ def check_numbers(urdf: yourdfpy.URDF, file: str) -> None:
                 _finite(geometry.mesh.scale, f"{what} mesh scale", file, field, positive=True)
 
 
-def default_chain_links(urdf: yourdfpy.URDF) -> list[str]:
-    """Links of the default chain: root to the deepest leaf (ties: first in file)."""
+TOOL_FRAME = "tool0"
+"""The ROS-Industrial name of the tool-flange frame (z out of the flange): preferred as
+the default flange where it rides on the arm's last moving link."""
+
+
+def default_flange(urdf: yourdfpy.URDF) -> str:
+    """The default flange link (rule in the module docstring)."""
     joint_to_child = {joint.child: joint for joint in urdf.robot.joints}
-    parents = {joint.parent for joint in urdf.robot.joints}
-    leaves = [link.name for link in urdf.robot.links if link.name not in parents]
+    children: dict[str, list] = {}
+    for joint in urdf.robot.joints:
+        children.setdefault(joint.parent, []).append(joint)
 
-    def path(link: str) -> list[str]:
-        links = [link]
-        while links[-1] in joint_to_child:
-            links.append(joint_to_child[links[-1]].parent)
-        return links[::-1]
+    def moving(joint) -> bool:
+        return joint.type in MOVING_JOINT_TYPES
 
-    return max((path(leaf) for leaf in leaves), key=len)
+    def finger(joint) -> bool:  # one of several moving joints on one link: a hand's
+        return moving(joint) and sum(map(moving, children[joint.parent])) > 1
+
+    def arm_joints(link: str) -> int:
+        count = 0
+        while link in joint_to_child:
+            joint = joint_to_child[link]
+            count += moving(joint) and not finger(joint)
+            link = joint.parent
+        return count
+
+    ends = [joint.child for joint in urdf.robot.joints if moving(joint) and not finger(joint)]
+    if not ends:  # no arm: the deepest leaf (chain_to_tip then says what is wrong)
+        leaves = [link.name for link in urdf.robot.links if link.name not in children]
+        return max(leaves, key=lambda leaf: len(chain_links(urdf, leaf)))
+    link = max(ends, key=arm_joints)  # first in file among equals
+    rigid, pending = [], [link]
+    while pending:  # links riding rigidly on the arm's end
+        for joint in children.get(pending.pop(), ()):
+            if joint.type == "fixed":
+                rigid.append(joint.child)
+                pending.append(joint.child)
+    if TOOL_FRAME in rigid:
+        return TOOL_FRAME
+    while len(children.get(link, ())) == 1 and children[link][0].type == "fixed":
+        link = children[link][0].child
+    return link
+
+
+def chain_links(urdf: yourdfpy.URDF, tip: str) -> list[str]:
+    """Links from the root to ``tip``."""
+    joint_to_child = {joint.child: joint for joint in urdf.robot.joints}
+    links = [tip]
+    while links[-1] in joint_to_child:
+        links.append(joint_to_child[links[-1]].parent)
+    return links[::-1]
 
 
 def chain_to_tip(urdf: yourdfpy.URDF, flange_link: str | None, file: str) -> list:
-    """The URDF joints from the root to ``flange_link`` (default: deepest leaf).
+    """The URDF joints from the root to ``flange_link`` (default: :func:`default_flange`).
 
     Raises SceneError for an unknown ``flange_link`` (listing the default chain's
     links) and for a chain without a movable joint.
     """
     joint_to_child = {joint.child: joint for joint in urdf.robot.joints}
     if flange_link is None:
-        flange_link = default_chain_links(urdf)[-1]
+        flange_link = default_flange(urdf)
     elif flange_link not in urdf.link_map:
-        chain = ", ".join(default_chain_links(urdf))
+        chain = ", ".join(chain_links(urdf, default_flange(urdf)))
         raise SceneError(
             f"flange_link {flange_link!r} is not a link of the URDF; the chain's links: {chain}",
             file=file,

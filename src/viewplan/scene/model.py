@@ -340,9 +340,9 @@ class Robot(Model):
     or m) keeps every joint that far inside its limits.
 
     URDF robots only: ``flange_link`` (the link the camera is mounted on; default the
-    deepest leaf), ``srdf`` (a MoveIt SRDF whose ``disable_collisions`` pairs are not
-    checked), ``package_dirs`` (folders searched first for ``package://`` URIs;
-    relative to the scene file)."""
+    arm's end, see :func:`viewplan.robots.urdf_structure.default_flange`), ``srdf`` (a
+    MoveIt SRDF whose ``disable_collisions`` pairs are not checked), ``package_dirs``
+    (folders searched first for ``package://`` URIs; relative to the scene file)."""
 
     name: Name
     model: str | None = None
