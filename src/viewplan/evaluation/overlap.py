@@ -16,7 +16,9 @@ and counts as clutter. For convex parts disjoint from the task (triangles always
 unless they cut into it) this is exact.
 
 Only objects whose projected bounding box comes within the clutter margin of the
-task's visible silhouette get polygons built, all in one vectorised shapely call.
+task's visible silhouette get polygons built, all in one vectorised shapely call; a
+non-convex object's triangles only when its hull's outline meets the task's clutter
+band.
 """
 
 from __future__ import annotations
@@ -87,7 +89,14 @@ def image_overlap(context: Context) -> ImageOverlap:
         points_cam, objects, workcell.camera_matrix, workcell.z_near, bounds
     )
     concave = workcell.concave[index]
-    facets = _facet_parts(context, index[concave], link2world, bounds)
+    # A non-convex object's triangles image inside its hull's outline: none of them can
+    # touch the task or its clutter band (the same mitred surround the clutter test
+    # draws) unless that outline does.
+    facetted = index[concave]
+    if len(facetted):
+        surround = shapely.buffer(task, analysis.margin, join_style="mitre")
+        facetted = facetted[shapely.intersects(outlines[concave], surround)]
+    facets = _facet_parts(context, facetted, link2world, bounds)
     owners = np.concatenate([index[~concave], facets.owner])
     analysis.owners = owners
     analysis.names = [objects.names[i] for i in owners]
