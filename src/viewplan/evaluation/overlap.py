@@ -154,10 +154,10 @@ def _facet_parts(context: Context, chosen: np.ndarray, link2world, bounds) -> Si
         return parts
     static_count = len(workcell.static_objects.names)
     static = workcell.static_facets
-    pick = np.isin(static.owner, chosen)
-    triangle_parts = [static.triangles[pick]]
-    normal_parts = [static.normals[pick]]
-    closed_parts, owner_parts = [static.closed[pick]], [static.owner[pick]]
+    picked = static.rows_of(np.sort(chosen))
+    triangle_parts = [static.triangles[picked]]
+    normal_parts = [static.normals[picked]]
+    closed_parts, owner_parts = [static.closed[picked]], [static.owner[picked]]
     own_objects = np.sort(chosen[chosen >= static_count]) - static_count
     if link2world is not None and len(own_objects):
         own = workcell.own_facets_world(link2world, own_objects)
@@ -168,7 +168,8 @@ def _facet_parts(context: Context, chosen: np.ndarray, link2world, bounds) -> Si
     triangles, normals = np.concatenate(triangle_parts), np.concatenate(normal_parts)
     closed, owner = np.concatenate(closed_parts), np.concatenate(owner_parts)
     camera_position = cast(np.ndarray, context.cam2world)[:3, 3]
-    toward = np.einsum("pi,pi->p", normals, triangles.mean(axis=1) - camera_position)
+    # any corner gives a triangle's side of its own plane
+    toward = np.einsum("pi,pi->p", normals, triangles[:, 0] - camera_position)
     facing = ~closed | (toward < 0)
     triangles_cam = transform_points(context.world2cam, triangles[facing].reshape(-1, 3))
     kept, outlines = triangle_silhouettes(
@@ -178,8 +179,8 @@ def _facet_parts(context: Context, chosen: np.ndarray, link2world, bounds) -> Si
     parts.owner = owner[rows]
     parts.outlines = outlines
     # task planes: precomputed for static facets, for own ones only on the rows kept
-    static_rows = rows < np.count_nonzero(pick)
-    picked_static = np.flatnonzero(pick)[rows[static_rows]]
+    static_rows = rows < len(picked)
+    picked_static = picked[rows[static_rows]]
     parts.normals, parts.offsets = np.empty((len(rows), 3)), np.empty(len(rows))
     parts.normals[static_rows] = workcell.static_facet_normals[picked_static]
     parts.offsets[static_rows] = workcell.static_facet_offsets[picked_static]

@@ -136,6 +136,18 @@ class Facets:
             owner=np.concatenate([np.full(len(m.faces), i, dtype=int) for i, m in meshes]),
         )
 
+    def ranges_of(self, objects: np.ndarray) -> np.ndarray:
+        """(k, 2) first and end facet rows of image objects ``objects`` (k,) (:meth:`of`
+        stacks the facets object after object, so each object's rows are a range)."""
+        return np.column_stack(
+            [np.searchsorted(self.owner, objects, side=side) for side in ("left", "right")]
+        )
+
+    def rows_of(self, objects: np.ndarray) -> np.ndarray:
+        """Facet rows of image objects ``objects`` (ascending), ascending."""
+        ranges = [np.arange(a, b) for a, b in self.ranges_of(objects)]
+        return np.concatenate(ranges) if ranges else np.empty(0, int)
+
 
 def link_hull(shape: LinkShape) -> trimesh.Trimesh:
     """Convex hull (link frame, m) of a robot link shape's mesh, for projection."""
@@ -287,12 +299,6 @@ class Workcell:
                 if shape.kind == "mesh" and not images_as_hull(mesh)
             ]
         )
-        # facets of own object i: rows _own_facet_ranges[0, i] .. [1, i] (Facets.of stacks
-        # them object after object)
-        every = np.arange(len(meshes))
-        self._own_facet_ranges = np.stack(
-            [np.searchsorted(self.own_facets.owner, every, side=s) for s in ("left", "right")]
-        )
         static_count = len(self.static_objects.names)
         self.concave = np.zeros(len(self.all_objects.names), dtype=bool)
         self.concave[self.static_facets.owner] = True
@@ -330,24 +336,18 @@ class Workcell:
         """World-frame facets of the own image objects ``objects`` (ascending indices
         into ``own_objects``) at camera-robot link frames (n_links, 4, 4); ``owner`` as
         in ``own_facets``. One matrix product per object, on its facets only."""
-        own, triangle_parts, normal_parts, rows = self.own_facets, [], [], []
-        for index in objects:
-            start, stop = self._own_facet_ranges[:, index]
+        own, triangle_parts, normal_parts = self.own_facets, [], []
+        for index, (start, stop) in zip(objects, own.ranges_of(objects), strict=True):
             frame = link2world[self.own_object_links[index]]
             rotation = frame[:3, :3].T
             corners = own.triangles[start:stop].reshape(-1, 3) @ rotation + frame[:3, 3]
             triangle_parts.append(corners.reshape(-1, 3, 3))
             normal_parts.append(own.normals[start:stop] @ rotation)
-            rows.append(np.arange(start, stop))
-        if not rows:
+        rows = own.rows_of(objects)
+        if len(rows) == 0:
             return Facets.of([])
-        picked = np.concatenate(rows)
-        return Facets(
-            np.concatenate(triangle_parts),
-            np.concatenate(normal_parts),
-            own.closed[picked],
-            own.owner[picked],
-        )
+        triangles, normals = np.concatenate(triangle_parts), np.concatenate(normal_parts)
+        return Facets(triangles, normals, own.closed[rows], own.owner[rows])
 
     def own_task_plane(self, index: int, link2world: np.ndarray) -> tuple[np.ndarray, float]:
         """Plane separating the task from own moving link ``index`` at ``link2world``."""
