@@ -186,6 +186,18 @@ class DelaunayTriangulation:
         """Whether simplex ``sid`` is still part of the triangulation."""
         return self._alive_row(sid) >= 0
 
+    def alive(self, sids: Any) -> np.ndarray:
+        """(k,) bool, :meth:`is_alive` of each of ``sids`` (vectorised)."""
+        sids = np.asarray(sids, dtype=np.int64).ravel()
+        n = self._table_len
+        if n == 0:
+            return np.zeros(sids.size, dtype=bool)
+        pos = np.minimum(np.searchsorted(self._table_ids[:n], sids), n - 1)
+        return cast(
+            np.ndarray,
+            (self._table_ids[pos] == sids) & (self._id_of[self._table_rows[pos]] == sids),
+        )
+
     def alive_simplices(self) -> np.ndarray:
         """(m,) int, ids of all alive simplices, increasing."""
         self._compact_table()
@@ -201,6 +213,14 @@ class DelaunayTriangulation:
         """Storage rows ever used: every :meth:`rows_of` value is below it.  It follows the
         peak number of alive simplices, not the number of ids issued."""
         return self._n_rows
+
+    @property
+    def row_vertices(self) -> np.ndarray:
+        """(n_rows, d+1) int32, the vertex ids of every storage row (those of removed
+        simplices are stale): a read-only view, valid until the next insertion."""
+        view = self._vertices[: self._n_rows]
+        view.flags.writeable = False
+        return view
 
     def rows_of(self, sids: Any) -> np.ndarray:
         """(k,) int, the storage rows of alive simplices ``sids``, in ``[0, n_rows)``.

@@ -414,9 +414,15 @@ class VariationModel:
         """Expected gain (m,), model units, at candidates with (model-unit) interpolant
         ``f_lin`` and distance ``dx``; ``f_best`` is a raw value."""
         mu = variation_scale(dx, self.F, self.L, self.nu)
+        reference, f_min = self.reference(f_best)
+        return expected_gain(f_lin, mu, reference, f_min, self.density)
+
+    def reference(self, f_best: float) -> tuple[float, float]:
+        """The level gains are measured against and the density's lower bound, model
+        units, for the raw best value ``f_best``: ``f_best`` less the margin, and
+        ``f_min`` (``-inf`` on ranks)."""
         if self.transform == "rank":
-            reference = self.model_values(f_best) - self.margin * self.F
-            return expected_gain(f_lin, mu, reference, -np.inf, self.density)
+            return float(self.model_values(f_best)) - self.margin * self.F, -math.inf
         # the margin never takes the reference below halfway to f_min (no gain at all)
         margin = min(self.margin * self.F, 0.5 * (f_best - self.f_min))
-        return expected_gain(f_lin, mu, f_best - margin, self.f_min, self.density)
+        return f_best - margin, self.f_min

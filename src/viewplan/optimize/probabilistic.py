@@ -19,6 +19,7 @@ from typing import Any, cast
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
+from viewplan.optimize import region_kernels
 from viewplan.optimize.api import Asked, Optimizer, Status
 from viewplan.optimize.delaunay import DelaunayTriangulation
 from viewplan.optimize.models import VariationModel
@@ -73,6 +74,10 @@ class RegionSearch(Optimizer):
     only fall until the model moves; a model refresh re-scores every region).
     """
 
+    # per-region arithmetic by the compiled kernels of viewplan.optimize.region_kernels;
+    # False: by the numpy reference functions (the same numbers to rounding)
+    compiled = True
+
     def _configure(
         self,
         *,
@@ -123,6 +128,11 @@ class RegionSearch(Optimizer):
             else None
         )
         self._region_best, self._region_best_x = math.inf, None  # best region-search sample
+        self._vertex_f = np.zeros(0)  # vertex values, by vertex id (set by the structure)
+        self._vertex_m = np.zeros(0)  # the same as the model sees them ...
+        self._m_count = 0  # ... valid for the first _m_count vertices (until the model moves)
+        self._reference_key: tuple[int, float] | None = None  # (stamp, best) of _reference
+        self._reference = (math.inf, -math.inf)
         self._configure_structure(**rest)
 
     # -- what a region structure writes ----------------------------------------
@@ -179,6 +189,31 @@ class RegionSearch(Optimizer):
         f_lin, dx = self._region_inputs(ids)
         return self.model.gain(f_lin, dx, self._region_best)
 
+    def _compiled_density(self) -> int | None:
+        """The model's density code for :mod:`region_kernels`, None for the numpy path."""
+        return region_kernels.DENSITY_CODES.get(self.model.density) if self.compiled else None
+
+    def _vertex_values(self, n: int) -> np.ndarray:
+        """Model values of the first ``n`` vertices (``_vertex_f``), kept until the model
+        moves, so a new sample costs one :meth:`VariationModel.model_values` call."""
+        if len(self._vertex_m) < n:
+            self._vertex_m = np.zeros(len(self._vertex_f))
+            self._m_count = 0
+        if self._m_count < n:
+            start = self._m_count
+            self._vertex_m[start:n] = self.model.model_values(self._vertex_f[start:n])
+            self._m_count = n
+        return self._vertex_m
+
+    def _gain_reference(self) -> tuple[float, float]:
+        """:meth:`VariationModel.reference` at the best region-search value, kept while
+        neither it nor the model moves."""
+        key = (self._stamp, self._region_best)
+        if key != self._reference_key:
+            self._reference = self.model.reference(self._region_best)
+            self._reference_key = key
+        return self._reference
+
     def _prune_level(self) -> float:
         return PRUNE_FRACTION * self.gain_tol * self.model.F
 
@@ -204,6 +239,7 @@ class RegionSearch(Optimizer):
 
     def _rescore_all(self) -> None:
         """Rebuild the queue from every alive region (after a model refresh)."""
+        self._m_count = 0  # the model moved: its view of every vertex value with it
         self.rescorings += 1
         self._stamp += 1
         self._heap = []
@@ -347,13 +383,27 @@ class DelaunaySearch(RegionSearch):
     def _is_alive(self, region: int) -> bool:
         return self.tri.is_alive(region)
 
+    def _gains(self, ids: np.ndarray) -> np.ndarray:
+        code = self._compiled_density()
+        if code is None:
+            return super()._gains(ids)
+        rows = self.tri.rows_of(ids)
+        reference, f_min = self._gain_reference()
+        model, out = self.model, np.empty(len(rows))
+        region_kernels.simplex_gains(
+            rows, self._sx_verts, self._sx_weights, self._sx_dx,
+            self._vertex_values(self.tri.n_points), model.F, model.L, model.nu, reference,
+            f_min, code, out,
+        )  # fmt: skip
+        return out
+
     def _region_inputs(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         rows = self.tri.rows_of(ids)
         values = self.model.model_values(self._vertex_f[self._sx_verts[rows]])
         f_lin = np.einsum("ij,ij->i", self._sx_weights[rows], values)
         return np.clip(f_lin, values.min(axis=1), values.max(axis=1)), self._sx_dx[rows]
 
-    def _add_geometry(self, sids: list[int]) -> None:
+    def _add_geometry(self, sids: Any) -> None:
         """Candidate, interpolation weights and ``dx`` of new simplices ``sids``, stored
         by the triangulation's storage row (recycled with the simplex), so that memory
         follows the alive simplices, not every simplex ever created."""
@@ -367,6 +417,12 @@ class DelaunaySearch(RegionSearch):
                 new = np.zeros((grow, *old.shape[1:]), dtype=old.dtype)
                 new[: len(old)] = old
                 setattr(self, name, new)
+        if self.compiled:
+            region_kernels.simplex_geometry(
+                self.tri.points, self.tri.row_vertices, rows, FLAT_CONDITION,
+                self._sx_verts, self._sx_weights, self._sx_dx, self._sx_cand,
+            )  # fmt: skip
+            return
         verts = self.tri.vertices_of(sids)
         cand, weights, dx = simplex_candidates(self.tri.points[verts])
         self._sx_verts[rows], self._sx_weights[rows] = verts, weights
@@ -436,8 +492,10 @@ class DelaunaySearch(RegionSearch):
                 self._rescore_all()
                 self._check_converged()
             return
-        self._add_geometry([s for s in created if self.tri.is_alive(s)])
-        fresh = [s for s in created + self._set_aside if self.tri.is_alive(s)]
+        created_ids = np.array(created, dtype=np.int64)
+        self._add_geometry(created_ids[self.tri.alive(created_ids)])
+        fresh = np.array(created + self._set_aside, dtype=np.int64)
+        fresh = fresh[self.tri.alive(fresh)]
         self._set_aside = []
         if not self._observe(fs):
             self._enqueue(fresh)

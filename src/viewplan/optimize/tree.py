@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from viewplan.optimize import region_kernels
 from viewplan.optimize.probabilistic import RegionSearch
 
 GRID_BITS = 40  # corners are integer multiples of 2**-GRID_BITS in the unit cube
@@ -77,6 +78,19 @@ class TreeSearch(RegionSearch):
         values = self.model.model_values(self._vertex_f[self._box_corners[ids]])
         sides = (self._box_hi[ids] - self._box_lo[ids]) / 2.0**GRID_BITS
         return values.mean(axis=1), 0.5 * np.sqrt(np.sum(sides**2, axis=1))
+
+    def _gains(self, ids: np.ndarray) -> np.ndarray:
+        code = self._compiled_density()
+        if code is None or len(self._offsets) > region_kernels.PAIRWISE_BLOCK:
+            return super()._gains(ids)
+        reference, f_min = self._gain_reference()
+        model, out = self.model, np.empty(len(ids))
+        region_kernels.box_gains(
+            ids, self._box_lo, self._box_hi, self._box_corners,
+            self._vertex_values(len(self._vertex_of)), 2.0**GRID_BITS, model.F, model.L,
+            model.nu, reference, f_min, code, out,
+        )  # fmt: skip
+        return out
 
     def _vertex(self, key: tuple[int, ...]) -> int:
         """Vertex id of grid corner ``key``, queueing it for evaluation when new."""
@@ -160,6 +174,7 @@ class TreeSearch(RegionSearch):
                 self._awaiting.discard(key)
                 vertex = self._vertex_of[key]
                 self._vertex_f[vertex] = value
+                self._m_count = min(self._m_count, vertex)  # its model value is stale
                 for box in self._waiting_on.pop(vertex):
                     self._box_missing[box] -= 1
                     if not self._box_missing[box]:

@@ -1,0 +1,425 @@
+"""Compiled (numba) per-region arithmetic of the probabilistic searches.
+
+:class:`~viewplan.optimize.probabilistic.DelaunaySearch` calls these on the new simplices
+of an insertion at once, instead of ~40 numpy calls on arrays of 3-30 rows. They follow
+the numpy reference functions step by step:
+
+- :func:`simplex_geometry` is :func:`~viewplan.optimize.probabilistic.simplex_candidates`
+  (candidate, interpolation weights, ``dx``), written into the search's per-row arrays.
+  Its flatness test takes the singular values by one-sided Jacobi and its circumcentre
+  solves use one LU factorisation with partial pivoting, so results agree with numpy's
+  LAPACK calls to rounding (~1e-15), not bit for bit; an exactly singular edge matrix
+  counts as flat (numpy raises there).
+- :func:`gain` is :func:`~viewplan.optimize.models.expected_gain` for one region, for
+  the ``"linexp"`` and ``"exponential"`` densities (the ``"gaussian"`` one stays in numpy),
+  the same closed forms in the same order of operations.
+- :func:`simplex_gains` combines the two: the interpolant of the vertices' model values
+  at each candidate, its variation scale and its expected gain.
+
+Density codes: :data:`DENSITY_CODES`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+import numpy as np
+from numba import njit
+
+Array = np.ndarray[Any, Any]
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+DENSITY_CODES = {"linexp": 0, "exponential": 1}  # densities compiled here
+_SERIES_BELOW = 0.5  # as in viewplan.optimize.models
+_SERIES_TERMS = 18
+_JACOBI_SWEEPS = 60
+# Horner coefficients of the ramp integrals' series (models._ramp_integral), rows n = 0, 1
+_RAMP_SERIES = np.array(
+    [
+        [(-1) ** j / (math.factorial(j) * (j + n + 1) * (j + n + 2)) for j in range(_SERIES_TERMS)]
+        for n in (0, 1)
+    ]
+)
+# int_0^D v exp(-v) dv = sum_j (-1)^j D^(j+2) / (j! (j+2)), for small D
+_GAMMA2_SERIES = np.array([(-1) ** j / (math.factorial(j) * (j + 2)) for j in range(_SERIES_TERMS)])
+
+
+def _compiled(function: _F) -> _F:
+    """``numba.njit(cache=True)``, typed for mypy (numba ships no type hints)."""
+    return cast(_F, njit(cache=True)(function))
+
+
+# -- geometry ---------------------------------------------------------------------
+@_compiled
+def _singular_ratio_ok(a: Array, flat_condition: float) -> bool:
+    """Whether the smallest singular value of square ``a`` (overwritten) exceeds the
+    largest / ``flat_condition`` (False for non-finite entries), by one-sided Jacobi."""
+    d = a.shape[0]
+    for _ in range(_JACOBI_SWEEPS):
+        rotated = False
+        for p in range(d - 1):
+            for q in range(p + 1, d):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for t in range(d):
+                    alpha += a[p, t] * a[p, t]
+                    beta += a[q, t] * a[q, t]
+                    gamma += a[p, t] * a[q, t]
+                if gamma == 0.0 or abs(gamma) <= 1e-15 * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                tan = math.copysign(1.0, zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                cos = 1.0 / math.sqrt(1.0 + tan * tan)
+                sin = cos * tan
+                for t in range(d):
+                    ap, aq = a[p, t], a[q, t]
+                    a[p, t] = cos * ap - sin * aq
+                    a[q, t] = sin * ap + cos * aq
+        if not rotated:
+            break
+    largest = 0.0
+    smallest = math.inf
+    for p in range(d):
+        norm2 = 0.0
+        for t in range(d):
+            norm2 += a[p, t] * a[p, t]
+        norm = math.sqrt(norm2)
+        if math.isnan(norm):
+            return False
+        largest = max(largest, norm)
+        smallest = min(smallest, norm)
+    return smallest > largest / flat_condition
+
+
+@_compiled
+def _lu(a: Array, perm: Array) -> bool:
+    """In-place LU factorisation with partial pivoting (``perm`` the row order); False
+    on an exactly zero pivot."""
+    d = a.shape[0]
+    for i in range(d):
+        perm[i] = i
+    for c in range(d):
+        best = c
+        for r in range(c + 1, d):
+            if abs(a[r, c]) > abs(a[best, c]):
+                best = r
+        if a[best, c] == 0.0:
+            return False
+        if best != c:
+            for t in range(d):
+                a[c, t], a[best, t] = a[best, t], a[c, t]
+            perm[c], perm[best] = perm[best], perm[c]
+        for r in range(c + 1, d):
+            a[r, c] /= a[c, c]
+            for t in range(c + 1, d):
+                a[r, t] -= a[r, c] * a[c, t]
+    return True
+
+
+@_compiled
+def _circumcentre(edges: Array, norms2: Array, lu: Array, perm: Array, offset: Array,
+                  lam: Array) -> bool:  # fmt: skip
+    """``offset`` with ``edges @ offset = norms2 / 2`` (the circumcentre minus v0) and
+    ``lam`` with ``edges.T @ lam = offset`` (its barycentric coordinates 1..d)."""
+    d = edges.shape[0]
+    lu[:, :] = edges
+    if not _lu(lu, perm):
+        return False
+    for r in range(d):  # L y = P b, then U x = y
+        acc = 0.5 * norms2[perm[r]]
+        for t in range(r):
+            acc -= lu[r, t] * offset[t]
+        offset[r] = acc
+    for r in range(d - 1, -1, -1):
+        acc = offset[r]
+        for t in range(r + 1, d):
+            acc -= lu[r, t] * offset[t]
+        offset[r] = acc / lu[r, r]
+    # A^T = U^T L^T P: U^T z = offset, L^T w = z, lam = P^T w
+    z = np.empty(d)
+    for r in range(d):
+        acc = offset[r]
+        for t in range(r):
+            acc -= lu[t, r] * z[t]
+        z[r] = acc / lu[r, r]
+    for r in range(d - 1, -1, -1):
+        acc = z[r]
+        for t in range(r + 1, d):
+            acc -= lu[t, r] * z[t]
+        z[r] = acc
+    for r in range(d):
+        lam[perm[r]] = z[r]
+    return bool(np.all(np.isfinite(offset)) and np.all(np.isfinite(lam)))
+
+
+@_compiled
+def simplex_geometry(
+    points: Array, tri_vertices: Array, rows: Array, flat_condition: float,
+    sx_verts: Array, sx_weights: Array, sx_dx: Array, sx_cand: Array,
+) -> None:  # fmt: skip
+    """Candidate, weights and ``dx`` of the simplices in storage ``rows`` (m,).
+
+    ``points`` (n, d) vertex coordinates, ``tri_vertices`` (rows, d+1) the simplices'
+    vertex ids; writes ``sx_verts[row]`` (d+1,) int, ``sx_weights[row]`` (d+1,),
+    ``sx_dx[row]`` and ``sx_cand[row]`` (d,) for each row, as
+    :func:`~viewplan.optimize.probabilistic.simplex_candidates` computes them.
+    """
+    d = points.shape[1]
+    k = d + 1
+    corners = np.empty((k, d))
+    edges = np.empty((d, d))
+    work = np.empty((d, d))
+    norms2 = np.empty(d)
+    perm = np.empty(d, dtype=np.int64)
+    offset = np.empty(d)
+    lam = np.empty(d)
+    bary = np.empty(k)
+    for row in rows:
+        for c in range(k):
+            sx_verts[row, c] = tri_vertices[row, c]
+            for t in range(d):
+                corners[c, t] = points[tri_vertices[row, c], t]
+        for r in range(d):
+            for t in range(d):
+                edges[r, t] = corners[r + 1, t] - corners[0, t]
+        for r in range(d):
+            acc = 0.0
+            for t in range(d):
+                acc += edges[r, t] * edges[r, t]
+            norms2[r] = acc
+        # longest edge: first maximum of the (k, k) table of squared lengths, row-major
+        best_i, best_j, longest = 0, 0, 0.0
+        for i in range(k):
+            for j in range(k):
+                if i == 0 and j > 0:
+                    length2 = norms2[j - 1]
+                elif i > 0 and j > 0:
+                    gram = 0.0
+                    for t in range(d):
+                        gram += edges[i - 1, t] * edges[j - 1, t]
+                    length2 = norms2[i - 1] + norms2[j - 1] - 2.0 * gram
+                else:
+                    length2 = 0.0
+                if length2 > longest:
+                    best_i, best_j, longest = i, j, length2
+        work[:, :] = edges
+        inside = _singular_ratio_ok(work, flat_condition)
+        if inside:
+            inside = _circumcentre(edges, norms2, work, perm, offset, lam)
+        if inside:
+            total = 0.0
+            for r in range(d):
+                total += lam[r]
+            bary[0] = 1.0 - total
+            for r in range(d):
+                bary[r + 1] = lam[r]
+            for c in range(k):
+                if not bary[c] >= -1e-12:
+                    inside = False
+        if inside:
+            for t in range(d):
+                sx_cand[row, t] = corners[0, t] + offset[t]
+            total = 0.0
+            for c in range(k):
+                bary[c] = max(bary[c], 0.0)
+                total += bary[c]
+            for c in range(k):
+                sx_weights[row, c] = bary[c] / total
+        else:
+            for t in range(d):
+                sx_cand[row, t] = 0.5 * (corners[best_i, t] + corners[best_j, t])
+            for c in range(k):
+                sx_weights[row, c] = 0.0
+            sx_weights[row, best_i] += 0.5
+            sx_weights[row, best_j] += 0.5
+        nearest = math.inf
+        for c in range(k):
+            acc = 0.0
+            for t in range(d):
+                gap = corners[c, t] - sx_cand[row, t]
+                acc += gap * gap
+            nearest = min(nearest, acc)
+        sx_dx[row] = math.sqrt(nearest)
+
+
+# -- expected gains ---------------------------------------------------------------
+@_compiled
+def _ramp_integral(D: float, n: int) -> float:
+    """``int_0^D (D - v) v**n exp(-v) dv`` for n in {0, 1} (models._ramp_integral)."""
+    if D < _SERIES_BELOW:
+        series = 0.0
+        for j in range(_SERIES_TERMS - 1, -1, -1):
+            series = _RAMP_SERIES[n, j] + D * series
+        return series * D ** (n + 2)
+    return D - (n + 1) + (n * D + n + 1) * math.exp(-D)
+
+
+@_compiled
+def _gamma2(D: float) -> float:
+    """Regularised lower incomplete gamma ``P(2, D) = int_0^D v exp(-v) dv``, D >= 0."""
+    if D < _SERIES_BELOW:
+        series = 0.0
+        for j in range(_SERIES_TERMS - 1, -1, -1):
+            series = _GAMMA2_SERIES[j] + D * series
+        return series * D * D
+    return 1.0 - (1.0 + D) * math.exp(-D)
+
+
+@_compiled
+def _laplace_gain(alpha: float, beta: float) -> float:
+    """models._laplace_gain for one region."""
+    if alpha == -math.inf:
+        if beta <= 0.0:
+            return 0.5 * math.exp(min(beta, 0.0))
+        return beta + 0.5 * math.exp(-abs(beta))
+    D = max(beta - alpha, 0.0)
+    if not D > 0.0:
+        return 0.0
+    A = max(-alpha, 0.0)
+    Z = 2.0 - math.exp(-A)
+    if alpha >= 0.0:
+        return _ramp_integral(D, 0)
+    if beta <= 0.0:
+        return math.exp(min(beta, 0.0)) * _gamma2(D) / Z
+    mean = (1.0 + A) * math.exp(-min(A, 700.0)) / Z if A < 700.0 else 0.0
+    return beta - mean + math.exp(-max(beta, 0.0)) / Z
+
+
+@_compiled
+def _linexp_gain(alpha: float, beta: float) -> float:
+    """models._linexp_gain for one region (finite alpha)."""
+    D = max(beta - alpha, 0.0)
+    if not D > 0.0:
+        return 0.0
+    A = max(-alpha, 0.0)
+    eA = math.exp(-A)
+    Z = 2.0 * A + eA
+    k = _ramp_integral(D, 1)
+    if alpha >= 0.0:
+        return k
+    if beta <= 0.0:
+        return math.exp(min(beta, 0.0)) * k / Z
+    mean = (4.0 - (A + 2.0) * eA) / Z
+    return beta - mean + math.exp(-max(beta, 0.0)) * (2.0 + D) / Z
+
+
+@_compiled
+def gain(f_lin: float, mu: float, f_best: float, f_min: float, density: int) -> float:
+    """``E[max(f_best - f, 0)]`` for one region (models.expected_gain); ``density`` a
+    :data:`DENSITY_CODES` value."""
+    positive = mu > 0.0
+    safe_mu = mu if positive else 1.0
+    alpha = (f_min - f_lin) / safe_mu if math.isfinite(f_min) else -math.inf
+    beta = (f_best - f_lin) / safe_mu
+    if not positive:
+        return max(f_best - max(f_lin, f_min), 0.0)
+    if density == 0 and math.isfinite(alpha):
+        standard = _linexp_gain(alpha, beta)
+    else:
+        standard = _laplace_gain(alpha, beta)
+    return max(safe_mu * standard, 0.0)
+
+
+@_compiled
+def variation_scale(dx: float, F: float, L: float, nu: float) -> float:
+    """``F (dx / L)^nu`` as numpy computes it (``x ** 0.5`` is ``sqrt(x)`` there,
+    ``x ** 2`` is ``x * x``)."""
+    x = dx / L
+    if nu == 0.5:
+        return F * math.sqrt(x)
+    if nu == 2.0:
+        return F * (x * x)
+    if nu == 1.0:
+        return F * x
+    return F * float(x**nu)
+
+
+PAIRWISE_BLOCK = 128  # numpy sums up to this many elements in one unrolled block
+
+
+@_compiled
+def _pairwise_sum(a: Array) -> float:
+    """``a.sum()`` in numpy's order (bit for bit) for ``len(a) <= PAIRWISE_BLOCK``."""
+    n = a.shape[0]
+    if n < 8:
+        total = 0.0
+        for i in range(n):
+            total += a[i]
+        return total
+    r = np.empty(8)
+    for j in range(8):
+        r[j] = a[j]
+    i = 8
+    while i < n - n % 8:
+        for j in range(8):
+            r[j] += a[i + j]
+        i += 8
+    total = float(((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7])))
+    while i < n:
+        total += a[i]
+        i += 1
+    return total
+
+
+@_compiled
+def box_gains(
+    boxes: Array, box_lo: Array, box_hi: Array, box_corners: Array, vertex_values: Array,
+    steps: float, F: float, L: float, nu: float, f_best: float, f_min: float, density: int,
+    out: Array,
+) -> None:  # fmt: skip
+    """Expected gains (m,) into ``out`` of the tree's ``boxes`` (m,): ``f_lin`` the mean
+    of the corners' model values ``vertex_values[box_corners[box]]`` (at most
+    ``PAIRWISE_BLOCK`` corners), ``dx`` half the
+    diagonal of the integer box ``[box_lo, box_hi]`` in units of ``steps`` grid steps."""
+    k = box_corners.shape[1]
+    d = box_lo.shape[1]
+    values = np.empty(k)
+    for i in range(boxes.shape[0]):
+        box = boxes[i]
+        for c in range(k):
+            values[c] = vertex_values[box_corners[box, c]]
+        f_lin = _pairwise_sum(values) / k
+        diagonal2 = 0.0
+        for t in range(d):
+            side = (box_hi[box, t] - box_lo[box, t]) / steps
+            diagonal2 += side * side
+        mu = variation_scale(0.5 * math.sqrt(diagonal2), F, L, nu)
+        out[i] = gain(f_lin, mu, f_best, f_min, density)
+
+
+@_compiled
+def gains(f_lin: Array, mu: Array, f_best: float, f_min: float, density: int,
+          out: Array) -> None:  # fmt: skip
+    """:func:`gain` of each region: ``out[i]`` for ``f_lin[i]``, ``mu[i]`` (m,)."""
+    for i in range(f_lin.shape[0]):
+        out[i] = gain(f_lin[i], mu[i], f_best, f_min, density)
+
+
+@_compiled
+def simplex_gains(
+    rows: Array, sx_verts: Array, sx_weights: Array, sx_dx: Array, vertex_values: Array,
+    F: float, L: float, nu: float, f_best: float, f_min: float, density: int, out: Array,
+) -> None:  # fmt: skip
+    """Expected gains (m,) into ``out`` of the simplices in storage ``rows`` (m,).
+
+    ``vertex_values`` (n,) are the vertices' values as the model sees them; ``f_lin`` is
+    the weights' interpolant clipped to the vertex values' range, ``mu = F (dx / L)^nu``.
+    """
+    k = sx_verts.shape[1]
+    for i in range(rows.shape[0]):
+        row = rows[i]
+        f_lin = 0.0
+        low = math.inf
+        high = -math.inf
+        for c in range(k):
+            value = vertex_values[sx_verts[row, c]]
+            f_lin += sx_weights[row, c] * value
+            low = min(low, value)
+            high = max(high, value)
+        f_lin = min(max(f_lin, low), high)
+        mu = variation_scale(sx_dx[row], F, L, nu)
+        out[i] = gain(f_lin, mu, f_best, f_min, density)

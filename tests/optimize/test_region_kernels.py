@@ -1,0 +1,137 @@
+"""The compiled per-region kernels against the numpy reference functions they replace."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+from viewplan.optimize import get_method, region_kernels
+from viewplan.optimize.models import expected_gain
+from viewplan.optimize.probabilistic import FLAT_CONDITION, DelaunaySearch, simplex_candidates
+from viewplan.optimize.tree import TreeSearch
+
+from .test_candidates import degenerate_simplices
+
+
+def kernel_candidates(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """simplex_geometry on (m, d+1, d) simplices, returned like simplex_candidates."""
+    m, k, d = vertices.shape
+    points = vertices.reshape(m * k, d)
+    tri_vertices = np.arange(m * k, dtype=np.int32).reshape(m, k)
+    verts, weights = np.zeros((m, k), dtype=np.int64), np.zeros((m, k))
+    dx, cand = np.zeros(m), np.zeros((m, d))
+    region_kernels.simplex_geometry(
+        points, tri_vertices, np.arange(m), FLAT_CONDITION, verts, weights, dx, cand
+    )
+    np.testing.assert_array_equal(verts, tri_vertices)
+    return cand, weights, dx
+
+
+def well_shaped(rng: np.random.Generator, m: int, d: int) -> np.ndarray:
+    """(m, d+1, d) simplices: the unit simplex's corners jittered, rotated, shifted."""
+    corners = np.vstack([np.zeros(d), np.eye(d)])
+    out = corners + 0.3 * rng.standard_normal((m, d + 1, d))
+    rotations = np.linalg.qr(rng.standard_normal((m, d, d)))[0]
+    return np.einsum("mkd,med->mke", out, rotations) + rng.random((m, 1, d))
+
+
+@pytest.mark.parametrize("d", [1, 2, 3, 4, 5, 6])
+def test_simplex_geometry_equals_the_numpy_candidates(d):
+    rng = np.random.default_rng(d)
+    vertices = well_shaped(rng, 500, d)
+    for got, want in zip(kernel_candidates(vertices), simplex_candidates(vertices), strict=True):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+
+
+def test_simplex_geometry_takes_the_longest_edge_midpoint_of_obtuse_and_flat_simplices():
+    obtuse = [[0.0, 0.0], [4.0, 0.0], [2.0, 0.5]]  # circumcentre far below: midpoint of 0-1
+    collinear = [[0.0, 0.0], [1.0, 1.0], [3.0, 3.0]]  # exactly singular: numpy would raise
+    cand, weights, dx = kernel_candidates(np.array([obtuse, collinear]))
+    np.testing.assert_allclose(cand, [[2.0, 0.0], [1.5, 1.5]])
+    np.testing.assert_allclose(weights, [[0.5, 0.5, 0.0], [0.5, 0.0, 0.5]])
+    np.testing.assert_allclose(dx, [0.5, np.sqrt(0.5)])  # to vertex 2 / to vertex 1
+
+
+@settings(max_examples=100, deadline=None)
+@given(degenerate_simplices())
+def test_simplex_geometry_on_degenerate_simplices_gives_convex_combinations(vertices):
+    cand, weights, dx = kernel_candidates(vertices)
+    assert np.all(np.isfinite(cand)) and np.all(weights >= 0)
+    np.testing.assert_allclose(weights.sum(axis=1), 1.0)
+    np.testing.assert_allclose(np.einsum("mi,mik->mk", weights, vertices), cand, atol=1e-9)
+    nearest = np.min(np.linalg.norm(vertices - cand[:, None], axis=2), axis=1)
+    np.testing.assert_allclose(dx, nearest, atol=1e-12)
+
+
+@pytest.mark.parametrize("density", sorted(region_kernels.DENSITY_CODES))
+@pytest.mark.parametrize("f_min", [-np.inf, 0.0, -0.3])
+def test_gains_equal_the_numpy_expected_gain(density, f_min):
+    rng = np.random.default_rng(7)
+    m = 20_000
+    f_lin = rng.standard_normal(m) * rng.choice([1e-8, 1e-3, 1.0, 10.0, 1e3], m)
+    f_lin = np.maximum(f_lin, f_min)
+    mu = np.abs(rng.standard_normal(m)) * rng.choice([0.0, 1e-6, 1.0, 100.0], m)
+    for f_best in (-0.2, 0.1, 5.0):
+        want = expected_gain(f_lin, mu, f_best, f_min, density)
+        got = np.empty(m)
+        region_kernels.gains(f_lin, mu, f_best, f_min, region_kernels.DENSITY_CODES[density], got)
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-300)
+
+
+def bumpy(x: np.ndarray) -> float:
+    return float(np.sum((x - 0.3) ** 2 - 0.05 * np.cos(12.0 * x)))
+
+
+def asked_points(monkeypatch, compiled: bool, dim: int, batch: int, **options) -> np.ndarray:
+    monkeypatch.setattr(DelaunaySearch, "compiled", compiled)
+    driver = get_method("probabilistic")([(0.0, 1.0)] * dim, rng=3, **options)
+    while len(driver.history) < 300:
+        asked = driver.ask(batch)
+        driver.tell(asked, [bumpy(x) for x in asked.x])
+    return np.array([x for x, _ in driver.history])
+
+
+@pytest.mark.parametrize(
+    "dim, batch, options",
+    [
+        (2, 1, {}),
+        (3, 1, {"polish": False}),
+        (2, 4, {"transform": "cap", "polish": False}),
+        (3, 1, {"density": "exponential", "transform": "cap", "polish": False}),
+    ],
+)
+def test_a_run_asks_the_points_of_the_numpy_reference_path(monkeypatch, dim, batch, options):
+    reference = asked_points(monkeypatch, False, dim, batch, **options)
+    compiled = asked_points(monkeypatch, True, dim, batch, **options)
+    np.testing.assert_allclose(compiled, reference, rtol=0, atol=1e-12)
+
+
+def tree_points(monkeypatch, compiled: bool, dim: int, **options) -> np.ndarray:
+    monkeypatch.setattr(TreeSearch, "compiled", compiled)
+    driver = get_method("tree")([(0.0, 1.0)] * dim, rng=0, **options)
+    while len(driver.history) < 400:
+        asked = driver.ask(3)
+        driver.tell(asked, [bumpy(x) for x in asked.x])
+    return np.array([x for x, _ in driver.history])
+
+
+@pytest.mark.parametrize(
+    "dim, options", [(2, {}), (3, {"polish": False}), (6, {"transform": "cap", "polish": False})]
+)
+def test_the_tree_asks_the_points_of_the_numpy_reference_path_bit_for_bit(
+    monkeypatch, dim, options
+):
+    reference = tree_points(monkeypatch, False, dim, **options)
+    np.testing.assert_array_equal(tree_points(monkeypatch, True, dim, **options), reference)
+
+
+def test_box_gains_equal_the_numpy_gains_of_the_boxes():
+    driver = get_method("tree")([(0.0, 1.0)] * 3, rng=0, polish=False)
+    while len(driver.history) < 200:
+        asked = driver.ask(1)
+        driver.tell(asked, [bumpy(x) for x in asked.x])
+    boxes = driver._alive_regions()
+    f_lin, dx = driver._region_inputs(boxes)
+    want = driver.model.gain(f_lin, dx, driver._region_best)
+    np.testing.assert_array_equal(driver._gains(boxes), want)
