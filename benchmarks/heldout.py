@@ -23,65 +23,31 @@ the function's own cost included) is recorded; the table gives the mean per run.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
 import pickle
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-import scipy.optimize
 from scipy.stats import qmc
 
 sys.path.insert(0, str(Path(__file__).parent))
+import harness  # noqa: E402
+from harness import (  # noqa: E402
+    THRESHOLDS,
+    Recorder,
+    Runner,
+    cell,
+    cma_ipop,
+    nlopt_direct,
+    run_driver,
+    scipy_dual_annealing,
+    scipy_shgo,
+)
 from heldout_functions import HELDOUT, HeldoutFunction  # noqa: E402
 from provenance import provenance  # noqa: E402
 from viewplan.optimize import minimize  # noqa: E402
 from viewplan.optimize.polish import Polish  # noqa: E402
-
-THRESHOLDS = (1e-2, 1e-4)
-
-
-class Done(Exception):
-    """Raised by a :class:`Recorder` once the budget or the tightest threshold is reached."""
-
-
-class Recorder:
-    """Counts calls of a function; notes the first call meeting each threshold, and raises
-    :class:`Done` instead of evaluating past the budget or the tightest threshold (so
-    peers that cannot be told a budget or a target stop there too)."""
-
-    def __init__(self, function: HeldoutFunction, budget: int):
-        self.function, self.budget = function, budget
-        self.scale = max(abs(function.f_min), 1.0)
-        self.count = 0
-        self.first: list[float] = [math.inf] * len(THRESHOLDS)
-
-    def __call__(self, x) -> float:
-        if self.count >= self.budget or math.isfinite(self.first[-1]):
-            raise Done
-        self.count += 1
-        value = float(self.function.fun(np.asarray(x, dtype=float)))
-        gap = (value - self.function.f_min) / self.scale
-        for i, threshold in enumerate(THRESHOLDS):
-            if math.isinf(self.first[i]) and gap <= threshold:
-                self.first[i] = self.count
-        return value
-
-
-def target(function: HeldoutFunction) -> float:
-    return function.f_min + THRESHOLDS[-1] * max(abs(function.f_min), 1.0)
-
-
-def run_driver(method: str, **options) -> Callable[[Recorder, int], None]:
-    def run(recorder: Recorder, seed: int) -> None:
-        function = recorder.function
-        minimize(recorder, function.bounds, method, max_evals=recorder.budget,
-                 target=target(function), rng=seed, **options)  # fmt: skip
-
-    return run
 
 
 def multistart_polish(recorder: Recorder, seed: int) -> None:
@@ -99,51 +65,7 @@ def multistart_polish(recorder: Recorder, seed: int) -> None:
             polish.tell(asked, np.array([recorder(x) for x in asked.x]))
 
 
-def nlopt_direct(algorithm: str) -> Callable[[Recorder, int], None]:
-    def run(recorder: Recorder, seed: int) -> None:
-        import nlopt
-
-        function = recorder.function
-        box = np.array(function.bounds)
-        opt = nlopt.opt(getattr(nlopt, algorithm), function.dim)
-        opt.set_lower_bounds(box[:, 0])
-        opt.set_upper_bounds(box[:, 1])
-        opt.set_min_objective(lambda x, grad: recorder(x))
-        opt.set_maxeval(recorder.budget)
-        opt.set_stopval(target(function))
-        opt.optimize(box.mean(axis=1))
-
-    return run
-
-
-def scipy_shgo(sampling: str) -> Callable[[Recorder, int], None]:
-    def run(recorder: Recorder, seed: int) -> None:
-        scipy.optimize.shgo(recorder, recorder.function.bounds, sampling_method=sampling)
-
-    return run
-
-
-def scipy_dual_annealing(recorder: Recorder, seed: int) -> None:
-    scipy.optimize.dual_annealing(recorder, recorder.function.bounds, rng=seed,
-                                  maxfun=recorder.budget)  # fmt: skip
-
-
-def cma_ipop(recorder: Recorder, seed: int) -> None:
-    import cma
-
-    box = np.array(recorder.function.bounds)
-    rng = np.random.default_rng(seed)
-    cma.fmin2(
-        lambda u: recorder(box[:, 0] + np.asarray(u) * (box[:, 1] - box[:, 0])),
-        lambda: rng.random(len(box)),
-        0.3,
-        {"bounds": [0, 1], "seed": seed + 1, "verbose": -9, "maxfevals": recorder.budget},
-        restarts=9,
-        incpopsize=2,
-    )
-
-
-METHODS: dict[str, Callable[[Recorder, int], None]] = {
+METHODS: dict[str, Runner] = {
     "region only (probabilistic, polish=False)": run_driver("probabilistic", polish=False),
     "polish only (multistart polish from Sobol)": multistart_polish,
     "hybrid (probabilistic, defaults)": run_driver("probabilistic"),
@@ -152,7 +74,7 @@ METHODS: dict[str, Callable[[Recorder, int], None]] = {
     "nlopt GN_DIRECT_L": nlopt_direct("GN_DIRECT_L"),
     "scipy shgo (simplicial)": scipy_shgo("simplicial"),
     "scipy shgo (sobol)": scipy_shgo("sobol"),
-    "scipy dual_annealing": scipy_dual_annealing,
+    "scipy dual_annealing": scipy_dual_annealing(tell_budget=True),
     "cma fmin2 (IPOP)": cma_ipop,
     "random": run_driver("random"),
 }
@@ -173,31 +95,14 @@ DETERMINISTIC = {"nlopt GN_DIRECT", "nlopt GN_DIRECT_L", "scipy shgo (simplicial
                  "scipy shgo (sobol)"}  # fmt: skip
 
 
-def measure(run, function: HeldoutFunction, seeds: int, budget: int):
-    """(seeds, thresholds + 2) float: per seed the first-hit count of each threshold
-    (inf = never), the evaluations spent and the CPU seconds of the run."""
-    rows = []
-    for seed in range(seeds):
-        recorder = Recorder(function, budget)
-        start = time.process_time()
-        with contextlib.suppress(Done):
-            run(recorder, seed)
-        rows.append([*recorder.first, recorder.count, time.process_time() - start])
-    return np.array(rows, dtype=float)
+def measure(run: Runner, function: HeldoutFunction, seeds: int, budget: int) -> np.ndarray:
+    """:func:`harness.measure` with gaps relative to ``max(|f*|, 1)``."""
+    scale = max(abs(function.f_min), 1.0)
+    return harness.measure(run, lambda: Recorder(function, budget, scale), seeds)
 
 
 def median(counts: np.ndarray) -> float:
     return float(np.median(counts))
-
-
-def cell(counts: np.ndarray) -> str:
-    """Median count over seeds, "fail" if beyond the budget, successes if not all."""
-    value = median(counts)
-    text = "fail" if math.isinf(value) else f"{value:.0f}"
-    reached = int(np.isfinite(counts).sum())
-    if reached in (0, len(counts)):
-        return text
-    return f"{text} ({reached}/{len(counts)})"
 
 
 def table(rows: dict, names: list[str], column: int) -> list[str]:
