@@ -20,63 +20,24 @@ Nothing else (lengths, offsets, frame conventions) is assumed. The solution:
    (signs per axis direction); the wrist point then gives the axis-4 point and a
    planar two-link problem in the plane _|_ ``n`` (2 elbow roots).
 
-Branch index = 4 * shoulder + 2 * wrist + elbow, 8 in all.
+Branch index = 4 * shoulder + 2 * wrist + elbow, 8 in all. Both solvers run compiled,
+pose by pose (:mod:`viewplan.robots.closed_form_kernels`, numba).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
+import types
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-N_BRANCHES = 8
 PARALLEL_TOLERANCE = 1e-9
 """|w_i x n| below this: axes parallel (unit vectors)."""
 INTERSECT_TOLERANCE = 1e-9
 """Axes 5 and 6 closer than this (m) intersect."""
-REACH_TOLERANCE = 1e-10
-"""Slack on the cosines of the shoulder and elbow equations for boundary poses."""
-SINGULAR = 1e-12
-"""Below this a free angle (shoulder on axis 1, wrist q5 = 0) is taken from the reference."""
-
-
-def rotations(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) rotations by ``angle`` (...) rad about the unit ``axis`` (3,)."""
-    cross = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    angle = np.asarray(angle)[..., None, None]
-    return np.eye(3) + np.sin(angle) * cross + (1.0 - np.cos(angle)) * (cross @ cross)
-
-
-def signed_angle(axis: np.ndarray, start: np.ndarray, end: np.ndarray) -> np.ndarray:
-    """(...) angle (rad) of the rotation about unit ``axis`` (3,) taking the projection
-    of ``start`` (..., 3) onto the plane _|_ axis toward that of ``end`` (..., 3)."""
-    along_start, along_end = start @ axis, end @ axis
-    cosine = np.einsum("...i,...i->...", start, end) - along_start * along_end
-    return np.arctan2(np.cross(start, end) @ axis, cosine)
-
-
-def solve_cos_sin(a, b, rhs, fallback) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Both roots of ``a cos q + b sin q = rhs`` (arrays broadcasting together).
-
-    Returns roots (..., 2) (``fallback`` twice where ``hypot(a, b)`` vanishes), ok (...)
-    bool (a real root exists within ``REACH_TOLERANCE``) and the gap (...) ``|rhs|`` lies
-    beyond ``hypot(a, b)`` (0 where ok).
-    """
-    amplitude = np.hypot(a, b)
-    degenerate = amplitude < SINGULAR
-    ratio = rhs / np.where(degenerate, 1.0, amplitude)
-    ok = np.where(degenerate, np.abs(rhs) < SINGULAR, np.abs(ratio) <= 1.0 + REACH_TOLERANCE)
-    delta = np.arccos(np.clip(ratio, -1.0, 1.0))
-    middle = np.where(degenerate, fallback, np.arctan2(b, a))
-    delta = np.where(degenerate, 0.0, delta)
-    roots = np.stack([middle + delta, middle - delta], axis=-1)
-    return roots, ok, np.maximum(np.abs(rhs) - amplitude, 0.0)
-
-
-def mat_vec(matrix: np.ndarray, vector: np.ndarray) -> np.ndarray:
-    """(..., 3) products of (..., 3, 3) matrices and (..., 3) vectors."""
-    return np.einsum("...ij,...j->...i", matrix, vector)
 
 
 def planar_fields(
@@ -112,49 +73,6 @@ def planar_fields(
     }
 
 
-def shoulder(
-    geometry: PlanarArm, flange2base: np.ndarray, reference: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Step 1 of both closed forms: the wrist point c of (n, 4, 4) poses and the two q1
-    roots of ``n(q1) . (c - p1) = offset`` with ``n(q1) = R(w1, q1) n``.
-
-    Returns arm (n, 3) = c - p1, q1 (n, 2) (``reference[:, 0]`` where c is on axis 1),
-    ok (n,) and gap (n,) m as :func:`solve_cos_sin`.
-    """
-    w1, normal = geometry.axes[0], geometry.normal
-    wrist = flange2base[:, :3, 3] + mat_vec(flange2base[:, :3, :3], geometry.wrist_in_flange)
-    along = (w1 @ normal) * w1
-    perp, side = normal - along, np.cross(w1, normal)
-    arm = wrist - geometry.points[0]
-    rhs = geometry.shoulder_offset - arm @ along
-    q1, ok, gap = solve_cos_sin(arm @ perp, arm @ side, rhs, reference[:, 0])
-    return arm, q1, ok, gap
-
-
-def planar_two_link(
-    geometry: PlanarArm, target: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Both elbows of the planar two-link chain ``upper``, ``fore`` from p2 to the
-    in-plane (_|_ n) part of ``target`` (..., 3), base frame rotated back by q1.
-
-    Returns turn2, turn3 (..., 2) the signed turns (s2 q2, s3 q3) about n, elbow ok
-    (...) and the gap (...) m the target lies outside the reachable annulus (<= 0 inside).
-    """
-    normal, upper, fore = geometry.normal, geometry.upper, geometry.fore
-    reach = target - geometry.points[1]
-    reach = reach - (reach @ normal)[..., None] * normal
-    length2, length3 = np.linalg.norm(upper), np.linalg.norm(fore)
-    distance = np.linalg.norm(reach, axis=-1)
-    cos_elbow = (distance**2 - length2**2 - length3**2) / (2.0 * length2 * length3)
-    elbow_ok = np.abs(cos_elbow) <= 1.0 + REACH_TOLERANCE
-    elbow_gap = np.maximum(distance - (length2 + length3), abs(length2 - length3) - distance)
-    bend = np.arccos(np.clip(cos_elbow, -1.0, 1.0))[..., None] * np.array([1.0, -1.0])
-    turn3 = bend - signed_angle(normal, upper, fore)
-    folded = upper + mat_vec(rotations(normal, turn3), fore)
-    turn2 = signed_angle(normal, folded, reach[..., None, :])
-    return turn2, turn3, elbow_ok, elbow_gap
-
-
 @dataclass(frozen=True)
 class PlanarArm:
     """What both closed forms need, from the zero-configuration screws: an arm whose
@@ -184,6 +102,27 @@ class PlanarArm:
     shoulder_offset: float
     upper: np.ndarray
     fore: np.ndarray
+
+    def fields(self) -> tuple:
+        """The attributes in order, as the compiled solvers take them."""
+        return tuple(getattr(self, field.name) for field in dataclasses.fields(self))
+
+
+def _batch(flange2base: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 4, 4) poses and (n, 6) references as contiguous float arrays."""
+    flange2base = np.ascontiguousarray(flange2base, dtype=float)
+    references = np.empty((len(flange2base), 6))  # writable: one compiled signature
+    references[:] = reference
+    return flange2base, references
+
+
+@functools.cache
+def _kernels() -> types.ModuleType:
+    """The compiled solvers, imported on first use (the first call compiles them or
+    loads them from numba's on-disk cache)."""
+    from viewplan.robots import closed_form_kernels
+
+    return closed_form_kernels
 
 
 @dataclass(frozen=True)
@@ -242,58 +181,7 @@ def ur_ik(
     reachable : (n, 8) bool, False where the branch's equations have no real root.
     gap : (n, 8) metres the shoulder and elbow equations miss by (0 where reachable).
     """
-    g = geometry
-    n = len(flange2base)
-    reference = np.broadcast_to(np.asarray(reference, dtype=float), (n, 6))
-    w1, w5, w6, normal = g.axes[0], g.axes[4], g.axes[5], g.normal
-    rot = flange2base[:, :3, :3]
-
-    # 1. Shoulder: n(q1) . (c - p1) = offset, n(q1) = R(w1, q1) n.
-    arm, q1, shoulder_ok, shoulder_gap = shoulder(g, flange2base, reference)
-    rot1 = rotations(w1, q1)  # (n, 2, 3, 3)
-    normal1 = mat_vec(rot1, normal)  # (n, 2, 3)
-
-    # 2. Wrist: n(q1) . a6 = n . R(w5, q5) w6.
-    axis6 = mat_vec(rot @ g.flange_rotation.T, w6)  # (n, 3)
-    cos5, sin5 = normal @ (w6 - (w5 @ w6) * w5), normal @ np.cross(w5, w6)
-    rhs = np.einsum("nbi,ni->nb", normal1, axis6) - (w5 @ w6) * (normal @ w5)
-    q5, _, _ = solve_cos_sin(cos5, sin5, rhs, 0.0)  # (n, 2, 2); always solvable
-    rot5 = rotations(w5, q5)  # (n, 2, 2, 3, 3)
-
-    # 3. q6: R6^T (R5^T n) = M_R R^T n(q1).
-    start = mat_vec(np.swapaxes(rot5, -1, -2), normal)  # (n, 2, 2, 3)
-    end = mat_vec((g.flange_rotation @ np.swapaxes(rot, 1, 2))[:, None], normal1)[:, :, None]
-    free = np.linalg.norm(np.cross(start, w6), axis=-1) < SINGULAR
-    q6 = np.where(free, reference[:, 5, None, None], -signed_angle(w6, start, end))
-    rot6 = rotations(w6, q6)
-
-    # 4. theta = s2 q2 + s3 q3 + s4 q4 from R234 = R1^T R M_R^T R6^T R5^T.
-    rest = (np.swapaxes(rot1, -1, -2) @ (rot @ g.flange_rotation.T)[:, None])[:, :, None]
-    rot234 = rest @ np.swapaxes(rot6, -1, -2) @ np.swapaxes(rot5, -1, -2)  # (n, 2, 2, 3, 3)
-    probe = g.upper / np.linalg.norm(g.upper)
-    theta = signed_angle(normal, probe, mat_vec(rot234, probe))
-
-    # Planar two-link: axis-4 point p4' = c' - R234 (c0 - p4) with c' = R1^T (c - p1) + p1.
-    wrist1 = mat_vec(np.swapaxes(rot1, -1, -2), arm[:, None]) + g.points[0]  # (n, 2, 3)
-    point4 = wrist1[:, :, None] - mat_vec(rot234, g.wrist - g.points[3])  # (n, 2, 2, 3)
-    turn2, turn3, elbow_ok, elbow_gap = planar_two_link(g, point4)  # s2 q2, s3 q3 (n, 2, 2, 2)
-    turn4 = theta[..., None] - turn2 - turn3
-
-    joints = np.empty((n, 2, 2, 2, 6))
-    joints[..., 0] = q1[:, :, None, None]
-    joints[..., 1] = g.signs[0] * turn2
-    joints[..., 2] = g.signs[1] * turn3
-    joints[..., 3] = g.signs[2] * turn4
-    joints[..., 4] = q5[..., None]
-    joints[..., 5] = q6[..., None]
-    reachable = shoulder_ok[:, None, None, None] & elbow_ok[..., None]
-    gap = shoulder_gap[:, None, None, None] + np.maximum(elbow_gap, 0.0)[..., None]
-    shape = (n, N_BRANCHES)
-    return (
-        joints.reshape(n, N_BRANCHES, 6),
-        np.broadcast_to(reachable, (n, 2, 2, 2)).reshape(shape),
-        np.where(reachable, 0.0, np.broadcast_to(gap, (n, 2, 2, 2))).reshape(shape),
-    )
+    return _kernels().ur_ik(*geometry.fields(), *_batch(flange2base, reference))
 
 
 def line_meeting(point_a, axis_a, point_b, axis_b) -> np.ndarray | None:
@@ -348,50 +236,7 @@ def wrist_ik(
     q6 as the turns about w4 and w6 that finish it (q4 from ``reference`` at q5
     singularities). Branch = 4 * shoulder + 2 * elbow + wrist.
     """
-    g = geometry
-    n = len(flange2base)
-    reference = np.broadcast_to(np.asarray(reference, dtype=float), (n, 6))
-    w1, w4, w5, w6, normal = g.axes[0], g.axes[3], g.axes[4], g.axes[5], g.normal
-    rot = flange2base[:, :3, :3]
-    arm, q1, shoulder_ok, shoulder_gap = shoulder(g, flange2base, reference)
-    rot1 = rotations(w1, q1)
-    wrist1 = mat_vec(np.swapaxes(rot1, -1, -2), arm[:, None]) + g.points[0]  # (n, 2, 3)
-    turn2, turn3, elbow_ok, elbow_gap = planar_two_link(g, wrist1)  # s2 q2, s3 q3 (n, 2, 2)
-    rot123 = rot1[:, :, None] @ rotations(normal, turn2 + turn3)  # (n, 2, 2, 3, 3)
-    target = (rot @ g.flange_rotation.T)[:, None, None]
-    wrist_rot = np.swapaxes(rot123, -1, -2) @ target  # Q, (n, 2, 2, 3, 3)
-    q_w6 = mat_vec(wrist_rot, w6)  # Q w6
-    cos5, sin5 = w4 @ (w6 - (w5 @ w6) * w5), w4 @ np.cross(w5, w6)
-    q5, _, _ = solve_cos_sin(cos5, sin5, q_w6 @ w4 - (w5 @ w6) * (w4 @ w5), 0.0)  # (n, 2, 2, 2)
-    rot5 = rotations(w5, q5)
-    turned6 = mat_vec(rot5, w6)  # R5 w6
-    free = np.linalg.norm(np.cross(turned6, w4), axis=-1) < SINGULAR
-    q4 = np.where(
-        free, reference[:, 3, None, None, None], signed_angle(w4, turned6, q_w6[..., None, :])
-    )
-    rot4 = rotations(w4, q4)
-    rest = np.swapaxes(rot4 @ rot5, -1, -2) @ wrist_rot[..., None, :, :]  # R6
-    probe = np.cross(w6, w5)
-    probe = probe / np.linalg.norm(probe)
-    q6 = signed_angle(w6, probe, mat_vec(rest, probe))
-
-    joints = np.empty((n, 2, 2, 2, 6))
-    joints[..., 0] = q1[:, :, None, None]
-    joints[..., 1] = g.signs[0] * turn2[..., None]
-    joints[..., 2] = g.signs[1] * turn3[..., None]
-    joints[..., 3] = q4
-    joints[..., 4] = q5
-    joints[..., 5] = q6
-    reachable = (shoulder_ok[:, None] & elbow_ok)[:, :, None, None]  # (n, shoulder)
-    reachable = np.broadcast_to(reachable, (n, 2, 2, 2))
-    gap = (shoulder_gap[:, None] + np.maximum(elbow_gap, 0.0))[:, :, None, None]
-    gap = np.broadcast_to(gap, (n, 2, 2, 2))
-    shape = (n, N_BRANCHES)
-    return (
-        joints.reshape(n, N_BRANCHES, 6),
-        reachable.reshape(shape),
-        np.where(reachable, 0.0, gap).reshape(shape),
-    )
+    return _kernels().wrist_ik(*geometry.fields(), *_batch(flange2base, reference))
 
 
 ClosedForm = UrGeometry | WristGeometry
