@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -17,6 +18,8 @@ import pytest
 import viewplan
 from viewplan.batch import SUMMARY_FIELDS, run_batch, scene_jobs, task_pose_jobs
 from viewplan.cli import main
+from viewplan.errors import SceneError
+from viewplan.render.outputs import OUTPUT_FILES
 from viewplan.scene.io import dump_scene
 
 OPTIONS = dict(method="sobol", max_evals=8, seed=0)
@@ -50,16 +53,16 @@ def _check(rows, results, serial):
         expected = serial[row["name"]]
         assert row["feasible"] == expected["feasible"] and row["reason"] is None
         assert row["badness"] == expected["badness"] and row["evaluations"] == 8
-        got = json.loads(results[row["name"]])
+        got = json.loads(results[row["name"]]["result.json"])
         assert got["camera_to_world"] == expected["camera_to_world"]
 
 
 def _collect():
     results = {}
 
-    def done(row, result):
-        if result is not None:
-            results[row["name"]] = result
+    def done(row, files):
+        if files is not None:
+            results[row["name"]] = files
 
     return results, done
 
@@ -140,7 +143,7 @@ def test_a_real_dask_scheduler_and_worker_give_the_serial_plans(folder, serial, 
     _check(rows, results, serial)
 
 
-def test_the_batch_command_writes_results_and_the_summary(folder, tmp_path, capsys):
+def test_the_batch_command_writes_results_pictures_and_the_summary(folder, tmp_path, capsys):
     out = tmp_path / "out"
     flags = ["--method", "sobol", "--max-evals", "8", "--workers", "1"]
     assert main(["batch", str(folder), *flags, "--out", str(out), "--json"]) == 0
@@ -151,6 +154,45 @@ def test_the_batch_command_writes_results_and_the_summary(folder, tmp_path, caps
     header, *lines = (out / "summary.csv").read_text().splitlines()
     assert header == ",".join(SUMMARY_FIELDS) and len(lines) == 3
     assert json.loads((out / "a" / "result.json").read_text())["evaluations"] == 8
+    for name in ("a", "b"):
+        assert sorted(p.name for p in (out / name).iterdir()) == sorted(OUTPUT_FILES)
+        assert (out / name / "scene.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_no_pictures_writes_only_the_results(folder, tmp_path, capsys):
+    out = tmp_path / "out"
+    flags = ["--method", "sobol", "--max-evals", "8", "--workers", "1", "--no-pictures"]
+    assert main(["batch", str(folder), *flags, "--out", str(out), "--quiet"]) == 0
+    assert "2 of 3 plans feasible" in capsys.readouterr().out
+    assert [p.name for p in (out / "a").iterdir()] == ["result.json"]
+
+
+def test_an_unexpected_error_in_one_plan_is_its_row(folder, monkeypatch):
+    import viewplan.batch as batch
+
+    def plan(scene, **options):
+        if scene.task.frame.xyz[0] > 0.305:  # scene b only
+            raise ZeroDivisionError("division by zero")
+        return viewplan.planner.plan(scene, **options)
+
+    monkeypatch.setattr(viewplan, "plan", plan)
+    rows = batch.run_batch(scene_jobs([str(folder)]), OPTIONS, pictures=False)
+    assert [row["feasible"] for row in rows] == [True, False, False]
+    assert rows[1]["reason"] == "unexpected ZeroDivisionError: division by zero"
+
+
+@pytest.mark.parametrize("name", ["../up", "a/b", "", ".."])
+def test_a_pose_name_that_is_no_plain_folder_name_is_refused(folder, tmp_path, name):
+    poses = tmp_path / "poses.yaml"
+    poses.write_text(f"- {{name: {json.dumps(name)}, xyz: [0.3, -0.2, 0.08]}}\n")
+    with pytest.raises(SceneError, match="plain file name"):
+        task_pose_jobs(viewplan.load_scene(folder / "a.yaml"), str(poses))
+
+
+def test_plan_names_never_take_the_summary_file_names(tmp_path):
+    (tmp_path / "summary.json.yaml").write_text("")
+    (tmp_path / "x.yaml").write_text("")
+    assert [job.name for job in scene_jobs([str(tmp_path)])] == ["summary.json-2", "x"]
 
 
 def test_an_unreachable_scheduler_is_one_line_exit_2(folder, capsys, monkeypatch):
@@ -160,3 +202,42 @@ def test_an_unreachable_scheduler_is_one_line_exit_2(folder, capsys, monkeypatch
     assert main(["batch", str(folder), "--scheduler", address, "--max-evals", "5"]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert "--scheduler" in line and time.perf_counter() - start < 120
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_sigint_mid_batch_is_one_line_130_and_only_whole_plan_folders(tmp_path, workers):
+    scenes, out = tmp_path / "scenes", tmp_path / "out"
+    scenes.mkdir()
+    text = dump_scene(viewplan.demo_scene())
+    for i in range(8):
+        x = f"{0.3 + 0.01 * i:.2f}"
+        (scenes / f"cell{i}.yaml").write_text(text.replace("xyz: [0.3,", f"xyz: [{x},", 1))
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    flags = ["--method", "sobol", "--max-evals", "150", "--workers", workers, "--quiet"]
+    process = subprocess.Popen(
+        [sys.executable, "-m", "viewplan", "batch", str(scenes), *flags, "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+    )
+    deadline = time.monotonic() + 240
+    while process.poll() is None and time.monotonic() < deadline:
+        if out.is_dir() and any(p.name.startswith("cell") for p in out.iterdir()):
+            break  # the first plan's folder is in place: mid-batch
+        time.sleep(0.02)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    (line,) = err.splitlines()
+    assert line.startswith("viewplan: batch interrupted; ") and "of 8 plans finished" in line
+    entries = sorted(p.name for p in out.iterdir())
+    assert not [name for name in entries if name.startswith(".")]  # nothing staged is left
+    folders = [name for name in entries if not name.startswith("summary.")]
+    assert 1 <= len(folders) < 8
+    rows = json.loads((out / "summary.json").read_text())
+    assert [row["name"] for row in rows] == folders  # the summary lists what finished
+    for name in folders:
+        assert sorted(p.name for p in (out / name).iterdir()) == sorted(OUTPUT_FILES)
+        assert json.loads((out / name / "result.json").read_text())["evaluations"] == 150

@@ -462,3 +462,18 @@ def test_a_bad_scene_on_stdin_names_stdin(monkeypatch, capsys):
     assert main(["plan", "-", *FAST]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert "<stdin>" in line
+
+
+def test_a_closed_stdout_still_writes_the_out_folder(tmp_path):
+    """`viewplan demo --out DIR | head -0`: the reader is gone before the summary."""
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    command = [sys.executable, "-m", "viewplan", "demo", *FAST, "--out", str(out), "--quiet"]
+    process = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
+    )
+    process.stdout.close()  # before anything is printed
+    err = process.stderr.read()
+    assert process.wait(timeout=300) == 0, err
+    assert err == ""
+    assert sorted(p.name for p in out.iterdir()) == sorted(OUTPUT_FILES)

@@ -2,20 +2,27 @@
 
 Each plan is one job (:class:`Job`) run by :func:`run_job` — in this process, a local
 process pool, or a Dask cluster (:func:`run_batch`) — and summarised as one row
-(:data:`SUMMARY_FIELDS`). A job that fails (a bad scene file, a hopeless problem) gives
-a row with ``feasible`` false and its one-line ``reason``; the others go on. Every job
-is planned with the same settings and seed, so a row equals the serial
-:func:`viewplan.plan` of its scene.
+(:data:`SUMMARY_FIELDS`). A job's output files (result.json and, unless switched off,
+the three pictures) are made where it runs and handed back as bytes, so a caller can
+write each plan whole (the command line: one folder per plan, all-or-nothing) and
+Dask workers need no shared filesystem. A job that fails (a bad scene file, a hopeless
+problem, an unexpected error in one plan, a worker process that died) gives a row with
+``feasible`` false and its one-line ``reason``; the others go on. Every job is planned
+with the same settings and seed, so a row equals the serial :func:`viewplan.plan` of
+its scene.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
 import math
+import signal
+import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,6 +35,10 @@ SUMMARY_FIELDS = ("name", "feasible", "badness", "evaluations", "seconds", "reas
 SCENE_SUFFIXES = (".yaml", ".yml")
 #: Seconds to wait for a Dask scheduler to answer.
 CONNECT_TIMEOUT = 10
+#: Names a plan's folder may not take (the summary files beside the plan folders).
+RESERVED_NAMES = ("summary.csv", "summary.json")
+#: A finished job: its summary row and its output files (name -> bytes; None if it failed).
+Finished = tuple[dict[str, Any], dict[str, bytes] | None]
 
 
 @dataclass(frozen=True)
@@ -100,7 +111,14 @@ def task_pose_jobs(scene, poses_file: str) -> list[Job]:
                 "a pose must be a mapping {xyz, rpy} or {matrix}", file=poses_file, field=str(index)
             )
         pose = dict(entry)
-        names.append(str(pose.pop("name", f"pose{index + 1}")))
+        name = str(pose.pop("name", f"pose{index + 1}"))
+        if name in ("", ".", "..") or "/" in name or "\\" in name:
+            raise SceneError(
+                f"a pose name must be a plain file name, got {name!r}",
+                file=poses_file,
+                field=f"{index}.name",
+            )
+        names.append(name)
         variant = json.loads(json.dumps(data))
         variant["task"]["frame"] = pose
         try:
@@ -111,7 +129,8 @@ def task_pose_jobs(scene, poses_file: str) -> list[Job]:
 
 
 def _unique(names: list[str]) -> list[str]:
-    seen: dict[str, int] = {}
+    """``names`` made unique with ``-2``, ``-3``...; :data:`RESERVED_NAMES` count as taken."""
+    seen: dict[str, int] = dict.fromkeys(RESERVED_NAMES, 1)
     unique = []
     for name in names:
         seen[name] = seen.get(name, 0) + 1
@@ -119,24 +138,50 @@ def _unique(names: list[str]) -> list[str]:
     return unique
 
 
-def run_job(job: Job, options: dict[str, Any]) -> tuple[dict[str, Any], str | None]:
-    """Plan ``job`` with :func:`viewplan.plan` ``options``; (summary row, result.json
-    text or ``None`` when it failed). Errors a user can cause become the row's reason."""
+def run_job(job: Job, options: dict[str, Any], pictures: bool = True) -> Finished:
+    """Plan ``job`` with :func:`viewplan.plan` ``options``: (summary row, output files or
+    ``None`` when it failed). The files are result.json and, if ``pictures``, the
+    plan's predicted.png, scene.png and convergence.png. Any error of this one plan
+    becomes the row's reason (a user's error as its message, anything else with its
+    type), so the batch goes on."""
     import viewplan
 
     start = time.perf_counter()
     try:
         scene = job.scene if job.scene is not None else viewplan.load_scene(job.scene_file)
         plan = viewplan.plan(scene, **options)
+        if plan.stop == "interrupted":  # Ctrl-C here stops the batch, not just this plan
+            raise KeyboardInterrupt
+        files = plan_files(plan, scene, pictures)
     except ViewplanError as error:
-        row = dict(name=job.name, feasible=False, badness=None, evaluations=0)
-        row.update(seconds=time.perf_counter() - start, reason=" ".join(str(error).split()))
-        return row, None
+        return failed_row(job.name, str(error), time.perf_counter() - start), None
+    except Exception as error:  # one plan's bug must not end a batch of thousands
+        reason = f"unexpected {type(error).__name__}: {error}"
+        return failed_row(job.name, reason, time.perf_counter() - start), None
     badness = plan.badness if math.isfinite(plan.badness) else None
     row = dict(name=job.name, feasible=plan.feasible, badness=badness)
     row.update(evaluations=plan.evaluations, seconds=plan.seconds)
     row["reason"] = None if plan.feasible else "no feasible pose found (the least bad reported)"
-    return row, plan.to_json()
+    return row, files
+
+
+def failed_row(name: str, reason: str, seconds: float = 0.0) -> dict[str, Any]:
+    """The summary row of a plan that gave no result, with a one-line ``reason``."""
+    row = dict(name=name, feasible=False, badness=None, evaluations=0)
+    row.update(seconds=seconds, reason=" ".join(reason.split()))
+    return row
+
+
+def plan_files(plan, scene, pictures: bool) -> dict[str, bytes]:
+    """A plan's output files, name -> bytes: result.json, and the pictures if asked."""
+    files = {"result.json": (plan.to_json() + "\n").encode()}
+    if pictures:
+        from viewplan.render.outputs import write_pictures
+
+        with tempfile.TemporaryDirectory(prefix="viewplan-batch-") as folder:
+            write_pictures(scene, plan.evaluation, folder, plan=plan, robots=plan.robots)
+            files.update({path.name: path.read_bytes() for path in sorted(Path(folder).iterdir())})
+    return files
 
 
 def run_batch(
@@ -145,48 +190,75 @@ def run_batch(
     *,
     workers: int = 1,
     scheduler: str | None = None,
-    on_done: Callable[[dict[str, Any], str | None], None] | None = None,
+    pictures: bool = True,
+    on_done: Callable[[dict[str, Any], dict[str, bytes] | None], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Run every job; the rows in the jobs' order.
 
     workers : local processes (1: this process) — ignored with ``scheduler``.
     scheduler : a Dask scheduler address (``tcp://host:8786``): jobs go to its workers.
-    on_done : called with (row, result.json text or None) as each job finishes.
+    pictures : also draw each plan's pictures (see :func:`run_job`).
+    on_done : called with (row, output files or None) as each job finishes, in this
+        process; what it writes is done when the batch is interrupted (Ctrl-C raises
+        KeyboardInterrupt here after the local workers are stopped).
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ViewplanValueError(f"workers must be a positive integer, got {workers!r}")
     names = [job.name for job in jobs]
     rows: dict[str, dict[str, Any]] = {}
-    for row, result in _finished(jobs, options, workers, scheduler):
-        rows[row["name"]] = row
-        if on_done is not None:
-            on_done(row, result)
+    with contextlib.closing(_finished(jobs, options, workers, scheduler, pictures)) as finished:
+        for row, files in finished:
+            rows[row["name"]] = row
+            if on_done is not None:
+                on_done(row, files)
     return [rows[name] for name in names]
 
 
-def _finished(jobs, options, workers, scheduler) -> Iterator[tuple[dict, str | None]]:
+def _finished(jobs, options, workers, scheduler, pictures) -> Generator[Finished]:
     if scheduler is not None:
-        yield from _on_dask(jobs, options, scheduler)
+        yield from _on_dask(jobs, options, scheduler, pictures)
     elif workers == 1:
         for job in jobs:
-            yield run_job(job, options)
+            yield run_job(job, options, pictures)
     else:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+        yield from _in_pool(jobs, options, workers, pictures)
 
-        from viewplan.objective import _context
 
-        with ProcessPoolExecutor(workers, mp_context=_context()) as pool:
-            futures = [pool.submit(run_job, job, options) for job in jobs]
+def _in_pool(jobs, options, workers: int, pictures: bool) -> Iterator[Finished]:
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    from viewplan.objective import _context
+
+    pool = ProcessPoolExecutor(workers, mp_context=_context(), initializer=_ignore_interrupts)
+    futures = {pool.submit(run_job, job, options, pictures): job.name for job in jobs}
+    try:
+        for future in as_completed(futures):
             try:
-                for future in as_completed(futures):
-                    yield future.result()
-            except BaseException:
-                for future in futures:
-                    future.cancel()
-                raise
+                yield future.result()
+            except BrokenProcessPool:
+                yield failed_row(futures[future], "the worker process died (killed?)"), None
+    except BaseException:
+        # Ctrl-C (or the caller's error): stop the running plans now, not after them
+        # (Python < 3.14 has no public way to end a pool's workers).
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            process.terminate()
+        for process in processes:
+            process.join(5)
+        raise
+    pool.shutdown()
 
 
-def _on_dask(jobs, options, scheduler: str) -> Iterator[tuple[dict, str | None]]:
+def _ignore_interrupts() -> None:
+    """Pool workers leave Ctrl-C (sent to the whole terminal process group) and SIGTERM
+    to the parent, which stops them."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _on_dask(jobs, options, scheduler: str, pictures: bool) -> Iterator[Finished]:
     from distributed import Client, as_completed
 
     try:
@@ -194,7 +266,7 @@ def _on_dask(jobs, options, scheduler: str) -> Iterator[tuple[dict, str | None]]
     except OSError as error:
         raise ViewplanValueError(f"--scheduler {scheduler}: cannot connect ({error})") from None
     try:
-        futures = client.map(run_job, jobs, options=options, pure=False)
+        futures = client.map(run_job, jobs, options=options, pictures=pictures, pure=False)
         for future in as_completed(futures):
             yield future.result()
     finally:

@@ -8,6 +8,8 @@ keeps only warnings and errors. Every error a user can cause ends as one line on
 stderr and exit status 2 (130 for Ctrl-C before any result or while writing the
 outputs). ``plan`` that finds no feasible view exits with status 3
 (:data:`EXIT_INFEASIBLE`) after reporting the least bad one and why it fails.
+``batch`` stopped by Ctrl-C (or SIGTERM) exits with 130 after one line on stderr; the
+folders of the plans that finished are whole and the summary lists just those.
 """
 
 from __future__ import annotations
@@ -303,7 +305,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Plan every SCENE (YAML files, folders of them, or text lists of scene "
         "paths), or with --task-poses one SCENE for each task pose; one result per plan and "
         "a summary table (name, feasible, badness, evaluations, seconds, reason). A failing "
-        "scene is a row with its reason; the others go on.",
+        "scene is a row with its reason; the others go on. Ctrl-C stops the batch with exit "
+        "status 130, keeping the folders of the plans that finished and their summary.",
     )
     batch.add_argument("scenes", nargs="+", metavar="SCENE", help="scene file, folder or list")
     batch.add_argument(
@@ -315,7 +318,13 @@ def build_parser() -> argparse.ArgumentParser:
     batch.add_argument(
         "--out",
         metavar="DIR",
-        help="write DIR/<name>/result.json per plan and DIR/summary.csv, DIR/summary.json",
+        help="write DIR/<name>/ per plan (result.json and the three pictures, each folder "
+        "whole as its plan finishes) and DIR/summary.csv, DIR/summary.json",
+    )
+    batch.add_argument(
+        "--no-pictures",
+        action="store_true",
+        help="write only result.json per plan (no predicted/scene/convergence .png)",
     )
     batch.add_argument(
         "--workers",
@@ -384,6 +393,15 @@ def _load(path: str | None):
     return viewplan.load_scene(path)
 
 
+def _result_out(text: str) -> None:
+    """Print the result on stdout; if the reader has gone (``| head``), drop the rest
+    of stdout quietly, so the command still writes its --out files and exits as usual."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
 def _note(args, message: str) -> None:
     """A diagnostic line on stderr, unless ``--quiet``."""
     if not args.quiet:
@@ -421,7 +439,7 @@ def _run_plan(args) -> int:
     finally:
         if progress is not None:
             progress.close()
-    print(result.to_json() if args.json else format_plan(result))
+    _result_out(result.to_json() if args.json else format_plan(result))
     if args.out is not None:
         try:
             written = write_plan(result, scene, args.out, html=args.html)
@@ -450,7 +468,7 @@ def _run_view_set(args, scene) -> int:
     result = plan_views(
         scene, args.views, coverage=args.coverage, time_limit=args.time_limit, **flags
     )
-    print(result.to_json() if args.json else result.summary())
+    _result_out(result.to_json() if args.json else result.summary())
     if args.out is not None:
         try:
             written = write_view_set(result, scene, args.out)
@@ -495,9 +513,9 @@ def _run_evaluate(args) -> int:
     evaluator = Evaluator(scene)
     evaluation = evaluator.evaluate(cam2world, full=True)
     if args.json:
-        print(json.dumps(evaluation.to_dict(), indent=2, default=float))
+        _result_out(json.dumps(evaluation.to_dict(), indent=2, default=float))
     else:
-        print(format_evaluation(evaluation))
+        _result_out(format_evaluation(evaluation))
     if args.out is not None:
         written = write_evaluation(evaluation, scene, args.out, robots=evaluator.workcell.robots)
         _note(args, "wrote " + ", ".join(str(path) for path in written))
@@ -505,11 +523,14 @@ def _run_evaluate(args) -> int:
 
 
 def _run_batch(args) -> int:
+    """``batch``: each finished plan's folder is written whole as it finishes; the
+    summary files last (or, after Ctrl-C, for the plans that finished)."""
     import time
-    from pathlib import Path
 
     from viewplan import batch
+    from viewplan.render.outputs import check_out, write_files
 
+    out = None if args.out is None else check_out(args.out)
     if args.task_poses is not None:
         if len(args.scenes) != 1:
             raise ViewplanError("--task-poses takes exactly one SCENE")
@@ -520,7 +541,10 @@ def _run_batch(args) -> int:
     options.update(seed=args.seed, time_limit=args.time_limit)
     options.update(target=args.target, gain_tol=args.gain_tol)
     workers = args.workers or max(1, min(os.cpu_count() or 1, len(jobs)))
-    results: dict[str, str] = {}
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    finished: dict[str, dict] = {}
+    counts = {"written": 0, "failed": 0}
     progress = None
     if sys.stderr.isatty() and not args.quiet:
         from viewplan.progress import ProgressBar
@@ -528,35 +552,58 @@ def _run_batch(args) -> int:
         progress = ProgressBar(len(jobs), "plans", "plans/min")
     start = time.perf_counter()
 
-    def done(row, result) -> None:
-        if result is not None:
-            results[row["name"]] = result
+    def done(row, files) -> None:
+        if out is not None and files is not None:
+            write_files(files, out / row["name"])
+            counts["written"] += 1
+        finished[row["name"]] = row  # only once its folder is whole
+        counts["failed"] += not row["feasible"]
         if progress is not None:
-            failed = len([r for r in rows_so_far if not r["feasible"]]) + (not row["feasible"])
-            rows_so_far.append(row)
-            progress.update(len(rows_so_far), time.perf_counter() - start, f"{failed} failed")
+            seconds = time.perf_counter() - start
+            progress.update(len(finished), seconds, f"{counts['failed']} failed")
 
-    rows_so_far: list = []
     try:
         rows = batch.run_batch(
-            jobs, options, workers=workers, scheduler=args.scheduler, on_done=done
+            jobs,
+            options,
+            workers=workers,
+            scheduler=args.scheduler,
+            pictures=not args.no_pictures,
+            on_done=done,
         )
+    except KeyboardInterrupt:
+        rows = [finished[job.name] for job in jobs if job.name in finished]
+        if out is not None:
+            _write_summary(out, rows)
+        _result_out(batch.summary_json(rows) if args.json else format_summary(rows))
+        where = "" if out is None else f" (their folders and summary in {out})"
+        print(
+            f"viewplan: batch interrupted; {len(rows)} of {len(jobs)} plans finished{where}",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
     finally:
         if progress is not None:
             progress.close()
-    print(batch.summary_json(rows) if args.json else format_summary(rows))
-    if args.out is not None:
-        out = Path(args.out)
-        for name, text in results.items():
-            (out / name).mkdir(parents=True, exist_ok=True)
-            (out / name / "result.json").write_text(text + "\n")
-        (out / "summary.csv").write_text(batch.summary_csv(rows))
-        (out / "summary.json").write_text(batch.summary_json(rows) + "\n")
-        _note(
-            args,
-            f"wrote {out / 'summary.csv'}, {out / 'summary.json'} and {len(results)} result.json",
-        )
+    _result_out(batch.summary_json(rows) if args.json else format_summary(rows))
+    if out is not None:
+        _write_summary(out, rows)
+        plans = counts["written"]
+        _note(args, f"wrote {out / 'summary.csv'}, {out / 'summary.json'} and {plans} plan folders")
     return 0
+
+
+def _write_summary(out, rows) -> None:
+    """summary.csv and summary.json in ``out``, each replaced whole (temp file, rename)."""
+    from viewplan import batch
+
+    for name, text in (
+        ("summary.csv", batch.summary_csv(rows)),
+        ("summary.json", batch.summary_json(rows) + "\n"),
+    ):
+        staged = out / f".{name}.viewplan-{os.getpid()}"
+        staged.write_text(text)
+        os.replace(staged, out / name)
 
 
 def format_summary(rows) -> str:

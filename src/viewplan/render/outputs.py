@@ -111,6 +111,17 @@ def write_plan(plan, scene, out, *, html: bool = False, robots=None) -> list[Pat
     return _publish(out, OUTPUT_FILES + (("report.html",) if html else ()), write)
 
 
+def write_files(files: dict[str, bytes], out) -> list[Path]:
+    """Write ``files`` (name -> bytes, names from :data:`MANAGED_FILES`) into ``out`` as
+    one set, all-or-nothing (see :func:`write_plan`)."""
+
+    def write(staging: Path) -> None:
+        for name, data in files.items():
+            (staging / name).write_bytes(data)
+
+    return _publish(out, tuple(files), write)
+
+
 def write_evaluation(evaluation, scene, out, *, robots=None) -> list[Path]:
     """Write evaluation.json, predicted.png and scene.png for one full evaluation into
     ``out``; other :data:`MANAGED_FILES` are removed (see :func:`write_plan`).
