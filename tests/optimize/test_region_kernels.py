@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 
 from viewplan.optimize import get_method, region_kernels
-from viewplan.optimize.models import expected_gain
+from viewplan.optimize.models import RankTable, expected_gain
 from viewplan.optimize.probabilistic import FLAT_CONDITION, DelaunaySearch, simplex_candidates
 from viewplan.optimize.tree import TreeSearch
 
@@ -135,3 +135,18 @@ def test_box_gains_equal_the_numpy_gains_of_the_boxes():
     f_lin, dx = driver._region_inputs(boxes)
     want = driver.model.gain(f_lin, dx, driver._region_best)
     np.testing.assert_array_equal(driver._gains(boxes), want)
+
+
+def test_ranks_equal_numpy_searchsorted_lookups():
+    rng = np.random.default_rng(5)
+    levels = np.sort(np.round(rng.standard_normal(300), 1))  # many ties
+    table = RankTable(levels)
+    values = np.concatenate([rng.standard_normal(5000), levels, [np.nan, np.inf, -np.inf]])
+    distinct, padded = table.distinct, table.padded
+    upper = np.searchsorted(distinct, values, side="left")
+    hit = distinct[np.minimum(upper, distinct.size - 1)] == values
+    between = 0.5 * (padded[upper] + padded[upper + 1])
+    want = np.where(hit, padded[upper + 1], np.where(upper == 0, 0.0, between))
+    np.testing.assert_array_equal(table(values), want)
+    np.testing.assert_array_equal(table(values[:6].reshape(2, 3)), want[:6].reshape(2, 3))
+    assert table(0.05).shape == ()

@@ -31,6 +31,7 @@ import numpy as np
 from scipy.special import erfcx, gammainc, ndtr
 
 from viewplan.errors import ViewplanValueError
+from viewplan.optimize import region_kernels
 
 DENSITIES = ("linexp", "exponential", "gaussian")
 TRANSFORMS = ("rank", "cap")
@@ -272,13 +273,10 @@ class RankTable:
 
     def __call__(self, values: Any) -> np.ndarray:
         values = np.asarray(values, dtype=float)
-        distinct, padded = self.distinct, self.padded
-        if distinct.size < 2:
+        if self.distinct.size < 2:
             return np.zeros_like(values)
-        upper = np.searchsorted(distinct, values, side="left")  # first level >= value
-        hit = distinct[np.minimum(upper, distinct.size - 1)] == values
-        between = 0.5 * (padded[upper] + padded[upper + 1])
-        ranks = np.where(hit, padded[upper + 1], np.where(upper == 0, 0.0, between))
+        ranks = np.empty(values.size)  # compiled: a search ranks one new value per sample
+        region_kernels.ranks(values.ravel(), self.distinct, self.padded, ranks)
         return cast(np.ndarray, ranks.reshape(values.shape))
 
 

@@ -13,6 +13,7 @@ Everything runs in unit-cube coordinates (each box side scaled to 1).
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 from typing import Any, cast
 
@@ -150,6 +151,10 @@ class RegionSearch(Optimizer):
     def _is_alive(self, region: int) -> bool:
         raise NotImplementedError
 
+    def _alive_mask(self, ids: np.ndarray) -> np.ndarray:
+        """(m,) bool, :meth:`_is_alive` of each of ``ids`` (m,) int."""
+        raise NotImplementedError
+
     def _ask_regions(self, n: int) -> np.ndarray | tuple[np.ndarray, list[Any]]:
         raise NotImplementedError
 
@@ -233,7 +238,8 @@ class RegionSearch(Optimizer):
         """Drop the entries of regions that have been subdivided since they were queued
         (their keys stay valid upper bounds for the live ones), so the queue follows the
         live regions, not every region ever made; amortised O(1) per push."""
-        self._heap = [entry for entry in self._heap if self._is_alive(entry[1])]
+        ids = np.fromiter((entry[1] for entry in self._heap), np.int64, len(self._heap))
+        self._heap = list(itertools.compress(self._heap, self._alive_mask(ids).tolist()))
         heapq.heapify(self._heap)
         self._compact_at = max(HEAP_COMPACT_MIN, 2 * len(self._heap))
 
@@ -382,6 +388,9 @@ class DelaunaySearch(RegionSearch):
 
     def _is_alive(self, region: int) -> bool:
         return self.tri.is_alive(region)
+
+    def _alive_mask(self, ids: np.ndarray) -> np.ndarray:
+        return self.tri.alive(ids)
 
     def _gains(self, ids: np.ndarray) -> np.ndarray:
         code = self._compiled_density()

@@ -13,6 +13,7 @@ the numpy reference functions step by step:
 - :func:`gain` is :func:`~viewplan.optimize.models.expected_gain` for one region, for
   the ``"linexp"`` and ``"exponential"`` densities (the ``"gaussian"`` one stays in numpy),
   the same closed forms in the same order of operations.
+- :func:`ranks` is :class:`~viewplan.optimize.models.RankTable`'s lookup.
 - :func:`simplex_gains` combines the two: the interpolant of the vertices' model values
   at each candidate, its variation scale and its expected gain.
 
@@ -244,6 +245,34 @@ def simplex_geometry(
                 acc += gap * gap
             nearest = min(nearest, acc)
         sx_dx[row] = math.sqrt(nearest)
+
+
+# -- model values -----------------------------------------------------------------
+@_compiled
+def ranks(values: Array, distinct: Array, padded: Array, out: Array) -> None:
+    """:class:`~viewplan.optimize.models.RankTable` lookups: ``out[i]`` the rank of
+    ``values[i]`` (m,) among the sorted ``distinct`` levels (>= 2) with mean ranks
+    ``padded`` (0, ranks..., 1); NaN sorts above every level, as in numpy."""
+    n = distinct.shape[0]
+    for i in range(values.shape[0]):
+        value = values[i]
+        if math.isnan(value):
+            upper = n
+        else:  # first level >= value
+            low, high = 0, n
+            while low < high:
+                middle = (low + high) // 2
+                if distinct[middle] < value:
+                    low = middle + 1
+                else:
+                    high = middle
+            upper = low
+        if distinct[min(upper, n - 1)] == value:
+            out[i] = padded[upper + 1]
+        elif upper == 0:
+            out[i] = 0.0
+        else:
+            out[i] = 0.5 * (padded[upper] + padded[upper + 1])
 
 
 # -- expected gains ---------------------------------------------------------------

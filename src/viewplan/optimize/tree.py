@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections import deque
 from itertools import product
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -73,6 +73,9 @@ class TreeSearch(RegionSearch):
 
     def _is_alive(self, region: int) -> bool:
         return bool(self._box_alive[region])
+
+    def _alive_mask(self, ids: np.ndarray) -> np.ndarray:
+        return cast(np.ndarray, self._box_alive[ids])
 
     def _region_inputs(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         values = self.model.model_values(self._vertex_f[self._box_corners[ids]])
