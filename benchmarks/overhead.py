@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import multiprocessing
+import os
 import sys
 import time
 import tracemalloc
@@ -210,6 +211,7 @@ def main(argv: list[str] | None = None) -> None:
     )
 
     driver_times("probabilistic", 3, (50,))  # compile (or load) the numba kernels untimed
+    load_before = os.getloadavg()
     header = "| dim | method | " + " | ".join(f"n ≤ {n}" for n in sizes) + " |"
     lines = [header, "|" + "---|" * (len(sizes) + 2)]
     crossovers, notes = [], []
@@ -248,17 +250,26 @@ def main(argv: list[str] | None = None) -> None:
         if note:
             notes.append(f"- {dim}D tree to {tree_sizes[-1]}: {note}.")
 
-    memory = ["| dim | method | peak MB | note |", "|---|---|---|---|"]
+    half = memory_size // 2
+    memory = [f"| dim | method | peak MB at {half} | peak MB at {memory_size} | "
+              "bytes per sample | note |", "|---|---|---|---|---|---|"]  # fmt: skip
     for dim in memory_dims:
         for method in METHODS:
-            megabytes, note = peak_memory(method, dim, memory_size)
-            memory.append(f"| {dim} | {method} | {megabytes:.1f} | {note} |")
+            low, _ = peak_memory(method, dim, half)
+            high, note = peak_memory(method, dim, memory_size)
+            per_sample = (high - low) * 2**20 / (memory_size - half)
+            memory.append(f"| {dim} | {method} | {low:.1f} | {high:.1f} | {per_sample:.0f} "
+                          f"| {note} |")  # fmt: skip
             print(memory[-1], flush=True)
+    load_after = os.getloadavg()
 
     text = [
         "# Optimiser overhead per sample",
         "",
         *provenance("overhead.py", argv),
+        f"CPUs this process may run on: {sorted(os.sched_getaffinity(0))}; machine load "
+        f"average (1, 5, 15 min) {' / '.join(f'{x:.1f}' for x in load_before)} at the start, "
+        f"{' / '.join(f'{x:.1f}' for x in load_after)} at the end.",
         "",
         "Milliseconds of driver CPU time (time.process_time; ask + tell, function cost "
         "subtracted) per sample, "
@@ -285,11 +296,13 @@ def main(argv: list[str] | None = None) -> None:
         "",
         *crossovers,
         "",
-        f"## Peak traced memory at {memory_size} samples",
+        f"## Peak traced memory at {half} and {memory_size} samples",
         "",
-        "tracemalloc peak (Python and numpy allocations) of one run to that size; the "
+        "tracemalloc peak (Python and numpy allocations) of one run to each size; bytes "
+        "per sample: the growth between the two over the samples added. The "
         "triangulation's arrays are numpy arrays (traced), its kernels' scratch is small "
-        "and freed per insertion (numba's allocator, not traced).",
+        "and freed per insertion (numba's allocator, not traced); arrays that double when "
+        "full make the growth step-wise, so the figure is indicative.",
         "",
         *memory,
         "",
