@@ -6,8 +6,10 @@ the numpy reference functions step by step:
 
 - :func:`simplex_geometry` is :func:`~viewplan.optimize.probabilistic.simplex_candidates`
   (candidate, interpolation weights, ``dx``), written into the search's per-row arrays.
-  Its flatness test takes the singular values by one-sided Jacobi and its circumcentre
-  solves use one LU factorisation with partial pivoting, so results agree with numpy's
+  Its circumcentre solves use one LU factorisation with partial pivoting; the flatness
+  test (condition number > ``flat_condition``) is decided by the bound
+  ``||E||_F ||E^-1||_F`` from those factors when it is 10 times below the limit, else by
+  the singular values (one-sided Jacobi). Results agree with numpy's
   LAPACK calls to rounding (~1e-15), not bit for bit; an exactly singular edge matrix
   counts as flat (numpy raises there).
 - :func:`gain` is :func:`~viewplan.optimize.models.expected_gain` for one region, for
@@ -158,6 +160,34 @@ def _circumcentre(edges: Array, norms2: Array, lu: Array, perm: Array, offset: A
 
 
 @_compiled
+def _well_conditioned(a: Array, lu: Array, perm: Array, flat_condition: float,
+                      column: Array) -> bool:  # fmt: skip
+    """Whether ``||a||_F ||a^-1||_F`` (>= the 2-norm condition number) is below
+    ``flat_condition / 10``, with ``lu``, ``perm`` the factors of ``a``: then the
+    singular values need not be computed (the test is decided with a margin)."""
+    d = a.shape[0]
+    norm2 = 0.0
+    for r in range(d):
+        for t in range(d):
+            norm2 += a[r, t] * a[r, t]
+    inverse2 = 0.0
+    for j in range(d):  # column j of a^-1: L y = P e_j, U x = y
+        for r in range(d):
+            acc = 1.0 if perm[r] == j else 0.0
+            for t in range(r):
+                acc -= lu[r, t] * column[t]
+            column[r] = acc
+        for r in range(d - 1, -1, -1):
+            acc = column[r]
+            for t in range(r + 1, d):
+                acc -= lu[r, t] * column[t]
+            column[r] = acc / lu[r, r]
+            inverse2 += column[r] * column[r]
+    bound = math.sqrt(norm2 * inverse2)
+    return bound * (1.0 + 1e-6) < 0.1 * flat_condition
+
+
+@_compiled
 def simplex_geometry(
     points: Array, tri_vertices: Array, rows: Array, flat_condition: float,
     sx_verts: Array, sx_weights: Array, sx_dx: Array, sx_cand: Array,
@@ -179,6 +209,7 @@ def simplex_geometry(
     offset = np.empty(d)
     lam = np.empty(d)
     bary = np.empty(k)
+    column = np.empty(d)
     for row in rows:
         for c in range(k):
             sx_verts[row, c] = tri_vertices[row, c]
@@ -207,10 +238,10 @@ def simplex_geometry(
                     length2 = 0.0
                 if length2 > longest:
                     best_i, best_j, longest = i, j, length2
-        work[:, :] = edges
-        inside = _singular_ratio_ok(work, flat_condition)
-        if inside:
-            inside = _circumcentre(edges, norms2, work, perm, offset, lam)
+        inside = _circumcentre(edges, norms2, work, perm, offset, lam)
+        if inside and not _well_conditioned(edges, work, perm, flat_condition, column):
+            work[:, :] = edges
+            inside = _singular_ratio_ok(work, flat_condition)
         if inside:
             total = 0.0
             for r in range(d):
