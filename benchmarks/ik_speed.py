@@ -28,15 +28,19 @@ from viewplan.robots.urdf import UrdfRobot  # noqa: E402
 
 
 def robots() -> dict[str, UrdfRobot]:
-    """The arms measured: the Panda (7R) and 6R arms with numerical IK forced."""
+    """The arms measured: the Panda (7R, numerical), the UR5 with numerical IK forced,
+    and the closed forms (UR5, arm6: UR-type; IRB 2400: spherical wrist)."""
     panda, panda_flange, panda_srdf = PUBLISHED["panda"]
     ur5, ur5_flange, ur5_srdf = PUBLISHED["ur5"]
+    irb, irb_flange, irb_srdf = PUBLISHED["irb2400"]
     return {
         "panda (7R)": UrdfRobot(panda, flange_link=panda_flange, srdf=panda_srdf),
         "ur5 numerical (closed_form=False)": UrdfRobot(
             ur5, flange_link=ur5_flange, srdf=ur5_srdf, closed_form=False
         ),
-        "arm6 example": UrdfRobot(ARM6_URDF),
+        "arm6 example (closed form)": UrdfRobot(ARM6_URDF),
+        "ur5 closed form": UrdfRobot(ur5, flange_link=ur5_flange, srdf=ur5_srdf),
+        "irb2400 closed form": UrdfRobot(irb, flange_link=irb_flange, srdf=irb_srdf),
     }
 
 
@@ -68,7 +72,7 @@ def main() -> None:
     for name, robot in robots().items():
         rng = np.random.default_rng(0)
         poses = robot.flange2world(random_joints(robot, args.poses, rng))
-        robot.ik_batch(poses[:2])  # compile / warm up
+        robot.ik_batch(poses[:1])  # compile / warm up (one-pose signature)
         cost, solved, position, rotation = measure(robot, poses, args.repeat)
         print(f"| {name} | {cost:,.0f} | {solved}/{len(poses)} | {position:.1e} | {rotation:.1e} |")
 

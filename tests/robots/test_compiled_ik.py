@@ -107,3 +107,28 @@ def test_restarts_are_deterministic(panda_arm):
     second = panda_arm.ik_batch(poses)
     np.testing.assert_array_equal(first[1], second[1])
     np.testing.assert_array_equal(first[0], second[0])
+
+
+def test_wrist_sphere_by_hand(panda_arm):
+    # Panda: the first moving joint's origin is 0.333 m above the base; the offsets
+    # from it to joint 7's origin sum to 0.316 + 0.0825 + |(-0.0825, 0.384)| + 0.088
+    # and link8 (the flange) sits 0.107 m along joint 7's axis, its own z.
+    radius = 0.316 + 0.0825 + np.hypot(0.0825, 0.384) + 0.088
+    centre = np.array([0.0, 0.0, 0.333])
+    flange = []
+    for z_axis in ([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]):
+        pose = np.eye(4)
+        pose[:3, 2] = z_axis
+        pose[:3, 1] = [0.0, 1.0, 0.0]
+        pose[:3, 0] = np.cross(pose[:3, 1], pose[:3, 2])
+        pose[:3, 3] = centre + [0.95, 0.0, 0.0]
+        flange.append(pose)
+    flange = np.array(flange)
+    # Both flanges lie inside the flange sphere (0.95 < radius + 0.107) ...
+    np.testing.assert_allclose(panda_arm.sphere_deficit(flange), [0.0, 0.0], atol=1e-12)
+    # ... but with z pointing back at the base, joint 7's origin is 0.95 + 0.107 away.
+    want = [0.0, 0.95 + 0.107 - radius]
+    np.testing.assert_allclose(panda_arm.wrist_deficit(flange), want, atol=1e-9)
+    # Every reachable pose passes (FK of joints within the limits).
+    joints = random_joints(panda_arm, 500, np.random.default_rng(7))
+    assert np.all(panda_arm.wrist_deficit(panda_arm.flange2world(joints)) == 0.0)

@@ -25,6 +25,7 @@ import trimesh
 import yourdfpy
 
 from viewplan.errors import SceneError, ViewplanValueError
+from viewplan.geometry.transforms import invert
 from viewplan.robots.analytic import ClosedForm, closed_form_ik, detect_closed_form
 from viewplan.robots.base import (
     JointChain,
@@ -231,11 +232,17 @@ class UrdfRobot(RobotModel):
             axes=np.stack([joint.axis for joint in self.chain]).astype(float),
             columns=columns,
         )
-        # The reach sphere (sphere_deficit): centre the first moving joint's origin
-        # (base frame; only fixed joints before it), radius the later joint offsets.
-        first = self.moving[0]
+        # The reach spheres (sphere_deficit, wrist_deficit): centre the first moving
+        # joint's origin (base frame; only fixed joints before it), radius the later
+        # joint offsets up to the flange, or up to the last moving joint's origin
+        # (rigid with the flange: last_in_flange).
+        first, last = self.moving[0], self.moving[-1]
         self._reach_centre = np.linalg.multi_dot([np.eye(4), *self._origins[: first + 1]])[:3, 3]
-        self._reach_radius = float(np.linalg.norm(self._origins[first + 1 :, :3, 3], axis=1).sum())
+        offsets = np.linalg.norm(self._origins[:, :3, 3], axis=1)
+        self._reach_radius = float(offsets[first + 1 :].sum())
+        self._wrist_radius = float(offsets[first + 1 : last + 1].sum())
+        last2flange = np.linalg.multi_dot([np.eye(4), np.eye(4), *self._origins[last + 1 :]])
+        self._last_in_flange = invert(last2flange)[:3, 3]
         self.closed_form = self._detect_closed_form() if closed_form else None
 
     def _detect_closed_form(self) -> ClosedForm | None:
@@ -318,7 +325,7 @@ class UrdfRobot(RobotModel):
 
         ``reference`` (default ``home``) gives the closed form its free angles at
         singularities. Numerically, poses beyond the reach sphere
-        (:meth:`sphere_deficit` > 0) are not attempted.
+        (:meth:`wrist_deficit` > 0) are not attempted.
 
         Returns (n, m, dof) solutions and (n, m) valid (m = 8 or ``n_seeds``); see
         :meth:`RobotModel.ik_batch`.
@@ -337,7 +344,7 @@ class UrdfRobot(RobotModel):
         restarts = np.random.default_rng(self.restart_seed)  # same pose, same answer
         solutions = np.full((len(flange2world), len(seeds), self.dof), np.nan)
         valid = np.zeros(solutions.shape[:2], dtype=bool)
-        in_reach = self.sphere_deficit(flange2world) == 0.0  # skip hopeless poses
+        in_reach = self.wrist_deficit(flange2world) == 0.0  # skip hopeless poses
         if in_reach.any():
             solutions[in_reach], valid[in_reach] = numerical_ik_batch(
                 self, flange2world[in_reach], seeds, self.ik_settings, restarts
@@ -430,7 +437,26 @@ class UrdfRobot(RobotModel):
         0 for every reachable pose; poses inside the sphere may still be unreachable.
         """
         flange2world, _ = as_batch(flange2world, 2)
+        return self._beyond(flange2world[:, :3, 3], self._reach_radius)
+
+    def wrist_deficit(self, flange2world) -> np.ndarray:
+        """Distance (m) the last moving joint's origin lies beyond the sphere it can
+        reach (as :meth:`sphere_deficit`, radius the joint offsets up to it).
+
+        That origin is rigid with the flange (the joint turns about it or slides its
+        child, the flange's frame), so a pose whose origin lies outside is unreachable
+        in position and orientation; tighter than :meth:`sphere_deficit` by the offsets
+        after the last moving joint (Panda: 0.107 m), but not a bound on the flange
+        position alone.
+        """
+        flange2world, _ = as_batch(flange2world, 2)
+        origin = flange2world[:, :3, :3] @ self._last_in_flange + flange2world[:, :3, 3]
+        return self._beyond(origin, self._wrist_radius)
+
+    def _beyond(self, points: np.ndarray, radius: float) -> np.ndarray:
+        """(n,) distance (m) of (n, 3) world points beyond ``radius`` plus the prismatic
+        travel from the first moving joint's origin."""
         centre = self.base2world[:3, :3] @ self._reach_centre + self.base2world[:3, 3]
         travel = np.abs(self.joint_limits[self._is_prismatic]).max(axis=1, initial=0.0).sum()
-        distance = np.linalg.norm(flange2world[:, :3, 3] - centre, axis=1)
-        return np.maximum(distance - self._reach_radius - travel, 0.0)
+        distance = np.linalg.norm(points - centre, axis=1)
+        return np.maximum(distance - radius - travel, 0.0)
