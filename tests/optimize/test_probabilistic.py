@@ -174,6 +174,34 @@ def test_diagnostics(method):
     assert info["regions"] > 0 and info["F"] > 0
 
 
+def test_diagnostics_read_by_every_callback_walk_no_region_list(monkeypatch):
+    """A progress display reads ``info`` after every batch: the region count comes from
+    the triangulation's counter, so such a callback lists the alive simplices no more
+    often than the search itself does (its re-scorings)."""
+    from viewplan.optimize.delaunay import DelaunayTriangulation
+
+    listed = []
+    alive_simplices = DelaunayTriangulation.alive_simplices
+
+    def spy(tri):
+        listed.append(1)
+        return alive_simplices(tri)
+
+    monkeypatch.setattr(DelaunayTriangulation, "alive_simplices", spy)
+
+    def listings(callback):
+        listed.clear()
+        driver = get_method("probabilistic")(BRANIN_BOX, rng=0)
+        driver.run(branin, max_evals=60, callback=callback)
+        return len(listed), driver
+
+    alone, _ = listings(None)
+    counts = []
+    with_info, driver = listings(lambda result: counts.append(result.info["regions"]))
+    assert with_info == alone and len(counts) == 60
+    assert counts[-1] == len(alive_simplices(driver.tri)) > 0
+
+
 def test_candidates_of_simple_triangles():
     right = np.array([[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]])  # circumcentre on the hypotenuse
     equilateral = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, np.sqrt(3) / 2]])

@@ -148,6 +148,11 @@ class RegionSearch(Optimizer):
     def _alive_regions(self) -> np.ndarray:
         raise NotImplementedError
 
+    def _region_count(self) -> int:
+        """How many regions :meth:`_alive_regions` lists (for :meth:`diagnostics`, read
+        after every batch: a subclass that counts them in O(1) overrides this)."""
+        return int(self._alive_regions().size)
+
     def _is_alive(self, region: int) -> bool:
         raise NotImplementedError
 
@@ -326,7 +331,7 @@ class RegionSearch(Optimizer):
     def diagnostics(self) -> dict[str, Any]:
         return {
             "max_gain": self.max_gain,
-            "regions": int(self._alive_regions().size),
+            "regions": self._region_count(),
             "queued": len(self._heap),
             "F": self.model.F,
             "cap": self.model.cap,
@@ -385,6 +390,9 @@ class DelaunaySearch(RegionSearch):
         return (
             np.asarray(self.tri.alive_simplices(), dtype=int) if self._ready else np.zeros(0, int)
         )
+
+    def _region_count(self) -> int:
+        return self.tri.n_simplices if self._ready else 0
 
     def _is_alive(self, region: int) -> bool:
         return self.tri.is_alive(region)
