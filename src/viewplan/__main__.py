@@ -1,5 +1,5 @@
 """``python -m viewplan``: the command line."""
 
-from viewplan.entry import main
+from viewplan.entry import run
 
-raise SystemExit(main())
+run()

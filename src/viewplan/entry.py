@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import contextlib
+import gc
 import logging
 import signal
 import sys
@@ -62,5 +63,14 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run() -> None:
-    """``viewplan`` console script."""
-    sys.exit(main())
+    """``viewplan`` console script (and ``python -m viewplan``): :func:`main`, then exit.
+
+    Before exiting, every object alive is moved out of the garbage collector's view
+    (:func:`gc.freeze`): the collections during interpreter shutdown would otherwise
+    walk everything numba, matplotlib and the meshes left behind, about 0.45 s of CPU
+    after ``viewplan demo --out``. Shutdown is otherwise the usual one (atexit
+    handlers, flushed streams). Not done by :func:`main`, which tests call in-process.
+    """
+    status = main()
+    gc.freeze()
+    sys.exit(status)
