@@ -12,7 +12,7 @@ budget) and the table rebuilt from it alone (``--seeds 0``... read what is there
 
     python benchmarks/spaces.py [--scenes demo examples/servoing.yaml ...]
         [--spaces upright pose joints] [--budgets 1000] [--seeds 10]
-        [--flat] [--runs benchmarks/results/spaces_runs.jsonl]
+        [--seed-from 0] [--flat] [--runs benchmarks/results/spaces_runs.jsonl]
         [--out benchmarks/results/spaces.md]
 
 ``--flat`` searches the pose and joints spaces in one stage (the whole box, no staged
@@ -176,6 +176,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--spaces", nargs="+", default=["upright", "pose", "joints"])
     parser.add_argument("--budgets", nargs="+", type=int, default=[1000])
     parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--seed-from", type=int, default=0, help="skip the seeds below")
     parser.add_argument("--flat", action="store_true", help="pose/joints in one stage")
     parser.add_argument("--runs", default="benchmarks/results/spaces_runs.jsonl")
     parser.add_argument("--out", default="benchmarks/results/spaces.md")
@@ -186,7 +187,7 @@ def main(argv: list[str] | None = None) -> None:
     runs = read_runs(runs_path)
     staged = not args.flat
     for budget in args.budgets:
-        for seed in range(args.seeds):
+        for seed in range(args.seed_from, args.seeds):
             for scene_name in scenes:
                 scene = None
                 for space in args.spaces:
@@ -204,11 +205,22 @@ def main(argv: list[str] | None = None) -> None:
         "",
         *provenance("spaces.py", argv),
         "",
-        f"Median final badness over the seeds; pose/joints {'staged' if staged else 'flat'}"
-        " (see benchmarks/spaces.py). '(over)': more than 1 % above the upright median.",
+        "Median final badness over the seeds (`seeds`: runs per space); CPU s/run: median",
+        "CPU time of one `plan()` (evaluator set-up, probe, search, re-evaluation; a",
+        "process's first run also compiles the numba kernels). '(over)': more than 1 %",
+        "above the upright median.",
         "",
-        *table(runs, scenes, args.spaces, args.budgets, staged),
+        "## Pose and joints searched in stages (the default)",
+        "",
+        *table(runs, scenes, args.spaces, args.budgets, staged=True),
     ]
+    if any(run["staged"] is False for run in runs.values()):
+        lines += [
+            "",
+            "## Pose and joints searched in one stage (`staged=False`), for comparison",
+            "",
+            *table(runs, scenes, args.spaces, args.budgets, staged=False),
+        ]
     if args.landscape:
         lines += ["", "## Why one stage fails: the boxes sampled uniformly", "", *landscape(scenes)]
     (ROOT / args.out).write_text("\n".join(lines) + "\n")

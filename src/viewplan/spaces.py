@@ -23,6 +23,10 @@ means. Three spaces are registered by name (``viewplan.spaces.space_names()``):
     the camera robot's joint values (radians or metres) inside its joint limits; the
     evaluator gets the joints and runs forward kinematics itself.
 
+The pose and joints spaces are searched in stages by default (:mod:`viewplan.staging`):
+the upright space first (:meth:`SearchSpace.staged_from`), then locally from its best
+views lifted into the space (:meth:`SearchSpace.lift`).
+
 The position box is the intersection of (a) a cube around the task origin whose
 half-size is the task's far viewing distance times ``distance_margin``, (b) the box
 around the camera arm's base enclosing every camera position its joints can give
