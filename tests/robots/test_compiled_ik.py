@@ -9,7 +9,12 @@ from tests.robots.helpers import DATA, random_joints
 from tests.robots.published import PUBLISHED
 
 from viewplan.robots import chain_kernels
-from viewplan.robots.numerical_ik import DlsSettings, damped_least_squares
+from viewplan.robots.numerical_ik import (
+    DlsSettings,
+    damped_least_squares,
+    distinct_solutions,
+    numerical_ik_batch,
+)
 from viewplan.robots.urdf import UrdfRobot
 
 NO_RESTART = DlsSettings(max_restarts=0)
@@ -75,12 +80,15 @@ def test_compiled_runs_the_numpy_loop_step_for_step(panda_arm, rotation_weight):
     seeds = np.tile(panda_arm.ik_seeds, (40, 1))
     groups = np.repeat(np.arange(40), 8)
     settings = DlsSettings(max_restarts=0, rotation_weight=rotation_weight)
-    joints, converged = damped_least_squares(panda_arm, targets, seeds, settings, None, groups)
-    want_joints, want_converged = damped_least_squares(
+    joints, converged, residual = damped_least_squares(
+        panda_arm, targets, seeds, settings, None, groups
+    )
+    want_joints, want_converged, want_residual = damped_least_squares(
         reference, targets, seeds, settings, None, groups
     )
     np.testing.assert_array_equal(converged, want_converged)
     np.testing.assert_allclose(joints, want_joints, atol=1e-8)
+    np.testing.assert_allclose(residual, want_residual, atol=1e-9)
     assert converged.mean() > 0.2  # not a vacuous comparison
 
 
@@ -132,3 +140,49 @@ def test_wrist_sphere_by_hand(panda_arm):
     # Every reachable pose passes (FK of joints within the limits).
     joints = random_joints(panda_arm, 500, np.random.default_rng(7))
     assert np.all(panda_arm.wrist_deficit(panda_arm.flange2world(joints)) == 0.0)
+
+
+def test_one_compiled_call_gives_the_solve_then_duplicates_and_sort(panda_arm):
+    # numerical_ik_batch runs solve, duplicate removal and sorting in one kernel
+    # (solve_poses); the reference is the solve alone (compiled_least_squares, same
+    # restart draws from the same seed) followed by the numpy duplicate rule and
+    # sort_solutions, on 1,000 reachable poses (FK of joints within the limits).
+    poses = panda_arm.flange2world(random_joints(panda_arm, 1000, np.random.default_rng(6)))
+    seeds, settings = panda_arm.ik_seeds, panda_arm.ik_settings
+    solutions, valid = numerical_ik_batch(
+        panda_arm, poses, seeds, settings, np.random.default_rng(7)
+    )
+    n, n_seeds = len(poses), len(seeds)
+    joints, converged, _ = damped_least_squares(
+        panda_arm,
+        np.repeat(poses, n_seeds, axis=0),
+        np.tile(seeds, (n, 1)),
+        settings,
+        np.random.default_rng(7),
+        np.repeat(np.arange(n), n_seeds),
+    )
+    want_solutions, want_valid = distinct_solutions(
+        panda_arm, joints.reshape(n, n_seeds, -1), converged.reshape(n, n_seeds), settings
+    )
+    np.testing.assert_array_equal(valid, want_valid)
+    np.testing.assert_allclose(solutions, want_solutions, atol=1e-9)  # NaN where invalid
+    assert valid.any(axis=1).sum() > 950 and (valid.sum(axis=1) > 1).any()
+
+
+def test_position_residual_is_the_flange_gap_of_the_final_joints(panda_arm):
+    # The residual the position-only solve returns equals the distance between the
+    # target and the numpy FK of the joints it ended at (the former second pass).
+    rng = np.random.default_rng(8)
+    reachable = panda_arm.flange2world(random_joints(panda_arm, 20, rng))
+    far = reachable.copy()
+    far[:, :3, 3] *= rng.uniform(1.5, 3.0, (20, 1))  # many beyond the reach sphere
+    poses = np.concatenate([reachable, far])
+    settings = DlsSettings(rotation_weight=0.0, max_iterations=50, first_solution_only=True)
+    targets = np.repeat(poses, 8, axis=0)
+    joints, converged, residual = damped_least_squares(
+        panda_arm, targets, np.tile(panda_arm.ik_seeds, (40, 1)), settings, None,
+        np.repeat(np.arange(40), 8),
+    )  # fmt: skip
+    gap = np.linalg.norm(panda_arm.flange2world(joints)[:, :3, 3] - targets[:, :3, 3], axis=1)
+    np.testing.assert_allclose(residual, gap, atol=1e-12)
+    assert (~converged).sum() > 100  # the unconverged runs are compared too

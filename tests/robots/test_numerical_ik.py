@@ -58,7 +58,7 @@ def test_agrees_with_closed_form_for_the_nearest_branch(puma):
     branches = closed_form[chosen]
     assert len(branches) > 50
     seeds = branches + rng.uniform(-0.05, 0.05, branches.shape)
-    found, converged = damped_least_squares(puma, targets[chosen], seeds, TIGHT)
+    found, converged, _ = damped_least_squares(puma, targets[chosen], seeds, TIGHT)
     assert np.all(converged)
     # It lands on the closed-form branch nearest its seed (usually the seeded one;
     # near the elbow singularity the two elbow branches can be closer than 0.05).
@@ -135,7 +135,7 @@ def test_position_only_solve_reaches_the_position_with_any_orientation(arm6):
     targets = arm6.flange2world(random_joints(arm6, 20, rng))
     targets[:, :3, 3] = positions
     settings = DlsSettings(rotation_weight=0.0, position_tolerance=1e-9)
-    found, converged = damped_least_squares(arm6, targets, np.tile(arm6.home, (20, 1)), settings)
+    found, converged, _ = damped_least_squares(arm6, targets, np.tile(arm6.home, (20, 1)), settings)
     assert converged.mean() > 0.8  # from home alone; a few may stall
     reached = arm6.flange2world(found[converged])[:, :3, 3]
     assert np.abs(reached - positions[converged]).max() < 1e-9
@@ -160,7 +160,7 @@ def test_first_solution_only_still_solves_every_pose(arm6):
     targets = np.repeat(arm6.flange2world(joints), 4, axis=0)
     seeds = np.tile(draw_seeds(arm6, 4, np.random.default_rng(19)), (10, 1))
     groups = np.repeat(np.arange(10), 4)
-    found, converged = damped_least_squares(
+    found, converged, _ = damped_least_squares(
         arm6, targets, seeds, DlsSettings(first_solution_only=True), None, groups
     )
     assert converged.reshape(10, 4).any(axis=1).all()

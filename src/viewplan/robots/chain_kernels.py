@@ -310,7 +310,7 @@ def solve_groups(
     restart_joints: Array,
     settings: Array,
     first_solution_only: bool,
-) -> tuple[Array, Array]:
+) -> tuple[Array, Array, Array]:
     """Damped least squares of every run, group after group.
 
     Parameters
@@ -326,7 +326,8 @@ def solve_groups(
 
     Returns
     -------
-    joints (b, dof) within limits; converged (b,) bool.
+    joints (b, dof) within limits; converged (b,) bool; residual (b,) the norm of the
+    final (weighted) error twist.
     """
     max_iterations, initial_damping = int(settings[2]), settings[3]
     stall_window, stall_ratio = int(settings[4]), settings[5]
@@ -402,4 +403,79 @@ def solve_groups(
                     )
             for r in range(first, last):
                 window_start[r] = norms[r]
-    return joints, converged
+    return joints, converged, norms
+
+
+@_compiled
+def solve_poses(
+    chain: tuple[Array, Array, Array, Array, Array, Array],
+    limits: Array,
+    home: Array,
+    revolute: Array,
+    poses: Array,
+    seeds: Array,
+    restart_joints: Array,
+    settings: Array,
+    first_solution_only: bool,
+    duplicate_tolerance: float,
+) -> tuple[Array, Array]:
+    """Distinct IK solutions of every pose from its seeds, as
+    :func:`viewplan.robots.numerical_ik.numerical_ik_batch` gives them.
+
+    :func:`solve_groups` with one group per pose (``poses`` (n, 4, 4), ``seeds``
+    (n, s, dof), ``restart_joints`` (n s, max_restarts, dof) run by run); a converged
+    run within ``duplicate_tolerance`` (max-abs) of an earlier converged run of its
+    pose is a duplicate. Returns solutions (n, s, dof), valid (n, s): each pose's
+    distinct solutions first, nearest ``home`` (Euclidean) first, ties in seed order;
+    invalid rows NaN.
+    """
+    n_poses, n_seeds, n_dof = seeds.shape
+    n_runs = n_poses * n_seeds
+    targets = np.empty((n_runs, 4, 4))
+    for r in range(n_runs):
+        targets[r] = poses[r // n_seeds]
+    group_starts = np.arange(0, n_runs + 1, n_seeds)
+    joints, converged, _ = solve_groups(
+        chain,
+        limits,
+        home,
+        revolute,
+        targets,
+        seeds.reshape(n_runs, n_dof),
+        group_starts,
+        restart_joints,
+        settings,
+        first_solution_only,
+    )
+    solutions = np.full((n_poses, n_seeds, n_dof), np.nan)
+    valid = np.zeros((n_poses, n_seeds), dtype=np.bool_)
+    distance = np.empty(n_seeds)
+    order = np.empty(n_seeds, dtype=np.int64)
+    for p in range(n_poses):
+        first = p * n_seeds
+        for k in range(n_seeds):
+            distinct = converged[first + k]
+            for m in range(k):
+                if not distinct:
+                    break
+                if converged[first + m]:
+                    gap = 0.0
+                    for i in range(n_dof):
+                        gap = max(gap, abs(joints[first + k, i] - joints[first + m, i]))
+                    distinct = gap > duplicate_tolerance
+            total = 0.0
+            for i in range(n_dof):
+                total += (joints[first + k, i] - home[i]) ** 2
+            distance[k] = math.sqrt(total) if distinct else np.inf
+            # Stable insertion: k goes after every earlier run no farther from home.
+            slot = k
+            while slot > 0 and distance[order[slot - 1]] > distance[k]:
+                order[slot] = order[slot - 1]
+                slot -= 1
+            order[slot] = k
+        for slot in range(n_seeds):
+            k = order[slot]
+            if distance[k] < np.inf:
+                valid[p, slot] = True
+                solutions[p, slot] = joints[first + k]
+    return solutions, valid

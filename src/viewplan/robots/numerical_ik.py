@@ -13,8 +13,9 @@ clamped to its limits.
 
 A robot that gives its chain as arrays (:meth:`~viewplan.robots.base.RobotModel.joint_chain`,
 URDF arms) runs the same algorithm compiled (:mod:`viewplan.robots.chain_kernels`,
-numba), pose group after pose group; any other robot runs the numpy loop here, one
-batched forward-kinematics call per iteration.
+numba), pose group after pose group, and :func:`numerical_ik_batch` also drops the
+duplicates and sorts the solutions in that one compiled call; any other robot runs
+the numpy loop here, one batched forward-kinematics call per iteration.
 """
 
 from __future__ import annotations
@@ -122,7 +123,7 @@ def damped_least_squares(
     rng: np.random.Generator | None = None,
     groups: np.ndarray | None = None,
     joint_limits: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Run DLS from each seed toward its target.
 
     A run that stalls (see :class:`DlsSettings`) is retired (left unconverged). When
@@ -147,6 +148,8 @@ def damped_least_squares(
     -------
     joints : (b, dof) final joints, within limits.
     converged : (b,) bool, True where both tolerances were met.
+    residual : (b,) norm of the final (weighted) error twist (m; with
+        ``rotation_weight`` 0 the flange position error).
     """
     limits = robot.joint_limits if joint_limits is None else np.asarray(joint_limits, float)
     chain = robot.joint_chain()
@@ -209,7 +212,7 @@ def damped_least_squares(
             error[again] = weighted_error(target2world[again], flange2world, settings)
             norm[again] = row_norms(error[again])
         window_start = norm.copy()
-    return joints, within_tolerance(error, settings)
+    return joints, within_tolerance(error, settings), norm
 
 
 @functools.cache
@@ -230,7 +233,7 @@ def compiled_least_squares(
     rng: np.random.Generator | None = None,
     groups: np.ndarray | None = None,
     joint_limits: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`damped_least_squares` compiled, for a robot with a :class:`JointChain`.
 
     The restart configurations (``settings.max_restarts`` per run, uniform within
@@ -242,13 +245,67 @@ def compiled_least_squares(
     ordered = groups[order]
     boundaries = np.flatnonzero(ordered[1:] != ordered[:-1]) + 1
     group_starts = np.concatenate([[0], boundaries, [n_runs]]).astype(np.int64)
+    chain_args, limits, home, revolute = kernel_chain(robot, chain, joint_limits)
+    restart_joints = restart_draws(n_runs, robot.dof, limits, settings, rng)
+    ordered_joints, ordered_converged, ordered_residual = _kernels().solve_groups(
+        chain_args,
+        limits,
+        home,
+        revolute,
+        np.ascontiguousarray(target2world, dtype=float)[order],
+        np.asarray(seeds, dtype=float)[order],
+        group_starts,
+        restart_joints[order],
+        kernel_settings(settings),
+        settings.first_solution_only,
+    )
+    joints = np.empty_like(ordered_joints)
+    converged = np.empty_like(ordered_converged)
+    residual = np.empty_like(ordered_residual)
+    joints[order], converged[order], residual[order] = (
+        ordered_joints,
+        ordered_converged,
+        ordered_residual,
+    )
+    return joints, converged, residual
+
+
+def kernel_chain(
+    robot: RobotModel, chain: JointChain, joint_limits: np.ndarray | None = None
+) -> tuple[tuple[np.ndarray, ...], np.ndarray, np.ndarray, np.ndarray]:
+    """The chain arguments of :func:`~viewplan.robots.chain_kernels.forward` and the
+    contiguous (dof, 2) limits (default the robot's), (dof,) home and revolute flags."""
     limits = robot.joint_limits if joint_limits is None else joint_limits
-    limits = np.ascontiguousarray(limits, dtype=float)
+    arrays = (chain.origin_rotations, chain.origin_shifts, chain.kinds, chain.axes)
+    base2world = np.ascontiguousarray(robot.base2world, dtype=float)
+    return (
+        (*arrays, chain.columns, base2world),
+        np.ascontiguousarray(limits, dtype=float),
+        np.ascontiguousarray(robot.home, dtype=float),
+        ~np.asarray(robot.prismatic, dtype=bool),
+    )
+
+
+def restart_draws(
+    n_runs: int,
+    dof: int,
+    limits: np.ndarray,
+    settings: DlsSettings,
+    rng: np.random.Generator | None,
+) -> np.ndarray:
+    """(n_runs, max_restarts, dof) restart configurations, uniform within ``limits``
+    (drawn run by run; none without ``rng``)."""
     n_restarts = settings.max_restarts if rng is not None else 0
-    restart_joints = np.empty((n_runs, n_restarts, robot.dof))
+    restart_joints = np.empty((n_runs, n_restarts, dof))
     if n_restarts:
         draw = cast(np.random.Generator, rng)
         restart_joints[:] = draw.uniform(limits[:, 0], limits[:, 1], restart_joints.shape)
+    return restart_joints
+
+
+@functools.lru_cache(maxsize=16)
+def kernel_settings(settings: DlsSettings) -> np.ndarray:
+    """The settings array of :func:`~viewplan.robots.chain_kernels.solve_groups`."""
     values = np.array(
         [
             settings.position_tolerance,
@@ -261,24 +318,7 @@ def compiled_least_squares(
         ],
         dtype=float,
     )
-    arrays = (chain.origin_rotations, chain.origin_shifts, chain.kinds, chain.axes)
-    base2world = np.ascontiguousarray(robot.base2world, dtype=float)
-    ordered_joints, ordered_converged = _kernels().solve_groups(
-        (*arrays, chain.columns, base2world),
-        limits,
-        np.ascontiguousarray(robot.home, dtype=float),
-        ~np.asarray(robot.prismatic, dtype=bool),
-        np.ascontiguousarray(target2world, dtype=float)[order],
-        np.asarray(seeds, dtype=float)[order],
-        group_starts,
-        restart_joints[order],
-        values,
-        settings.first_solution_only,
-    )
-    joints = np.empty_like(ordered_joints)
-    converged = np.empty_like(ordered_converged)
-    joints[order], converged[order] = ordered_joints, ordered_converged
-    return joints, converged
+    return values
 
 
 def row_norms(vectors: np.ndarray) -> np.ndarray:
@@ -342,13 +382,39 @@ def numerical_ik_batch(
     n = len(flange2world)
     seeds = np.broadcast_to(seeds, (n,) + np.shape(seeds)[-2:])
     n_seeds = seeds.shape[1]
+    chain = robot.joint_chain()
+    if chain is not None:
+        chain_args, limits, home, revolute = kernel_chain(robot, chain)
+        return _kernels().solve_poses(
+            chain_args,
+            limits,
+            home,
+            revolute,
+            np.ascontiguousarray(flange2world, dtype=float),
+            np.ascontiguousarray(seeds, dtype=float),
+            restart_draws(n * n_seeds, robot.dof, limits, settings, rng),
+            kernel_settings(settings),
+            settings.first_solution_only,
+            settings.duplicate_tolerance,
+        )
     targets = np.repeat(flange2world, n_seeds, axis=0)
     groups = np.repeat(np.arange(n), n_seeds)
-    joints, converged = damped_least_squares(
+    joints, converged, _ = damped_least_squares(
         robot, targets, seeds.reshape(n * n_seeds, -1), settings, rng, groups
     )
-    joints = joints.reshape(n, n_seeds, -1)
-    converged = converged.reshape(n, n_seeds)
+    return distinct_solutions(
+        robot, joints.reshape(n, n_seeds, -1), converged.reshape(n, n_seeds), settings
+    )
+
+
+def distinct_solutions(
+    robot: RobotModel, joints: np.ndarray, converged: np.ndarray, settings: DlsSettings
+) -> tuple[np.ndarray, np.ndarray]:
+    """(n, s, dof) solutions and (n, s) valid of :func:`numerical_ik_batch` from the
+    runs' (n, s, dof) joints and (n, s) converged flags: a converged run within
+    ``settings.duplicate_tolerance`` (max-abs) of an earlier converged run of its
+    pose is dropped, the rest sorted by ``robot.sort_solutions``."""
+    n_seeds = joints.shape[1]
     gap = np.abs(joints[:, :, None, :] - joints[:, None, :, :]).max(axis=-1)
     earlier = np.tril(np.ones((n_seeds, n_seeds), dtype=bool), k=-1)
     duplicate = np.any(

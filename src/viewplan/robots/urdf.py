@@ -391,7 +391,7 @@ class UrdfRobot(RobotModel):
         n, n_seeds = len(flange2world), len(self.ik_seeds)
         lifted = np.column_stack([self.home - np.pi, self.home + np.pi])
         lifted[self._is_prismatic] = [-np.inf, np.inf]
-        joints, converged = damped_least_squares(
+        joints, converged, _ = damped_least_squares(
             self,
             np.repeat(flange2world, n_seeds, axis=0),
             np.tile(self.ik_seeds, (n, 1)),
@@ -417,17 +417,15 @@ class UrdfRobot(RobotModel):
             first_solution_only=True,
         )
         n, n_seeds = len(flange2world), len(self.ik_seeds)
-        targets = np.repeat(flange2world, n_seeds, axis=0)
-        joints, converged = damped_least_squares(
+        _, converged, residual = damped_least_squares(
             self,
-            targets,
+            np.repeat(flange2world, n_seeds, axis=0),
             np.tile(self.ik_seeds, (n, 1)),
             settings,
             None,
-            np.arange(len(targets)) // n_seeds,
+            np.arange(n * n_seeds) // n_seeds,
         )
-        gap = np.linalg.norm(self.flange2world(joints)[:, :3, 3] - targets[:, :3, 3], axis=1)
-        return np.where(converged, 0.0, gap).reshape(n, n_seeds).min(axis=1)
+        return np.where(converged, 0.0, residual).reshape(n, n_seeds).min(axis=1)
 
     def sphere_deficit(self, flange2world) -> np.ndarray:
         """Distance (m) of the flange beyond a sphere that bounds the reachable set.
