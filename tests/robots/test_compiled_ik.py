@@ -186,3 +186,17 @@ def test_position_residual_is_the_flange_gap_of_the_final_joints(panda_arm):
     gap = np.linalg.norm(panda_arm.flange2world(joints)[:, :3, 3] - targets[:, :3, 3], axis=1)
     np.testing.assert_allclose(residual, gap, atol=1e-12)
     assert (~converged).sum() > 100  # the unconverged runs are compared too
+
+
+def test_runs_given_out_of_group_order_get_the_results_of_the_ordered_solve(panda_arm):
+    poses = panda_arm.flange2world(random_joints(panda_arm, 10, np.random.default_rng(9)))
+    targets = np.repeat(poses, 8, axis=0)
+    seeds = np.tile(panda_arm.ik_seeds, (10, 1))
+    groups = np.repeat(np.arange(10), 8)
+    shuffle = np.random.default_rng(10).permutation(80)
+    ordered = damped_least_squares(panda_arm, targets, seeds, NO_RESTART, None, groups)
+    shuffled = damped_least_squares(
+        panda_arm, targets[shuffle], seeds[shuffle], NO_RESTART, None, groups[shuffle]
+    )
+    for want, got in zip(ordered, shuffled, strict=True):
+        np.testing.assert_array_equal(got, want[shuffle])
