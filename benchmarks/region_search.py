@@ -47,21 +47,49 @@ EXAMPLES = sorted(str(p) for p in Path("examples").glob("*.yaml"))
 
 
 def scene_objective(name: str, space: str | None):
-    """(fun, bounds) of a scene's badness over its search space (the planner's wiring)."""
-    from viewplan.evaluation.evaluator import Evaluator
+    """(fun, bounds) of a scene's badness over its search space (the planner's wiring).
+
+    A scene of several tasks is planned as a view set; its objective here is the first
+    greedy search of :func:`viewplan.plan_views`: the set badness B({v}) of one view
+    serving every task, over the space aimed at the tasks' weighted centre.
+    """
     from viewplan.settings import resolve_search
     from viewplan.spaces import make_space
 
     scene = viewplan.demo_scene() if name == "demo" else viewplan.load_scene(name)
     choice = resolve_search(scene, space=space)
-    evaluator = Evaluator(scene)
     options = dict(choice.space_options)
     if choice.bounds is not None:
         options["bounds"] = choice.bounds
+    if len(scene.task_list()) > 1:
+        return _view_set_objective(scene, choice.space, options)
+    from viewplan.evaluation.evaluator import Evaluator
+
+    evaluator = Evaluator(scene)
     search_space = make_space(choice.space, scene, evaluator.workcell.camera_robot, **options)
 
     def fun(params: np.ndarray) -> float:
         return float(evaluator.evaluate(**search_space.to_candidate(params)).badness)
+
+    return fun, search_space.bounds
+
+
+def _view_set_objective(scene, space: str, options: dict):
+    """(fun, bounds) of B({v}) for a scene of several tasks (see :func:`scene_objective`)."""
+    from viewplan.spaces import make_space
+    from viewplan.view_sets import TaskSetEvaluator, _weighted_centre
+
+    evaluator = TaskSetEvaluator(scene)
+    robot = evaluator.evaluators[0].workcell.camera_robot
+    search_space = make_space(space, evaluator.scenes[0], robot, **options)
+    search_space.target = _weighted_centre(evaluator)
+
+    def fun(params: np.ndarray) -> float:
+        view = evaluator.view(search_space.to_cam2world(params)[0])
+        if not view.feasible:
+            return float(view.badness[0])
+        scores = evaluator.task_badness([view])
+        return float(view.binary + np.dot(evaluator.weights, scores))
 
     return fun, search_space.bounds
 

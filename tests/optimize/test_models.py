@@ -14,6 +14,7 @@ from viewplan.errors import ViewplanValueError
 from viewplan.optimize.models import (
     DENSITIES,
     VariationModel,
+    edge_scale,
     empirical_rank,
     expected_gain,
     robust_scale,
@@ -226,3 +227,28 @@ def test_cap_model_keeps_raw_values_below_the_cap():
 def test_bad_model_options(bad):
     with pytest.raises(ViewplanValueError):
         VariationModel(2, **bad)
+
+
+def test_edge_scale_by_hand():
+    # ratios |f_i - f_j| / length**nu with nu = 1/2: 1 / 1, 0.5 / 0.5, 3 / 0.5 -> median 1
+    ends = np.array([[0.0, 1.0], [0.0, 0.5], [0.0, 3.0]])
+    assert edge_scale(ends, np.array([1.0, 0.25, 0.25]), 0.5) == pytest.approx(1.0)
+    assert edge_scale(np.zeros((0, 2)), np.zeros(0), 0.5) == 0.0
+
+
+def test_rank_model_takes_its_scale_from_neighbouring_ordinary_values():
+    # five samples on a line, values increasing: ranks 0, 1/4, ..., 1; each edge joins
+    # rank neighbours 1/4 apart over a length 1/4 (L = 1, nu = 1): F = 1. The edge to
+    # the censored sample (1e4) is left out; F is unchanged by squaring the values.
+    x = np.array([0.0, 0.25, 0.5, 0.75, 1.0, 0.1])
+    pairs = np.array([[0, 1], [1, 2], [2, 3], [3, 4], [0, 5]])
+    lengths = np.abs(x[pairs[:, 0]] - x[pairs[:, 1]])
+    values = np.array([1.0, 2.0, 4.0, 8.0, 9.0, 1e4])
+    for mapped in (values, values**2):
+        model = VariationModel(1, nu=1.0, L=1.0)
+        model.refresh(mapped, (pairs, lengths))
+        assert model.plateau == mapped[5]
+        assert pytest.approx(1.0, rel=1e-12) == model.F
+    fixed = VariationModel(1, nu=1.0, L=1.0, F=0.3)
+    fixed.refresh(values, (pairs, lengths))
+    assert fixed.F == 0.3

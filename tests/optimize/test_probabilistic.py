@@ -123,6 +123,38 @@ def test_batch_ask_returns_distinct_points_in_the_box(method):
     assert len(np.unique(seen, axis=0)) == len(seen)
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_minimum_on_the_edge_of_the_plateau_is_found(seed):
+    # 1 + |x - (0.7, 0.3)|^2 where x0 <= 0.6, else infeasible (1e4 + a soft term): the
+    # minimum 1.01 lies on the plateau's edge, at (0.6, 0.3). Simplices across the edge
+    # have censored vertices; folded into the interpolant (as the worst ordinary value)
+    # they hid it: 300 evaluations ended 1.5e-3 above it on seeds 0-4.
+    def fun(x):
+        return 1.0 + (x[0] - 0.7) ** 2 + (x[1] - 0.3) ** 2 if x[0] <= 0.6 else 1e4 + x[0]
+
+    result = minimize(fun, [(0, 1), (0, 1)], "probabilistic", max_evals=150, rng=seed,
+                      polish=False)  # fmt: skip
+    assert result.fun - 1.01 < 1e-3
+
+
+def test_a_batch_takes_simplices_with_no_vertex_in_common():
+    # ask(n) spreads over n neighbourhoods: the n simplices it refines share no vertex,
+    # and each is among the 8 n of largest gain (brute force over every simplex)
+    driver = get_method("probabilistic")(BRANIN_BOX, rng=0, polish=False)
+    while len(driver.history) < 60:
+        xs = driver.ask(1)
+        driver.tell(xs, [branin(x) for x in xs])
+    regions = driver._alive_regions()
+    brute = driver._gains(regions)
+    driver.ask(4)
+    sids = np.array(driver._set_aside)
+    verts = driver.tri.vertices_of(sids)
+    assert len(sids) == 4 and len(np.unique(verts)) == verts.size
+    eighth = np.sort(brute)[-32]
+    assert np.all(brute[np.isin(regions, sids)] >= eighth)
+    assert brute[regions == sids[0]][0] == pytest.approx(brute.max(), rel=1e-12)
+
+
 @pytest.mark.parametrize("method", REGION_SEARCHES)
 def test_lazy_queue_picks_what_brute_force_picks(method):
     driver = get_method(method)(BRANIN_BOX, rng=0, polish=False)

@@ -210,6 +210,25 @@ def plateau_level(values: np.ndarray) -> float:
     return float(v[first[0] + 1]) if first.size else math.inf
 
 
+def edge_scale(ends: np.ndarray, lengths: np.ndarray, nu: float) -> float:
+    """Hoelder scale ``F`` of ``|f_i - f_j| <= F (|x_i - x_j| / L) ** nu`` typical of
+    neighbouring samples: the median of ``|f_i - f_j| / (length / L) ** nu``.
+
+    Parameters
+    ----------
+    ends : (k, 2) float, the values at both ends of k edges (model units).
+    lengths : (k,) float > 0, the edges' lengths over the length scale ``L``.
+    nu : the volatility index.
+
+    Returns
+    -------
+    float >= 0 (0 for no edge, or when most neighbours are equal).
+    """
+    if lengths.size == 0:
+        return 0.0
+    return float(np.median(np.abs(ends[:, 0] - ends[:, 1]) / lengths**nu))
+
+
 def robust_scale(values: np.ndarray) -> tuple[float, float]:
     """Function scale ``F`` and value cap from observed values (a model refresh).
 
@@ -370,18 +389,33 @@ class VariationModel:
         self._ranks = RankTable(np.zeros(0))
         self._count = 0  # number of values at the last move
 
-    def refresh(self, values: np.ndarray) -> bool:
-        """Re-estimate from all observed ``values`` (n,); True if regions need re-scoring."""
+    def refresh(
+        self, values: np.ndarray, neighbours: tuple[np.ndarray, np.ndarray] | None = None
+    ) -> bool:
+        """Re-estimate from all observed ``values`` (n,); True if regions need re-scoring.
+
+        ``neighbours``, optional: ``(pairs, lengths)``, pairs (k, 2) of indices into
+        ``values`` of neighbouring samples (a triangulation's edges) and their lengths
+        (k,) in unit-cube units. On the rank scale ``F`` is then estimated from them
+        (:func:`edge_scale`) instead of the fixed :data:`RANK_F`.
+        """
         plateau = plateau_level(values)
         ordinary = values[values < plateau]
         spread, cap = robust_scale(ordinary)
         if self._count and plateau == self.plateau:  # samples crowd into basins: no fall
             spread, cap = max(spread, self.spread), max(cap, self.cap)
         cap = min(cap, plateau)
+        ranks = RankTable(np.sort(ordinary)) if self.transform == "rank" else self._ranks
         if self.F_option is not None:
             F = self.F_option
         elif self.transform == "rank":
             F = RANK_F if spread > 0.0 else 0.0
+            if neighbours is not None and spread > 0.0:
+                pairs, lengths = neighbours
+                usable = np.all(values[pairs] < plateau, axis=1) & (lengths > 0.0)
+                if np.any(usable):
+                    ranked = ranks(values[pairs[usable]])
+                    F = edge_scale(ranked, lengths[usable] / self.L, self.nu) or F
         else:
             F = spread
         low = float(np.min(values))
@@ -398,8 +432,7 @@ class VariationModel:
             self.F, self.spread, self.cap, self.f_min = F, spread, cap, f_min
             self.plateau = plateau
             self._count = values.size
-            if self.transform == "rank":  # censored values rank as the worst ordinary one
-                self._ranks = RankTable(np.sort(ordinary))
+            self._ranks = ranks  # censored values rank as the worst ordinary one
         return moved
 
     def model_values(self, values: Any) -> np.ndarray:

@@ -29,6 +29,7 @@ from viewplan.optimize.polish import Polish
 FLAT_CONDITION = 1e8  # edge matrices with a larger condition number count as flat
 PRUNE_FRACTION = 1e-3  # regions whose gain < this * gain_tol * F are dropped from the queue
 HEAP_COMPACT_MIN = 4096  # the queue is never compacted below this many entries
+BATCH_LOOKAHEAD = 8  # ask(n) looks among the 8 n best regions for n untouching ones
 
 
 class RegionSearch(Optimizer):
@@ -153,6 +154,11 @@ class RegionSearch(Optimizer):
         after every batch: a subclass that counts them in O(1) overrides this)."""
         return int(self._alive_regions().size)
 
+    def _model_data(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+        """(values, neighbours) a model refresh sees: every observed value, no
+        neighbour pairs (see :meth:`VariationModel.refresh`)."""
+        return np.asarray(self._observed), None
+
     def _is_alive(self, region: int) -> bool:
         raise NotImplementedError
 
@@ -272,7 +278,7 @@ class RegionSearch(Optimizer):
         if n < self._next_check and not np.min(fs) < self.model.f_min:
             return False
         self._next_check = n + max(1, n // 32)
-        if self.model.refresh(np.asarray(self._observed)):
+        if self.model.refresh(*self._model_data()):
             self._rescore_all()
             return True
         return False
@@ -306,13 +312,33 @@ class RegionSearch(Optimizer):
         return None
 
     def _best_regions(self, n: int) -> list[int]:
-        """Pop the up-to-``n`` regions of largest exact expected gain, best first."""
+        """Pop the up-to-``n`` regions of largest exact expected gain, best first, none
+        touching another (:meth:`_touches`): a batch spreads over n neighbourhoods
+        instead of n simplices round one vertex. Regions passed over go back to the
+        queue; when fewer than ``n`` untouching ones are found among the
+        ``BATCH_LOOKAHEAD * n`` best, the best passed-over ones fill the batch."""
         chosen: list[int] = []
-        while len(chosen) < n and (top := self._pop_top()) is not None:
+        passed: list[tuple[float, int]] = []
+        while len(chosen) < n and len(chosen) + len(passed) < BATCH_LOOKAHEAD * n:
+            top = self._pop_top()
+            if top is None:
+                break
             if not chosen:
                 self.max_gain = top[0]
-            chosen.append(top[1])
+            if chosen and self._touches(top[1], chosen):
+                passed.append(top)
+            else:
+                chosen.append(top[1])
+        filling = passed[: n - len(chosen)]
+        chosen.extend(region for _, region in filling)
+        for gain, region in passed[len(filling) :]:
+            heapq.heappush(self._heap, (-gain, region, self._stamp))
         return chosen
+
+    def _touches(self, region: int, chosen: list[int]) -> bool:
+        """Whether ``region`` shares a vertex with one of the ``chosen`` (a structure
+        that cannot tell: never)."""
+        return False
 
     def _check_converged(self) -> None:
         top = self._pop_top()
@@ -401,18 +427,65 @@ class DelaunaySearch(RegionSearch):
         return self.tri.alive(ids)
 
     def _gains(self, ids: np.ndarray) -> np.ndarray:
+        """Expected gains of regions ``ids``. A simplex with censored vertices (on the
+        plateau) and an interpolated share ``p`` of ordinary ones at its candidate
+        takes the mixture ``p G(f_ordinary) + (1 - p) G(f_lin)``: its candidate is
+        ordinary with probability ``p``, around ``f_ordinary``, the interpolant of the
+        ordinary vertices alone; else around ``f_lin`` (the censored vertices at the
+        worst ordinary value, the plateau's soft slope unknown). So a minimum on the
+        edge of the plateau is not hidden behind the censored values."""
         code = self._compiled_density()
-        if code is None:
-            return super()._gains(ids)
         rows = self.tri.rows_of(ids)
-        reference, f_min = self._gain_reference()
-        model, out = self.model, np.empty(len(rows))
-        region_kernels.simplex_gains(
-            rows, self._sx_verts, self._sx_weights, self._sx_dx,
-            self._vertex_values(self.tri.n_points), model.F, model.L, model.nu, reference,
-            f_min, code, out,
-        )  # fmt: skip
+        if code is None:
+            out = super()._gains(ids)
+        else:
+            reference, f_min = self._gain_reference()
+            model, out = self.model, np.empty(len(rows))
+            region_kernels.simplex_gains(
+                rows, self._sx_verts, self._sx_weights, self._sx_dx,
+                self._vertex_values(self.tri.n_points), model.F, model.L, model.nu,
+                reference, f_min, code, out,
+            )  # fmt: skip
+        if math.isfinite(self.model.plateau):
+            self._mix_censored(rows, out)
         return out
+
+    def _mix_censored(self, rows: np.ndarray, gains: np.ndarray) -> None:
+        """Turn ``gains`` (m,) of the simplices in storage ``rows`` that have censored
+        vertices into the mixture of :meth:`_gains`, in place."""
+        verts = self._sx_verts[rows]
+        ordinary = self._vertex_f[verts] < self.model.plateau
+        weights = self._sx_weights[rows]
+        p = np.einsum("ij,ij->i", weights, ordinary)
+        mixed = (p > 0.0) & ~ordinary.all(axis=1)
+        if not mixed.any():
+            return
+        values = self._vertex_values(self.tri.n_points)[verts[mixed]]
+        shares = weights[mixed] * ordinary[mixed]
+        f_ordinary = np.einsum("ij,ij->i", shares, values) / p[mixed]
+        lowest = np.where(ordinary[mixed], values, np.inf).min(axis=1)
+        highest = np.where(ordinary[mixed], values, -np.inf).max(axis=1)
+        f_ordinary = np.clip(f_ordinary, lowest, highest)
+        ordinary_gain = self.model.gain(f_ordinary, self._sx_dx[rows[mixed]], self._region_best)
+        gains[mixed] = p[mixed] * ordinary_gain + (1.0 - p[mixed]) * gains[mixed]
+
+    def _touches(self, region: int, chosen: list[int]) -> bool:
+        rows = self.tri.rows_of(np.asarray([region, *chosen], dtype=int))
+        verts = self._sx_verts[rows]
+        return bool(np.isin(verts[0], verts[1:]).any())
+
+    def _model_data(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+        """The vertices' values and the triangulation's edges (pairs of vertex ids,
+        unit-cube lengths), from which the model estimates its function scale."""
+        simplices = self.tri.simplices()
+        first, second = np.triu_indices(self.dim + 1, 1)
+        ends = simplices[:, first].ravel(), simplices[:, second].ravel()
+        n = self.tri.n_points
+        keys = np.unique(np.minimum(*ends) * n + np.maximum(*ends))  # each edge once
+        pairs = np.stack(np.divmod(keys, n), axis=1)
+        points = self.tri.points
+        lengths = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
+        return self._vertex_f[: self.tri.n_points], (pairs, lengths)
 
     def _region_inputs(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         rows = self.tri.rows_of(ids)
@@ -505,7 +578,7 @@ class DelaunaySearch(RegionSearch):
             if self._design_told.all():
                 self._ready = True
                 self._add_geometry(self.tri.alive_simplices().tolist())
-                self.model.refresh(np.asarray(self._observed))
+                self.model.refresh(*self._model_data())
                 self._rescore_all()
                 self._check_converged()
             return
