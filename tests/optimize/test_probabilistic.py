@@ -312,9 +312,10 @@ def test_probabilistic_scales_to_six_dimensions():
 def test_queue_compaction_drops_dead_regions_without_changing_the_search(monkeypatch):
     # Simplices die in other regions' cavities while still queued (a box of the tree
     # dies only when popped), so the Delaunay search is where dead entries pile up.
+    # F is fixed: a moving estimate re-scores (rebuilds) the whole queue now and then.
     def run(compact_min):
         monkeypatch.setattr(probabilistic, "HEAP_COMPACT_MIN", compact_min)
-        driver = get_method("probabilistic")([(0.0, 1.0)] * 3, rng=5, gain_tol=0.0, polish=False)
+        driver = get_method("probabilistic")([(0.0, 1.0)] * 3, rng=5, polish=False, F=0.3)
         result = driver.run(hartmann3, max_evals=250)
         dead = sum(not driver._is_alive(region) for _, region, _ in driver._heap)
         return np.array([x for x, _ in result.history]), len(driver._heap), dead
