@@ -5,7 +5,7 @@ For each function of the Jones set listed and each seed, ``probabilistic`` runs 
 evaluations to reach 1 % of the known minimum, and its ratio to n = 1.
 
     taskset -c 1 python benchmarks/batch_loss.py [--seeds 5] [--functions branin ...]
-        [--polish] [--out benchmarks/results/batch_loss.md]
+        [--polish] [--spread] [--out benchmarks/results/batch_loss.md]
 """
 
 from __future__ import annotations
@@ -26,9 +26,11 @@ from viewplan.optimize import get_method  # noqa: E402
 BATCHES = (1, 4, 8)
 
 
-def evaluations_to(function, batch: int, seed: int, polish: bool, budget: int) -> float:
+def evaluations_to(
+    function, batch: int, seed: int, polish: bool, budget: int, spread: bool = False
+) -> float:
     target = function.f_min + 0.01 * abs(function.f_min)
-    driver = get_method("probabilistic")(function.bounds, rng=seed, polish=polish)
+    driver = get_method("probabilistic")(function.bounds, rng=seed, polish=polish, spread=spread)
     result = driver.run(function.fun, max_evals=budget, target=target, batch=batch)
     return float(result.nfev) if result.fun <= target else np.inf
 
@@ -38,13 +40,14 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--functions", nargs="+", default=["branin", "hartmann3", "shekel5"])
     parser.add_argument("--polish", action="store_true")
+    parser.add_argument("--spread", action="store_true", help="spread batches apart")
     parser.add_argument("--budget", type=int, default=1000)
     parser.add_argument("--out", default=None)
     args = parser.parse_args(argv)
     rows = []
     for name in args.functions:
         counts = {
-            n: [evaluations_to(FUNCTIONS[name], n, s, args.polish, args.budget)
+            n: [evaluations_to(FUNCTIONS[name], n, s, args.polish, args.budget, args.spread)
                 for s in range(args.seeds)]
             for n in BATCHES
         }  # fmt: skip
@@ -58,7 +61,8 @@ def main(argv=None) -> int:
         "",
         f"Command: `taskset -c 1 {command}`  ",
         f"Date: {datetime.date.today()}, Python {platform.python_version()} (machine shared); "
-        f"probabilistic, polish={'on' if args.polish else 'off'}, budget {args.budget}, "
+        f"probabilistic, polish={'on' if args.polish else 'off'}, spread={args.spread}, "
+        f"budget {args.budget}, "
         f"median over seeds 0..{args.seeds - 1}; ratio to n = 1 in brackets.",
         "",
         "| function | n = 1 | n = 4 | n = 8 |",

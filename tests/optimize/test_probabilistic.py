@@ -137,10 +137,11 @@ def test_a_minimum_on_the_edge_of_the_plateau_is_found(seed):
     assert result.fun - 1.01 < 1e-3
 
 
-def test_a_batch_takes_simplices_with_no_vertex_in_common():
-    # ask(n) spreads over n neighbourhoods: the n simplices it refines share no vertex,
-    # and each is among the 8 n of largest gain (brute force over every simplex)
-    driver = get_method("probabilistic")(BRANIN_BOX, rng=0, polish=False)
+def test_a_spread_batch_covers_distinct_neighbourhoods():
+    # spread: ask(n) takes the best simplices whose candidates lie farther apart than either's
+    # distance to its nearest vertex (not n points round one vertex), each among the
+    # 8 n of largest gain (brute force over every simplex), the first the best of all
+    driver = get_method("probabilistic")(BRANIN_BOX, rng=0, polish=False, spread=True)
     while len(driver.history) < 60:
         xs = driver.ask(1)
         driver.tell(xs, [branin(x) for x in xs])
@@ -148,8 +149,11 @@ def test_a_batch_takes_simplices_with_no_vertex_in_common():
     brute = driver._gains(regions)
     driver.ask(4)
     sids = np.array(driver._set_aside)
-    verts = driver.tri.vertices_of(sids)
-    assert len(sids) == 4 and len(np.unique(verts)) == verts.size
+    rows = driver.tri.rows_of(sids)
+    cand, dx = driver._sx_cand[rows], driver._sx_dx[rows]
+    apart = np.linalg.norm(cand[:, None] - cand[None], axis=2)
+    reach = np.maximum(dx[:, None], dx[None])
+    assert len(sids) == 4 and np.all((apart >= reach)[~np.eye(4, dtype=bool)])
     eighth = np.sort(brute)[-32]
     assert np.all(brute[np.isin(regions, sids)] >= eighth)
     assert brute[regions == sids[0]][0] == pytest.approx(brute.max(), rel=1e-12)

@@ -306,7 +306,9 @@ class VariationModel:
 
     ``"rank"`` (default)
         the empirical distribution function of the values observed at the last refresh
-        (:func:`empirical_rank`): 0 at the lowest, 1 at the highest, with ``F = RANK_F``.
+        (:func:`empirical_rank`): 0 at the lowest, 1 at the highest, with ``F`` the
+        Hoelder scale of neighbouring samples' ranks when the search gives their pairs
+        (:meth:`refresh`, :func:`edge_scale`; the Delaunay search does), else ``RANK_F``.
         Depth is replaced by order, so a deep narrow well is no more surprising than a
         shallow one and huge penalties weigh no more than the worst ordinary value
         (measured in benchmarks/results/tuning.md). Censored values

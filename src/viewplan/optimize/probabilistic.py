@@ -313,10 +313,11 @@ class RegionSearch(Optimizer):
 
     def _best_regions(self, n: int) -> list[int]:
         """Pop the up-to-``n`` regions of largest exact expected gain, best first, none
-        touching another (:meth:`_touches`): a batch spreads over n neighbourhoods
-        instead of n simplices round one vertex. Regions passed over go back to the
-        queue; when fewer than ``n`` untouching ones are found among the
-        ``BATCH_LOOKAHEAD * n`` best, the best passed-over ones fill the batch."""
+        touching another (:meth:`_touches`; by default nothing touches): a batch can
+        spread over n neighbourhoods instead of n simplices round one vertex. Regions
+        passed over go back to the queue; when fewer than ``n`` untouching ones are
+        found among the ``BATCH_LOOKAHEAD * n`` best, the best passed-over ones fill
+        the batch."""
         chosen: list[int] = []
         passed: list[tuple[float, int]] = []
         while len(chosen) < n and len(chosen) + len(passed) < BATCH_LOOKAHEAD * n:
@@ -336,8 +337,8 @@ class RegionSearch(Optimizer):
         return chosen
 
     def _touches(self, region: int, chosen: list[int]) -> bool:
-        """Whether ``region`` shares a vertex with one of the ``chosen`` (a structure
-        that cannot tell: never)."""
+        """Whether ``region`` would refine the neighbourhood of one of the ``chosen`` (a
+        structure that cannot tell: never)."""
         return False
 
     def _check_converged(self) -> None:
@@ -387,16 +388,25 @@ class DelaunaySearch(RegionSearch):
         :class:`RegionSearch`.
     jitter : candidates move by up to ``jitter * dx`` (uniform ``rng``, within their box
         face) so that insertions avoid exactly co-spherical sets (default 1e-3; 0: off).
+    spread : ``ask(n)`` passes over a simplex whose candidate lies within ``dx`` of one
+        already chosen (or that one's within its own), so a batch covers n
+        neighbourhoods (default False: the n best simplices; on the Jones functions the
+        spread batches needed more evaluations, benchmarks/results/batch_loss.md).
     """
 
     max_dim = 6
     dim_reason = "the Delaunay triangulation of the box starts from d! simplices"
 
-    def _configure_structure(self, *, jitter: float = 1e-3, **options: Any) -> None:
+    def _configure_structure(
+        self, *, jitter: float = 1e-3, spread: bool = False, **options: Any
+    ) -> None:
         super()._configure_structure(**options)
         if not (math.isfinite(float(jitter)) and 0.0 <= float(jitter) < 0.5):
             raise ViewplanValueError(f"option jitter must lie in [0, 0.5), got {jitter!r}")
+        if not isinstance(spread, bool):
+            raise ViewplanValueError(f"option spread must be True or False, got {spread!r}")
         self.jitter = float(jitter)
+        self.spread = spread
         d = self.dim
         self.tri = DelaunayTriangulation(np.zeros(d), np.ones(d))
         n_corners = 2**d
@@ -470,9 +480,14 @@ class DelaunaySearch(RegionSearch):
         gains[mixed] = p[mixed] * ordinary_gain + (1.0 - p[mixed]) * gains[mixed]
 
     def _touches(self, region: int, chosen: list[int]) -> bool:
+        """With ``spread``: whether the candidate of ``region`` lies within the ``dx``
+        (the distance to the nearest vertex) of one of the ``chosen`` candidates, or
+        theirs within its own: the two samples would refine the same neighbourhood."""
+        if not self.spread:
+            return False
         rows = self.tri.rows_of(np.asarray([region, *chosen], dtype=int))
-        verts = self._sx_verts[rows]
-        return bool(np.isin(verts[0], verts[1:]).any())
+        apart = np.linalg.norm(self._sx_cand[rows[1:]] - self._sx_cand[rows[0]], axis=1)
+        return bool(np.any(apart < np.maximum(self._sx_dx[rows[1:]], self._sx_dx[rows[0]])))
 
     def _model_data(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
         """The vertices' values and the triangulation's edges (pairs of vertex ids,
