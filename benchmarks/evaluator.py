@@ -25,6 +25,7 @@ from collections import defaultdict
 import numpy as np
 
 from viewplan.evaluation.evaluator import Evaluator
+from viewplan.geometry import polygons, projection
 from viewplan.geometry.transforms import look_at
 from viewplan.scene.io import demo_scene, scene_from_dict
 
@@ -106,6 +107,25 @@ def time_per_test(evaluator: Evaluator, cam2world: np.ndarray) -> dict[str, floa
     return {name: seconds / len(cam2world) for name, seconds in spent.items()}
 
 
+def time_per_test_many(evaluator: Evaluator, cam2world: np.ndarray) -> dict[str, float]:
+    """Mean CPU seconds per evaluation of ``evaluate_many(cam2world, full=True)`` in
+    each test it calls per candidate (the image and collision tests), and the rest:
+    the vectorised stages (IK and the cheap tests on the whole batch) plus the
+    cascade's bookkeeping."""
+    spent: dict[str, float] = defaultdict(float)
+    tests = evaluator.tests
+    evaluator.tests = [test if test.vectorised else _Timed(test, spent) for test in tests]
+    try:
+        start = time.process_time()
+        evaluator.evaluate_many(cam2world, full=True)
+        total = time.process_time() - start
+    finally:
+        evaluator.tests = tests
+    spent["batch stages + bookkeeping"] = total - sum(spent.values())
+    spent["total"] = total
+    return {name: seconds / len(cam2world) for name, seconds in spent.items()}
+
+
 class _Timed:
     """A view test that adds the seconds each call takes to ``spent[name]``."""
 
@@ -122,21 +142,38 @@ class _Timed:
         return result
 
 
+def compiled_kernels() -> set[tuple[str, str]]:
+    """(file name ending, function name) of the numba kernels of the image tests."""
+    from numba.core.registry import CPUDispatcher
+
+    kernels = set()
+    for module in (polygons, projection):
+        for name, value in vars(module).items():
+            if isinstance(value, CPUDispatcher):
+                kernels.add((module.__file__ or "", name))
+    return kernels
+
+
 def floor_per_evaluation(evaluator: Evaluator, cam2world: np.ndarray) -> dict[str, float]:
     """CPU seconds per full evaluation of ``evaluate_many(cam2world, full=True)`` spent
-    in the raw GEOS and fcl work: the own time of shapely's API functions (they only
-    check arguments and call GEOS; its ``decorators`` wrapper excluded) and of the two
-    methods of :class:`~viewplan.geometry.collision.CollisionWorld` that call fcl
-    (``check``, ``self_contacts``). This is the floor no Python around that work can
-    beat. Measured with cProfile (whose overhead falls on the Python frames; the
-    profiled total is reported beside it)."""
+    in compiled work: the numba kernels of the image tests (polygons, projection; their
+    own time under the profiler, which numba's dispatcher reports), the own time of
+    shapely's API functions (they only check arguments and call GEOS; its
+    ``decorators`` wrapper excluded; drawing only, ~0 here) and of the two methods of
+    :class:`~viewplan.geometry.collision.CollisionWorld` that call fcl (``check``,
+    ``self_contacts``). This is the floor no Python around that work can beat.
+    Measured with cProfile (whose overhead falls on the Python frames; the profiled
+    total is reported beside it)."""
+    kernels = compiled_kernels()
     profile = cProfile.Profile(time.process_time)
     start = time.process_time()
     profile.runcall(evaluator.evaluate_many, cam2world, full=True)
     total = time.process_time() - start
-    floor = {"shapely (GEOS)": 0.0, "fcl": 0.0}
+    floor = {"kernels (numba)": 0.0, "shapely (GEOS)": 0.0, "fcl": 0.0}
     for (filename, _, function), (_, _, own, _, _) in pstats.Stats(profile).stats.items():
-        if "/shapely/" in filename and not filename.endswith("decorators.py"):
+        if (filename, function) in kernels:
+            floor["kernels (numba)"] += own
+        elif "/shapely/" in filename and not filename.endswith("decorators.py"):
             floor["shapely (GEOS)"] += own
         elif filename.endswith("geometry/collision.py") and function in ("check", "self_contacts"):
             floor["fcl"] += own
@@ -179,12 +216,20 @@ def main() -> None:
     print(f"evaluate_many with early discard: {rate:,.0f} evaluations/s per CPU second")
 
     floor = floor_per_evaluation(evaluator, poses[:1000])
-    raw = floor["shapely (GEOS)"] + floor["fcl"]
+    raw = floor["kernels (numba)"] + floor["shapely (GEOS)"] + floor["fcl"]
     print(
-        "floor: raw GEOS + fcl work inside evaluate_many(full=True), CPU us per evaluation: "
+        "floor: compiled (numba kernels, GEOS, fcl) work inside evaluate_many(full=True), "
+        "CPU us per evaluation: "
         + ", ".join(f"{name} {1e6 * seconds:.0f}" for name, seconds in floor.items())
         + f"; floor {1e6 * raw:.0f} us = {1 / raw:,.0f} evaluations/s at most"
     )
+    print(
+        "time per test in evaluate_many(full=True) (CPU us per evaluation, mean over 2000, "
+        "best run):"
+    )
+    runs = [time_per_test_many(evaluator, poses) for _ in range(args.repeat)]
+    for name in runs[0]:
+        print(f"  {name:28s} {1e6 * min(run[name] for run in runs):8.1f}")
     print("time per test in evaluate (CPU us per call, mean over 500 full cascades, best run):")
     runs = [time_per_test(evaluator, poses[:500]) for _ in range(args.repeat)]
     for name in runs[0]:

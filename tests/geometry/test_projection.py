@@ -163,4 +163,5 @@ def test_stacked_hull_silhouettes_equal_one_at_a_time_and_skip_far_or_hidden_one
     assert index.tolist() == [0, 1]
     for slot, which in enumerate(index):
         points = hulls.vertices[hulls.owner == which]
-        assert outlines[slot].symmetric_difference(silhouette(points, K, 0.01)).area < 1e-6
+        outline = shapely.Polygon(outlines[slot])
+        assert outline.symmetric_difference(silhouette(points, K, 0.01)).area < 1e-6

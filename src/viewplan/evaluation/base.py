@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
 
-from viewplan.geometry.projection import clip_to_image, silhouette
+from viewplan.geometry.projection import outline_polygon, task_outlines
 
 if TYPE_CHECKING:
     import shapely
@@ -29,7 +29,9 @@ if TYPE_CHECKING:
 @dataclass(frozen=True)
 class TestResult:
     """badness : >= 0, unweighted (0 ideal, 1 marginal). detail : JSON-ready facts,
-    except for shapely geometries, which :meth:`Evaluation.to_dict` converts."""
+    except for geometries (shapely, or lazy
+    :class:`~viewplan.geometry.polygons.PolygonUnion`), which :meth:`Evaluation.to_dict`
+    converts."""
 
     __test__ = False  # not a pytest test class
 
@@ -186,14 +188,35 @@ class Context:
         return (self.workcell.task_vertices - cam2world[:3, 3]) @ cam2world[:3, :3]
 
     @cached_property
-    def task_polygon(self) -> shapely.Polygon:
-        """Task convex hull image (pixels), near-plane clipped, not image clipped."""
-        return silhouette(self.task_cam, self.workcell.camera_matrix, self.workcell.z_near)
+    def task_outlines(self) -> tuple[np.ndarray, np.ndarray]:
+        """(m, 2) counter-clockwise task convex hull image (pixels), near-plane clipped
+        (m < 3: nothing of it in front), and (p, 2) its part inside the image; set by
+        ``evaluate_many`` from its batch."""
+        workcell = self.workcell
+        whole, visible = task_outlines(
+            self.task_cam[None], workcell.camera_matrix, workcell.z_near, workcell.image_size
+        )
+        return whole[0], visible[0]
 
-    @cached_property
-    def visible_task_polygon(self) -> shapely.Geometry:
-        """The part of :attr:`task_polygon` inside the image (pixels)."""
-        return clip_to_image(self.task_polygon, self.workcell.image_size)
+    @property
+    def task_outline(self) -> np.ndarray:
+        """(m, 2) the task's image, not image clipped (see :attr:`task_outlines`)."""
+        return self.task_outlines[0]
+
+    @property
+    def visible_task_outline(self) -> np.ndarray:
+        """(p, 2) the part of :attr:`task_outline` inside the image (pixels)."""
+        return self.task_outlines[1]
+
+    @property
+    def task_polygon(self) -> shapely.Polygon:
+        """:attr:`task_outline` as a shapely polygon (for drawing and checks)."""
+        return outline_polygon(self.task_outline)
+
+    @property
+    def visible_task_polygon(self) -> shapely.Polygon:
+        """:attr:`visible_task_outline` as a shapely polygon."""
+        return outline_polygon(self.visible_task_outline)
 
     @cached_property
     def branch_link2world(self) -> np.ndarray:

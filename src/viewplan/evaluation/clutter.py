@@ -7,16 +7,16 @@ task's visible silhouette area wide (a mitred outward offset of the convex silho
 badness = clutter_fraction. 0: clean background and surround. 1: clutter as large as
 the task's own image. Supports, fixtures and bins (always behind or around the task)
 given ``clutter: false`` are no clutter but still occlude; ``occludes: false`` leaves an
-object out of both.
+object out of both. The ``clutter`` names are the clutter objects whose silhouette
+covers some (nonzero) area of the surround (task and band).
 """
 
 from __future__ import annotations
 
-import shapely
-
 from viewplan.evaluation.base import Context, TestResult, ViewTest
-from viewplan.evaluation.overlap import image_overlap, union_area
+from viewplan.evaluation.overlap import image_overlap
 from viewplan.evaluation.registry import register
+from viewplan.geometry.polygons import clutter_areas
 
 
 @register("clutter")
@@ -31,11 +31,16 @@ class Clutter(ViewTest):
             return TestResult(0.0, {"clutter_fraction": 0.0, "clutter": []})
         clutters = analysis.clutters
         touching = (analysis.overlap_areas > 0) & clutters
-        behind_area = union_area(analysis.overlaps[touching & ~analysis.in_front])
-        surround = shapely.buffer(analysis.task, analysis.margin, join_style="mitre")
-        near = clutters & shapely.intersects(analysis.silhouettes, surround)
-        band = shapely.difference(surround, analysis.task)  # the ring around the task
-        around_area = union_area(shapely.intersection(analysis.silhouettes[near], band))
+        silhouettes, overlaps = analysis.silhouettes, analysis.overlaps
+        behind_area, around_area, near = clutter_areas(
+            silhouettes.vertices,
+            silhouettes.offsets,
+            overlaps.vertices,
+            overlaps.offsets,
+            analysis.surround,
+            clutters,
+            touching & ~analysis.in_front,
+        )
         fraction = (behind_area + around_area) / analysis.task_area
         names = [name for name, hit in zip(analysis.names, near, strict=True) if hit]
         detail = {

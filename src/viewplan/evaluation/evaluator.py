@@ -34,6 +34,7 @@ from viewplan.evaluation.base import CandidateBatch, Context, TestResult, ViewTe
 from viewplan.evaluation.kinematics import Kinematics
 from viewplan.evaluation.registry import view_tests
 from viewplan.evaluation.workcell import Workcell
+from viewplan.geometry.projection import task_outlines
 from viewplan.robots import RobotModel, build_robot
 from viewplan.scene.model import Scene
 
@@ -102,6 +103,7 @@ class Evaluator:
         self.workcell = Workcell(scene, robots)
         self.tests: list[ViewTest] = [test(self.workcell) for test in view_tests()]
         self.cheap_tests = [test for test in self.tests if test.vectorised]
+        self._binary = [test.name for test in self.tests if test.binary]
 
     def evaluate(
         self, cam2world=None, *, flange2world=None, joints=None, full: bool = False
@@ -130,16 +132,28 @@ class Evaluator:
         kinematics = next(test for test in self.tests if isinstance(test, Kinematics))
         settled = kinematics.settle_batch(batch)
         measured = {
-            test.name: test.measure(batch) for test in self.cheap_tests if test is not kinematics
+            test.name: {key: values.tolist() for key, values in test.measure(batch).items()}
+            for test in self.cheap_tests
+            if test is not kinematics
         }
         evaluations = []
-        task_cam = batch.task_cam
+        task_cam, workcell = batch.task_cam, self.workcell
+        whole, visible = task_outlines(
+            task_cam, workcell.camera_matrix, workcell.z_near, workcell.image_size
+        )
+        world2cam = np.zeros_like(cam2world)
+        world2cam[:, :3, :3] = np.swapaxes(cam2world[:, :3, :3], 1, 2)
+        world2cam[:, :3, 3] = -np.einsum("nij,nj->ni", world2cam[:, :3, :3], cam2world[:, :3, 3])
+        world2cam[:, 3, 3] = 1.0
         for index, pose in enumerate(cam2world):
             context = Context(self.workcell, pose)
-            context.task_cam = task_cam[index]  # seeds the cached property
+            # seed the cached properties
+            context.task_cam, context.world2cam = task_cam[index], world2cam[index]
+            context.task_outlines = (whole[index], visible[index])
             known = {kinematics.name: settled(context, index)}
             for name, values in measured.items():
-                known[name] = ViewTest.result_at(values, index)
+                detail = {key: column[index] for key, column in values.items()}
+                known[name] = TestResult(detail.pop("badness"), detail)
             evaluations.append(self._cascade(context, full, known))
         return evaluations
 
@@ -172,7 +186,7 @@ class Evaluator:
                     details[test.name] = result.detail
             total = sum(breakdown.values())
             discarded_at = None if full else self._passes_cutoff_at(breakdown)
-        binary = [test.name for test in self.tests if test.binary]
+        binary = self._binary
         feasible = all(name in raw for name in binary) and all(
             raw[name] < self.settings.infeasible for name in binary
         )
@@ -218,15 +232,15 @@ def _pose_stack(cam2world) -> np.ndarray:
 
 
 def _json_ready(value: Any) -> Any:
-    """``value`` with numpy arrays, numpy scalars, shapely geometries and non-finite
-    floats turned into JSON types."""
+    """``value`` with numpy arrays, numpy scalars, geometries (anything with a
+    ``__geo_interface__``) and non-finite floats turned into JSON types."""
     if isinstance(value, dict):
         return {str(key): _json_ready(item) for key, item in value.items()}
     if isinstance(value, list | tuple):
         return [_json_ready(item) for item in value]
     if isinstance(value, np.ndarray):
         return _json_ready(value.tolist())
-    if isinstance(value, shapely.Geometry):
+    if hasattr(value, "__geo_interface__"):  # shapely geometries, PolygonUnion
         return _json_ready(shapely.geometry.mapping(value))
     if isinstance(value, np.generic):
         return _json_ready(value.item())

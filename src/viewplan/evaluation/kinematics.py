@@ -89,11 +89,18 @@ class Kinematics(ViewTest):
         which fills candidate i's ``context`` (made from ``batch.cam2world[i]``) and
         gives the result :meth:`__call__` would."""
         flange2world, solutions, valid, deficit, out_of_reach = self._ik(batch)
+        # The link frames of every candidate's branches, in one call.
+        robot = self.workcell.camera_robot
+        frames = robot.link_frames(solutions[valid]) if valid.any() else None
+        first = np.concatenate([[0], np.cumsum(valid.sum(axis=1))])
 
         def settle(context: Context, index: int) -> TestResult:
             context.flange2world = flange2world[index]
             shortfall_of = (deficit[index], out_of_reach[index])
-            return self._settle(context, solutions[index], valid[index], shortfall_of)
+            result = self._settle(context, solutions[index], valid[index], shortfall_of)
+            if frames is not None:
+                context.branch_link2world = frames[first[index] : first[index + 1]]
+            return result
 
         return settle
 

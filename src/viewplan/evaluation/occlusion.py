@@ -4,17 +4,19 @@ occluded_fraction = area(union of front objects' overlaps with the task) / area(
 see :mod:`viewplan.evaluation.overlap` for the depth rule. badness =
 (occluded_fraction / 0.1)^2. 0: unoccluded. 1: 10 % hidden. 100: wholly hidden.
 The object whose parts in front overlap the task most (summed) is the
-``worst_occluder``.
+``worst_occluder``. The detail's ``occluded_polygon`` is that union (a
+:class:`~viewplan.geometry.polygons.PolygonUnion`: exact area, its shapely geometry built
+when drawn or written).
 """
 
 from __future__ import annotations
 
 import numpy as np
-import shapely
 
 from viewplan.evaluation.base import Context, TestResult, ViewTest
 from viewplan.evaluation.overlap import image_overlap
 from viewplan.evaluation.registry import register
+from viewplan.geometry.polygons import PolygonUnion
 
 MARGINAL_OCCLUDED_FRACTION = 0.1
 
@@ -30,14 +32,13 @@ class Occlusion(ViewTest):
         front = np.flatnonzero(analysis.in_front)
         if len(front) == 0:
             return TestResult(0.0, {"occluded_fraction": 0.0, "worst_occluder": None})
-        overlaps = analysis.overlaps[front]
-        covered = overlaps[0] if len(front) == 1 else shapely.union_all(overlaps)
-        fraction = min(covered.area / analysis.task_area, 1.0)
+        covered = analysis.overlaps.union_area(analysis.in_front)
+        fraction = min(covered / analysis.task_area, 1.0)
         areas = analysis.area_by_name(front)
         detail = {
             "occluded_fraction": fraction,
             "worst_occluder": max(areas, key=areas.__getitem__),
             "occluders": list(areas),
-            "occluded_polygon": covered,
+            "occluded_polygon": PolygonUnion(analysis.overlaps, covered, analysis.in_front),
         }
         return TestResult((fraction / MARGINAL_OCCLUDED_FRACTION) ** 2, detail)

@@ -15,10 +15,12 @@ line of sight then meets the part's half-space first. Otherwise it lies behind t
 and counts as clutter. For convex parts disjoint from the task (triangles always are,
 unless they cut into it) this is exact.
 
-Only objects whose projected bounding box comes within the clutter margin of the
-task's visible silhouette get polygons built, all in one vectorised shapely call; a
-non-convex object's triangles only when its hull's outline meets the task's clutter
-band.
+Only objects whose projected bounding box meets the box of the task's surround (its
+visible silhouette offset by the clutter margin, mitred) get polygons built; a
+non-convex object's triangles only when its hull's outline covers some of that
+surround. Every polygon is convex and handled by the compiled kernels of
+:mod:`viewplan.geometry.polygons` (exact areas, also of unions); shapely geometries
+are built only for drawing and JSON (:class:`~viewplan.geometry.polygons.PolygonUnion`).
 """
 
 from __future__ import annotations
@@ -28,10 +30,16 @@ from types import SimpleNamespace
 from typing import cast
 
 import numpy as np
-import shapely
 
 from viewplan.evaluation.base import Context
-from viewplan.geometry.projection import EMPTY, hull_silhouettes, triangle_silhouettes
+from viewplan.geometry.polygons import (
+    MITRE_LIMIT,
+    ConvexPolygons,
+    hulls_and_overlaps,
+    mitre_offset,
+    polygon_area,
+)
+from viewplan.geometry.projection import silhouette_points, triangle_silhouettes
 from viewplan.geometry.separation import triangle_planes
 from viewplan.geometry.transforms import transform_points
 
@@ -40,20 +48,22 @@ from viewplan.geometry.transforms import transform_points
 class ImageOverlap:
     """Image-plane relations of the task and the parts near it (pixels).
 
-    task : visible task silhouette; task_area : its area (pixels^2).
-    margin : clutter band width (pixels).
-    names, owners (image-object index), silhouettes, overlaps (silhouette ∩ task),
-        overlap_areas, in_front, clutters (the owner counts as clutter) : one entry
-        per part near the task.
+    task : (t, 2) visible task silhouette, counter-clockwise; task_area : its area
+        (pixels^2). margin : clutter band width (pixels). surround : (s, 2) the task
+        offset by ``margin`` with mitred corners (the band is surround minus task).
+    names, owners (image-object index), overlap_areas, in_front, clutters (the owner
+        counts as clutter) : one entry per part near the task; silhouettes, overlaps
+        (silhouette ∩ task) : the same parts' convex polygons.
     """
 
-    task: shapely.Geometry
+    task: np.ndarray
     task_area: float
     margin: float = 0.0
+    surround: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     names: list[str] = field(default_factory=list)
     owners: np.ndarray = field(default_factory=lambda: np.empty(0, int))
-    silhouettes: np.ndarray = field(default_factory=lambda: np.empty(0, object))
-    overlaps: np.ndarray = field(default_factory=lambda: np.empty(0, object))
+    silhouettes: ConvexPolygons = field(default_factory=ConvexPolygons.empty)
+    overlaps: ConvexPolygons = field(default_factory=ConvexPolygons.empty)
     overlap_areas: np.ndarray = field(default_factory=lambda: np.empty(0))
     in_front: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
     clutters: np.ndarray = field(default_factory=lambda: np.empty(0, bool))
@@ -70,51 +80,65 @@ class ImageOverlap:
 def image_overlap(context: Context) -> ImageOverlap:
     """The :class:`ImageOverlap` of ``context`` (use via ``context.shared``)."""
     workcell = context.workcell
-    task = context.visible_task_polygon
-    analysis = ImageOverlap(task, float(task.area))
-    if analysis.task_area <= 0:
-        return analysis
-    analysis.margin = workcell.settings.clutter_margin * np.sqrt(analysis.task_area)
-    bounds = np.asarray(task.bounds) + analysis.margin * np.array([-1.0, -1.0, 1.0, 1.0])
+    task = context.visible_task_outline
+    task_area = polygon_area(task)
+    if task_area <= 0:
+        return ImageOverlap(task, task_area)
+    margin = workcell.settings.clutter_margin * np.sqrt(task_area)
+    surround = mitre_offset(task, margin, MITRE_LIMIT)
     camera_position = cast(np.ndarray, context.cam2world)[:3, 3]
     static, link2world = workcell.static_objects, context.link2world()
     if link2world is None:
-        objects, vertices = static, static.vertices
+        objects, moving = static, None
     else:
         objects = workcell.all_objects
-        own_world = workcell.own_vertices_world(link2world)
-        vertices = np.concatenate([static.vertices, own_world])
-    points_cam = transform_points(context.world2cam, vertices)
-    index, outlines = hull_silhouettes(
-        points_cam, objects, workcell.camera_matrix, workcell.z_near, bounds
+        own_objects = workcell.own_objects
+        moving = (own_objects.vertices, workcell.own_object_links[own_objects.owner], link2world)
+    index, points, offsets = silhouette_points(
+        static.vertices,
+        context.world2cam,
+        objects,
+        workcell.camera_matrix,
+        workcell.z_near,
+        surround,
+        moving,
     )
+    hull_vertices, hull_offsets, clipped, clipped_offsets, overlap_areas = hulls_and_overlaps(
+        points, offsets, task
+    )
+    outlines = ConvexPolygons(hull_vertices, hull_offsets)
+    overlaps = ConvexPolygons(clipped, clipped_offsets)
     concave = workcell.concave[index]
-    # A non-convex object's triangles image inside its hull's outline: none of them can
-    # touch the task or its clutter band (the same mitred surround the clutter test
-    # draws) unless that outline does.
-    facetted = index[concave]
-    if len(facetted):
-        surround = shapely.buffer(task, analysis.margin, join_style="mitre")
-        facetted = facetted[shapely.intersects(outlines[concave], surround)]
-    facets = _facet_parts(context, facetted, link2world, bounds)
-    owners = np.concatenate([index[~concave], facets.owner])
-    analysis.owners = owners
-    analysis.names = [objects.names[i] for i in owners]
-    analysis.clutters = workcell.clutters[owners]
-    analysis.silhouettes = np.concatenate([outlines[~concave], facets.outlines])
-    # The predicate is far cheaper than an overlay; only touching pairs get one.
-    analysis.overlaps = np.full(len(owners), EMPTY, dtype=object)
-    low, high = np.asarray(task.bounds[:2]), np.asarray(task.bounds[2:])
-    boxes = shapely.bounds(analysis.silhouettes)  # (m, 4): only overlapping boxes may touch
-    maybe = np.all((boxes[:, 2:] >= low) & (boxes[:, :2] <= high), axis=1)
-    touching = np.zeros(len(owners), dtype=bool)
-    touching[maybe] = shapely.intersects(analysis.silhouettes[maybe], task)
-    analysis.overlaps[touching] = shapely.intersection(analysis.silhouettes[touching], task)
-    analysis.overlap_areas = shapely.area(analysis.overlaps)
+    hulls = len(index)
+    if concave.any():
+        # A non-convex object's triangles image inside its hull's outline: none of them
+        # can touch the task or its clutter band unless that outline does.
+        facetted = index[concave]
+        facetted = facetted[outlines.select(concave).clipped(surround).areas() > 0]
+        bounds = np.concatenate([surround.min(axis=0), surround.max(axis=0)])
+        facets = _facet_parts(context, facetted, link2world, bounds)
+        outlines = outlines.select(~concave).concat(facets.outlines)
+        overlaps = outlines.clipped(task)
+        overlap_areas = overlaps.areas()
+        hulls = int(np.count_nonzero(~concave))
+        owners = np.concatenate([index[~concave], facets.owner])
+    else:
+        owners = index
+    analysis = ImageOverlap(
+        task,
+        task_area,
+        margin,
+        surround,
+        names=[objects.names[i] for i in owners],
+        owners=owners,
+        silhouettes=outlines,
+        overlaps=overlaps,
+        overlap_areas=overlap_areas,
+        in_front=np.zeros(len(owners), dtype=bool),
+        clutters=workcell.clutters[owners],
+    )
     covering = analysis.overlap_areas > 0
-    hulls = np.count_nonzero(~concave)
     own = owners >= len(static.names)
-    analysis.in_front = np.zeros(len(owners), dtype=bool)
     hit = np.flatnonzero(covering[:hulls] & ~own[:hulls])
     analysis.in_front[hit] = (
         workcell.static_plane_normals[owners[hit]] @ camera_position
@@ -126,17 +150,9 @@ def image_overlap(context: Context) -> ImageOverlap:
             owners[slot] - len(static.names), cast(np.ndarray, link2world)
         )
         analysis.in_front[slot] = normal @ camera_position > offset
-    analysis.in_front[hulls:] = facets.normals @ camera_position > facets.offsets
+    if hulls < len(owners):
+        analysis.in_front[hulls:] = facets.normals @ camera_position > facets.offsets
     return analysis
-
-
-def union_area(geometries: np.ndarray) -> float:
-    """Area of the union of an array of geometries (pixels^2); 0 for none."""
-    if len(geometries) == 0:
-        return 0.0
-    if len(geometries) == 1:
-        return float(geometries[0].area)
-    return float(shapely.union_all(geometries).area)
 
 
 def _facet_parts(context: Context, chosen: np.ndarray, link2world, bounds) -> SimpleNamespace:
@@ -146,7 +162,7 @@ def _facet_parts(context: Context, chosen: np.ndarray, link2world, bounds) -> Si
     workcell = context.workcell
     parts = SimpleNamespace(
         owner=np.empty(0, int),
-        outlines=np.empty(0, object),
+        outlines=ConvexPolygons.empty(),
         normals=np.empty((0, 3)),
         offsets=np.empty(0),
     )

@@ -63,7 +63,7 @@ def project_mesh(mesh, world2cam, camera_matrix, name="", colour=""):
         triangles = triangles[toward < 0]
     triangles_cam = transform_points(world2cam, triangles.reshape(-1, 3)).reshape(-1, 3, 3)
     _, outlines = triangle_silhouettes(triangles_cam, camera_matrix, Z_NEAR)
-    polygon = shapely.union_all(outlines) if len(outlines) else shapely.Polygon()
+    polygon = shapely.union_all(outlines.geometries()) if len(outlines) else shapely.Polygon()
     if polygon.is_empty or polygon.area <= 0:
         return None
     return ImageRegion(name, colour, polygon, float(triangles_cam[..., 2].max()))
@@ -111,6 +111,7 @@ def draw_predicted(ax, scene, evaluation, solids, task_world) -> None:
 
     if task is not None:
         hidden = evaluation.details.get("occlusion", {}).get("occluded_polygon")
+        hidden = None if hidden is None else hidden.geometry
         visible = task.polygon if hidden is None else task.polygon.difference(hidden)
         patch = polygon_patch(
             visible.intersection(window),
