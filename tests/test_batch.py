@@ -241,3 +241,27 @@ def test_sigint_mid_batch_is_one_line_130_and_only_whole_plan_folders(tmp_path, 
     for name in folders:
         assert sorted(p.name for p in (out / name).iterdir()) == sorted(OUTPUT_FILES)
         assert json.loads((out / name / "result.json").read_text())["evaluations"] == 150
+
+
+def test_a_signal_just_after_a_plan_folder_is_written_still_lists_that_plan(
+    folder, tmp_path, monkeypatch, capsys
+):
+    """The race the subprocess test above can hit: the signal lands after a plan's
+    folder is in place but before its row is recorded; the summary must still list it."""
+    import viewplan.render.outputs as outputs
+    from viewplan.entry import main as entry_main
+
+    write_files = outputs.write_files
+
+    def write_then_signal(files, out):
+        written = write_files(files, out)
+        os.kill(os.getpid(), signal.SIGINT)
+        return written
+
+    monkeypatch.setattr(outputs, "write_files", write_then_signal)
+    out = tmp_path / "out"
+    flags = ["--method", "sobol", "--max-evals", "8", "--workers", "1", "--no-pictures"]
+    assert entry_main(["batch", str(folder), *flags, "--out", str(out), "--quiet"]) == 130
+    assert "1 of 3 plans finished" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["a", "summary.csv", "summary.json"]
+    assert [row["name"] for row in json.loads((out / "summary.json").read_text())] == ["a"]

@@ -29,10 +29,27 @@ def start(*args, cwd, hook=None):
     )
 
 
+def wait_for_handlers(process, timeout=60.0):
+    """Wait until ``process`` has viewplan's signal handlers: it catches SIGTERM (Linux:
+    SigCgt in /proc; Python itself catches only SIGINT, and the CLI sets SIGTERM's
+    handler after SIGINT's). Before that a signal meets Python's own start-up (the
+    site module), which is not viewplan's to handle."""
+    status = Path(f"/proc/{process.pid}/status")
+    deadline = time.monotonic() + timeout
+    while process.poll() is None and time.monotonic() < deadline:
+        if not status.exists():
+            time.sleep(0.3)  # no /proc: a generous wait instead
+            return
+        caught = next(line for line in status.read_text().splitlines() if line.startswith("SigCgt"))
+        if int(caught.split()[1], 16) >> (signal.SIGTERM - 1) & 1:
+            return
+        time.sleep(0.005)
+
+
 @pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM])
 def test_signal_at_start_up_gives_one_line_and_130(number, tmp_path):
     process = start("demo", "--max-evals", "100000", "--quiet", cwd=tmp_path)
-    time.sleep(0.3)  # inside the imports or the scene load
+    wait_for_handlers(process)  # then the signal lands in the imports or the scene load
     process.send_signal(number)
     out, err = process.communicate(timeout=120)
     assert process.returncode in (0, 130), err

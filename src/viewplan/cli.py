@@ -528,6 +528,7 @@ def _run_batch(args) -> int:
     import time
 
     from viewplan import batch
+    from viewplan.interrupts import deferred_interrupts
     from viewplan.render.outputs import check_out, write_files
 
     out = None if args.out is None else check_out(args.out)
@@ -553,10 +554,11 @@ def _run_batch(args) -> int:
     start = time.perf_counter()
 
     def done(row, files) -> None:
-        if out is not None and files is not None:
-            write_files(files, out / row["name"])
-            counts["written"] += 1
-        finished[row["name"]] = row  # only once its folder is whole
+        with deferred_interrupts():  # a plan's folder and its row go in together
+            if out is not None and files is not None:
+                write_files(files, out / row["name"])
+                counts["written"] += 1
+            finished[row["name"]] = row
         counts["failed"] += not row["feasible"]
         if progress is not None:
             seconds = time.perf_counter() - start
@@ -596,14 +598,16 @@ def _run_batch(args) -> int:
 def _write_summary(out, rows) -> None:
     """summary.csv and summary.json in ``out``, each replaced whole (temp file, rename)."""
     from viewplan import batch
+    from viewplan.interrupts import deferred_interrupts
 
     for name, text in (
         ("summary.csv", batch.summary_csv(rows)),
         ("summary.json", batch.summary_json(rows) + "\n"),
     ):
         staged = out / f".{name}.viewplan-{os.getpid()}"
-        staged.write_text(text)
-        os.replace(staged, out / name)
+        with deferred_interrupts():  # no temp file is left behind
+            staged.write_text(text)
+            os.replace(staged, out / name)
 
 
 def format_summary(rows) -> str:

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 from viewplan.errors import OutputError
+from viewplan.interrupts import deferred_interrupts
 from viewplan.render.convergence import render_convergence
 from viewplan.render.figures import save_figure
 from viewplan.render.predicted import render_predicted
@@ -185,11 +186,12 @@ def _publish(out, names, write) -> list[Path]:
             raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), given)
         out.parent.mkdir(parents=True, exist_ok=True)
         remove_stale_staging(out)
-        staging = Path(tempfile.mkdtemp(prefix=_staging_prefix(out), dir=out.parent))
+        with deferred_interrupts():  # the folder exists only with its owner file in it
+            staging = Path(tempfile.mkdtemp(prefix=_staging_prefix(out), dir=out.parent))
+            (staging / OWNER_FILE).write_text(f"{os.getpid()}\n")
     except OSError as error:
         raise OutputError(f"--out {given}: {error.strerror or error}") from None
     try:
-        (staging / OWNER_FILE).write_text(f"{os.getpid()}\n")
         staged = staging / "new"
         staged.mkdir()
         write(staged)
@@ -202,7 +204,8 @@ def _publish(out, names, write) -> list[Path]:
             raise
         raise OutputError(f"--out {given}: cannot write: {error.strerror or error}") from None
     finally:
-        shutil.rmtree(staging, ignore_errors=True)
+        with deferred_interrupts():  # a signal here would leave half a staging folder
+            shutil.rmtree(staging, ignore_errors=True)
     return [out / name for name in names]
 
 
