@@ -53,3 +53,20 @@ def test_six_dimensions_spend_32_samples_per_refinement():
     assert 32 <= len(second) <= 1000
     result = minimize(sphere, [(0, 1)] * 6, "tree", max_evals=600, rng=0)
     assert result.fun < sphere(np.full(6, 0.5))
+
+
+def test_the_region_count_is_kept_not_recounted():
+    """diagnostics()['regions'] (read by callbacks, so O(1)) equals a scan of the boxes
+    for alive complete ones after every batch, in 2-D and 3-D."""
+    for dim in (2, 3):
+        driver = get_method("tree")([(0.0, 1.0)] * dim, rng=0)
+        scans = []
+
+        def check(result, driver=driver, scans=scans):
+            n = driver._n_boxes
+            alive = np.flatnonzero(driver._box_alive[:n] & driver._box_complete[:n])
+            scans.append((result.info["regions"], alive.size))
+
+        driver.run(lambda x: float(np.sum((x - 0.3) ** 2)), max_evals=400, callback=check)
+        assert len(scans) > 50 and scans[-1][1] > 1
+        assert all(kept == scanned for kept, scanned in scans)

@@ -58,6 +58,7 @@ class TreeSearch(RegionSearch):
         self._box_alive = np.zeros(64, dtype=bool)
         self._box_complete = np.zeros(64, dtype=bool)
         self._n_boxes = 0
+        self._n_regions = 0  # alive complete boxes: what _alive_regions lists
         # boxes whose corners are not all evaluated: a count of the unknown corners per
         # box and, per unknown vertex, the boxes waiting on it (no scan of the boxes)
         self._box_missing = np.zeros(64, dtype=np.int64)
@@ -70,6 +71,9 @@ class TreeSearch(RegionSearch):
     def _alive_regions(self) -> np.ndarray:
         n = self._n_boxes
         return np.flatnonzero(self._box_alive[:n] & self._box_complete[:n])
+
+    def _region_count(self) -> int:
+        return self._n_regions
 
     def _is_alive(self, region: int) -> bool:
         return bool(self._box_alive[region])
@@ -131,6 +135,7 @@ class TreeSearch(RegionSearch):
 
     def _bisect(self, box: int) -> None:
         """Replace ``box`` by its two halves across its longest side (if it has room)."""
+        self._n_regions -= int(self._box_alive[box] and self._box_complete[box])
         self._box_alive[box] = False
         lo, hi = self._box_lo[box], self._box_hi[box]
         axis = int(np.argmax(hi - lo))
@@ -168,6 +173,7 @@ class TreeSearch(RegionSearch):
             self._ready = []
             self._n_waiting -= len(known)
             self._box_complete[known] = True
+            self._n_regions += int(np.count_nonzero(self._box_alive[known]))
         return known
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
