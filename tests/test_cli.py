@@ -479,12 +479,10 @@ def test_a_closed_stdout_still_writes_the_out_folder(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == sorted(OUTPUT_FILES)
 
 
-def test_the_console_script_freezes_the_heap_after_main_and_exits_with_its_status(monkeypatch):
+def test_the_console_script_exits_with_the_status_of_main(monkeypatch):
     from viewplan import entry
 
-    calls = []
-    monkeypatch.setattr(entry, "main", lambda: calls.append("main") or 3)
-    monkeypatch.setattr(entry.gc, "freeze", lambda: calls.append("freeze"))
+    monkeypatch.setattr(entry, "main", lambda: 3)
     with pytest.raises(SystemExit) as exit_:
         entry.run()
-    assert exit_.value.code == 3 and calls == ["main", "freeze"]
+    assert exit_.value.code == 3

@@ -12,7 +12,6 @@
 from __future__ import annotations
 
 import contextlib
-import gc
 import logging
 import signal
 import sys
@@ -65,12 +64,8 @@ def main(argv: list[str] | None = None) -> int:
 def run() -> None:
     """``viewplan`` console script (and ``python -m viewplan``): :func:`main`, then exit.
 
-    Before exiting, every object alive is moved out of the garbage collector's view
-    (:func:`gc.freeze`): the collections during interpreter shutdown would otherwise
-    walk everything numba, matplotlib and the meshes left behind, about 0.45 s of CPU
-    after ``viewplan demo --out``. Shutdown is otherwise the usual one (atexit
-    handlers, flushed streams). Not done by :func:`main`, which tests call in-process.
+    (Freezing the heap before exit, :func:`gc.freeze`, saved about 0.45 s of CPU of
+    shutdown collections, but the objects it keeps alive make native extensions built
+    with nanobind (manifold3d 2.3, a trimesh back-end) print leak reports on stderr.)
     """
-    status = main()
-    gc.freeze()
-    sys.exit(status)
+    sys.exit(main())

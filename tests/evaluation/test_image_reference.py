@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from shapely.geometry.polygon import orient  # shapely 2.0 has no orient_polygons (2.1)
 
 from viewplan.evaluation.evaluator import Evaluator
 from viewplan.geometry.polygons import MITRE_LIMIT
@@ -40,7 +41,7 @@ def hull_image(points_cam: np.ndarray, camera_matrix, z_near: float) -> shapely.
 
 def mitred(polygon: shapely.Polygon, distance: float) -> shapely.Geometry:
     """Exact mitred outward offset of a convex polygon, corners cut at MITRE_LIMIT."""
-    corners = np.asarray(shapely.orient_polygons(polygon).exterior.coords)[:-1]
+    corners = np.asarray(orient(polygon, 1.0).exterior.coords)[:-1]
     big = 1e6
     half_planes = []
     for i, start in enumerate(corners):

@@ -7,6 +7,8 @@ import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from shapely import affinity  # a submodule shapely 2.0 does not import itself
+from shapely.geometry.polygon import orient  # shapely 2.0 has no orient_polygons (2.1)
 
 from viewplan.geometry.polygons import (
     MITRE_LIMIT,
@@ -28,7 +30,7 @@ def reference_polygon(points) -> shapely.Geometry:
     """shapely's convex hull of ``points``, counter-clockwise (a Polygon, or a lower-
     dimensional geometry for degenerate sets)."""
     hull = shapely.convex_hull(shapely.multipoints(np.asarray(points, dtype=float)))
-    return shapely.orient_polygons(hull) if isinstance(hull, shapely.Polygon) else hull
+    return orient(hull, 1.0) if isinstance(hull, shapely.Polygon) else hull
 
 
 def outline(geometry: shapely.Geometry) -> np.ndarray:
@@ -77,17 +79,17 @@ def union_case(draw, sets):
         if kind == "copy":
             extra.append(shape)
         elif kind == "nested":
-            extra.append(shapely.affinity.scale(shape, 0.5, 0.5, origin=shape.exterior.coords[0]))
+            extra.append(affinity.scale(shape, 0.5, 0.5, origin=shape.exterior.coords[0]))
         elif kind == "shift":
             low_x, _, high_x, _ = shape.bounds
-            extra.append(shapely.affinity.translate(shape, high_x - low_x, 0.0))
+            extra.append(affinity.translate(shape, high_x - low_x, 0.0))
         elif kind == "halves":
             low_x, low_y, high_x, high_y = shape.bounds
             cut = draw(coordinate)
             for box in (shapely.box(-1e3, -1e3, cut, 1e3), shapely.box(cut, -1e3, 1e3, 1e3)):
                 half = shapely.intersection(shape, box)
                 if isinstance(half, shapely.Polygon) and not half.is_empty:
-                    extra.append(shapely.orient_polygons(half))
+                    extra.append(orient(half, 1.0))
     return shapes + extra
 
 
