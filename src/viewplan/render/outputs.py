@@ -181,17 +181,15 @@ def _publish(out, names, write) -> list[Path]:
     removed."""
     given = str(out)
     out = check_out(out)
+    staging = None
     try:
         if out.exists() and not out.is_dir():
             raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), given)
         out.parent.mkdir(parents=True, exist_ok=True)
         remove_stale_staging(out)
-        with deferred_interrupts():  # the folder exists only with its owner file in it
+        with deferred_interrupts():  # made with its owner file and known to `finally`
             staging = Path(tempfile.mkdtemp(prefix=_staging_prefix(out), dir=out.parent))
             (staging / OWNER_FILE).write_text(f"{os.getpid()}\n")
-    except OSError as error:
-        raise OutputError(f"--out {given}: {error.strerror or error}") from None
-    try:
         staged = staging / "new"
         staged.mkdir()
         write(staged)
@@ -202,10 +200,12 @@ def _publish(out, names, write) -> list[Path]:
     except OSError as error:
         if isinstance(error, OutputError):
             raise
-        raise OutputError(f"--out {given}: cannot write: {error.strerror or error}") from None
+        what = "" if staging is None else "cannot write: "
+        raise OutputError(f"--out {given}: {what}{error.strerror or error}") from None
     finally:
-        with deferred_interrupts():  # a signal here would leave half a staging folder
-            shutil.rmtree(staging, ignore_errors=True)
+        if staging is not None:
+            with deferred_interrupts():  # a signal here would leave half a staging folder
+                shutil.rmtree(staging, ignore_errors=True)
     return [out / name for name in names]
 
 
