@@ -22,6 +22,7 @@ import math
 import signal
 import tempfile
 import time
+import warnings
 from collections.abc import Callable, Generator, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -247,15 +248,17 @@ def _in_pool(jobs, options, workers: int, pictures: bool) -> Iterator[Finished]:
             process.terminate()
         for process in processes:
             process.join(5)
+        pool.shutdown(wait=True)  # its manager thread ends now, not in atexit (broken pipe)
         raise
     pool.shutdown()
 
 
 def _ignore_interrupts() -> None:
     """Pool workers leave Ctrl-C (sent to the whole terminal process group) and SIGTERM
-    to the parent, which stops them."""
+    to the parent, which stops them; library warnings are silenced as in the CLI."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    warnings.simplefilter("ignore")
 
 
 def _on_dask(jobs, options, scheduler: str, pictures: bool) -> Iterator[Finished]:
