@@ -22,11 +22,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from benchmarks.evaluator import time_per_test  # noqa: E402
+from benchmarks.evaluator import candidates, time_per_test  # noqa: E402
 from tests.robots.published import table_cell  # noqa: E402
 
 from viewplan.evaluation.evaluator import Evaluator  # noqa: E402
-from viewplan.geometry.transforms import look_at  # noqa: E402
 from viewplan.scene.io import scene_from_dict  # noqa: E402
 
 ARMS = ("ur5", "panda", "irb2400")
@@ -37,16 +36,6 @@ def builtin_cell() -> dict:
     scene["robots"] = [{"name": "puma560", "model": "puma560"}]
     scene["camera"]["robot"] = "puma560"
     return scene
-
-
-def views(evaluator: Evaluator, count: int, rng: np.random.Generator) -> np.ndarray:
-    """(count, 4, 4) look-at views of the task from 0.3-1.2 m, above the table."""
-    origin = evaluator.workcell.task_origin
-    direction = rng.normal(size=(count, 3))
-    direction[:, 2] = np.abs(direction[:, 2]) + 0.3
-    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
-    eyes = origin + direction * rng.uniform(0.3, 1.2, (count, 1))
-    return look_at(eyes, np.broadcast_to(origin, eyes.shape))
 
 
 def ik_table(n_poses: int, rng: np.random.Generator) -> None:
@@ -86,7 +75,7 @@ def main() -> None:
     base, per_test = None, {}
     for name, cell in cells.items():
         evaluator = Evaluator(scene_from_dict(cell))
-        poses = views(evaluator, args.evaluations, rng)
+        poses = candidates(evaluator, args.evaluations, rng)
         evaluator.evaluate(poses[0], full=True)  # compiled kernels loaded
         best = np.inf
         for _ in range(args.repeat):
