@@ -1,4 +1,4 @@
-"""Numerical IK of URDF arms: CPU cost per pose, success rate and accuracy.
+"""IK of URDF arms: CPU cost per pose, success rate and accuracy.
 
 Poses: FK of joint vectors uniform within the limits (so every pose is reachable
 within the limits). ``ik_batch`` is called one pose at a time, as the evaluator does;
@@ -28,13 +28,19 @@ from viewplan.robots.urdf import UrdfRobot  # noqa: E402
 
 
 def robots() -> dict[str, UrdfRobot]:
-    """The arms measured: the Panda (7R, numerical), the UR5 with numerical IK forced,
-    and the closed forms (UR5, arm6: UR-type; IRB 2400: spherical wrist)."""
+    """The arms measured: the Panda (7R) with numerical IK forced and with its closed
+    form (joint 7 sampled), the UR5 with numerical IK forced, and the 6R closed forms
+    (UR5, arm6: UR-type; IRB 2400: spherical wrist)."""
     panda, panda_flange, panda_srdf = PUBLISHED["panda"]
     ur5, ur5_flange, ur5_srdf = PUBLISHED["ur5"]
     irb, irb_flange, irb_srdf = PUBLISHED["irb2400"]
     return {
-        "panda (7R)": UrdfRobot(panda, flange_link=panda_flange, srdf=panda_srdf),
+        "panda numerical (closed_form=False)": UrdfRobot(
+            panda, flange_link=panda_flange, srdf=panda_srdf, closed_form=False
+        ),
+        "panda closed form (q7 sampled)": UrdfRobot(
+            panda, flange_link=panda_flange, srdf=panda_srdf
+        ),
         "ur5 numerical (closed_form=False)": UrdfRobot(
             ur5, flange_link=ur5_flange, srdf=ur5_srdf, closed_form=False
         ),

@@ -6,7 +6,8 @@ Cell: the arm standing on a table (z = 0) with a small inspection task on it
 one at a time, best of ``--repeat`` runs, CPU seconds (``time.process_time``). Then
 the CPU time per test (mean per full evaluation, best run; as benchmarks/evaluator.py
 measures it), and ``ik_batch`` alone on one pose at a time (FK of random joints): the
-built-in arm, the UR5 with its closed form and with numerical IK forced.
+built-in arm, the UR5 and the Panda with their closed forms and with numerical IK
+forced.
 
     taskset -c 1 python benchmarks/urdf_arms.py [--evaluations N] [--repeat R]
 """
@@ -46,17 +47,17 @@ def ik_table(n_poses: int, rng: np.random.Generator) -> None:
     from viewplan.robots.puma import puma560
     from viewplan.robots.urdf import UrdfRobot
 
-    urdf, flange, srdf = PUBLISHED["ur5"]
-    robots = {
-        "puma560 (built-in, closed form)": puma560(),
-        "ur5 closed form": UrdfRobot(urdf, flange_link=flange, srdf=srdf),
-        "ur5 numerical (closed_form=False)": UrdfRobot(
+    robots: dict = {"puma560 (built-in, closed form)": puma560()}
+    for arm, form in (("ur5", "closed form"), ("panda", "closed form (q7 sampled)")):
+        urdf, flange, srdf = PUBLISHED[arm]
+        robots[f"{arm} {form}"] = UrdfRobot(urdf, flange_link=flange, srdf=srdf)
+        robots[f"{arm} numerical (closed_form=False)"] = UrdfRobot(
             urdf, flange_link=flange, srdf=srdf, closed_form=False
-        ),
-    }
+        )
     print("\n| IK of | us per pose (CPU) |\n|-------|-------------------|")
     for name, robot in robots.items():
         poses = robot.flange2world(random_joints(robot, n_poses, rng))
+        robot.ik_batch(poses[:1])  # compiled kernels loaded
         start = time.process_time()
         for pose in poses:
             robot.ik_batch(pose[None])

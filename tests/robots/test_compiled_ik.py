@@ -28,8 +28,9 @@ class NumpyLoop(UrdfRobot):
 
 
 def panda(cls=UrdfRobot, **options):
+    """The Panda with numerical IK (its closed form is tested in test_redundant_ik)."""
     urdf, flange, srdf = PUBLISHED["panda"]
-    return cls(urdf, flange_link=flange, srdf=srdf, **options)
+    return cls(urdf, flange_link=flange, srdf=srdf, closed_form=False, **options)
 
 
 @pytest.fixture(scope="module")

@@ -11,6 +11,7 @@ from tests.robots.published import PUBLISHED
 from viewplan.geometry.transforms import make_transform, rpy_to_matrix
 from viewplan.robots.analytic import UrGeometry, WristGeometry
 from viewplan.robots.numerical_ik import DlsSettings, draw_seeds, numerical_ik_batch
+from viewplan.robots.redundant import RedundantGeometry
 from viewplan.robots.urdf import UrdfRobot
 
 TIGHT = DlsSettings(position_tolerance=1e-10, rotation_tolerance=1e-10)
@@ -27,7 +28,7 @@ def ur_arm(request):
     return UrdfRobot(ARM6_URDF, base2world=BASE2WORLD)
 
 
-DETECTED = [("ur5", UrGeometry), ("panda", type(None)), ("irb2400", WristGeometry)]
+DETECTED = [("ur5", UrGeometry), ("panda", RedundantGeometry), ("irb2400", WristGeometry)]
 
 
 @pytest.mark.parametrize(("name", "expected"), DETECTED)

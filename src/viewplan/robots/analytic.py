@@ -34,6 +34,8 @@ from typing import Any
 
 import numpy as np
 
+from viewplan.robots.base import LIMIT_TOLERANCE
+
 PARALLEL_TOLERANCE = 1e-9
 """|w_i x n| below this: axes parallel (unit vectors)."""
 INTERSECT_TOLERANCE = 1e-9
@@ -259,3 +261,20 @@ def closed_form_ik(
     if isinstance(geometry, UrGeometry):
         return ur_ik(geometry, flange2base, reference)
     return wrist_ik(geometry, flange2base, reference)
+
+
+def settle_branches(
+    joints: np.ndarray, reachable: np.ndarray, joint_limits: np.ndarray, home: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Closed-form branches (n, m, dof) and (n, m) reachable as
+    :meth:`~viewplan.robots.base.RobotModel.ik_batch` returns them: each angle wrapped
+    into ``joint_limits`` nearest ``home`` (:func:`~viewplan.robots.base.wrap_into_limits`),
+    valid where reachable and inside, sorted as
+    :meth:`~viewplan.robots.base.RobotModel.sort_solutions` does (compiled, one pass)."""
+    return _kernels().settle_branches(
+        np.ascontiguousarray(joints, dtype=float),
+        np.ascontiguousarray(reachable, dtype=bool),
+        np.ascontiguousarray(joint_limits, dtype=float),
+        np.ascontiguousarray(home, dtype=float),
+        LIMIT_TOLERANCE,
+    )

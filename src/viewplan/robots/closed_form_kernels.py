@@ -4,6 +4,7 @@ The solvers of :mod:`viewplan.robots.analytic` (its docstrings give the steps an
 branch order), written pose by pose and branch by branch in scalar code: a pose costs
 microseconds instead of a hundred small numpy calls. Geometry arguments are the
 fields of :class:`viewplan.robots.analytic.PlanarArm` in their order.
+:func:`settle_branches` wraps, checks and sorts any closed form's branches.
 """
 
 from __future__ import annotations
@@ -248,3 +249,45 @@ def wrist_ik(
                     if not reachable[i, b]:
                         gaps[i, b] = shoulder_gap + max(elbow_gap, 0.0)
     return joints, reachable, gaps
+
+
+@_compiled
+def settle_branches(
+    joints: Array, reachable: Array, limits: Array, home: Array, tolerance: float
+) -> tuple[Array, Array]:
+    """:func:`~viewplan.robots.base.wrap_into_limits` then
+    :meth:`~viewplan.robots.base.RobotModel.sort_solutions` for (n, m, dof) revolute
+    branches and (n, m) reachable flags, in one pass: each angle turned by 2 pi
+    nearest ``home`` within ``limits`` (dof, 2) widened by ``tolerance``; valid =
+    reachable and every joint inside; valid first, nearest home first (stable),
+    invalid rows NaN. Returns the sorted (n, m, dof) solutions and (n, m) valid."""
+    n, m, dof = joints.shape
+    two_pi = 2.0 * math.pi
+    solutions = np.full((n, m, dof), np.nan)
+    valid = np.zeros((n, m), dtype=np.bool_)
+    wrapped = np.empty((m, dof))
+    distance = np.empty(m)
+    for i in range(n):
+        for b in range(m):
+            inside = reachable[i, b]
+            total = 0.0
+            for d in range(dof):
+                low, high = limits[d, 0] - tolerance, limits[d, 1] + tolerance
+                angle = joints[i, b, d]
+                near = angle + two_pi * np.rint((home[d] - angle) / two_pi)
+                turned = near - two_pi * (near > high) + two_pi * (near < low)
+                if low <= turned <= high:
+                    near = turned
+                else:
+                    inside = False
+                wrapped[b, d] = near
+                total += (near - home[d]) ** 2
+            distance[b] = math.sqrt(total) if inside else np.inf
+        order = np.argsort(distance, kind="mergesort")
+        for rank in range(m):
+            b = order[rank]
+            if distance[b] == np.inf:
+                break
+            valid[i, rank] = True
+            solutions[i, rank] = wrapped[b]
+    return solutions, valid

@@ -5,8 +5,9 @@ chain) is in :mod:`viewplan.robots.urdf_structure`. Every chain link is one fram
 :meth:`UrdfRobot.link_frames` (fixed joints included), link 0 the root, the last the
 flange. Forward kinematics composes the joint origins and joint motions with numpy
 for all configurations at once; yourdfpy is used only to parse the file. IK is
-closed-form where the arm's axes have a known shape (:mod:`viewplan.robots.analytic`),
-else numerical (:mod:`viewplan.robots.numerical_ik`).
+closed-form where the arm's axes have a known shape (6R: :mod:`viewplan.robots.analytic`;
+7R with joint 7 sampled: :mod:`viewplan.robots.redundant`), else numerical
+(:mod:`viewplan.robots.numerical_ik`).
 
 Self-collision: shapes on one rigid body (chain links joined by fixed joints, and
 the links riding with them) never collide with each other, nor with the bodies one
@@ -19,6 +20,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import trimesh
@@ -26,14 +28,18 @@ import yourdfpy
 
 from viewplan.errors import SceneError, ViewplanValueError
 from viewplan.geometry.transforms import invert
-from viewplan.robots.analytic import ClosedForm, closed_form_ik, detect_closed_form
+from viewplan.robots.analytic import (
+    ClosedForm,
+    closed_form_ik,
+    detect_closed_form,
+    settle_branches,
+)
 from viewplan.robots.base import (
     JointChain,
     LinkShape,
     RobotModel,
     as_batch,
     limit_violation,
-    wrap_into_limits,
 )
 from viewplan.robots.dh import chain_link_frames
 from viewplan.robots.numerical_ik import (
@@ -44,6 +50,7 @@ from viewplan.robots.numerical_ik import (
     numerical_ik_batch,
 )
 from viewplan.robots.packages import resolve_mesh_file
+from viewplan.robots.redundant import RedundantGeometry, free_samples, redundant_ik
 from viewplan.robots.srdf import disabled_pairs
 from viewplan.robots.urdf_structure import (
     attachments,
@@ -160,6 +167,9 @@ class UrdfRobot(RobotModel):
     ik_settings : damped-least-squares settings.
     closed_form : use closed-form IK when the arm's axes have a known shape
         (:attr:`closed_form` holds it, None for numerical IK); False forces numerical.
+    n_free_samples : values of the free joint 7 a redundant closed form
+        (:class:`~viewplan.robots.redundant.RedundantGeometry`) solves at: the
+        reference (default ``home``) value, then the rest spread over its range.
     """
 
     def __init__(
@@ -174,6 +184,7 @@ class UrdfRobot(RobotModel):
         n_seeds: int = 8,
         ik_settings: DlsSettings = DEFAULT_DLS_SETTINGS,
         closed_form: bool = True,
+        n_free_samples: int = 24,
     ):
         path = Path(path)
         file = str(path)
@@ -243,17 +254,52 @@ class UrdfRobot(RobotModel):
         self._wrist_radius = float(offsets[first + 1 : last + 1].sum())
         last2flange = np.linalg.multi_dot([np.eye(4), np.eye(4), *self._origins[last + 1 :]])
         self._last_in_flange = invert(last2flange)[:3, 3]
+        self.n_free_samples = n_free_samples
+        self._spread_free_joint()
         self.closed_form = self._detect_closed_form() if closed_form else None
 
-    def _detect_closed_form(self) -> ClosedForm | None:
-        """The closed form (:mod:`viewplan.robots.analytic`: UR-type or spherical
-        wrist) of a 6R arm whose zero-configuration axes have that shape, else None."""
-        if self.dof != 6 or self._is_prismatic.any():
+    def _detect_closed_form(self) -> ClosedForm | RedundantGeometry | None:
+        """The closed form of a 6R arm (:mod:`viewplan.robots.analytic`: UR-type or
+        spherical wrist) or a 7R one (:mod:`viewplan.robots.redundant`) whose
+        zero-configuration axes have that shape, else None."""
+        if self.dof not in (6, 7) or self._is_prismatic.any():
             return None
         link2world, axes, points = self.joint_axes(np.zeros(self.dof))
         rotation, shift = self.world2base[:3, :3], self.world2base[:3, 3]
         flange2base = self.world2base @ link2world[0, -1]
-        return detect_closed_form(axes[0] @ rotation.T, points[0] @ rotation.T + shift, flange2base)
+        axes, points = axes[0] @ rotation.T, points[0] @ rotation.T + shift
+        if self.dof == 7:
+            return RedundantGeometry.detect(axes, points, flange2base)
+        return detect_closed_form(axes, points, flange2base)
+
+    def free_joint_samples(self, reference=None) -> np.ndarray:
+        """(n_free_samples,) joint-7 values of the redundant closed form: the
+        ``reference`` (default ``home``) value first, then the others spread evenly over
+        the joint's search range (:meth:`search_limits`), nearest it first."""
+        first = float((self.home if reference is None else np.asarray(reference, float))[-1])
+        samples = self._free_spread.copy()
+        samples[0] = first
+        return samples
+
+    def _spread_free_joint(self) -> None:
+        """Keep :meth:`free_joint_samples`'s spread for the current limits and home."""
+        low, high = self.search_limits()[-1]
+        self._free_spread = free_samples(self.home[-1], low, high, self.n_free_samples)
+
+    def closed_form_branches(
+        self, flange2world: np.ndarray, reference=None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every closed-form branch of (n, 4, 4) flange poses, joint limits ignored:
+        (n, m, dof) joints, (n, m) reachable, (n, m) gap (m); m = 8, or 8 per sample of
+        the free joint (:meth:`free_joint_samples`). ``reference`` (default ``home``)
+        gives the angles left free at singularities."""
+        geometry = cast(ClosedForm | RedundantGeometry, self.closed_form)
+        reference = self.home if reference is None else np.asarray(reference, float)
+        flange2base = self.world2base @ flange2world
+        if isinstance(geometry, RedundantGeometry):
+            free = self.free_joint_samples(reference)
+            return redundant_ik(geometry, flange2base, free, reference)
+        return closed_form_ik(geometry, flange2base, reference)
 
     @property
     def prismatic(self) -> np.ndarray:
@@ -293,6 +339,7 @@ class UrdfRobot(RobotModel):
         super().set_limits_and_home(joint_limits, home)
         self.ik_seeds = self.joint_limits[:, 0] + unit_seeds * np.ptp(self.joint_limits, axis=1)
         self.ik_seeds[0] = self.home
+        self._spread_free_joint()
 
     def link_frames(self, joints) -> np.ndarray:
         """Link -> world (n, n_links, 4, 4): joint i's child -> parent is the joint
@@ -320,24 +367,20 @@ class UrdfRobot(RobotModel):
         return link2world, axes, child2world[..., :3, 3]
 
     def ik_batch(self, flange2world, reference=None) -> tuple[np.ndarray, np.ndarray]:
-        """Closed-form IK (8 branches) if :attr:`closed_form`, else numerical IK from
-        ``ik_seeds`` (``reference`` (dof,) replaces the home seed).
+        """Closed-form IK (:meth:`closed_form_branches`) if :attr:`closed_form`, else
+        numerical IK from ``ik_seeds`` (``reference`` (dof,) replaces the home seed).
 
         ``reference`` (default ``home``) gives the closed form its free angles at
-        singularities. Numerically, poses beyond the reach sphere
-        (:meth:`wrist_deficit` > 0) are not attempted.
+        singularities and its first joint-7 sample. Numerically, poses beyond the
+        reach sphere (:meth:`wrist_deficit` > 0) are not attempted.
 
-        Returns (n, m, dof) solutions and (n, m) valid (m = 8 or ``n_seeds``); see
-        :meth:`RobotModel.ik_batch`.
+        Returns (n, m, dof) solutions and (n, m) valid (m = 8, 8 ``n_free_samples``
+        or ``n_seeds``), nearest ``home`` first; see :meth:`RobotModel.ik_batch`.
         """
         flange2world, _ = as_batch(flange2world, 2)
         if self.closed_form is not None:
-            reference = self.home if reference is None else reference
-            joints, reachable, _ = closed_form_ik(
-                self.closed_form, self.world2base @ flange2world, reference
-            )
-            joints, inside = wrap_into_limits(joints, self.joint_limits, self.home)
-            return self.sort_solutions(joints, reachable & inside)
+            joints, reachable, _ = self.closed_form_branches(flange2world, reference)
+            return settle_branches(joints, reachable, self.joint_limits, self.home)
         seeds = self.ik_seeds
         if reference is not None:
             seeds = np.concatenate([np.asarray(reference, float)[None], seeds[1:]])
@@ -357,7 +400,9 @@ class UrdfRobot(RobotModel):
         With the closed form (:attr:`closed_form`): the least, over the 8 branches, of
         how far (m) the wrist point misses the shoulder equation plus how far the
         axis-4 point (UR-type) or wrist centre (spherical wrist) lies outside the
-        elbow's annulus (0 iff some branch reaches).
+        elbow's annulus (0 iff some branch reaches); for the redundant form, the
+        least over the branches at every joint-7 sample of the elbow's distance gap
+        plus the wrist turns' (0 iff a branch reaches at one of the samples).
         Else, orientation ignored, the larger of two estimates: how far the flange
         is beyond a sphere that bounds the reachable set (:meth:`sphere_deficit`, a
         lower bound), and the smallest position residual that position-only damped
@@ -370,9 +415,7 @@ class UrdfRobot(RobotModel):
         if len(flange2world) == 0:
             return np.zeros(0)
         if self.closed_form is not None:
-            flange2base = self.world2base @ flange2world
-            _, _, gap = closed_form_ik(self.closed_form, flange2base, self.home)
-            return gap.min(axis=1)
+            return self.closed_form_branches(flange2world)[2].min(axis=1)
         return np.maximum(self.sphere_deficit(flange2world), self.position_residual(flange2world))
 
     def limit_excess(self, flange2world) -> np.ndarray:
@@ -383,9 +426,7 @@ class UrdfRobot(RobotModel):
         free): an upper bound on the least violation, ``inf`` where no run converged."""
         flange2world, _ = as_batch(flange2world, 2)
         if self.closed_form is not None:
-            joints, reachable, _ = closed_form_ik(
-                self.closed_form, self.world2base @ flange2world, self.home
-            )
+            joints, reachable, _ = self.closed_form_branches(flange2world)
             excess = np.where(reachable, limit_violation(joints, self.joint_limits), np.inf)
             return excess.min(axis=1)
         n, n_seeds = len(flange2world), len(self.ik_seeds)
