@@ -120,6 +120,7 @@ def test_ik_batch_samples_q7_and_solves_as_often_as_the_numerical_ik():
     flange2world = robot.flange2world(joints)
     solutions, valid = robot.ik_batch(flange2world)
     _, numerical_valid = numerical_arm.ik_batch(flange2world)
+    assert solutions.shape == (1000, 8, 7)  # one joint-7 sample of each branch
     assert valid.any(axis=1).sum() >= numerical_valid.any(axis=1).sum()
     assert np.all(robot.within_limits(solutions[valid]))
     reached = robot.flange2world(solutions[valid])
@@ -138,8 +139,8 @@ def test_the_reference_q7_is_sampled_first():
     joints = random_joints(robot, 200, np.random.default_rng(53))
     for q, pose in zip(joints, robot.flange2world(joints), strict=True):
         assert robot.free_joint_samples(q)[0] == q[6]
-        solutions, valid = robot.ik_batch(pose[None], reference=q)
-        assert angle_gap(solutions[0][valid[0]], q).min() < 1e-6
+        branches, reachable, _ = robot.closed_form_branches(pose[None], reference=q)
+        assert angle_gap(branches[0, :8][reachable[0, :8]], q).min() < 1e-6
 
 
 def test_free_samples_by_hand():
@@ -169,5 +170,14 @@ def test_compiled_settle_is_wrap_into_limits_then_sort_solutions():
     wrapped, inside = wrap_into_limits(joints, robot.joint_limits, robot.home)
     want, want_valid = robot.sort_solutions(wrapped, reachable & inside)
     assert want_valid[:, 0].mean() > 0.9
+    np.testing.assert_array_equal(valid, want_valid)
+    np.testing.assert_allclose(solutions, want, rtol=0, atol=1e-12)
+    # Families: of the branches b, b + 8, b + 16, ... the valid one nearest home.
+    solutions, valid = settle_branches(joints, reachable, robot.joint_limits, robot.home, 8)
+    distance = np.where(reachable & inside, robot.joint_distance(wrapped), np.inf)
+    nearest = distance.reshape(300, 5, 8).argmin(axis=1)  # sample index per family
+    picked = wrapped.reshape(300, 5, 8, 7)[np.arange(300)[:, None], nearest, np.arange(8)]
+    picked_valid = np.isfinite(distance.reshape(300, 5, 8).min(axis=1))
+    want, want_valid = robot.sort_solutions(picked, picked_valid)
     np.testing.assert_array_equal(valid, want_valid)
     np.testing.assert_allclose(solutions, want, rtol=0, atol=1e-12)

@@ -264,17 +264,24 @@ def closed_form_ik(
 
 
 def settle_branches(
-    joints: np.ndarray, reachable: np.ndarray, joint_limits: np.ndarray, home: np.ndarray
+    joints: np.ndarray,
+    reachable: np.ndarray,
+    joint_limits: np.ndarray,
+    home: np.ndarray,
+    families: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Closed-form branches (n, m, dof) and (n, m) reachable as
     :meth:`~viewplan.robots.base.RobotModel.ik_batch` returns them: each angle wrapped
     into ``joint_limits`` nearest ``home`` (:func:`~viewplan.robots.base.wrap_into_limits`),
     valid where reachable and inside, sorted as
-    :meth:`~viewplan.robots.base.RobotModel.sort_solutions` does (compiled, one pass)."""
+    :meth:`~viewplan.robots.base.RobotModel.sort_solutions` does (compiled, one pass).
+    ``families`` > 0 keeps, of the branches b with equal b % families, the valid one
+    nearest ``home`` only: (n, families, dof) out."""
     return _kernels().settle_branches(
         np.ascontiguousarray(joints, dtype=float),
         np.ascontiguousarray(reachable, dtype=bool),
         np.ascontiguousarray(joint_limits, dtype=float),
         np.ascontiguousarray(home, dtype=float),
         LIMIT_TOLERANCE,
+        families,
     )

@@ -253,20 +253,30 @@ def wrist_ik(
 
 @_compiled
 def settle_branches(
-    joints: Array, reachable: Array, limits: Array, home: Array, tolerance: float
-) -> tuple[Array, Array]:
+    joints: Array, reachable: Array, limits: Array, home: Array, tolerance: float,
+    families: int,
+) -> tuple[Array, Array]:  # fmt: skip
     """:func:`~viewplan.robots.base.wrap_into_limits` then
     :meth:`~viewplan.robots.base.RobotModel.sort_solutions` for (n, m, dof) revolute
     branches and (n, m) reachable flags, in one pass: each angle turned by 2 pi
     nearest ``home`` within ``limits`` (dof, 2) widened by ``tolerance``; valid =
     reachable and every joint inside; valid first, nearest home first (stable),
-    invalid rows NaN. Returns the sorted (n, m, dof) solutions and (n, m) valid."""
+    invalid rows NaN.
+
+    ``families`` > 0: branch b belongs to family b % families and only the valid one
+    of each family nearest ``home`` is kept (the redundant form's samples of one
+    branch); the result then has ``families`` columns, else m.
+    Returns the sorted (n, m or families, dof) solutions and valid flags.
+    """
     n, m, dof = joints.shape
+    width = families if families > 0 else m
     two_pi = 2.0 * math.pi
-    solutions = np.full((n, m, dof), np.nan)
-    valid = np.zeros((n, m), dtype=np.bool_)
+    solutions = np.full((n, width, dof), np.nan)
+    valid = np.zeros((n, width), dtype=np.bool_)
     wrapped = np.empty((m, dof))
     distance = np.empty(m)
+    kept = np.empty(width, dtype=np.int64)
+    kept_distance = np.empty(width)
     for i in range(n):
         for b in range(m):
             inside = reachable[i, b]
@@ -283,11 +293,20 @@ def settle_branches(
                 wrapped[b, d] = near
                 total += (near - home[d]) ** 2
             distance[b] = math.sqrt(total) if inside else np.inf
-        order = np.argsort(distance, kind="mergesort")
-        for rank in range(m):
-            b = order[rank]
-            if distance[b] == np.inf:
+        if families > 0:
+            kept_distance[:] = np.inf
+            kept[:] = np.arange(width)
+            for b in range(m):
+                family = b % families
+                if distance[b] < kept_distance[family]:
+                    kept_distance[family], kept[family] = distance[b], b
+        else:
+            kept[:] = np.arange(m)
+            kept_distance[:] = distance
+        order = np.argsort(kept_distance, kind="mergesort")
+        for rank in range(width):
+            if kept_distance[order[rank]] == np.inf:
                 break
             valid[i, rank] = True
-            solutions[i, rank] = wrapped[b]
+            solutions[i, rank] = wrapped[kept[order[rank]]]
     return solutions, valid

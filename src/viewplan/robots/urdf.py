@@ -371,16 +371,19 @@ class UrdfRobot(RobotModel):
         numerical IK from ``ik_seeds`` (``reference`` (dof,) replaces the home seed).
 
         ``reference`` (default ``home``) gives the closed form its free angles at
-        singularities and its first joint-7 sample. Numerically, poses beyond the
-        reach sphere (:meth:`wrist_deficit` > 0) are not attempted.
+        singularities and its first joint-7 sample; the redundant form returns, of
+        each of its 8 branches, the joint-7 sample nearest ``home`` within the
+        limits. Numerically, poses beyond the reach sphere (:meth:`wrist_deficit` > 0)
+        are not attempted.
 
-        Returns (n, m, dof) solutions and (n, m) valid (m = 8, 8 ``n_free_samples``
-        or ``n_seeds``), nearest ``home`` first; see :meth:`RobotModel.ik_batch`.
+        Returns (n, m, dof) solutions and (n, m) valid (m = 8 or ``n_seeds``),
+        nearest ``home`` first; see :meth:`RobotModel.ik_batch`.
         """
         flange2world, _ = as_batch(flange2world, 2)
         if self.closed_form is not None:
             joints, reachable, _ = self.closed_form_branches(flange2world, reference)
-            return settle_branches(joints, reachable, self.joint_limits, self.home)
+            families = 8 if isinstance(self.closed_form, RedundantGeometry) else 0
+            return settle_branches(joints, reachable, self.joint_limits, self.home, families)
         seeds = self.ik_seeds
         if reference is not None:
             seeds = np.concatenate([np.asarray(reference, float)[None], seeds[1:]])
