@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import functools
 import pstats
 import time
 from collections import defaultdict
@@ -188,6 +189,11 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--demo", action="store_true", help="the demo scene, not WORKCELL")
+    parser.add_argument(
+        "--urdf-arms",
+        action="store_true",
+        help="also the built-in, UR5, Panda and IRB 2400 table cells (benchmarks/urdf_arms.py)",
+    )
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     start = time.perf_counter()
@@ -243,6 +249,34 @@ def main() -> None:
         f"batch path (cheap stages, {args.batch:,} candidates in one call): "
         f"{args.batch / cpu:,.0f} candidates/s per CPU second (wall {args.batch / wall:,.0f}/s)"
     )
+    if args.urdf_arms:
+        urdf_rows(min(args.evaluations, 500), args.repeat, rng)
+
+
+def urdf_rows(count: int, repeat: int, rng: np.random.Generator) -> None:
+    """evaluate_many(full=True) on the table cells of benchmarks/urdf_arms.py (the
+    built-in puma560 and the vendored URDF arms), ``count`` look-at views each: CPU us
+    per evaluation and the ratio to the built-in arm."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from benchmarks.urdf_arms import ARMS, builtin_cell
+    from tests.robots.published import table_cell
+
+    cells = {"puma560 (built-in)": builtin_cell()} | {arm: table_cell(arm) for arm in ARMS}
+    print(f"URDF arms on a table, evaluate_many(full=True), {count} views each:")
+    base = None
+    for name, cell in cells.items():
+        evaluator = Evaluator(scene_from_dict(cell))
+        poses = candidates(evaluator, count, rng)
+        evaluator.evaluate_many(poses[:10], full=True)  # warm up
+        run = functools.partial(evaluator.evaluate_many, poses, full=True)
+        (cpu, _), evaluations = timed(run, repeat)
+        cost = 1e6 * cpu / count
+        base = cost if base is None else base
+        feasible = sum(e.feasible for e in evaluations)
+        print(f"  {name:20s} {cost:6.0f} us each ({cost / base:.1f}x); {feasible}/{count} feasible")
 
 
 if __name__ == "__main__":

@@ -123,10 +123,11 @@ def redundant_ik(
     Returns
     -------
     joints : (n, 8 k, 7) radians, branch = 8 * sample + 4 * elbow + 2 * wrist +
-        shoulder; not reduced to one turn; finite.
+        shoulder; not reduced to one turn; finite (q1..q6 zero where the elbow
+        has no root at that q7).
     reachable : (n, 8 k) bool, False where a subproblem has no real root.
-    gap : (n, 8 k) metres the elbow distance and the wrist turns miss by (0 where
-        reachable).
+    gap : (n, 8 k) metres the elbow distance misses its range by, or where it
+        does not, the wrist (and shoulder) turns miss by; 0 where reachable.
     """
     flange2base = np.ascontiguousarray(flange2base, dtype=float)
     n = len(flange2base)

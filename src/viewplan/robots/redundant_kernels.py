@@ -187,6 +187,12 @@ def redundant_ik(
             # Elbow: e1 e2 e3 fix the shoulder, e5 e6 the wrist point.
             distance = math.sqrt(dot(sub(wrist_g, centre), sub(wrist_g, centre)))
             q4, elbow_ok, elbow_gap = distance_turn(w4, p4, wrist0, centre, distance)
+            if not elbow_ok:  # no branch at this q7: only the gap is needed
+                for b in range(8 * j, 8 * j + 8):
+                    joints[i, b, :6] = 0.0
+                    joints[i, b, 6] = q7
+                    gaps[i, b] = elbow_gap
+                continue
             # G^-1 S: undo the shift, then the rotation.
             shift_g = sub(wrist_g, apply(rot_g, wrist0))
             shoulder_g = apply(transpose(rot_g), sub(centre, shift_g))
@@ -204,7 +210,7 @@ def redundant_ik(
                     q1, q2, shoulder_ok, shoulder_gap = two_turns(
                         w1, w2, w3, apply(rot123, w3), ref[0], ref[1]
                     )
-                    ok = elbow_ok and wrist_ok and shoulder_ok
+                    ok = wrist_ok and shoulder_ok
                     for s in range(2):
                         rot12 = compose(rotation(w1, q1[s]), rotation(w2, q2[s]))
                         rot3 = compose(transpose(rot12), rot123)
@@ -218,5 +224,5 @@ def redundant_ik(
                         joints[i, b, 6] = q7
                         reachable[i, b] = ok
                         if not ok:
-                            gaps[i, b] = elbow_gap + wrist_gap + shoulder_gap
+                            gaps[i, b] = wrist_gap + shoulder_gap
     return joints, reachable, gaps

@@ -404,8 +404,9 @@ class UrdfRobot(RobotModel):
         how far (m) the wrist point misses the shoulder equation plus how far the
         axis-4 point (UR-type) or wrist centre (spherical wrist) lies outside the
         elbow's annulus (0 iff some branch reaches); for the redundant form, the
-        least over the branches at every joint-7 sample of the elbow's distance gap
-        plus the wrist turns' (0 iff a branch reaches at one of the samples).
+        least over the branches at every joint-7 sample of the elbow's distance gap,
+        or where there is none the wrist turns' (0 iff a branch reaches at one of
+        the samples).
         Else, orientation ignored, the larger of two estimates: how far the flange
         is beyond a sphere that bounds the reachable set (:meth:`sphere_deficit`, a
         lower bound), and the smallest position residual that position-only damped
