@@ -11,7 +11,7 @@ pose ``M`` there: flange2base = e^(w1 q1) ... e^(w7 q7) M. It has this shape whe
 
 Axis 7 is arbitrary: on the Panda it is 88 mm off the wrist point, so no 6-joint
 closed form fits any locked joint, but once q7 is chosen the pose of link 6 is known
-and the rest is three subproblems (geometric, as in He & Liu, ICCAR 2021, derived
+and the rest is three subproblems (geometric, as in He & Liu, ICCMA 2021, derived
 here in product-of-exponentials form; Paden-Kahan subproblems 2 and 3):
 
 1. ``G = flange2base M^-1 e^(-w7 q7) = e^(w1 q1) ... e^(w6 q6)``. e1..e3 fix ``S`` and
