@@ -181,3 +181,19 @@ def test_compiled_settle_is_wrap_into_limits_then_sort_solutions():
     want, want_valid = robot.sort_solutions(picked, picked_valid)
     np.testing.assert_array_equal(valid, want_valid)
     np.testing.assert_allclose(solutions, want, rtol=0, atol=1e-12)
+
+
+def test_new_limits_and_home_move_the_samples():
+    robot = panda()
+    limits = robot.joint_limits.copy()
+    limits[6] = [0.2, 0.6]
+    home = np.clip(robot.home, limits[:, 0], limits[:, 1])
+    home[6] = 0.5
+    robot.set_limits_and_home(limits, home)
+    # home's 0.5, then the centres of 23 equal parts of [0.2, 0.6].
+    want = np.concatenate([[0.5], 0.2 + (np.arange(23) + 0.5) * (0.4 / 23)])
+    np.testing.assert_allclose(robot.free_joint_samples(), want, rtol=0, atol=1e-15)
+    joints = random_joints(robot, 300, np.random.default_rng(55))
+    solutions, valid = robot.ik_batch(robot.flange2world(joints))
+    assert valid.any(axis=1).mean() > 0.9
+    assert np.all((solutions[valid][:, 6] >= 0.2) & (solutions[valid][:, 6] <= 0.6))
