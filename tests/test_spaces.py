@@ -198,3 +198,59 @@ def test_axis_aligned_planes_of_any_normal_length_cut_the_box_where_they_lie(
         assert bounds[2, 0] == pytest.approx(low)
     if high is not None:
         assert bounds[2, 1] == pytest.approx(high)
+
+
+def _mount_space(mount):
+    from viewplan.fixed_mount import FixedMount
+
+    scene = scene_from_dict(
+        {"camera": {"horizontal_fov": 1.0, "mount": mount}, "task": {"box": [0.1, 0.1, 0.1]}}
+    )
+    return make_space("mount", scene, FixedMount(scene.camera.mount))
+
+
+def _pose_spaces(demo):
+    """Every registered space of camera poses, one per kind of mount region."""
+    spaces = [make_space(name, *demo) for name in ("upright", "pose")]
+    spaces.append(_mount_space({"box": {"center": [0.3, 0.2, 1.0], "size": [1.0, 1.0, 0.5]}}))
+    rectangles = [
+        {"origin": [-1.0, 1.0, 0.5], "u": [2.0, 0.0, 0.0], "v": [0.0, 0.0, 1.0]},
+        {"origin": [1.0, -1.0, 0.5], "u": [0.0, 2.0, 0.0], "v": [0.0, 0.0, 1.0]},
+    ]
+    spaces.append(_mount_space({"rectangles": rectangles}))
+    spaces.append(_mount_space({"rectangles": rectangles[:1]}))
+    spaces.append(
+        _mount_space(
+            {
+                "brackets": [
+                    {"name": "a", "xyz": [0.5, 0.5, 1.5]},
+                    {"name": "b", "xyz": [-0.5, 0.2, 1.2]},
+                ]
+            }
+        )
+    )
+    return spaces
+
+
+def test_every_pose_space_maps_many_points_as_it_maps_each_alone(demo):
+    # the planner maps a driver's whole batch at once (objective.badness_of); each pose
+    # must be the one the point alone gives (also near the vertical, where level_up
+    # turns the roll, and on the task's aim point, where the view looks straight down)
+    names = set()
+    for space in _pose_spaces(demo):
+        assert space.poses
+        names.add(space.name)
+        rng = np.random.default_rng(7)
+        params = rng.uniform(space.bounds[:, 0], space.bounds[:, 1], size=(40, space.dim))
+        if space.name != "mount":
+            params[0, :3] = space.target  # the degenerate look-at
+            params[1, :3] = space.target + [1e-3, -2e-3, 0.4]  # 0.3 degrees off vertical
+        together = space.to_cam2world(params)
+        alone = np.array([space.to_candidate(x)["cam2world"] for x in params])
+        np.testing.assert_allclose(together, alone, rtol=0, atol=1e-12)
+        rotations = together[:, :3, :3]
+        np.testing.assert_allclose(
+            rotations @ rotations.transpose(0, 2, 1), np.tile(np.eye(3), (40, 1, 1)), atol=1e-12
+        )
+    assert names == set(space_names()) - {"joints"}
+    assert not make_space("joints", *demo).poses

@@ -30,13 +30,14 @@ _WORKER: tuple[Any, Any] | None = None
 def badness_of(evaluator, space, params: np.ndarray) -> np.ndarray:
     """Badness (k,) of the points ``params`` (k, d) of ``space`` (early discard on).
 
-    Pose spaces go through ``evaluate_many``; joint-space candidates one by one.
+    Pose spaces map all points at once (``space.to_cam2world``) and go through
+    ``evaluate_many``; joint-space candidates are evaluated one by one.
     """
-    candidates = [space.to_candidate(x) for x in np.atleast_2d(params)]
-    if all("cam2world" in candidate for candidate in candidates):
-        evaluations = evaluator.evaluate_many([c["cam2world"] for c in candidates])
+    params = np.atleast_2d(params)
+    if space.poses:
+        evaluations = evaluator.evaluate_many(space.to_cam2world(params))
     else:
-        evaluations = [evaluator.evaluate(**candidate) for candidate in candidates]
+        evaluations = [evaluator.evaluate(**space.to_candidate(x)) for x in params]
     return np.array([evaluation.badness for evaluation in evaluations], dtype=float)
 
 

@@ -97,6 +97,9 @@ class SearchSpace:
 
     name: ClassVar[str] = "?"
     names: tuple[str, ...] = ()
+    poses: ClassVar[bool] = False
+    """Whether points map to camera poses (:meth:`to_cam2world`, vectorised over
+    points); else :meth:`to_candidate` gives joints."""
 
     def __init__(self, scene, robot, *, bounds=None):
         self.scene = scene
@@ -220,6 +223,7 @@ class UprightSpace(SearchSpace):
     world z, or u along the task's long side near the vertical."""
 
     names: tuple[str, ...] = ("x", "y", "z")
+    poses = True
 
     def __init__(self, scene, robot, *, bounds=None, distance_margin: float = 1.25):
         self.distance_margin = check_positive("distance_margin", distance_margin)
@@ -344,6 +348,8 @@ class MountSpace(SearchSpace):
     look-at orientation toward the task's aim point (world +z up in the image) turned about
     the camera's y axis by pan, then about its x axis by tilt.
     """
+
+    poses = True
 
     def __init__(self, scene, robot, *, bounds=None, max_turn: float = 0.35):
         from viewplan.fixed_mount import MountRegion

@@ -62,6 +62,18 @@ def transform_points(a2b: np.ndarray, points_a: np.ndarray) -> np.ndarray:
     return result
 
 
+def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(n, 3) row-wise cross products of (n, 3) arrays: ``np.cross(a, b)``'s arithmetic
+    (bit for bit) without its axis handling, which dominates for a few rows."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    product = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    product[:, 0] = a1 * b2 - a2 * b1
+    product[:, 1] = a2 * b0 - a0 * b2
+    product[:, 2] = a0 * b1 - a1 * b0
+    return product
+
+
 MIN_LOOK_DISTANCE = 1e-9
 """Closest (m) an eye may be to its look-at target for :func:`look_at`."""
 
@@ -93,15 +105,15 @@ def look_at(eye: ArrayLike, target: ArrayLike, up: ArrayLike = (0.0, 0.0, 1.0)) 
         raise ViewplanValueError(f"camera position equals the look-at point{where}")
     z = z / norm
     up = np.broadcast_to(np.asarray(up, dtype=float), z.shape)
-    x = np.cross(z, up)
+    x = cross_rows(z, up)
     xn = np.linalg.norm(x, axis=1, keepdims=True)
     fallback = xn[:, 0] < 1e-9
     if np.any(fallback):
         alt = np.where(np.abs(z[fallback, 1:2]) < 0.9, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
-        x[fallback] = np.cross(z[fallback], alt)
+        x[fallback] = cross_rows(z[fallback], alt)
         xn = np.linalg.norm(x, axis=1, keepdims=True)
     x = x / xn
-    y = np.cross(z, x)
+    y = cross_rows(z, x)
     cam2world = np.zeros((len(eye), 4, 4))
     cam2world[:, :3, 0], cam2world[:, :3, 1], cam2world[:, :3, 2] = x, y, z
     cam2world[:, :3, 3] = eye
@@ -141,7 +153,7 @@ def level_up(
     up = np.asarray(world_up, dtype=float)
     tilt = np.arccos(np.clip(np.abs(z @ up) / np.linalg.norm(up), 0.0, 1.0))
     gain = LEVEL_GAIN * np.clip(1.0 - tilt / LEVEL_CONE, 0.0, None) ** 2
-    side = np.cross(np.asarray(long_axis, dtype=float), z)
+    side = cross_rows(np.broadcast_to(np.asarray(long_axis, dtype=float), z.shape), z)
     length = np.linalg.norm(side, axis=1, keepdims=True)
     side = np.where(length > 1e-12, side / np.maximum(length, 1e-12), 0.0)
     hints: np.ndarray[Any, Any] = up + gain[:, None] * side
