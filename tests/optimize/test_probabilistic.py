@@ -141,7 +141,7 @@ def test_a_spread_batch_covers_distinct_neighbourhoods():
     # spread: ask(n) takes the best simplices whose candidates lie farther apart than either's
     # distance to its nearest vertex (not n points round one vertex), each among the
     # 8 n of largest gain (brute force over every simplex), the first the best of all
-    driver = get_method("probabilistic")(BRANIN_BOX, rng=0, polish=False, spread=True)
+    driver = get_method("probabilistic")(BRANIN_BOX, rng=0, polish=False, batch_rule="spread")
     while len(driver.history) < 60:
         xs = driver.ask(1)
         driver.tell(xs, [branin(x) for x in xs])

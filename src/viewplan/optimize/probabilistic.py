@@ -30,6 +30,7 @@ FLAT_CONDITION = 1e8  # edge matrices with a larger condition number count as fl
 PRUNE_FRACTION = 1e-3  # regions whose gain < this * gain_tol * F are dropped from the queue
 HEAP_COMPACT_MIN = 4096  # the queue is never compacted below this many entries
 BATCH_LOOKAHEAD = 8  # ask(n) looks among the 8 n best regions for n untouching ones
+BATCH_RULES = ("believer", "liar", "best", "spread")  # how ask(n) picks n > 1 candidates
 
 
 class RegionSearch(Optimizer):
@@ -378,7 +379,9 @@ class DelaunaySearch(RegionSearch):
     2^d box corners plus the box centre (the corners are co-spherical, so every corner
     simplex would propose the centre first anyway) and repeatedly inserts the candidate
     of the simplex of largest expected gain. ``ask(n)`` returns the candidates of the
-    ``n`` best distinct simplices (coincident candidates merged). Until the initial
+    ``n`` best distinct simplices (coincident candidates merged), or with a fantasy
+    rule each chosen candidate is inserted at once as a pending vertex (``batch_rule``).
+    Until the initial
     design is told, ``ask`` repeats its untold points; after convergence (empty queue)
     it proposes uniform ``rng`` points.
 
@@ -388,25 +391,35 @@ class DelaunaySearch(RegionSearch):
         :class:`RegionSearch`.
     jitter : candidates move by up to ``jitter * dx`` (uniform ``rng``, within their box
         face) so that insertions avoid exactly co-spherical sets (default 1e-3; 0: off).
-    spread : ``ask(n)`` passes over a simplex whose candidate lies within ``dx`` of one
-        already chosen (or that one's within its own), so a batch covers n
-        neighbourhoods (default False: the n best simplices; on the Jones functions the
-        spread batches needed more evaluations, benchmarks/results/batch_loss.md).
+    batch_rule : how ``ask(n)`` chooses n > 1 candidates (benchmarks/results/batch_loss.md):
+        ``"best"`` (default) the candidates of the n simplices of largest gain;
+        ``"spread"`` the same, passing over a simplex whose candidate lies within
+        ``dx`` of one already chosen (or that one's within its own); ``"believer"`` and
+        ``"liar"`` one at a time, each chosen candidate inserted at once into the
+        triangulation as a pending vertex with a fantasised value (the kriging believer
+        / constant liar of batch Bayesian optimisation): the interpolant of its
+        simplex's values there, or their worst. The next candidate then comes from a
+        triangulation that already holds it, so the batch is what a sequential search
+        would ask if the fantasies came true. The true value replaces the fantasy on
+        ``tell`` (the Delaunay triangulation does not depend on the values).
     """
 
     max_dim = 6
     dim_reason = "the Delaunay triangulation of the box starts from d! simplices"
 
     def _configure_structure(
-        self, *, jitter: float = 1e-3, spread: bool = False, **options: Any
+        self, *, jitter: float = 1e-3, batch_rule: str = "best", **options: Any
     ) -> None:
         super()._configure_structure(**options)
         if not (math.isfinite(float(jitter)) and 0.0 <= float(jitter) < 0.5):
             raise ViewplanValueError(f"option jitter must lie in [0, 0.5), got {jitter!r}")
-        if not isinstance(spread, bool):
-            raise ViewplanValueError(f"option spread must be True or False, got {spread!r}")
+        if batch_rule not in BATCH_RULES:
+            raise ViewplanValueError(
+                f"option batch_rule must be one of {BATCH_RULES}, got {batch_rule!r}"
+            )
         self.jitter = float(jitter)
-        self.spread = spread
+        self.batch_rule = batch_rule
+        self._fantasised: set[int] = set()  # pending vertices: asked, value fantasised
         d = self.dim
         self.tri = DelaunayTriangulation(np.zeros(d), np.ones(d))
         n_corners = 2**d
@@ -480,10 +493,10 @@ class DelaunaySearch(RegionSearch):
         gains[mixed] = p[mixed] * ordinary_gain + (1.0 - p[mixed]) * gains[mixed]
 
     def _touches(self, region: int, chosen: list[int]) -> bool:
-        """With ``spread``: whether the candidate of ``region`` lies within the ``dx``
+        """With ``batch_rule="spread"``: whether the candidate of ``region`` lies within the ``dx``
         (the distance to the nearest vertex) of one of the ``chosen`` candidates, or
         theirs within its own: the two samples would refine the same neighbourhood."""
-        if not self.spread:
+        if self.batch_rule != "spread":
             return False
         rows = self.tri.rows_of(np.asarray([region, *chosen], dtype=int))
         apart = np.linalg.norm(self._sx_cand[rows[1:]] - self._sx_cand[rows[0]], axis=1)
@@ -500,7 +513,14 @@ class DelaunaySearch(RegionSearch):
         pairs = np.stack(np.divmod(keys, n), axis=1)
         points = self.tri.points
         lengths = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
-        return self._vertex_f[: self.tri.n_points], (pairs, lengths)
+        values = self._vertex_f[:n]
+        if not self._fantasised:
+            return values, (pairs, lengths)
+        known = np.ones(n, dtype=bool)  # the model sees observed values only
+        known[list(self._fantasised)] = False
+        kept = known[pairs].all(axis=1)
+        renumber = np.cumsum(known) - 1
+        return values[known], (renumber[pairs[kept]], lengths[kept])
 
     def _region_inputs(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         rows = self.tri.rows_of(ids)
@@ -539,10 +559,21 @@ class DelaunaySearch(RegionSearch):
         source: ``("design", index)``, ``("simplex", sid)`` or None (a random point)."""
         return np.clip(self.to_box(units), self.bounds[:, 0], self.bounds[:, 1]), tags
 
+    def _jittered(self, points: np.ndarray, dx: np.ndarray) -> np.ndarray:
+        """Unit points (k, d) moved by up to ``jitter * dx`` (k,) off exact co-sphericity;
+        points on box faces stay on them."""
+        if not self.jitter:
+            return points
+        interior = (points > 0.0) & (points < 1.0)
+        shake = self.rng.uniform(-1.0, 1.0, points.shape) * interior
+        return np.clip(points + self.jitter * dx[:, None] * shake, 0.0, 1.0)
+
     def _ask_regions(self, n: int) -> tuple[np.ndarray, list[Any]]:
         if not self._ready:
             pending = np.flatnonzero(~self._design_told)[:n]
             return self._hand_out(self._design[pending], [("design", i) for i in pending])
+        if n > 1 and self.batch_rule in ("believer", "liar"):
+            return self._ask_fantasised(n)
         sids = self._best_regions(n)
         self._set_aside.extend(sids)  # re-queued on tell if they survive it
         kept: list[int] = []
@@ -558,19 +589,79 @@ class DelaunaySearch(RegionSearch):
             kept, kept_sids = list(rows[order]), list(np.asarray(alive)[order])
         if not kept:
             return self._hand_out(self.rng.random((1, self.dim)), [None])
-        points = self._sx_cand[kept]
-        if self.jitter:  # off exact co-sphericity; points on box faces stay on them
-            interior = (points > 0.0) & (points < 1.0)
-            shake = self.rng.uniform(-1.0, 1.0, points.shape) * interior
-            points = points + self.jitter * self._sx_dx[kept][:, None] * shake
-        return self._hand_out(np.clip(points, 0.0, 1.0), [("simplex", s) for s in kept_sids])
+        points = self._jittered(self._sx_cand[kept], self._sx_dx[kept])
+        return self._hand_out(points, [("simplex", s) for s in kept_sids])
+
+    def _ask_fantasised(self, n: int) -> tuple[np.ndarray, list[Any]]:
+        """Up to ``n`` candidates, one at a time: the best simplex's candidate is inserted
+        at once as a pending vertex with a fantasised value (``batch_rule``), its new
+        simplices scored and queued, and the next candidate chosen from there. When no
+        simplex has a gain the largest one is refined."""
+        units: list[np.ndarray] = []
+        tags: list[Any] = []
+        for _ in range(2 * n):  # a candidate on an existing vertex is passed over
+            if len(units) == n:
+                break
+            top = self._pop_top()
+            if top is None:
+                alive = self.tri.alive_simplices()
+                sid = int(alive[np.argmax(self._sx_dx[self.tri.rows_of(alive)])])
+            else:
+                sid = top[1]
+                if not units:
+                    self.max_gain = top[0]
+            row = int(self.tri.rows_of(np.asarray([sid]))[0])
+            cand = self._sx_cand[row : row + 1].copy()  # the row is recycled on insertion
+            unit = self._jittered(cand, self._sx_dx[row : row + 1])[0]
+            values = self._vertex_f[self._sx_verts[row]]
+            fantasy = float(values.max())  # the liar's, and the believer's beside inf
+            if self.batch_rule == "believer" and math.isfinite(fantasy):
+                fantasy = float(np.clip(self._sx_weights[row] @ values, values.min(), fantasy))
+            try:
+                insertion = self.tri.insert(unit, hint=sid)
+            except ValueError:  # on an existing vertex: nothing to learn there
+                self._set_aside.append(sid)
+                continue
+            self._store_vertex(insertion.vertex, fantasy)
+            self._fantasised.add(insertion.vertex)
+            created = np.asarray(insertion.created, dtype=np.int64)
+            self._add_geometry(created)
+            self._enqueue(created)
+            units.append(unit)
+            tags.append(("fantasy", insertion.vertex))
+        return self._hand_out(np.array(units).reshape(-1, self.dim), tags)
+
+    def _store_vertex(self, vertex: int, value: float) -> None:
+        """Set the value of vertex ``vertex`` (growing the value array as needed)."""
+        if vertex >= len(self._vertex_f):
+            grown = np.full(max(2 * len(self._vertex_f), vertex + 1), np.nan)
+            grown[: len(self._vertex_f)] = self._vertex_f
+            self._vertex_f = grown
+        self._vertex_f[vertex] = value
+        if vertex < self._m_count:  # the model's view of it, if already taken
+            self._vertex_m[vertex] = self.model.model_values(np.array([value]))[0]
+
+    def _settle_fantasies(self, vertices: list[int]) -> np.ndarray:
+        """After the true values of fantasised ``vertices`` are stored: their alive
+        simplices, to re-score. Their queue keys were worked out from fantasies, so they
+        are no longer upper bounds: every key is marked stale."""
+        self._fantasised.difference_update(vertices)
+        self._stamp += 1
+        alive = self.tri.alive_simplices()
+        touching = np.isin(self._sx_verts[self.tri.rows_of(alive)], vertices).any(axis=1)
+        return np.asarray(alive[touching], dtype=np.int64)
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         created: list[int] = []
+        settled: list[int] = []
         kind: str | None
         index: Any
         for x, value, tag in zip(xs, fs, tags, strict=True):
             kind, index = (None, None) if tag is None else tag
+            if kind == "fantasy":  # already a vertex: the true value replaces the fantasy
+                self._store_vertex(index, value)
+                settled.append(index)
+                continue
             unit = np.clip(self.to_unit(x), 0.0, 1.0)
             if kind == "design":
                 self._design_told[index] = True
@@ -582,11 +673,7 @@ class DelaunaySearch(RegionSearch):
                 insertion = self.tri.insert(unit, hint=hint)
             except ValueError:  # already a vertex: its value is known
                 continue
-            if insertion.vertex >= len(self._vertex_f):
-                grown = np.full(max(2 * len(self._vertex_f), insertion.vertex + 1), np.nan)
-                grown[: len(self._vertex_f)] = self._vertex_f
-                self._vertex_f = grown
-            self._vertex_f[insertion.vertex] = value
+            self._store_vertex(insertion.vertex, value)
             created.extend(insertion.created)
         if not self._ready:
             self._observed.extend(fs.tolist())
@@ -600,6 +687,8 @@ class DelaunaySearch(RegionSearch):
         created_ids = np.array(created, dtype=np.int64)
         self._add_geometry(created_ids[self.tri.alive(created_ids)])
         fresh = np.array(created + self._set_aside, dtype=np.int64)
+        if settled:
+            fresh = np.unique(np.concatenate([fresh, self._settle_fantasies(settled)]))
         fresh = fresh[self.tri.alive(fresh)]
         self._set_aside = []
         if not self._observe(fs):
