@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import heapq
 import sys
 from pathlib import Path
 
@@ -148,7 +147,7 @@ def test_a_spread_batch_covers_distinct_neighbourhoods():
     regions = driver._alive_regions()
     brute = driver._gains(regions)
     driver.ask(4)
-    sids = np.array(driver._set_aside)
+    sids = np.array([sid for sid, _ in driver._set_aside])
     rows = driver.tri.rows_of(sids)
     cand, dx = driver._sx_cand[rows], driver._sx_dx[rows]
     apart = np.linalg.norm(cand[:, None] - cand[None], axis=2)
@@ -167,10 +166,9 @@ def test_lazy_queue_picks_what_brute_force_picks(method):
         regions = driver._alive_regions()
         if regions.size:
             brute = driver._gains(regions)  # every key recomputed at the current f_best
-            gain, region = driver._pop_top()
+            gain, region, _ = driver._pop_top(take=False)
             assert gain == pytest.approx(brute.max(), rel=1e-12)
             assert brute[regions == region][0] == pytest.approx(brute.max(), rel=1e-12)
-            heapq.heappush(driver._heap, (-gain, region, driver._stamp))
             checked += 1
         xs = driver.ask(1)
         driver.tell(xs, [branin(x) for x in xs])
@@ -321,8 +319,9 @@ def test_queue_compaction_drops_dead_regions_without_changing_the_search(monkeyp
         monkeypatch.setattr(probabilistic, "HEAP_COMPACT_MIN", compact_min)
         driver = get_method("probabilistic")([(0.0, 1.0)] * 3, rng=5, polish=False, F=0.3)
         result = driver.run(hartmann3, max_evals=250)
-        dead = sum(not driver._is_alive(region) for _, region, _ in driver._heap)
-        return np.array([x for x, _ in result.history]), len(driver._heap), dead
+        _, regions, _ = driver._queue.entries()
+        dead = int(np.count_nonzero(~np.isin(regions, driver._alive_regions())))
+        return np.array([x for x, _ in result.history]), len(driver._queue), dead
 
     history, length, dead = run(8)
     reference, length_never, dead_never = run(10**9)

@@ -64,7 +64,7 @@ def test_the_region_count_is_kept_not_recounted():
 
         def check(result, driver=driver, scans=scans):
             n = driver._n_boxes
-            alive = np.flatnonzero(driver._box_alive[:n] & driver._box_complete[:n])
+            alive = np.flatnonzero((driver._box_owner[:n] >= 0) & driver._box_complete[:n])
             scans.append((result.info["regions"], alive.size))
 
         driver.run(lambda x: float(np.sum((x - 0.3) ** 2)), max_evals=400, callback=check)

@@ -414,14 +414,14 @@ class Optimizer:
         proposal = self._ask(max(int(n), 1))
         points, tags = proposal if isinstance(proposal, tuple) else (proposal, None)
         xs = np.atleast_2d(np.asarray(points, dtype=float))[: max(int(n), 1)]
-        xs = np.clip(xs, self.bounds[:, 0], self.bounds[:, 1])
+        xs = np.minimum(np.maximum(xs, self.bounds[:, 0]), self.bounds[:, 1])  # np.clip's
         tags = [None] * len(xs) if tags is None else list(tags)[: len(xs)]
         self.nit += 1
-        ids = np.arange(self._next_id, self._next_id + len(xs))
+        first = self._next_id
         self._next_id += len(xs)
-        for i, x, tag in zip(ids.tolist(), xs, tags, strict=True):
+        for i, x, tag in zip(range(first, self._next_id), xs, tags, strict=True):
             self._pending[i] = (x, tag)
-        return Asked(xs.copy(), ids)
+        return Asked(xs.copy(), np.arange(first, self._next_id))
 
     def tell(self, asked: Asked | np.ndarray, fs: Sequence[float] | np.ndarray) -> None:
         """Report the values ``fs`` (k,) of the points ``asked`` from :meth:`ask` (found

@@ -82,11 +82,13 @@ def _kernels() -> types.ModuleType:
 
 @dataclass(frozen=True)
 class Insertion:
-    """What one insertion changed: the new vertex id, removed and created simplex ids."""
+    """What one insertion changed: the new vertex id, removed and created simplex ids,
+    and the created simplices' storage rows (int64, in the order of ``created``)."""
 
     vertex: int
     removed: list[int]
     created: list[int]
+    created_rows: np.ndarray
 
 
 class DelaunayTriangulation:
@@ -222,6 +224,14 @@ class DelaunayTriangulation:
         view.flags.writeable = False
         return view
 
+    @property
+    def row_ids(self) -> np.ndarray:
+        """(capacity,) int64, the id of the simplex at each storage row, -1 for a free
+        row: a read-only view, valid until the next insertion."""
+        view: np.ndarray = self._id_of.view()
+        view.flags.writeable = False
+        return view
+
     def rows_of(self, sids: Any) -> np.ndarray:
         """(k,) int, the storage rows of alive simplices ``sids``, in ``[0, n_rows)``.
 
@@ -285,7 +295,7 @@ class DelaunayTriangulation:
         row = -1 if start is None else self._alive_row(start)
         if row < 0:
             row = self._jump(point)
-        steps = 100 + 20 * int(round(self._n_alive ** (1.0 / self.dim)))
+        steps = self._walk_steps()
         kernels = _kernels()
         while steps > 0:
             row, status, steps = kernels.walk(
@@ -319,6 +329,10 @@ class DelaunayTriangulation:
                 return cast(int, row)
             row = ahead
         return self._locate_by_scan(point)
+
+    def _walk_steps(self) -> int:
+        """Step limit of a walk, ~20 times the simplices along a side of the box."""
+        return 100 + 20 * int(round(self._n_alive ** (1.0 / self.dim)))
 
     def _jump(self, point: np.ndarray) -> int:
         n = self.n_points
@@ -361,7 +375,7 @@ class DelaunayTriangulation:
             return np.full(self.dim, np.nan)
 
     # ----------------------------------------------------------------- insertion
-    def insert(self, point: Any, hint: int | None = None) -> Insertion:
+    def insert(self, point: Any, hint: int | None = None, hint_row: int | None = None) -> Insertion:
         """Insert ``point`` (d,), retriangulating its conflict region.
 
         Parameters
@@ -369,6 +383,9 @@ class DelaunayTriangulation:
         point : (d,) float in the closed box.
         hint : a simplex id near the point (e.g. the one whose circumcentre is inserted);
             the walk starts there instead of at the last created simplex.
+        hint_row : the storage row of ``hint`` (:meth:`rows_of`) when the caller knows
+            it, which saves looking it up (a row of another simplex means ``hint`` has
+            been removed).
 
         Raises
         ------
@@ -376,14 +393,37 @@ class DelaunayTriangulation:
         within 1e-12 box diagonals of an existing vertex.
         """
         p = np.asarray(point, dtype=float).ravel()
-        if p.shape != (self.dim,) or not np.all(np.isfinite(p)):
+        if p.shape != (self.dim,):
             raise ViewplanValueError(f"point must be {self.dim} finite numbers, got {point!r}")
-        if np.any(p < self.lower) or np.any(p > self.upper):
-            raise ViewplanValueError(f"point {p.tolist()} lies outside the box")
-        start = self._locate_row(p, hint)
-        cavity = self._grow_cavity(p, start)
         kernels = _kernels()
-        self._refuse_duplicate(p, cavity)
+        if hint is None:
+            row = -1
+        elif hint_row is None:
+            row = self._alive_row(hint)
+        else:
+            row = hint_row if self._id_of[hint_row] == hint else -1
+        self._exact_stamp += 1
+        queued = self._stamp + 1
+        self._stamp += 2
+        status, count, vertex, gap2 = kernels.find_cavity(
+            self._points, self._vertices, self._neighbors, self._spheres,
+            self._to_barycentric, self._cache_barycentric, self._mark, self._slot,
+            self._verdict_stamp, self._verdict, self._exact_stamp, p, self.lower, self.upper,
+            self._jump(p) if row < 0 else row, self._walk_steps(), _WALK_TOL, queued,
+            self.dim <= _LOOKAHEAD_DIM, self._cavity, self._scratch,
+        )  # fmt: skip
+        if status == kernels.OUTSIDE:
+            if not np.all(np.isfinite(p)):
+                raise ViewplanValueError(f"point must be {self.dim} finite numbers, got {point!r}")
+            raise ViewplanValueError(f"point {p.tolist()} lies outside the box")
+        if status == kernels.DONE:  # the common case, in one call
+            cavity = self._cavity[:count].copy()
+            self._refuse_duplicate(p, vertex, gap2)
+        else:  # the exact or rounding cases, step by step (the same cavity)
+            cavity = self._grow_cavity(p, self._locate_row(p, hint))
+            self._refuse_duplicate(p, *kernels.nearest_vertex(
+                self._points, self._vertices, cavity, len(cavity), p
+            ))  # fmt: skip
 
         n_cav = len(cavity)
         most = n_cav * (self.dim + 1)  # new simplices: at most one per cavity facet
@@ -404,17 +444,13 @@ class DelaunayTriangulation:
             self._vertex_simplex, self._free, self._table_ids, self._table_rows, counters,
             cavity, n_cav, self._stamp, p, vid, removed, created,
         )  # fmt: skip
-        self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive = (
-            int(c) for c in counters
-        )
+        self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive = counters.tolist()
         created = created[:k]
         self._last = int(created[-1])
-        return Insertion(
-            vertex=vid, removed=removed.tolist(), created=self._id_of[created].tolist()
-        )
+        return Insertion(vid, removed.tolist(), self._id_of[created].tolist(), created)
 
-    def _refuse_duplicate(self, p: np.ndarray, rows: np.ndarray) -> None:
-        vertex, gap2 = _kernels().nearest_vertex(self._points, self._vertices, rows, len(rows), p)
+    def _refuse_duplicate(self, p: np.ndarray, vertex: int, gap2: float) -> None:
+        """Raise if the vertex nearest to ``p`` (at squared distance ``gap2``) is ``p``."""
         if gap2 <= self._duplicate_dist**2:
             raise ViewplanValueError(
                 f"point {p.tolist()} duplicates vertex {vertex} {self._points[vertex].tolist()}"
@@ -486,7 +522,9 @@ class DelaunayTriangulation:
                 self._verdict_stamp[rows] = self._exact_stamp
                 continue  # from scratch with new marks: same order as without the stop
             # NO_SEED: the walk ended just beside the cavity
-            self._refuse_duplicate(p, np.array([start]))
+            self._refuse_duplicate(p, *kernels.nearest_vertex(
+                self._points, self._vertices, np.array([start]), 1, p
+            ))  # fmt: skip
             seed, seeded = self._conflict_seed(p, rows), True
             self._stamp -= 2  # keep the marks of the tested rows
 
@@ -607,13 +645,13 @@ class DelaunayTriangulation:
     def _rows(self, sids: Any) -> np.ndarray:
         """Storage rows of alive simplex ids; ViewplanValueError for unknown or removed."""
         sids = np.asarray(sids, dtype=np.int64).ravel()
-        n = self._table_len
-        pos = np.minimum(np.searchsorted(self._table_ids[:n], sids), max(n - 1, 0))
-        rows = self._table_rows[pos].astype(np.int64)
-        bad = (n == 0) | (self._table_ids[pos] != sids) | (self._id_of[rows] != sids)
-        if bad.any():
-            raise ViewplanValueError(f"no alive simplex with id {int(sids[bad][0])}")
-        return cast(np.ndarray, rows)
+        rows = np.empty(sids.size, dtype=np.int64)
+        bad = _kernels().rows_of(
+            self._table_ids, self._table_rows, self._table_len, self._id_of, sids, rows
+        )
+        if bad >= 0:
+            raise ViewplanValueError(f"no alive simplex with id {int(sids[bad])}")
+        return rows
 
 
 def _kuhn_simplices(d: int) -> np.ndarray:

@@ -28,6 +28,8 @@ from typing import Any, TypeVar, cast
 import numpy as np
 from numba import njit
 
+from viewplan.optimize.lu_kernels import lu_factor, lu_solve
+
 Array = np.ndarray[Any, Any]
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -45,14 +47,16 @@ LEAVES_BOX = 2  # walk: the step would leave the box (rounding)
 OUT_OF_STEPS = 3  # walk: the step limit was reached
 NO_SEED = 4  # grow_cavity: the start and its ring are not in conflict
 DONE = 5  # grow_cavity: the cavity is complete
+OUTSIDE = 6  # find_cavity: the point is outside the box or not finite
 
 
 @_compiled
 def _edge_coordinates(
     points: Array, vertices: Array, to_bary: Array, cached: bool, row: int, p: Array,
-    lam: Array, work: Array,
+    lam: Array, work: Array, rhs: Array, perm: Array,
 ) -> bool:  # fmt: skip
-    """Barycentric coordinates 1..d of p in ``row`` into ``lam``; False if not finite."""
+    """Barycentric coordinates 1..d of p in ``row`` into ``lam``; False if not finite.
+    ``work`` (d, d), ``rhs`` (d,), ``perm`` (d,) int: scratch."""
     d = p.shape[0]
     v0 = vertices[row, 0]
     if cached:
@@ -65,26 +69,10 @@ def _edge_coordinates(
         for r in range(d):
             for c in range(d):
                 work[r, c] = points[vertices[row, c + 1], r] - points[v0, r]
-            work[r, d] = p[r] - points[v0, r]
-        for c in range(d):
-            best = c
-            for r in range(c + 1, d):
-                if abs(work[r, c]) > abs(work[best, c]):
-                    best = r
-            if work[best, c] == 0.0:
-                return False
-            if best != c:
-                for t in range(d + 1):
-                    work[c, t], work[best, t] = work[best, t], work[c, t]
-            for r in range(c + 1, d):
-                factor = work[r, c] / work[c, c]
-                for t in range(c, d + 1):
-                    work[r, t] -= factor * work[c, t]
-        for r in range(d - 1, -1, -1):
-            acc = work[r, d]
-            for t in range(r + 1, d):
-                acc -= work[r, t] * lam[t]
-            lam[r] = acc / work[r, r]
+            rhs[r] = p[r] - points[v0, r]
+        if not lu_factor(work, perm):
+            return False
+        lu_solve(work, perm, rhs, lam)
     return bool(np.all(np.isfinite(lam)))
 
 
@@ -101,10 +89,12 @@ def walk(
     """
     d = p.shape[0]
     lam = np.empty(d)
-    work = np.empty((d, d + 1))
+    work = np.empty((d, d))
+    rhs = np.empty(d)
+    perm = np.empty(d, dtype=np.int64)
     while steps > 0:
         steps -= 1
-        if not _edge_coordinates(points, vertices, to_bary, cached, row, p, lam, work):
+        if not _edge_coordinates(points, vertices, to_bary, cached, row, p, lam, work, rhs, perm):
             return row, NEEDS_EXACT, steps
         pos = 0
         total = 0.0
@@ -540,3 +530,58 @@ def retriangulate(
         n_free, n_rows, n_ids, table_len, n_alive,
     )  # fmt: skip
     return k
+
+
+@_compiled
+def find_cavity(
+    points: Array, vertices: Array, neighbors: Array, spheres: Array, to_bary: Array,
+    cached: bool, mark: Array, slot: Array, verdict_stamp: Array, verdict: Array,
+    exact_stamp: int, p: Array, lower: Array, upper: Array, row: int, steps: int, tol: float,
+    queued: int, look_ahead: bool, cavity: Array, pending: Array,
+) -> tuple[int, int, int, float]:  # fmt: skip
+    """Check that ``p`` lies in the box ``[lower, upper]`` (OUTSIDE if not, or not
+    finite), :func:`walk` from ``row``, then :func:`grow_cavity` from where it ends (not
+    seeded), then :func:`nearest_vertex` of the cavity: the common case of an insertion
+    in one call.
+
+    Returns (status, count, vertex, squared gap): DONE with the cavity in
+    ``cavity[:count]`` and its vertex nearest to ``p``; any other status (the walk's or
+    the cavity's) when the caller must take the step-by-step path (nothing was changed
+    but marks older than ``queued + 2``).
+    """
+    for t in range(p.shape[0]):
+        if not (lower[t] <= p[t] <= upper[t]):  # NaN too
+            return OUTSIDE, 0, -1, 0.0
+    row, status, steps = walk(points, vertices, neighbors, to_bary, cached, row, p, steps, tol)
+    if status != FOUND:
+        return status, 0, -1, 0.0
+    status, count = grow_cavity(
+        points, vertices, neighbors, spheres, mark, slot, verdict_stamp, verdict,
+        exact_stamp, p, row, queued, look_ahead, False, cavity, pending,
+    )  # fmt: skip
+    if status != DONE:
+        return status, 0, -1, 0.0
+    vertex, gap2 = nearest_vertex(points, vertices, cavity, count, p)
+    return DONE, count, vertex, gap2
+
+
+@_compiled
+def rows_of(
+    table_ids: Array, table_rows: Array, table_len: int, id_of: Array, sids: Array,
+    out: Array,
+) -> int:  # fmt: skip
+    """Storage rows of simplex ids ``sids`` (m,) into ``out`` by binary search of the
+    sorted id table; returns the index of the first id that is not alive, or -1."""
+    for i in range(sids.shape[0]):
+        sid = sids[i]
+        low, high = 0, table_len
+        while low < high:
+            middle = (low + high) // 2
+            if table_ids[middle] < sid:
+                low = middle + 1
+            else:
+                high = middle
+        if low == table_len or table_ids[low] != sid or id_of[table_rows[low]] != sid:
+            return i
+        out[i] = table_rows[low]
+    return -1

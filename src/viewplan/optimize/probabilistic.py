@@ -12,8 +12,6 @@ Everything runs in unit-cube coordinates (each box side scaled to 1).
 
 from __future__ import annotations
 
-import heapq
-import itertools
 import math
 from typing import Any, cast
 
@@ -25,6 +23,7 @@ from viewplan.optimize.api import Asked, Optimizer, Status
 from viewplan.optimize.delaunay import DelaunayTriangulation
 from viewplan.optimize.models import VariationModel
 from viewplan.optimize.polish import Polish
+from viewplan.optimize.region_queue import EMPTY, FOUND, RegionQueue
 
 FLAT_CONDITION = 1e8  # edge matrices with a larger condition number count as flat
 PRUNE_FRACTION = 1e-3  # regions whose gain < this * gain_tol * F are dropped from the queue
@@ -37,9 +36,10 @@ class RegionSearch(Optimizer):
     """Base of the region-refining searches: model, lazy queue, stopping rule.
 
     A subclass keeps regions with integer ids and implements :meth:`_region_inputs`
-    (interpolant and distance at each region's candidate), :meth:`_alive_regions` and
-    :meth:`_is_alive`; it calls :meth:`_observe` with every new value, :meth:`_enqueue`
-    with new regions and :meth:`_best_regions` to choose the ones to refine.
+    (interpolant and distance at each region's candidate), :meth:`_alive_regions`,
+    :meth:`_rows_of` and :meth:`_owner` (where the queue finds each region alive); it
+    calls :meth:`_observe` with every new value, :meth:`_enqueue` with new regions and
+    :meth:`_best_regions` to choose the ones to refine.
 
     Common options
     --------------
@@ -111,8 +111,8 @@ class RegionSearch(Optimizer):
         if not (math.isfinite(float(gain_tol)) and float(gain_tol) >= 0):
             raise ViewplanValueError(f"option gain_tol must be a number >= 0, got {gain_tol!r}")
         self.gain_tol = float(gain_tol)
-        self._heap: list[tuple[float, int, int]] = []  # (-gain, region, stamp)
-        self._compact_at = HEAP_COMPACT_MIN  # heap length that triggers dropping dead regions
+        self._queue = RegionQueue()  # regions by expected gain, see region_queue
+        self._compact_at = HEAP_COMPACT_MIN  # queue length that triggers dropping dead regions
         self._stamp = 0  # bumped whenever the reference best falls or the model moves
         self._stamped_best = math.inf
         self._next_check = 0
@@ -160,11 +160,13 @@ class RegionSearch(Optimizer):
         neighbour pairs (see :meth:`VariationModel.refresh`)."""
         return np.asarray(self._observed), None
 
-    def _is_alive(self, region: int) -> bool:
+    def _rows_of(self, ids: np.ndarray) -> np.ndarray:
+        """(m,) int64, where the structure keeps alive regions ``ids`` (m,) int64."""
         raise NotImplementedError
 
-    def _alive_mask(self, ids: np.ndarray) -> np.ndarray:
-        """(m,) bool, :meth:`_is_alive` of each of ``ids`` (m,) int."""
+    def _owner(self) -> np.ndarray:
+        """(rows,) int64: the region kept at each row, -1 where none (a region is alive
+        while ``_owner()[row] == region``); valid until the structure changes."""
         raise NotImplementedError
 
     def _ask_regions(self, n: int) -> np.ndarray | tuple[np.ndarray, list[Any]]:
@@ -181,14 +183,15 @@ class RegionSearch(Optimizer):
         return self._ask_regions(n)
 
     def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
-        polished = np.array([isinstance(t, tuple) and t[0] == "polish" for t in tags], bool)
-        if polished.any():
+        polished = [isinstance(t, tuple) and t[0] == "polish" for t in tags]
+        if any(polished):
+            mask = np.array(polished, dtype=bool)
             ids = np.array([t[1] for t, p in zip(tags, polished, strict=True) if p])
-            cast(Polish, self.polisher).tell(Asked(xs[polished], ids), fs[polished])
-        if polished.all():
-            return
-        xs, fs = xs[~polished], fs[~polished]
-        tags = [t for t, p in zip(tags, polished, strict=True) if not p]
+            cast(Polish, self.polisher).tell(Asked(xs[mask], ids), fs[mask])
+            if mask.all():
+                return
+            xs, fs = xs[~mask], fs[~mask]
+            tags = [t for t, p in zip(tags, polished, strict=True) if not p]
         best = int(np.argmin(fs))
         if fs[best] < self._region_best:
             self._region_best, self._region_best_x = float(fs[best]), xs[best].copy()
@@ -234,33 +237,31 @@ class RegionSearch(Optimizer):
     def _prune_level(self) -> float:
         return PRUNE_FRACTION * self.gain_tol * self.model.F
 
-    def _enqueue(self, ids: Any) -> None:
-        """Score regions ``ids`` and push those that can still matter."""
-        ids = np.asarray(ids, dtype=int)
+    def _enqueue(self, ids: Any, rows: np.ndarray | None = None) -> None:
+        """Score alive regions ``ids`` (kept at ``rows``, if known) and push those that
+        can still matter."""
+        ids = np.asarray(ids, dtype=np.int64)
         if ids.size == 0:
             return
         gains = self._gains(ids)
-        keep = gains > self._prune_level()
-        for gain, region in zip((-gains[keep]).tolist(), ids[keep].tolist(), strict=True):
-            heapq.heappush(self._heap, (gain, region, self._stamp))
-        if len(self._heap) > self._compact_at:
+        rows = self._rows_of(ids) if rows is None else rows
+        self._queue.push(gains, ids, rows, self._stamp, self._prune_level())
+        if len(self._queue) > self._compact_at:
             self._compact_heap()
 
     def _compact_heap(self) -> None:
         """Drop the entries of regions that have been subdivided since they were queued
         (their keys stay valid upper bounds for the live ones), so the queue follows the
         live regions, not every region ever made; amortised O(1) per push."""
-        ids = np.fromiter((entry[1] for entry in self._heap), np.int64, len(self._heap))
-        self._heap = list(itertools.compress(self._heap, self._alive_mask(ids).tolist()))
-        heapq.heapify(self._heap)
-        self._compact_at = max(HEAP_COMPACT_MIN, 2 * len(self._heap))
+        self._queue.compact(self._owner())
+        self._compact_at = max(HEAP_COMPACT_MIN, 2 * len(self._queue))
 
     def _rescore_all(self) -> None:
         """Rebuild the queue from every alive region (after a model refresh)."""
         self._m_count = 0  # the model moved: its view of every vertex value with it
         self.rescorings += 1
         self._stamp += 1
-        self._heap = []
+        self._queue.clear()
         self._enqueue(self._alive_regions())
 
     def _observe(self, fs: np.ndarray) -> bool:
@@ -284,57 +285,52 @@ class RegionSearch(Optimizer):
             return True
         return False
 
-    def _pop_top(self) -> tuple[float, int] | None:
-        """Pop the region of largest exact current gain, or None if nothing can matter.
+    def _pop_top(self, take: bool = True) -> tuple[float, int, int] | None:
+        """(gain, region, row) of the region of largest exact current gain, popped
+        unless ``take`` is False, or None if nothing can matter.
 
         Keys are upper bounds (gains only fall as the reference best falls); entries
-        computed since it last changed are exact. Stale entries at the head are re-scored in small
-        batches until the head is exact; it is then the true best (the choice a
+        computed since it last changed are exact. Stale entries at the head are re-scored
+        in small batches until the head is exact; it is then the true best (the choice a
         recomputation of every key would make).
         """
         prune = self._prune_level()
-        while self._heap:
-            key, region, stamp = self._heap[0]
-            if stamp == self._stamp:
-                heapq.heappop(self._heap)
-                if self._is_alive(region):
-                    return -key, region
-                continue
-            stale: list[int] = []
-            while self._heap and len(stale) < 16 and self._heap[0][2] != self._stamp:
-                region = heapq.heappop(self._heap)[1]
-                if self._is_alive(region):
-                    stale.append(region)
-            if stale:
-                gains = self._gains(np.array(stale))
-                for gain, region in zip(gains.tolist(), stale, strict=True):
-                    if gain > prune:
-                        heapq.heappush(self._heap, (-gain, region, self._stamp))
-        return None
+        owner = self._owner()
+        while True:
+            status, gain, region, row = self._queue.head(owner, self._stamp, take)
+            if status == FOUND:
+                return gain, region, row
+            if status == EMPTY:
+                return None
+            stale = self._queue.stale[:region]
+            ids, rows = stale[:, 0].copy(), stale[:, 1].copy()
+            self._queue.push(self._gains(ids), ids, rows, self._stamp, prune)
 
-    def _best_regions(self, n: int) -> list[int]:
+    def _best_regions(self, n: int) -> list[tuple[int, int]]:
         """Pop the up-to-``n`` regions of largest exact expected gain, best first, none
-        touching another (:meth:`_touches`; by default nothing touches): a batch can
-        spread over n neighbourhoods instead of n simplices round one vertex. Regions
-        passed over go back to the queue; when fewer than ``n`` untouching ones are
-        found among the ``BATCH_LOOKAHEAD * n`` best, the best passed-over ones fill
-        the batch."""
-        chosen: list[int] = []
-        passed: list[tuple[float, int]] = []
+        touching another (:meth:`_touches`; by default nothing touches), as (region,
+        row) pairs: a batch can spread over n neighbourhoods instead of n simplices
+        round one vertex. Regions passed over go back to the queue; when fewer than
+        ``n`` untouching ones are found among the ``BATCH_LOOKAHEAD * n`` best, the best
+        passed-over ones fill the batch."""
+        chosen: list[tuple[int, int]] = []
+        passed: list[tuple[float, int, int]] = []
         while len(chosen) < n and len(chosen) + len(passed) < BATCH_LOOKAHEAD * n:
             top = self._pop_top()
             if top is None:
                 break
             if not chosen:
                 self.max_gain = top[0]
-            if chosen and self._touches(top[1], chosen):
+            if chosen and self._touches(top[1], [region for region, _ in chosen]):
                 passed.append(top)
             else:
-                chosen.append(top[1])
+                chosen.append((top[1], top[2]))
         filling = passed[: n - len(chosen)]
-        chosen.extend(region for _, region in filling)
-        for gain, region in passed[len(filling) :]:
-            heapq.heappush(self._heap, (-gain, region, self._stamp))
+        chosen.extend((region, row) for _, region, row in filling)
+        back = passed[len(filling) :]
+        if back:
+            gains, regions, rows = (np.array(column) for column in zip(*back, strict=True))
+            self._queue.push(gains, regions, rows, self._stamp, -np.inf)
         return chosen
 
     def _touches(self, region: int, chosen: list[int]) -> bool:
@@ -343,10 +339,8 @@ class RegionSearch(Optimizer):
         return False
 
     def _check_converged(self) -> None:
-        top = self._pop_top()
+        top = self._pop_top(take=False)
         self.max_gain = 0.0 if top is None else top[0]
-        if top is not None:
-            heapq.heappush(self._heap, (-top[0], top[1], self._stamp))
         threshold = self.gain_tol * self.model.F
         # With gain_tol = 0 only a function without variation (F = 0) converges; zero
         # gains elsewhere (underflow, a reference at f_min) refine the largest regions.
@@ -360,7 +354,7 @@ class RegionSearch(Optimizer):
         return {
             "max_gain": self.max_gain,
             "regions": self._region_count(),
-            "queued": len(self._heap),
+            "queued": len(self._queue),
             "F": self.model.F,
             "cap": self.model.cap,
             "f_min": self.model.f_min,
@@ -427,7 +421,7 @@ class DelaunaySearch(RegionSearch):
         self._design_told = np.zeros(len(self._design), dtype=bool)
         self._vertex_f = np.full(n_corners, np.nan)
         self._ready = False
-        self._set_aside: list[int] = []
+        self._set_aside: list[tuple[int, int]] = []  # (id, row) of simplices handed out
         capacity = 64 * n_corners
         self._sx_verts = np.zeros((capacity, d + 1), dtype=int)
         self._sx_weights = np.zeros((capacity, d + 1))
@@ -443,11 +437,11 @@ class DelaunaySearch(RegionSearch):
     def _region_count(self) -> int:
         return self.tri.n_simplices if self._ready else 0
 
-    def _is_alive(self, region: int) -> bool:
-        return self.tri.is_alive(region)
+    def _rows_of(self, ids: np.ndarray) -> np.ndarray:
+        return self.tri.rows_of(ids)
 
-    def _alive_mask(self, ids: np.ndarray) -> np.ndarray:
-        return self.tri.alive(ids)
+    def _owner(self) -> np.ndarray:
+        return self.tri.row_ids
 
     def _gains(self, ids: np.ndarray) -> np.ndarray:
         """Expected gains of regions ``ids``. A simplex with censored vertices (on the
@@ -528,11 +522,10 @@ class DelaunaySearch(RegionSearch):
         f_lin = np.einsum("ij,ij->i", self._sx_weights[rows], values)
         return np.clip(f_lin, values.min(axis=1), values.max(axis=1)), self._sx_dx[rows]
 
-    def _add_geometry(self, sids: Any) -> None:
-        """Candidate, interpolation weights and ``dx`` of new simplices ``sids``, stored
-        by the triangulation's storage row (recycled with the simplex), so that memory
-        follows the alive simplices, not every simplex ever created."""
-        rows = self.tri.rows_of(np.asarray(sids, dtype=int))
+    def _add_geometry(self, rows: np.ndarray) -> None:
+        """Candidate, interpolation weights and ``dx`` of the new simplices at storage
+        ``rows`` (int64), kept by row (recycled with the simplex), so that memory follows
+        the alive simplices, not every simplex ever created."""
         if rows.size == 0:
             return
         if self.tri.n_rows > len(self._sx_dx):
@@ -548,7 +541,7 @@ class DelaunaySearch(RegionSearch):
                 self._sx_verts, self._sx_weights, self._sx_dx, self._sx_cand,
             )  # fmt: skip
             return
-        verts = self.tri.vertices_of(sids)
+        verts = self.tri.row_vertices[rows].astype(np.int64)
         cand, weights, dx = simplex_candidates(self.tri.points[verts])
         self._sx_verts[rows], self._sx_weights[rows] = verts, weights
         self._sx_dx[rows], self._sx_cand[rows] = dx, cand
@@ -556,7 +549,7 @@ class DelaunaySearch(RegionSearch):
     # -- ask / tell -------------------------------------------------------------
     def _hand_out(self, units: np.ndarray, tags: list[Any]) -> tuple[np.ndarray, list[Any]]:
         """Box points (k, d) for unit points ``units`` (k, d), each tagged with its
-        source: ``("design", index)``, ``("simplex", sid)`` or None (a random point)."""
+        source: ``("design", index)``, ``("simplex", sid, row)`` or None (a random point)."""
         return np.clip(self.to_box(units), self.bounds[:, 0], self.bounds[:, 1]), tags
 
     def _jittered(self, points: np.ndarray, dx: np.ndarray) -> np.ndarray:
@@ -574,11 +567,11 @@ class DelaunaySearch(RegionSearch):
             return self._hand_out(self._design[pending], [("design", i) for i in pending])
         if n > 1 and self.batch_rule in ("believer", "liar"):
             return self._ask_fantasised(n)
-        sids = self._best_regions(n)
-        self._set_aside.extend(sids)  # re-queued on tell if they survive it
+        best = self._best_regions(n)
+        self._set_aside.extend(best)  # re-queued on tell if they survive it
         kept: list[int] = []
         kept_sids: list[int] = []
-        for sid, row in zip(sids, self.tri.rows_of(np.asarray(sids, dtype=int)), strict=True):
+        for sid, row in best:
             if all(np.max(np.abs(self._sx_cand[row] - self._sx_cand[k])) > 1e-12 for k in kept):
                 kept.append(row)
                 kept_sids.append(sid)
@@ -589,8 +582,13 @@ class DelaunaySearch(RegionSearch):
             kept, kept_sids = list(rows[order]), list(np.asarray(alive)[order])
         if not kept:
             return self._hand_out(self.rng.random((1, self.dim)), [None])
-        points = self._jittered(self._sx_cand[kept], self._sx_dx[kept])
-        return self._hand_out(points, [("simplex", s) for s in kept_sids])
+        # jittered off exact co-sphericity; points on box faces stay on them
+        shake = self.rng.uniform(-1.0, 1.0, (len(kept), self.dim)) if self.jitter else None
+        box = region_kernels.jittered_candidates(
+            self._sx_cand, self._sx_dx, np.array(kept, dtype=np.int64), self.jitter,
+            np.zeros((len(kept), self.dim)) if shake is None else shake, self.bounds,
+        )  # fmt: skip
+        return box, [("simplex", s, r) for s, r in zip(kept_sids, kept, strict=True)]
 
     def _ask_fantasised(self, n: int) -> tuple[np.ndarray, list[Any]]:
         """Up to ``n`` candidates, one at a time: the best simplex's candidate is inserted
@@ -618,15 +616,15 @@ class DelaunaySearch(RegionSearch):
             if self.batch_rule == "believer" and math.isfinite(fantasy):
                 fantasy = float(np.clip(self._sx_weights[row] @ values, values.min(), fantasy))
             try:
-                insertion = self.tri.insert(unit, hint=sid)
+                insertion = self.tri.insert(unit, hint=sid, hint_row=row)
             except ValueError:  # on an existing vertex: nothing to learn there
-                self._set_aside.append(sid)
+                self._set_aside.append((sid, row))
                 continue
             self._store_vertex(insertion.vertex, fantasy)
             self._fantasised.add(insertion.vertex)
             created = np.asarray(insertion.created, dtype=np.int64)
-            self._add_geometry(created)
-            self._enqueue(created)
+            self._add_geometry(insertion.created_rows)
+            self._enqueue(created, insertion.created_rows)
             units.append(unit)
             tags.append(("fantasy", insertion.vertex))
         return self._hand_out(np.array(units).reshape(-1, self.dim), tags)
@@ -653,46 +651,56 @@ class DelaunaySearch(RegionSearch):
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         created: list[int] = []
+        created_rows: list[np.ndarray] = []
         settled: list[int] = []
         kind: str | None
         index: Any
-        for x, value, tag in zip(xs, fs, tags, strict=True):
-            kind, index = (None, None) if tag is None else tag
+        units = np.minimum(np.maximum(self.to_unit(xs), 0.0), 1.0)  # np.clip's
+        for unit, value, tag in zip(units, fs.tolist(), tags, strict=True):
+            kind, index = (None, None) if tag is None else tag[:2]
             if kind == "fantasy":  # already a vertex: the true value replaces the fantasy
                 self._store_vertex(index, value)
                 settled.append(index)
                 continue
-            unit = np.clip(self.to_unit(x), 0.0, 1.0)
             if kind == "design":
                 self._design_told[index] = True
                 if index < len(self._design) - 1:  # a box corner: already a vertex
                     self._vertex_f[index] = value
                     continue
-            hint = index if kind == "simplex" and self.tri.is_alive(index) else None
-            try:
-                insertion = self.tri.insert(unit, hint=hint)
+            try:  # the walk starts at the simplex handed out (id, row), if it is still alive
+                insertion = (
+                    self.tri.insert(unit, hint=index, hint_row=tag[2])
+                    if kind == "simplex"
+                    else self.tri.insert(unit)
+                )
             except ValueError:  # already a vertex: its value is known
                 continue
             self._store_vertex(insertion.vertex, value)
             created.extend(insertion.created)
+            created_rows.append(insertion.created_rows)
         if not self._ready:
             self._observed.extend(fs.tolist())
             if self._design_told.all():
                 self._ready = True
-                self._add_geometry(self.tri.alive_simplices().tolist())
+                self._add_geometry(self.tri.rows_of(self.tri.alive_simplices()))
                 self.model.refresh(*self._model_data())
                 self._rescore_all()
                 self._check_converged()
             return
-        created_ids = np.array(created, dtype=np.int64)
-        self._add_geometry(created_ids[self.tri.alive(created_ids)])
-        fresh = np.array(created + self._set_aside, dtype=np.int64)
-        if settled:
-            fresh = np.unique(np.concatenate([fresh, self._settle_fantasies(settled)]))
-        fresh = fresh[self.tri.alive(fresh)]
+        # the new simplices and those handed out, while alive (a later point of the
+        # batch may have removed them), in that order
+        ids = np.array(created + [sid for sid, _ in self._set_aside], dtype=np.int64)
+        rows = np.concatenate([*created_rows, np.array([r for _, r in self._set_aside], int)])
         self._set_aside = []
+        alive = self.tri.row_ids[rows] == ids
+        ids, rows = ids[alive], rows[alive]
+        self._add_geometry(rows[: np.count_nonzero(alive[: len(created)])])
+        if settled:  # and the simplices of settled fantasies, each once
+            extra = self._settle_fantasies(settled)
+            ids, first = np.unique(np.concatenate([ids, extra]), return_index=True)
+            rows = np.concatenate([rows, self.tri.rows_of(extra)])[first]
         if not self._observe(fs):
-            self._enqueue(fresh)
+            self._enqueue(ids, rows)
         self._check_converged()
 
 

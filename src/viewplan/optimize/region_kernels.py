@@ -31,6 +31,8 @@ from typing import Any, TypeVar, cast
 import numpy as np
 from numba import njit
 
+from viewplan.optimize.lu_kernels import lu_factor, lu_solve
+
 Array = np.ndarray[Any, Any]
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -99,49 +101,18 @@ def _singular_ratio_ok(a: Array, flat_condition: float) -> bool:
 
 
 @_compiled
-def _lu(a: Array, perm: Array) -> bool:
-    """In-place LU factorisation with partial pivoting (``perm`` the row order); False
-    on an exactly zero pivot."""
-    d = a.shape[0]
-    for i in range(d):
-        perm[i] = i
-    for c in range(d):
-        best = c
-        for r in range(c + 1, d):
-            if abs(a[r, c]) > abs(a[best, c]):
-                best = r
-        if a[best, c] == 0.0:
-            return False
-        if best != c:
-            for t in range(d):
-                a[c, t], a[best, t] = a[best, t], a[c, t]
-            perm[c], perm[best] = perm[best], perm[c]
-        for r in range(c + 1, d):
-            a[r, c] /= a[c, c]
-            for t in range(c + 1, d):
-                a[r, t] -= a[r, c] * a[c, t]
-    return True
-
-
-@_compiled
 def _circumcentre(edges: Array, norms2: Array, lu: Array, perm: Array, offset: Array,
                   lam: Array) -> bool:  # fmt: skip
     """``offset`` with ``edges @ offset = norms2 / 2`` (the circumcentre minus v0) and
     ``lam`` with ``edges.T @ lam = offset`` (its barycentric coordinates 1..d)."""
     d = edges.shape[0]
     lu[:, :] = edges
-    if not _lu(lu, perm):
+    if not lu_factor(lu, perm):
         return False
-    for r in range(d):  # L y = P b, then U x = y
-        acc = 0.5 * norms2[perm[r]]
-        for t in range(r):
-            acc -= lu[r, t] * offset[t]
-        offset[r] = acc
-    for r in range(d - 1, -1, -1):
-        acc = offset[r]
-        for t in range(r + 1, d):
-            acc -= lu[r, t] * offset[t]
-        offset[r] = acc / lu[r, r]
+    half = np.empty(d)
+    for r in range(d):
+        half[r] = 0.5 * norms2[r]
+    lu_solve(lu, perm, half, offset)
     # A^T = U^T L^T P: U^T z = offset, L^T w = z, lam = P^T w
     z = np.empty(d)
     for r in range(d):
@@ -171,17 +142,12 @@ def _well_conditioned(a: Array, lu: Array, perm: Array, flat_condition: float,
         for t in range(d):
             norm2 += a[r, t] * a[r, t]
     inverse2 = 0.0
-    for j in range(d):  # column j of a^-1: L y = P e_j, U x = y
-        for r in range(d):
-            acc = 1.0 if perm[r] == j else 0.0
-            for t in range(r):
-                acc -= lu[r, t] * column[t]
-            column[r] = acc
+    unit = np.zeros(d)
+    for j in range(d):  # column j of a^-1
+        unit[j] = 1.0
+        lu_solve(lu, perm, unit, column)
+        unit[j] = 0.0
         for r in range(d - 1, -1, -1):
-            acc = column[r]
-            for t in range(r + 1, d):
-                acc -= lu[r, t] * column[t]
-            column[r] = acc / lu[r, r]
             inverse2 += column[r] * column[r]
     bound = math.sqrt(norm2 * inverse2)
     return bound * (1.0 + 1e-6) < 0.1 * flat_condition
@@ -276,6 +242,28 @@ def simplex_geometry(
                 acc += gap * gap
             nearest = min(nearest, acc)
         sx_dx[row] = math.sqrt(nearest)
+
+
+@_compiled
+def jittered_candidates(
+    sx_cand: Array, sx_dx: Array, rows: Array, jitter: float, shake: Array, bounds: Array
+) -> Array:  # fmt: skip
+    """Box points (m, d) to sample for the simplices at storage ``rows`` (m,): each
+    candidate moved by ``jitter * dx * shake`` (``shake`` (m, d) in [-1, 1]) along the
+    coordinates strictly inside the unit cube (points on a box face stay on it), clipped
+    to the unit cube, mapped to the box ``bounds`` (d, 2) and clipped to it: numpy's
+    arithmetic in numpy's order."""
+    m, d = shake.shape
+    out = np.empty((m, d))
+    for i in range(m):
+        step = jitter * sx_dx[rows[i]]
+        for t in range(d):
+            unit = sx_cand[rows[i], t]
+            inside = 1.0 if 0.0 < unit < 1.0 else 0.0
+            unit = min(max(unit + step * (shake[i, t] * inside), 0.0), 1.0)
+            low, high = bounds[t, 0], bounds[t, 1]
+            out[i, t] = min(max(low + unit * (high - low), low), high)
+    return out
 
 
 # -- model values -----------------------------------------------------------------
@@ -398,6 +386,16 @@ def variation_scale(dx: float, F: float, L: float, nu: float) -> float:
     return F * float(x**nu)
 
 
+@_compiled
+def region_gain(
+    f_lin: float, dx: float, F: float, L: float, nu: float, f_best: float, f_min: float,
+    density: int,
+) -> float:  # fmt: skip
+    """:func:`gain` of a region whose candidate has interpolant ``f_lin`` and distance
+    ``dx``, with the variation scale ``mu = F (dx / L)^nu``."""
+    return gain(f_lin, variation_scale(dx, F, L, nu), f_best, f_min, density)
+
+
 PAIRWISE_BLOCK = 128  # numpy sums up to this many elements in one unrolled block
 
 
@@ -447,8 +445,7 @@ def box_gains(
         for t in range(d):
             side = (box_hi[box, t] - box_lo[box, t]) / steps
             diagonal2 += side * side
-        mu = variation_scale(0.5 * math.sqrt(diagonal2), F, L, nu)
-        out[i] = gain(f_lin, mu, f_best, f_min, density)
+        out[i] = region_gain(f_lin, 0.5 * math.sqrt(diagonal2), F, L, nu, f_best, f_min, density)
 
 
 @_compiled
@@ -481,5 +478,4 @@ def simplex_gains(
             low = min(low, value)
             high = max(high, value)
         f_lin = min(max(f_lin, low), high)
-        mu = variation_scale(sx_dx[row], F, L, nu)
-        out[i] = gain(f_lin, mu, f_best, f_min, density)
+        out[i] = region_gain(f_lin, sx_dx[row], F, L, nu, f_best, f_min, density)

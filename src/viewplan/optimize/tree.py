@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections import deque
 from itertools import product
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
@@ -55,7 +55,7 @@ class TreeSearch(RegionSearch):
         self._box_lo = np.zeros((64, d), dtype=np.int64)
         self._box_hi = np.zeros((64, d), dtype=np.int64)
         self._box_corners = np.zeros((64, 2**d), dtype=np.int64)  # vertex ids
-        self._box_alive = np.zeros(64, dtype=bool)
+        self._box_owner = np.full(64, -1, dtype=np.int64)  # the box's index while alive
         self._box_complete = np.zeros(64, dtype=bool)
         self._n_boxes = 0
         self._n_regions = 0  # alive complete boxes: what _alive_regions lists
@@ -70,16 +70,16 @@ class TreeSearch(RegionSearch):
     # -- region structure -------------------------------------------------------
     def _alive_regions(self) -> np.ndarray:
         n = self._n_boxes
-        return np.flatnonzero(self._box_alive[:n] & self._box_complete[:n])
+        return np.flatnonzero((self._box_owner[:n] >= 0) & self._box_complete[:n])
 
     def _region_count(self) -> int:
         return self._n_regions
 
-    def _is_alive(self, region: int) -> bool:
-        return bool(self._box_alive[region])
+    def _rows_of(self, ids: np.ndarray) -> np.ndarray:
+        return ids
 
-    def _alive_mask(self, ids: np.ndarray) -> np.ndarray:
-        return cast(np.ndarray, self._box_alive[ids])
+    def _owner(self) -> np.ndarray:
+        return self._box_owner
 
     def _region_inputs(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         values = self.model.model_values(self._vertex_f[self._box_corners[ids]])
@@ -112,16 +112,16 @@ class TreeSearch(RegionSearch):
 
     def _add_box(self, lo: np.ndarray, hi: np.ndarray) -> None:
         box = self._n_boxes
-        if box >= len(self._box_alive):
-            for name in ("_box_lo", "_box_hi", "_box_corners", "_box_alive", "_box_complete",
-                         "_box_missing"):  # fmt: skip
+        if box >= len(self._box_owner):
+            for name in ("_box_lo", "_box_hi", "_box_corners", "_box_complete", "_box_missing"):
                 old = getattr(self, name)
                 setattr(self, name, np.concatenate([old, np.zeros_like(old)]))
+            self._box_owner = np.concatenate([self._box_owner, np.full_like(self._box_owner, -1)])
         corners = lo + self._offsets * (hi - lo)
         self._box_lo[box], self._box_hi[box] = lo, hi
         vertices = [self._vertex(tuple(c)) for c in corners.tolist()]
         self._box_corners[box] = vertices
-        self._box_alive[box] = True
+        self._box_owner[box] = box
         self._n_boxes += 1
         missing = 0
         for vertex in vertices:
@@ -135,8 +135,8 @@ class TreeSearch(RegionSearch):
 
     def _bisect(self, box: int) -> None:
         """Replace ``box`` by its two halves across its longest side (if it has room)."""
-        self._n_regions -= int(self._box_alive[box] and self._box_complete[box])
-        self._box_alive[box] = False
+        self._n_regions -= int(self._box_owner[box] >= 0 and self._box_complete[box])
+        self._box_owner[box] = -1
         lo, hi = self._box_lo[box], self._box_hi[box]
         axis = int(np.argmax(hi - lo))
         if hi[axis] - lo[axis] < 2:
@@ -159,7 +159,7 @@ class TreeSearch(RegionSearch):
             best = self._best_regions(1)
             if not best:
                 break
-            self._bisect(best[0])
+            self._bisect(best[0][0])
             self._enqueue(self._collect_complete())
         if not keys:
             return self.to_box(self.rng.random((1, self.dim)))
@@ -173,7 +173,7 @@ class TreeSearch(RegionSearch):
             self._ready = []
             self._n_waiting -= len(known)
             self._box_complete[known] = True
-            self._n_regions += int(np.count_nonzero(self._box_alive[known]))
+            self._n_regions += int(np.count_nonzero(self._box_owner[known] >= 0))
         return known
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
