@@ -541,3 +541,15 @@ def test_insphere_exact_positive_shortcut_matches_the_full_test(seed, d):
         vertices[[0, 1]] = vertices[[1, 0]]
     for point in rng.integers(0, 8, size=(6, d)) / 8.0:
         assert insphere_exact(vertices, point, positive=True) == insphere_exact(vertices, point)
+
+
+@pytest.mark.parametrize("d", [1, 2, 3, 5])
+def test_edges_are_every_vertex_pair_of_a_simplex_once_sorted(d):
+    rng = np.random.default_rng(d)
+    dt = DelaunayTriangulation(np.zeros(d), np.ones(d))
+    for point in rng.random((40, d)):
+        dt.insert(point)
+    brute = sorted(
+        {(min(a, b), max(a, b)) for s in dt.simplices().tolist() for a in s for b in s if a != b}
+    )
+    np.testing.assert_array_equal(dt.edges(), np.array(brute).reshape(-1, 2))

@@ -210,6 +210,13 @@ class DelaunayTriangulation:
         self._compact_table()
         return self._vertices[self._table_rows[: self._table_len]].astype(np.int64)
 
+    def edges(self) -> np.ndarray:
+        """(k, 2) int64, the vertex ids ``(a, b)``, ``a < b``, of every edge of the alive
+        simplices once, sorted by ``a`` then ``b``."""
+        self._compact_table()
+        rows = self._table_rows[: self._table_len]
+        return cast(np.ndarray, _kernels().edges(self._vertices, rows, self.n_points))
+
     @property
     def n_rows(self) -> int:
         """Storage rows ever used: every :meth:`rows_of` value is below it.  It follows the

@@ -585,3 +585,42 @@ def rows_of(
             return i
         out[i] = table_rows[low]
     return -1
+
+
+@_compiled
+def edges(vertices: Array, rows: Array, n_points: int) -> Array:
+    """(k, 2) int64, every edge ``(a, b)``, ``a < b``, of the simplices ``rows`` once,
+    sorted by ``a`` then ``b``: bucketed by ``a``, de-duplicated with a stamp per
+    vertex, each bucket sorted (O(entries + edges log degree), no global sort)."""
+    width = vertices.shape[1]
+    count = np.zeros(n_points + 1, dtype=np.int64)
+    for row in rows:
+        for i in range(width):
+            for j in range(i + 1, width):
+                count[min(vertices[row, i], vertices[row, j]) + 1] += 1
+    for a in range(n_points):
+        count[a + 1] += count[a]
+    ends = np.empty(count[n_points], dtype=np.int64)
+    fill = count[:n_points].copy()
+    for row in rows:
+        for i in range(width):
+            for j in range(i + 1, width):
+                a, b = vertices[row, i], vertices[row, j]
+                low = min(a, b)
+                ends[fill[low]] = max(a, b)
+                fill[low] += 1
+    seen = np.full(n_points, -1, dtype=np.int64)
+    out = np.empty((count[n_points], 2), dtype=np.int64)
+    k = 0
+    for a in range(n_points):
+        start = k
+        for e in range(count[a], count[a + 1]):
+            b = ends[e]
+            if seen[b] != a:
+                seen[b] = a
+                out[k, 1] = b
+                k += 1
+        out[start:k, 1] = np.sort(out[start:k, 1])
+        out[start:k, 0] = a
+    edge_list: Array = out[:k].copy()
+    return edge_list

@@ -499,12 +499,7 @@ class DelaunaySearch(RegionSearch):
     def _model_data(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
         """The vertices' values and the triangulation's edges (pairs of vertex ids,
         unit-cube lengths), from which the model estimates its function scale."""
-        simplices = self.tri.simplices()
-        first, second = np.triu_indices(self.dim + 1, 1)
-        ends = simplices[:, first].ravel(), simplices[:, second].ravel()
-        n = self.tri.n_points
-        keys = np.unique(np.minimum(*ends) * n + np.maximum(*ends))  # each edge once
-        pairs = np.stack(np.divmod(keys, n), axis=1)
+        pairs = self.tri.edges()  # each edge once
         points = self.tri.points
         lengths = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
         values = self._vertex_f[:n]
