@@ -199,6 +199,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--tree-dims", type=int, nargs="*", default=None)
     parser.add_argument("--tree-sizes", type=int, nargs="+", default=None)
     parser.add_argument("--memory-size", type=int, default=None, help="0: no memory runs")
+    parser.add_argument("--memory-dims", type=int, nargs="*", default=None)
     parser.add_argument("--qhull-cap", type=float, default=SCIPY_TIME_CAP, help="CPU seconds")
     args = parser.parse_args(argv)
     sizes = args.sizes or (SIZES[:3] if args.quick else SIZES)
@@ -206,6 +207,8 @@ def main(argv: list[str] | None = None) -> None:
     memory_dims, memory_size = ((3,), 1000) if args.quick else ((3, 6), 5000)
     if args.memory_size is not None:
         memory_dims, memory_size = (memory_dims if args.memory_size else ()), args.memory_size
+    if args.memory_dims is not None:
+        memory_dims = tuple(args.memory_dims)
     out = args.out or Path(__file__).parent / "results" / (
         "overhead_quick.md" if args.quick else "overhead.md"
     )

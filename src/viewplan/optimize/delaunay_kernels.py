@@ -263,12 +263,11 @@ def nearest_vertex(
 
 
 @_compiled
-def _invert(edges: Array, inverse: Array) -> None:
+def _invert(edges: Array, inverse: Array, work: Array) -> None:
     """Float inverse of the (d, d) ``edges`` into ``inverse`` (Gauss-Jordan, partial
     pivoting); the pseudo-inverse of a float-singular sliver (the a-posteriori error
-    bound measures either)."""
+    bound measures either). ``work`` (d, 2 d): scratch."""
     d = edges.shape[0]
-    work = np.empty((d, 2 * d))
     for r in range(d):
         for c in range(d):
             work[r, c] = edges[r, c]
@@ -305,9 +304,23 @@ def write_sphere(
     computation of :func:`viewplan.optimize.predicates.circumspheres`, one simplex); a
     non-finite sphere gets a finite stand-in with an infinite bound (always exact)."""
     d = points.shape[1]
+    _write_sphere(points, vertices, spheres, to_bary, cached, row, np.empty((4 * d + 3, d)))
+
+
+@_compiled
+def _write_sphere(
+    points: Array, vertices: Array, spheres: Array, to_bary: Array, cached: bool, row: int,
+    scratch: Array,
+) -> None:  # fmt: skip
+    """:func:`write_sphere` with its scratch arrays in ``scratch`` (4 d + 3, d)."""
+    d = points.shape[1]
     v0 = vertices[row, 0]
-    edges = np.empty((d, d))
-    rhs = np.empty(d)
+    edges = scratch[:d]
+    inverse = scratch[d : 2 * d]
+    work = scratch[2 * d : 4 * d].reshape((d, 2 * d))
+    rhs = scratch[4 * d]
+    centre = scratch[4 * d + 1]
+    offset = scratch[4 * d + 2]  # the float centre minus v0, as the bound needs it
     for i in range(d):
         acc = 0.0
         for t in range(d):
@@ -315,10 +328,7 @@ def write_sphere(
             edges[i, t] = e
             acc += e * e
         rhs[i] = acc
-    inverse = np.empty((d, d))
-    _invert(edges, inverse)
-    centre = np.empty(d)
-    offset = np.empty(d)  # the float centre minus v0, as the bound needs it
+    _invert(edges, inverse, work)
     radii2 = 0.0
     for t in range(d):
         acc = 0.0
@@ -397,11 +407,16 @@ def _match_facets(new_vertices: Array, skip: Array, k: int, local: Array) -> Arr
                 if c != j and c != skip[i]:
                     sorted_ids[f, n] = new_vertices[i, c]
                     n += 1
-            ids = sorted_ids[f, :n]
-            ids.sort()
+            for t in range(1, n):  # insertion sort: a facet has at most d - 1 ids here
+                value = sorted_ids[f, t]
+                u = t
+                while u > 0 and sorted_ids[f, u - 1] > value:
+                    sorted_ids[f, u] = sorted_ids[f, u - 1]
+                    u -= 1
+                sorted_ids[f, u] = value
             h = np.int64(n)
             for t in range(n):
-                h = h * np.int64(1000003) ^ ids[t]
+                h = h * np.int64(1000003) ^ sorted_ids[f, t]
             keys[f] = h
             owner[f] = i * width + j
             f += 1
@@ -419,7 +434,11 @@ def _match_facets(new_vertices: Array, skip: Array, k: int, local: Array) -> Arr
             for y in range(x + 1, b):
                 fy = order[y]
                 iy, jy = owner[fy] // width, owner[fy] % width
-                same = np.all(sorted_ids[fx, : width - 2] == sorted_ids[fy, : width - 2])
+                same = True
+                for t in range(width - 2):
+                    if sorted_ids[fx, t] != sorted_ids[fy, t]:
+                        same = False
+                        break
                 if local[iy, jy] < 0 and same:
                     local[ix, jx] = iy
                     local[iy, jy] = ix
@@ -491,6 +510,7 @@ def retriangulate(
     n_free, n_rows, n_ids, table_len, n_alive = (
         counters[0], counters[1], counters[2], counters[3], counters[4],
     )  # fmt: skip
+    scratch = np.empty((4 * d + 3, d))
     for a in range(n_cav):
         removed[a] = id_of[cavity[a]]
         id_of[cavity[a]] = -1
@@ -518,7 +538,7 @@ def retriangulate(
             partner = local[i, c]
             neighbors[row, c] = created[partner] if partner >= 0 else -1
         neighbors[row, pos[i]] = outer[i]
-        write_sphere(points, vertices, spheres, to_bary, cached, row)
+        _write_sphere(points, vertices, spheres, to_bary, cached, row, scratch)
         mark[row] = 0
         for c in range(width):
             vertex_simplex[new_vertices[i, c]] = row
