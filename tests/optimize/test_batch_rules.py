@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-import heapq
 
 import numpy as np
 import pytest
@@ -58,7 +57,7 @@ def test_a_fantasy_batch_is_what_a_sequential_search_asks_when_told_the_fantasie
     batch = driver.ask(4)
     for k in range(4):
         asked = twin.ask(1)
-        kind, sid = tag(twin, asked)
+        kind, sid = tag(twin, asked)[:2]
         assert kind == "simplex"
         np.testing.assert_allclose(asked.x[0], batch.x[k], rtol=0, atol=1e-9)
         vertices = twin.tri.vertices_of([sid])[0]
@@ -89,9 +88,8 @@ def test_true_values_replace_the_fantasies(rule):
     np.testing.assert_array_equal(driver._vertex_f[:n], twin._vertex_f[:n])
     regions = driver._alive_regions()
     brute = driver._gains(regions)
-    gain, region = driver._pop_top()
+    gain, _, _ = driver._pop_top(take=False)
     assert gain == pytest.approx(brute.max(), rel=1e-12)
-    heapq.heappush(driver._heap, (-gain, region, driver._stamp))
     np.testing.assert_allclose(driver.ask(1).x, twin.ask(1).x, rtol=0, atol=1e-9)
 
 

@@ -500,6 +500,7 @@ class DelaunaySearch(RegionSearch):
         """The vertices' values and the triangulation's edges (pairs of vertex ids,
         unit-cube lengths), from which the model estimates its function scale."""
         pairs = self.tri.edges()  # each edge once
+        n = self.tri.n_points
         points = self.tri.points
         lengths = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
         values = self._vertex_f[:n]
