@@ -201,7 +201,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--memory-size", type=int, default=None, help="0: no memory runs")
     parser.add_argument("--memory-dims", type=int, nargs="*", default=None)
     parser.add_argument("--qhull-cap", type=float, default=SCIPY_TIME_CAP, help="CPU seconds")
+    parser.add_argument(
+        "--no-polish", action="store_true", help="region searches alone (polish=False)"
+    )
     args = parser.parse_args(argv)
+    if args.no_polish:
+        for options in OPTIONS.values():
+            options["polish"] = False
     sizes = args.sizes or (SIZES[:3] if args.quick else SIZES)
     dims = args.dims or (DIMS[:2] if args.quick else DIMS)
     memory_dims, memory_size = ((3,), 1000) if args.quick else ((3, 6), 5000)
