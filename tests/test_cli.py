@@ -479,10 +479,22 @@ def test_a_closed_stdout_still_writes_the_out_folder(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == sorted(OUTPUT_FILES)
 
 
-def test_the_console_script_exits_with_the_status_of_main(monkeypatch):
-    from viewplan import entry
-
-    monkeypatch.setattr(entry, "main", lambda: 3)
-    with pytest.raises(SystemExit) as exit_:
-        entry.run()
-    assert exit_.value.code == 3
+@pytest.mark.parametrize("threads", [0, 1])
+def test_the_console_script_exits_with_the_status_of_main(threads):
+    # run() ends the process itself (os._exit when the main thread is the only one, else
+    # sys.exit), so it runs in a child: the status, the buffered stdout (a pipe) and the
+    # atexit handlers must all survive either way out.
+    code = (
+        "import atexit, threading, time, viewplan.entry as entry\n"
+        "atexit.register(print, 'atexit ran')\n"
+        f"for _ in range({threads}): threading.Thread(target=time.sleep, args=(0.2,)).start()\n"
+        "entry.main = lambda: print('x' * 100000) or 3\n"
+        "entry.run()\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert result.returncode == 3, result.stderr
+    assert result.stdout == "x" * 100000 + "\natexit ran\n"
+    assert result.stderr == ""

@@ -11,8 +11,10 @@
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import logging
+import os
 import signal
 import sys
 import threading
@@ -62,10 +64,25 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run() -> None:
-    """``viewplan`` console script (and ``python -m viewplan``): :func:`main`, then exit.
+    """``viewplan`` console script (and ``python -m viewplan``): :func:`main`, then exit
+    with its status.
 
-    (Freezing the heap before exit, :func:`gc.freeze`, saved about 0.45 s of CPU of
-    shutdown collections, but the objects it keeps alive make native extensions built
-    with nanobind (manifold3d 2.3, a trimesh back-end) print leak reports on stderr.)
+    The interpreter's teardown (clearing every module, garbage collections over the heap
+    that numba, matplotlib and the meshes leave) costs about 0.6 s of CPU after the demo
+    and does nothing a finished command needs. So when the main thread is the only one
+    left, the process runs the :mod:`atexit` handlers, flushes stdout and stderr and ends
+    with :func:`os._exit`; otherwise (threads still running, a failed flush) it exits as
+    usual. (Freezing the heap, :func:`gc.freeze`, saved as much but makes extensions built
+    with nanobind, such as manifold3d 2.3, print leak reports on stderr.)
     """
-    sys.exit(main())
+    status = main()
+    if threading.active_count() == 1:
+        atexit._run_exitfuncs()
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except (OSError, ValueError):
+            pass  # the interpreter's own exit reports it, as without the shortcut
+        else:
+            os._exit(status)
+    sys.exit(status)
