@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.ticker import FuncFormatter, NullLocator
 
-from viewplan.render.figures import new_figure
+from viewplan.render.figures import TITLE_Y, blank_figure
 
 #: Badness values are drawn on a log axis; values below this are drawn at it.
 FLOOR = 1.0e-3
@@ -22,8 +22,7 @@ def render_convergence(
         order and the time since its start at each evaluation (s).
     infeasible : badness from which a pose is infeasible, drawn as a dashed line.
     """
-    figure = new_figure(10.0, 4.2)[0]
-    figure.clear()
+    figure = blank_figure(10.0, 4.2)
     by_count, by_time = figure.subplots(1, 2, sharey=True)
     for label, (values, seconds) in runs.items():
         values = np.maximum(np.asarray(values, dtype=float), FLOOR)
@@ -46,9 +45,9 @@ def render_convergence(
     by_count.yaxis.set_minor_locator(NullLocator())  # minor log ticks: half the draw time
     by_count.set_xlabel("evaluations")
     by_count.set_ylabel("best badness so far (log)")
-    by_count.set_title("vs evaluations (dots: every sample)", fontsize=10)
+    by_count.set_title("vs evaluations (dots: every sample)", fontsize=10, y=TITLE_Y)
     by_time.set_xlabel("seconds")
-    by_time.set_title("vs wall time", fontsize=10)
+    by_time.set_title("vs wall time", fontsize=10, y=TITLE_Y)
     for ax in (by_count, by_time):
         if infeasible is not None:
             ax.axhline(
@@ -59,6 +58,6 @@ def render_convergence(
                 label=f"infeasible (>= {infeasible:g})",
             )
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+    by_time.legend(fontsize=8)  # one legend: both panels draw the same lines
     figure.suptitle(title or "Search convergence", fontsize=11)
     return figure

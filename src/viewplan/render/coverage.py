@@ -12,7 +12,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.patches import Patch
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from viewplan.render.figures import new_figure
+from viewplan.render.figures import blank_figure
 
 #: Distance (in part bounding-box diagonals) from the part centre at which the cameras'
 #: directions are marked.
@@ -35,8 +35,7 @@ def render_coverage(triangles, counts, cam2world, *, title=None, elev=35.0, azim
     triangles = np.asarray(triangles, dtype=float)
     counts = np.asarray(counts, dtype=int)
     cam2world = np.asarray(cam2world, dtype=float).reshape(-1, 4, 4)
-    figure = new_figure(7.5, 6.5)[0]
-    figure.clear()
+    figure = blank_figure(7.5, 6.5)
     ax = figure.add_subplot(1, 1, 1, projection="3d")
     colours = ListedColormap(COUNT_COLOURS).colors
     faces = Poly3DCollection(

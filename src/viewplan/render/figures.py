@@ -19,11 +19,22 @@ from matplotlib.patches import PathPatch
 from matplotlib.path import Path as MplPath
 
 
+def blank_figure(width: float, height: float) -> Figure:
+    """A fresh figure of ``width`` x ``height`` inches without axes, not tracked by
+    pyplot's global state (for pictures that lay out their own axes)."""
+    return Figure(figsize=(width, height), dpi=110)
+
+
 def new_figure(width: float, height: float):
     """A fresh (figure, axes) pair not tracked by pyplot's global state."""
-    figure = Figure(figsize=(width, height), dpi=110)
+    figure = blank_figure(width, height)
     return figure, figure.add_subplot(1, 1, 1)
 
+
+#: Height of the axes titles (axes fraction), given explicitly: matplotlib then skips
+#: lifting a title above top tick labels (none in these pictures), which measures every
+#: tick label once more per draw (a fifth of the convergence plot's drawing).
+TITLE_Y = 1.0
 
 #: White border kept around the drawn content by :func:`save_figure` (inches; the
 #: ``pad_inches`` of matplotlib's tight crop).

@@ -21,7 +21,7 @@ from viewplan.geometry.convexity import images_as_hull
 from viewplan.geometry.projection import Z_NEAR, image_polygon, silhouette, triangle_silhouettes
 from viewplan.geometry.transforms import invert, transform_points
 from viewplan.render.colours import COLOURS
-from viewplan.render.figures import new_figure, polygon_patch
+from viewplan.render.figures import TITLE_Y, new_figure, polygon_patch
 
 #: Extra border (fraction of the image size) drawn around the image to show clipping.
 MARGIN = 0.25
@@ -173,7 +173,7 @@ def render_predicted(scene, evaluation, solids, task_world, *, title=None):
         f"task clipped {100 * clipped:.0f} %, occluded {100 * occluded:.0f} %; "
         f"badness {evaluation.badness:.3g} ({verdict})"
     )
-    ax.set_title(f"{title or 'Predicted camera image'}\n{summary}", fontsize=10)
+    ax.set_title(f"{title or 'Predicted camera image'}\n{summary}", fontsize=10, y=TITLE_Y)
     return figure
 
 

@@ -11,7 +11,7 @@ from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
 from viewplan.geometry.transforms import transform_points
 from viewplan.render.colours import COLOURS
-from viewplan.render.figures import new_figure
+from viewplan.render.figures import blank_figure
 from viewplan.render.solids import camera_body_mesh
 
 #: Direction of the light used to shade faces (world frame, unit length).
@@ -74,8 +74,7 @@ def render_scene(
     elev, azim : viewing angles of the 3D axes (degrees).
     path_track : (k, 3) camera centres along the planned joint path (m), or ``None``.
     """
-    figure = new_figure(8.0, 6.5)[0]
-    figure.clear()
+    figure = blank_figure(8.0, 6.5)
     ax = figure.add_subplot(1, 1, 1, projection="3d", computed_zorder=False)
     toward_viewer = view_direction(elev, azim)
     triangles, colours = [], []
@@ -129,6 +128,9 @@ def render_scene(
     ax.set_zlim(low[2], high[2])
     ax.set_box_aspect(tuple(np.maximum(high - low, 1e-3)))
     ax.view_init(elev=elev, azim=azim)
+    # About 5 ticks per axis (default 9): less crowded, and every tick is a handful of
+    # artists to build and draw (~0.03 s of the demo's CPU).
+    ax.locator_params(nbins=5)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
