@@ -116,6 +116,8 @@ def main() -> None:
             wall = time.perf_counter() - start
             batches.append((workers, 60 * args.plans / wall, wall))
     load_after = os.getloadavg()
+    demo_median = startup[-1][1]
+    steps = sum(median for label, median, _ in phases if label != "search again (warm)")
     commit = subprocess.run(
         ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
     ).stdout.strip()
@@ -144,6 +146,10 @@ def main() -> None:
         "The first search includes the evaluator build, the feasibility probe and loading "
         "each numba kernel from the on-disk cache; 'search again' is the same search "
         "warm, so their difference is the one-off kernel loading.",
+        "",
+        f"The demo's median CPU minus these phases' medians (without 'search again'): "
+        f"{demo_median - steps:.2f} s, the command line's own work (argument parsing, "
+        "printing the result) and the process's exit.",
         "",
         f"`viewplan batch` of {args.plans} demo variants (250 evaluations each, pictures "
         "written), wall time, not pinned:",
