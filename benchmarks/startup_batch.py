@@ -5,12 +5,14 @@
 
 Start-up: CPU (user + sys) of fresh processes ``viewplan --version``, ``viewplan
 methods`` and ``viewplan demo --out DIR --quiet`` (the whole process, three pictures and
-result.json), median and minimum of --repeats runs, each pinned to core 1 (``taskset -c
-1``) when taskset exists. Breakdown: a fresh pinned process doing what ``viewplan demo
---out`` does, phase by phase (``time.process_time``): imports, scene load, the search
-(``run_search``: evaluator build, feasibility probe, 250 evaluations, and the first
-call of each compiled kernel, which loads it from numba's cache), the same search again
-in the same process (its warm cost; the difference is the kernel loading), the pictures.
+result.json), beside ``python -c pass`` and a bare import of the third-party packages
+the demo needs (:data:`FLOOR_IMPORTS`), median and minimum of --repeats runs, each
+pinned to core 1 (``taskset -c 1``) when taskset exists. Breakdown: a fresh pinned
+process doing what ``viewplan demo --out`` does, phase by phase (``time.process_time``):
+imports, scene load, the search (``run_search``: evaluator build, feasibility probe, 250
+evaluations, and the first call of each compiled kernel, which loads it from numba's
+cache), the same search again in the same process (its warm cost; the difference is the
+kernel loading), the pictures.
 Batch: wall time of ``viewplan batch`` over --plans variants of the demo (task moved by 1
 cm steps, 250 evaluations each, pictures written) with 1 and 2 local workers, as plans
 per minute (not pinned: 2 workers need both cores). Numba's cache is warmed first.
@@ -57,6 +59,13 @@ for label, mark in marks:
     previous = mark
 """
 
+#: The third-party packages the demo imports (and cannot do without): the floor of its
+#: imports, measured beside it.
+FLOOR_IMPORTS = (
+    "numpy, scipy.spatial, shapely, fcl, yaml, pydantic, trimesh, numba, matplotlib.figure, "
+    "matplotlib.backends.backend_agg"
+)
+
 
 def pinned(command: list[str]) -> list[str]:
     return (["taskset", "-c", "1"] if shutil.which("taskset") else []) + command
@@ -80,12 +89,20 @@ def main() -> None:
     startup, phases, batches = [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         subprocess.run([*python, "demo", "--quiet"], check=True, stdout=subprocess.DEVNULL)
-        for label, extra in (
-            ("viewplan --version", ["--version"]),
-            ("viewplan methods", ["methods"]),
-            ("viewplan demo --out DIR --quiet", ["demo", "--out", f"{tmp}/demo", "--quiet"]),
+        for label, command in (
+            ("python -c pass", [sys.executable, "-c", "pass"]),
+            (
+                f"python -c 'import {FLOOR_IMPORTS}'",
+                [sys.executable, "-c", f"import {FLOOR_IMPORTS}"],
+            ),
+            ("viewplan --version", [*python, "--version"]),
+            ("viewplan methods", [*python, "methods"]),
+            (
+                "viewplan demo --out DIR --quiet",
+                [*python, "demo", "--out", f"{tmp}/demo", "--quiet"],
+            ),
         ):
-            cpu = [child_cpu(pinned([*python, *extra])) for _ in range(args.repeats)]
+            cpu = [child_cpu(pinned(command)) for _ in range(args.repeats)]
             startup.append((label, statistics.median(cpu), min(cpu)))
 
         runs = []

@@ -479,15 +479,23 @@ def test_a_closed_stdout_still_writes_the_out_folder(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == sorted(OUTPUT_FILES)
 
 
-@pytest.mark.parametrize("threads", [0, 1])
-def test_the_console_script_exits_with_the_status_of_main(threads):
-    # run() ends the process itself (os._exit when the main thread is the only one, else
-    # sys.exit), so it runs in a child: the status, the buffered stdout (a pipe) and the
-    # atexit handlers must all survive either way out.
+@pytest.mark.parametrize(
+    "left_running",
+    [
+        "",
+        "threading.Thread(target=time.sleep, args=(0.2,)).start()",
+        "subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(0.2)'])",
+    ],
+    ids=["nothing", "a thread", "a child process"],
+)
+def test_the_console_script_exits_with_the_status_of_main(left_running):
+    # run() ends the process itself (os._exit when nothing else runs, else sys.exit), so
+    # it runs in a child: the status, the buffered stdout (a pipe) and the atexit
+    # handlers must all survive either way out.
     code = (
-        "import atexit, threading, time, viewplan.entry as entry\n"
+        "import atexit, subprocess, sys, threading, time, viewplan.entry as entry\n"
         "atexit.register(print, 'atexit ran')\n"
-        f"for _ in range({threads}): threading.Thread(target=time.sleep, args=(0.2,)).start()\n"
+        f"{left_running}\n"
         "entry.main = lambda: print('x' * 100000) or 3\n"
         "entry.run()\n"
     )

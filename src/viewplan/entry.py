@@ -19,6 +19,7 @@ import signal
 import sys
 import threading
 import warnings
+from pathlib import Path
 
 EXIT_INTERRUPTED = 130
 
@@ -69,14 +70,15 @@ def run() -> None:
 
     The interpreter's teardown (clearing every module, garbage collections over the heap
     that numba, matplotlib and the meshes leave) costs about 0.6 s of CPU after the demo
-    and does nothing a finished command needs. So when the main thread is the only one
-    left, the process runs the :mod:`atexit` handlers, flushes stdout and stderr and ends
-    with :func:`os._exit`; otherwise (threads still running, a failed flush) it exits as
-    usual. (Freezing the heap, :func:`gc.freeze`, saved as much but makes extensions built
-    with nanobind, such as manifold3d 2.3, print leak reports on stderr.)
+    and does nothing a finished command needs. So when the main thread is the only thread
+    left and the process has no child processes (a worker pool's forkserver or resource
+    tracker), it runs the :mod:`atexit` handlers, flushes stdout and stderr and ends with
+    :func:`os._exit`; otherwise (or if the flush fails) it exits as usual. (Freezing the
+    heap, :func:`gc.freeze`, saved as much but makes extensions built with nanobind, such
+    as manifold3d 2.3, print leak reports on stderr.)
     """
     status = main()
-    if threading.active_count() == 1:
+    if threading.active_count() == 1 and not _has_child_processes():
         atexit._run_exitfuncs()
         try:
             sys.stdout.flush()
@@ -86,3 +88,12 @@ def run() -> None:
         else:
             os._exit(status)
     sys.exit(status)
+
+
+def _has_child_processes() -> bool:
+    """Whether this process has live children (Linux ``/proc``; True if it cannot tell)."""
+    try:
+        tasks = os.listdir("/proc/self/task")
+        return any(Path(f"/proc/self/task/{task}/children").read_text().split() for task in tasks)
+    except OSError:
+        return True
