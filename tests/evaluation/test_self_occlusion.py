@@ -17,8 +17,10 @@ from tests.evaluation.test_true_geometry import TOLERANCE, ray_cast_occluded_fra
 from tests.robots.published import table_cell
 
 from viewplan.evaluation.evaluator import Evaluator
+from viewplan.evaluation.overlap import image_overlaps
 from viewplan.geometry.link_mesh import link_shape_mesh
-from viewplan.geometry.transforms import look_at
+from viewplan.geometry.projection import task_outlines
+from viewplan.geometry.transforms import invert, look_at
 from viewplan.scene.io import scene_from_dict
 
 TASK_XYZ = (0.3, 0.0, 0.03)
@@ -90,3 +92,38 @@ def test_the_pandas_links_imaged_as_hulls_hide_the_task_as_ray_casting_finds():
     assert len(evaluator.workcell.own_facets.triangles) == 0  # near-convex: hulls
     fractions = check_poses(evaluator, 200, wanted=12)
     assert np.count_nonzero((fractions > 0.05) & (fractions < 0.95)) >= 3
+
+
+@pytest.mark.parametrize("arm", ["ur5", "panda"])
+def test_a_batch_of_views_images_the_arm_as_each_view_alone(arm):
+    # evaluate_many builds every view's image parts in one compiled call, the UR5's
+    # links as true triangles, the Panda's as hulls with planes placed per view; each
+    # view must see exactly what it sees alone (checked against ray casting above).
+    # Every other view has the arm unplaced (unreachable: static objects only).
+    evaluator = beside_the_arm(arm)
+    workcell, robot = evaluator.workcell, evaluator.workcell.camera_robot
+    evaluations = [evaluator.evaluate(pose, full=True) for pose in views(80)]
+    reached = [e for e in evaluations if e.joints is not None]
+    cam2world = np.array([e.cam2world for e in reached])
+    link2world = robot.link_frames(np.array([e.joints for e in reached]))
+    placed = np.arange(len(reached)) % 2 == 0
+    _, tasks = task_outlines(
+        (workcell.task_vertices[None] - cam2world[:, None, :3, 3]) @ cam2world[:, :3, :3],
+        workcell.camera_matrix,
+        workcell.z_near,
+        workcell.image_size,
+    )
+    inputs = (cam2world, invert(cam2world), tasks, link2world, placed)
+    together = image_overlaps(workcell, *inputs)
+    hidden = 0
+    for i, batched in enumerate(together):
+        one = [value[i : i + 1] for value in inputs[:2]] + [tasks.select([i])]
+        (alone,) = image_overlaps(workcell, *one, link2world[i : i + 1], placed[i : i + 1])
+        assert batched.names == alone.names
+        np.testing.assert_array_equal(batched.in_front, alone.in_front)
+        np.testing.assert_array_equal(batched.overlap_areas, alone.overlap_areas)
+        assert batched.occluded_area == alone.occluded_area
+        assert batched.clutter[:2] == alone.clutter[:2]
+        np.testing.assert_array_equal(batched.clutter[2], alone.clutter[2])
+        hidden += placed[i] and any(name.startswith(arm) for name in batched.names)
+    assert hidden >= 5

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
 
+from viewplan.geometry.polygons import polygon_area
 from viewplan.geometry.projection import outline_polygon, task_outlines
 
 if TYPE_CHECKING:
@@ -150,6 +151,11 @@ class Context:
             self._shared_joints = self.joints
         return self._shared[key]
 
+    def share(self, key: str, value: Any) -> None:
+        """Give the shared result ``key``, computed elsewhere for the current joints."""
+        self._shared[key] = value
+        self._shared_joints = self.joints
+
     def joints_changed(self) -> bool:
         """Whether :attr:`joints` changed since the shared results were computed."""
         seen = self._shared_joints
@@ -197,6 +203,12 @@ class Context:
             self.task_cam[None], workcell.camera_matrix, workcell.z_near, workcell.image_size
         )
         return whole[0], visible[0]
+
+    @cached_property
+    def task_areas(self) -> tuple[float, float]:
+        """Areas (pixels^2) of :attr:`task_outline` and :attr:`visible_task_outline`;
+        set by ``evaluate_many`` from its batch."""
+        return polygon_area(self.task_outline), polygon_area(self.visible_task_outline)
 
     @property
     def task_outline(self) -> np.ndarray:

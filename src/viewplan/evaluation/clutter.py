@@ -16,7 +16,6 @@ from __future__ import annotations
 from viewplan.evaluation.base import Context, TestResult, ViewTest
 from viewplan.evaluation.overlap import image_overlap
 from viewplan.evaluation.registry import register
-from viewplan.geometry.polygons import clutter_areas
 
 
 @register("clutter")
@@ -29,18 +28,7 @@ class Clutter(ViewTest):
         analysis = context.shared("overlap", image_overlap)
         if not analysis.names:
             return TestResult(0.0, {"clutter_fraction": 0.0, "clutter": []})
-        clutters = analysis.clutters
-        touching = (analysis.overlap_areas > 0) & clutters
-        silhouettes, overlaps = analysis.silhouettes, analysis.overlaps
-        behind_area, around_area, near = clutter_areas(
-            silhouettes.vertices,
-            silhouettes.offsets,
-            overlaps.vertices,
-            overlaps.offsets,
-            analysis.surround,
-            clutters,
-            touching & ~analysis.in_front,
-        )
+        behind_area, around_area, near = analysis.clutter
         fraction = (behind_area + around_area) / analysis.task_area
         names = [name for name, hit in zip(analysis.names, near, strict=True) if hit]
         detail = {

@@ -32,6 +32,7 @@ import shapely
 from viewplan.errors import ViewplanValueError
 from viewplan.evaluation.base import CandidateBatch, Context, TestResult, ViewTest
 from viewplan.evaluation.kinematics import Kinematics
+from viewplan.evaluation.overlap import image_overlaps
 from viewplan.evaluation.registry import view_tests
 from viewplan.evaluation.workcell import Workcell
 from viewplan.geometry.projection import task_outlines
@@ -130,11 +131,9 @@ class Evaluator:
             return []
         batch = CandidateBatch(self.workcell, cam2world)
         kinematics = next(test for test in self.tests if isinstance(test, Kinematics))
-        settled = kinematics.settle_batch(batch)
+        settled, link2world, placed = kinematics.settle_batch(batch)
         measured = {
-            test.name: {key: values.tolist() for key, values in test.measure(batch).items()}
-            for test in self.cheap_tests
-            if test is not kinematics
+            test.name: test.measure(batch) for test in self.cheap_tests if test is not kinematics
         }
         evaluations = []
         task_cam, workcell = batch.task_cam, self.workcell
@@ -145,15 +144,42 @@ class Evaluator:
         world2cam[:, :3, :3] = np.swapaxes(cam2world[:, :3, :3], 1, 2)
         world2cam[:, :3, 3] = -np.einsum("nij,nj->ni", world2cam[:, :3, :3], cam2world[:, :3, 3])
         world2cam[:, 3, 3] = 1.0
-        for index, pose in enumerate(cam2world):
+        # The image parts of every candidate the cascade will reach, in one call: those
+        # the cheap tests (a lower bound of the sum) do not already discard.
+        imaged = np.arange(len(cam2world))
+        if not full:
+            floor = np.where(placed, 0.0, self.settings.infeasible) * kinematics.weight
+            for test in self.cheap_tests:
+                if test is not kinematics:
+                    floor = floor + test.weight * measured[test.name]["badness"]
+            imaged = np.flatnonzero(~(floor > self.settings.cutoff))
+        overlaps: list[Any] = [None] * len(cam2world)
+        for index, overlap in zip(
+            imaged.tolist(),
+            image_overlaps(
+                workcell,
+                cam2world[imaged],
+                world2cam[imaged],
+                visible.select(imaged),
+                link2world[imaged],
+                placed[imaged],
+            ),
+            strict=True,
+        ):
+            overlaps[index] = overlap
+        areas = zip(whole.areas().tolist(), visible.areas().tolist(), strict=True)
+        cheap = [(name, _results(arrays)) for name, arrays in measured.items()]
+        for index, (pose, task_areas) in enumerate(zip(cam2world, areas, strict=True)):
             context = Context(self.workcell, pose)
             # seed the cached properties
             context.task_cam, context.world2cam = task_cam[index], world2cam[index]
             context.task_outlines = (whole[index], visible[index])
+            context.task_areas = task_areas
             known = {kinematics.name: settled(context, index)}
-            for name, values in measured.items():
-                detail = {key: column[index] for key, column in values.items()}
-                known[name] = TestResult(detail.pop("badness"), detail)
+            if overlaps[index] is not None:
+                context.share("overlap", overlaps[index])
+            for name, results in cheap:
+                known[name] = results[index]
             evaluations.append(self._cascade(context, full, known))
         return evaluations
 
@@ -164,14 +190,18 @@ class Evaluator:
         raw: dict[str, float] = {}
         details: dict[str, dict[str, Any]] = {}
         total, discarded_at = 0.0, None
+        cutoff = math.inf if full else self.settings.cutoff
         for test in self.tests:
-            result = known[test.name] if test.name in known else test(context)
-            raw[test.name] = result.badness
-            breakdown[test.name] = test.weight * result.badness
-            details[test.name] = result.detail
-            total += breakdown[test.name]
-            if not full and total > self.settings.cutoff:
-                discarded_at = test.name
+            name = test.name
+            result = known.get(name)
+            if result is None:
+                result = test(context)
+            raw[name] = result.badness
+            breakdown[name] = weighted = test.weight * result.badness
+            details[name] = result.detail
+            total += weighted
+            if total > cutoff:
+                discarded_at = name
                 break
         if context.joints_changed():
             # The collision stage chose another IK branch: the camera robot's own links
@@ -186,10 +216,8 @@ class Evaluator:
                     details[test.name] = result.detail
             total = sum(breakdown.values())
             discarded_at = None if full else self._passes_cutoff_at(breakdown)
-        binary = self._binary
-        feasible = all(name in raw for name in binary) and all(
-            raw[name] < self.settings.infeasible for name in binary
-        )
+        infeasible = self.settings.infeasible
+        feasible = all(raw.get(name, infeasible) < infeasible for name in self._binary)
         return Evaluation(
             badness=total,
             breakdown=breakdown,
@@ -219,6 +247,19 @@ class Evaluator:
         for test in self.cheap_tests:
             total += test.weight * test.measure(batch)["badness"]
         return total
+
+
+def _results(measured: dict[str, np.ndarray]) -> list[TestResult]:
+    """One :class:`TestResult` per candidate from a vectorised test's ``measure``
+    arrays (the ``badness`` and the detail columns, in their order)."""
+    keys = [key for key in measured if key != "badness"]
+    badness = measured["badness"].tolist()
+    columns = [measured[key].tolist() for key in keys]
+    rows = list(zip(*columns, strict=True)) if keys else [()] * len(badness)
+    return [
+        TestResult(value, dict(zip(keys, row, strict=True)))
+        for value, row in zip(badness, rows, strict=True)
+    ]
 
 
 def _pose_stack(cam2world) -> np.ndarray:

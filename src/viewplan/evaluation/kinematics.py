@@ -84,15 +84,24 @@ class Kinematics(ViewTest):
         solutions, valid = workcell.camera_robot.ik_batch(context.flange2world[None])
         return self._settle(context, solutions[0], valid[0], None)
 
-    def settle_batch(self, batch: CandidateBatch) -> Callable[[Context, int], TestResult]:
-        """IK for every candidate of ``batch`` at once; returns ``settle(context, i)``,
+    def settle_batch(
+        self, batch: CandidateBatch
+    ) -> tuple[Callable[[Context, int], TestResult], np.ndarray, np.ndarray]:
+        """IK for every candidate of ``batch`` at once. Returns ``settle(context, i)``,
         which fills candidate i's ``context`` (made from ``batch.cam2world[i]``) and
-        gives the result :meth:`__call__` would."""
+        gives the result :meth:`__call__` would; (n, L, 4, 4) the camera robot's link
+        frames at each candidate's first joints (its nearest-home branch), and (n,)
+        which candidates have joints (the frames of the others are meaningless)."""
         flange2world, solutions, valid, deficit, out_of_reach = self._ik(batch)
         # The link frames of every candidate's branches, in one call.
         robot = self.workcell.camera_robot
         frames = robot.link_frames(solutions[valid]) if valid.any() else None
         first = np.concatenate([[0], np.cumsum(valid.sum(axis=1))])
+        placed = valid.any(axis=1)
+        if frames is None:
+            nearest = np.zeros((len(batch), 0, 4, 4))
+        else:
+            nearest = frames[np.minimum(first[:-1], len(frames) - 1)]
 
         def settle(context: Context, index: int) -> TestResult:
             context.flange2world = flange2world[index]
@@ -102,7 +111,7 @@ class Kinematics(ViewTest):
                 context.branch_link2world = frames[first[index] : first[index + 1]]
             return result
 
-        return settle
+        return settle, nearest, placed
 
     def _settle(self, context: Context, solutions, valid, known_shortfall) -> TestResult:
         """Set ``context``'s branches and joints from one pose's IK; ``known_shortfall``

@@ -11,8 +11,6 @@ when drawn or written).
 
 from __future__ import annotations
 
-import numpy as np
-
 from viewplan.evaluation.base import Context, TestResult, ViewTest
 from viewplan.evaluation.overlap import image_overlap
 from viewplan.evaluation.registry import register
@@ -29,10 +27,10 @@ class Occlusion(ViewTest):
 
     def __call__(self, context: Context) -> TestResult:
         analysis = context.shared("overlap", image_overlap)
-        front = np.flatnonzero(analysis.in_front)
+        (front,) = analysis.in_front.nonzero()
         if len(front) == 0:
             return TestResult(0.0, {"occluded_fraction": 0.0, "worst_occluder": None})
-        covered = analysis.overlaps.union_area(analysis.in_front)
+        covered = analysis.occluded_area
         fraction = min(covered / analysis.task_area, 1.0)
         areas = analysis.area_by_name(front)
         detail = {

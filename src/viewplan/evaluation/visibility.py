@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from viewplan.evaluation.base import Context, TestResult, ViewTest
 from viewplan.evaluation.registry import register
-from viewplan.geometry.polygons import PolygonUnion, polygon_area
+from viewplan.geometry.polygons import PolygonUnion
 
 MARGINAL_CLIPPED_FRACTION = 0.1
 
@@ -22,9 +22,8 @@ class Visibility(ViewTest):
     """0: task wholly in the image. 1: 10 % of its silhouette clipped. 10: invisible."""
 
     def __call__(self, context: Context) -> TestResult:
-        full_area = polygon_area(context.task_outline)
+        full_area, inside_area = context.task_areas
         visible = context.visible_task_outline
-        inside_area = polygon_area(visible)
         clipped = 1.0 - inside_area / full_area if full_area > 0 else 1.0
         task_polygon = PolygonUnion(visible, inside_area)
         detail = {"clipped_fraction": clipped, "task_polygon": task_polygon}

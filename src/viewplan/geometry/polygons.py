@@ -516,6 +516,38 @@ def clutter_areas(
     return behind_area, max(around, 0.0), near
 
 
+@compiled
+def image_areas(
+    outlines: Array, outline_offsets: Array, overlaps: Array, overlap_offsets: Array,
+    part_offsets: Array, surround: Array, surround_offsets: Array, in_front: Array,
+    clutters: Array, overlap_area: Array,
+) -> tuple[Array, Array, Array, Array]:  # fmt: skip
+    """For n views whose parts are grouped by ``part_offsets`` (n + 1,): (n,) the union
+    area of each view's ``in_front`` overlaps, and :func:`clutter_areas`'s (n,) behind
+    and (n,) around areas and (parts,) near flags, the touching parts
+    (``overlap_area`` > 0) not in front being behind."""
+    n = len(part_offsets) - 1
+    covered, behind, around = np.zeros(n), np.zeros(n), np.zeros(n)
+    near = np.zeros(part_offsets[n], dtype=np.bool_)
+    for c in range(n):
+        a, b = part_offsets[c], part_offsets[c + 1]
+        if b == a:
+            continue
+        vertices = outlines[outline_offsets[a] : outline_offsets[b]]
+        offsets = outline_offsets[a : b + 1] - outline_offsets[a]
+        clipped = overlaps[overlap_offsets[a] : overlap_offsets[b]]
+        clipped_offsets = overlap_offsets[a : b + 1] - overlap_offsets[a]
+        front = in_front[a:b]
+        covered[c] = union_area(clipped, clipped_offsets, front)
+        touching = (overlap_area[a:b] > 0) & clutters[a:b]
+        behind[c], around[c], near[a:b] = clutter_areas(
+            vertices, offsets, clipped, clipped_offsets,
+            surround[surround_offsets[c] : surround_offsets[c + 1]], clutters[a:b],
+            touching & ~front,
+        )  # fmt: skip
+    return covered, behind, around, near
+
+
 class ConvexPolygons:
     """k convex image polygons (pixels) stored flat (module docstring).
 
@@ -545,6 +577,13 @@ class ConvexPolygons:
     def __getitem__(self, index: int) -> Array:
         """(n, 2) vertices of polygon ``index``."""
         return self.vertices[self.offsets[index] : self.offsets[index + 1]]
+
+    def range(self, start: int, stop: int) -> ConvexPolygons:
+        """The polygons ``start`` to ``stop - 1`` (views of the vertices)."""
+        first = self.offsets[start]
+        return ConvexPolygons(
+            self.vertices[first : self.offsets[stop]], self.offsets[start : stop + 1] - first
+        )
 
     def select(self, chosen: Array) -> ConvexPolygons:
         """The polygons ``chosen`` ((k,) bool or indices), in order."""

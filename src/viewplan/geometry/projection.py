@@ -17,6 +17,7 @@ import shapely
 from numpy.typing import ArrayLike
 
 from viewplan.geometry.polygons import (
+    MITRE_LIMIT,
     Array,
     ConvexPolygons,
     clip_convex_into,
@@ -24,6 +25,9 @@ from viewplan.geometry.polygons import (
     convex_hull,
     convex_hulls,
     hull_into,
+    hulls_and_overlaps,
+    mitre_offset,
+    polygon_area,
 )
 
 Z_NEAR = 1.0e-2
@@ -427,3 +431,197 @@ def _triangle_layout(count: int) -> SimpleNamespace:
         edges=edges.reshape(-1, 2),
         edge_owner=np.repeat(np.arange(count), 3),
     )
+
+
+def image_parts(
+    vertices: np.ndarray,
+    world2cam: np.ndarray,
+    camera_position: np.ndarray,
+    hulls: Any,
+    static_count: int,
+    camera_matrix: ArrayLike,
+    z_near: float,
+    tasks: ConvexPolygons,
+    margin_scale: float,
+    moving: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    planes: tuple[np.ndarray, np.ndarray],
+) -> SimpleNamespace:
+    """For n candidate views at once (compiled, one call): each view's task image area,
+    clutter margin and mitred surround, and the convex image parts of the hulls near
+    that surround (:func:`silhouette_points`), each clipped by the task.
+
+    Parameters
+    ----------
+    vertices : (S, 3) world vertices of the static hulls; ``hulls`` the layout of them
+        and then the moving hulls, the first ``static_count`` hulls static.
+    world2cam : (n, 4, 4); camera_position : (n, 3) the views' centres (world, m).
+    camera_matrix : (3, 3) K (pixels). z_near : m.
+    tasks : n visible task outlines (pixels, counter-clockwise).
+    margin_scale : the margin is this times the square root of the task's area.
+    moving : the moving hulls' vertices (O, 3) in their links' frames, their link
+        indices (O,), link frames (n, L, 4, 4) in the world, and (n,) whether a view has
+        them placed (else only the static hulls are imaged).
+    planes : normals (static_count, 3) and offsets (static_count,) of the planes
+        separating each static hull from the task (its side positive).
+
+    Returns
+    -------
+    A namespace: ``task_area``, ``margin`` (n,); ``surround`` (n polygons);
+    ``part_offsets`` (n + 1,) grouping the parts by view; per part ``owner`` (hull
+    index), ``outlines`` and ``overlaps`` (polygons: the hull's image and its part in
+    the task), ``overlap_area`` and ``in_front`` (a static part overlapping the task
+    whose plane has the camera on its side; moving parts False).
+    """
+    calibration = np.asarray(camera_matrix, dtype=float)
+    own, own_links, link2world, placed = moving
+    normals, offsets = planes
+    parts = _image_parts(
+        np.ascontiguousarray(vertices, dtype=float),
+        np.ascontiguousarray(own, dtype=float),
+        np.asarray(own_links, dtype=np.int64),
+        np.ascontiguousarray(link2world, dtype=float),
+        np.asarray(placed, dtype=np.bool_),
+        np.ascontiguousarray(world2cam, dtype=float),
+        np.ascontiguousarray(camera_position, dtype=float),
+        np.asarray(hulls.starts, dtype=np.int64),
+        np.asarray(hulls.edges, dtype=np.int64).reshape(-1, 2),
+        np.asarray(hulls.edge_owner, dtype=np.int64),
+        int(static_count),
+        calibration[0, 0],
+        calibration[1, 1],
+        calibration[0, 2],
+        calibration[1, 2],
+        float(z_near),
+        np.ascontiguousarray(tasks.vertices, dtype=float),
+        np.asarray(tasks.offsets, dtype=np.int64),
+        float(margin_scale),
+        MITRE_LIMIT,
+        np.ascontiguousarray(normals, dtype=float).reshape(-1, 3),
+        np.ascontiguousarray(offsets, dtype=float).reshape(-1),
+    )
+    (task_area, margin, surround, surround_offsets, part_offsets, owner) = parts[:6]
+    (outlines, outline_offsets, overlaps, overlap_offsets, overlap_area, in_front) = parts[6:]
+    return SimpleNamespace(
+        task_area=task_area,
+        margin=margin,
+        surround=ConvexPolygons(surround, surround_offsets),
+        part_offsets=part_offsets,
+        owner=owner,
+        outlines=ConvexPolygons(outlines, outline_offsets),
+        overlaps=ConvexPolygons(overlaps, overlap_offsets),
+        overlap_area=overlap_area,
+        in_front=in_front,
+    )
+
+
+@compiled
+def _image_parts(
+    vertices: Array, own: Array, own_links: Array, link2world: Array, placed: Array,
+    world2cam: Array, camera_position: Array, starts: Array, edges: Array, edge_owner: Array,
+    static_count: int,
+    fx: float, fy: float, cx: float, cy: float, z_near: float, tasks: Array,
+    task_offsets: Array, margin_scale: float, limit: float, normals: Array, offsets: Array,
+) -> tuple[Array, ...]:  # fmt: skip
+    """Kernel of :func:`image_parts`: per view the kernels one view would call."""
+    n = len(world2cam)
+    static_edges = 0
+    while static_edges < len(edge_owner) and edge_owner[static_edges] < static_count:
+        static_edges += 1
+    task_area, margin = np.zeros(n), np.zeros(n)
+    surround_offsets = np.zeros(n + 1, dtype=np.int64)
+    part_offsets = np.zeros(n + 1, dtype=np.int64)
+    surrounds = []  # numba infers each list's type from its appends
+    owners = []
+    outline_parts = []
+    outline_sizes = []
+    overlap_parts = []
+    overlap_sizes = []
+    areas = []
+    for c in range(n):
+        task = tasks[task_offsets[c] : task_offsets[c + 1]]
+        area = polygon_area(task)
+        task_area[c] = area
+        surround_offsets[c + 1] = surround_offsets[c]
+        part_offsets[c + 1] = part_offsets[c]
+        if area <= 0:
+            continue
+        margin[c] = margin_scale * np.sqrt(area)
+        surround = mitre_offset(task, margin[c], limit)
+        surrounds.append(surround)
+        surround_offsets[c + 1] += len(surround)
+        if placed[c]:
+            index, points, groups = _silhouette_points(
+                vertices, own, own_links, link2world[c], world2cam[c], starts, edges,
+                edge_owner, fx, fy, cx, cy, z_near, surround,
+            )  # fmt: skip
+        else:
+            index, points, groups = _silhouette_points(
+                vertices, own[:0], own_links[:0], link2world[c], world2cam[c],
+                starts[:static_count], edges[:static_edges], edge_owner[:static_edges],
+                fx, fy, cx, cy, z_near, surround,
+            )  # fmt: skip
+        hull, hull_offsets, clipped, clipped_offsets, overlap = hulls_and_overlaps(
+            points, groups, task
+        )
+        owners.append(index)
+        outline_parts.append(hull)
+        outline_sizes.append(np.diff(hull_offsets))
+        overlap_parts.append(clipped)
+        overlap_sizes.append(np.diff(clipped_offsets))
+        areas.append(overlap)
+        part_offsets[c + 1] += len(index)
+    parts = part_offsets[n]
+    owner = _joined(owners, np.empty(0, dtype=np.int64), parts)
+    overlap_area = _joined(areas, np.empty(0), parts)
+    in_front = np.zeros(parts, dtype=np.bool_)
+    for c in range(n):
+        x, y, z = camera_position[c, 0], camera_position[c, 1], camera_position[c, 2]
+        for p in range(part_offsets[c], part_offsets[c + 1]):
+            i = owner[p]
+            if i < static_count and overlap_area[p] > 0:
+                side = normals[i, 0] * x + normals[i, 1] * y + normals[i, 2] * z
+                in_front[p] = side > offsets[i]
+    return (
+        task_area, margin, _joined_rows(surrounds), surround_offsets, part_offsets, owner,
+        _joined_rows(outline_parts), _offsets(outline_sizes, parts),
+        _joined_rows(overlap_parts), _offsets(overlap_sizes, parts), overlap_area, in_front,
+    )  # fmt: skip
+
+
+@compiled
+def _joined(pieces: Any, like: Array, size: int) -> Array:
+    """The 1-D arrays ``pieces`` (a list, of ``like``'s dtype) end to end, ``size``
+    entries in all."""
+    joined = np.empty(size, dtype=like.dtype)
+    at = 0
+    for piece in pieces:
+        joined[at : at + len(piece)] = piece
+        at += len(piece)
+    return joined
+
+
+@compiled
+def _joined_rows(pieces: Any) -> Array:
+    """The (m_i, 2) arrays ``pieces`` (a list) stacked."""
+    size = 0
+    for piece in pieces:
+        size += len(piece)
+    joined = np.empty((size, 2))
+    at = 0
+    for piece in pieces:
+        joined[at : at + len(piece)] = piece
+        at += len(piece)
+    return joined
+
+
+@compiled
+def _offsets(sizes: Any, count: int) -> Array:
+    """(count + 1,) CSR offsets of the groups whose sizes are the arrays ``sizes`` (a
+    list) end to end."""
+    offsets = np.zeros(count + 1, dtype=np.int64)
+    at = 0
+    for group in sizes:
+        for size in group:
+            offsets[at + 1] = offsets[at] + size
+            at += 1
+    return offsets
