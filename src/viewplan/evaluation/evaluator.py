@@ -154,18 +154,17 @@ class Evaluator:
                     floor = floor + test.weight * measured[test.name]["badness"]
             imaged = np.flatnonzero(~(floor > self.settings.cutoff))
         overlaps: list[Any] = [None] * len(cam2world)
-        for index, overlap in zip(
-            imaged.tolist(),
-            image_overlaps(
-                workcell,
+        if len(imaged) == len(cam2world):
+            inputs = (cam2world, world2cam, visible, link2world, placed)
+        else:
+            inputs = (
                 cam2world[imaged],
                 world2cam[imaged],
                 visible.select(imaged),
                 link2world[imaged],
                 placed[imaged],
-            ),
-            strict=True,
-        ):
+            )
+        for index, overlap in zip(imaged.tolist(), image_overlaps(workcell, *inputs), strict=True):
             overlaps[index] = overlap
         areas = zip(whole.areas().tolist(), visible.areas().tolist(), strict=True)
         cheap = [(name, _results(arrays)) for name, arrays in measured.items()]

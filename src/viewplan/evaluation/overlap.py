@@ -105,13 +105,13 @@ class ImageOverlap:
 
 def image_overlap(context: Context) -> ImageOverlap:
     """The :class:`ImageOverlap` of ``context`` (use via ``context.shared``)."""
-    link2world = context.link2world()
+    link2world, task = context.link2world(), context.visible_task_outline
     frames = np.empty((0, 4, 4)) if link2world is None else link2world
     return image_overlaps(
         context.workcell,
         cast(np.ndarray, context.cam2world)[None],
         context.world2cam[None],
-        ConvexPolygons.of([context.visible_task_outline]),
+        ConvexPolygons(task, np.array([0, len(task)])),
         frames[None],
         np.array([link2world is not None]),
     )[0]
