@@ -155,17 +155,18 @@ class Evaluator:
             imaged = np.flatnonzero(~(floor > self.settings.cutoff))
         overlaps: list[Any] = [None] * len(cam2world)
         if len(imaged) == len(cam2world):
-            inputs = (cam2world, world2cam, visible, link2world, placed)
-        else:
-            inputs = (
+            overlaps = image_overlaps(workcell, cam2world, world2cam, visible, link2world, placed)
+        elif len(imaged):
+            analyses = image_overlaps(
+                workcell,
                 cam2world[imaged],
                 world2cam[imaged],
                 visible.select(imaged),
                 link2world[imaged],
                 placed[imaged],
             )
-        for index, overlap in zip(imaged.tolist(), image_overlaps(workcell, *inputs), strict=True):
-            overlaps[index] = overlap
+            for index, overlap in zip(imaged.tolist(), analyses, strict=True):
+                overlaps[index] = overlap
         areas = zip(whole.areas().tolist(), visible.areas().tolist(), strict=True)
         cheap = [(name, _results(arrays)) for name, arrays in measured.items()]
         for index, (pose, task_areas) in enumerate(zip(cam2world, areas, strict=True)):
