@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import datetime
+import json
 import platform
 import shlex
 import sys
@@ -135,7 +136,10 @@ def main(argv=None) -> int:
     parser.add_argument("--space", default=None)
     parser.add_argument("--methods", nargs="+", default=["region", "random", "direct-l"])
     parser.add_argument("--out", default=None)
+    parser.add_argument("--first-seed", type=int, default=0, help="seeds first..first+seeds-1")
+    parser.add_argument("--raw", default=None, help="write every run's best per budget (JSON)")
     args = parser.parse_args(argv)
+    raw: dict[str, dict[str, list[list[float]]]] = {}
     top = max(args.budgets)
     lines = []
     for scene in args.scenes:
@@ -144,10 +148,12 @@ def main(argv=None) -> int:
         cpu: dict[str, float] = {}
         for method in args.methods:
             start = time.process_time()
-            seeds = [0] if method == "direct-l" else range(args.seeds)
+            first = args.first_seed
+            seeds = [0] if method == "direct-l" else range(first, first + args.seeds)
             runs = [history(method, fun, bounds, top, seed) for seed in seeds]
             cpu[method] = time.process_time() - start
             best[method] = np.array([[best_within(v, b) for b in args.budgets] for v in runs])
+            raw.setdefault(scene, {})[method] = best[method].tolist()
             best[method] = np.broadcast_to(best[method], (args.seeds, len(args.budgets)))
             print(scene, method, np.median(best[method], axis=0), f"{cpu[method]:.0f}s CPU",
                   file=sys.stderr, flush=True)  # fmt: skip
@@ -175,7 +181,8 @@ def main(argv=None) -> int:
             f"Date: {datetime.date.today()}, Python {platform.python_version()}, "
             f"{platform.machine()} (machine shared with other jobs); space: "
             f"{args.space or 'each scenes own'}; median best badness over seeds "
-            f"0..{args.seeds - 1} (DIRECT-L is deterministic: one run).",
+            f"{args.first_seed}..{args.first_seed + args.seeds - 1} "
+            "(DIRECT-L is deterministic: one run).",
             "",
             *header,
             *lines,
@@ -183,6 +190,8 @@ def main(argv=None) -> int:
         ]
     )
     print(text)
+    if args.raw:
+        Path(args.raw).write_text(json.dumps({"budgets": args.budgets, "runs": raw}))
     if args.out:
         Path(args.out).write_text(text)
     return 0
