@@ -165,8 +165,9 @@ def main() -> None:
         "warm, so their difference is the one-off kernel loading.",
         "",
         f"The demo's median CPU minus these phases' medians (without 'search again'): "
-        f"{demo_median - steps:.2f} s, the command line's own work (argument parsing, "
-        "printing the result) and the process's exit.",
+        f"{demo_median - steps:.2f} s: what the command does beyond these steps (argument "
+        "parsing, printing the result, the exit) plus the drift between the two sets of "
+        "runs.",
         "",
         f"`viewplan batch` of {args.plans} demo variants (250 evaluations each, pictures "
         "written), wall time, not pinned:",
