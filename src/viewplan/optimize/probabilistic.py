@@ -373,11 +373,10 @@ class DelaunaySearch(RegionSearch):
     2^d box corners plus the box centre (the corners are co-spherical, so every corner
     simplex would propose the centre first anyway) and repeatedly inserts the candidate
     of the simplex of largest expected gain. ``ask(n)`` returns the candidates of the
-    ``n`` best distinct simplices (coincident candidates merged), or with a fantasy
-    rule each chosen candidate is inserted at once as a pending vertex (``batch_rule``).
-    Until the initial
-    design is told, ``ask`` repeats its untold points; after convergence (empty queue)
-    it proposes uniform ``rng`` points.
+    ``n`` best distinct simplices chosen one at a time, each inserted at once as a
+    pending vertex with a fantasised value (``batch_rule``). Until the initial design is
+    told, ``ask`` repeats its untold points; after convergence (empty queue) it proposes
+    uniform ``rng`` points.
 
     Options
     -------
@@ -385,24 +384,26 @@ class DelaunaySearch(RegionSearch):
         :class:`RegionSearch`.
     jitter : candidates move by up to ``jitter * dx`` (uniform ``rng``, within their box
         face) so that insertions avoid exactly co-spherical sets (default 1e-3; 0: off).
-    batch_rule : how ``ask(n)`` chooses n > 1 candidates (benchmarks/results/batch_loss.md):
-        ``"best"`` (default) the candidates of the n simplices of largest gain;
-        ``"spread"`` the same, passing over a simplex whose candidate lies within
-        ``dx`` of one already chosen (or that one's within its own); ``"believer"`` and
-        ``"liar"`` one at a time, each chosen candidate inserted at once into the
+    batch_rule : how ``ask(n)`` chooses n > 1 candidates. ``"believer"`` (default) and
+        ``"liar"``: one at a time, each chosen candidate inserted at once into the
         triangulation as a pending vertex with a fantasised value (the kriging believer
         / constant liar of batch Bayesian optimisation): the interpolant of its
         simplex's values there, or their worst. The next candidate then comes from a
         triangulation that already holds it, so the batch is what a sequential search
         would ask if the fantasies came true. The true value replaces the fantasy on
         ``tell`` (the Delaunay triangulation does not depend on the values).
+        ``"best"``: the candidates of the n simplices of largest gain; ``"spread"``: the
+        same, passing over a simplex whose candidate lies within ``dx`` of one already
+        chosen (or that one's within its own). On the Jones set at n = 8 believer
+        needed 0.48x the evaluations of best to reach 1 % (geometric mean), spread 1.6x
+        (benchmarks/results/batch_loss.md).
     """
 
     max_dim = 6
     dim_reason = "the Delaunay triangulation of the box starts from d! simplices"
 
     def _configure_structure(
-        self, *, jitter: float = 1e-3, batch_rule: str = "best", **options: Any
+        self, *, jitter: float = 1e-3, batch_rule: str = "believer", **options: Any
     ) -> None:
         super()._configure_structure(**options)
         if not (math.isfinite(float(jitter)) and 0.0 <= float(jitter) < 0.5):
