@@ -1,7 +1,9 @@
-"""deferred_interrupts holds SIGINT/SIGTERM for a section and delivers them after it."""
+"""deferred_interrupts holds SIGINT/SIGTERM for a section and delivers them after it; a
+signal the CLI's handler took still ends the search when a library swallowed it."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 
@@ -37,3 +39,46 @@ def test_no_signal_no_effect():
     with deferred_interrupts():
         pass
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def swallow(number):
+    """Send ``number`` to this process and drop the exception, as trimesh's optional
+    imports do (``except BaseException``)."""
+    with contextlib.suppress(BaseException):
+        signal.raise_signal(number)
+
+
+def test_a_signal_a_library_swallowed_before_the_search_ends_the_cli(monkeypatch, tmp_path, capsys):
+    from viewplan import entry, planner
+
+    check_space = planner.check_space
+
+    def check_then_swallow(*args, **kwargs):
+        check_space(*args, **kwargs)
+        swallow(signal.SIGTERM)
+
+    monkeypatch.setattr(planner, "check_space", check_then_swallow)
+    out = tmp_path / "out"
+    status = entry.main(["demo", "--max-evals", "2000", "--quiet", "--out", str(out)])
+    assert status == entry.EXIT_INTERRUPTED  # a 2,000-evaluation search would end 0
+    assert capsys.readouterr().err == "viewplan: interrupted before any result\n"
+    assert not out.exists()
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # handlers restored
+
+
+def test_a_signal_a_library_swallowed_mid_search_gives_the_best_plan_so_far():
+    from viewplan import entry, plan
+    from viewplan.scene import demo_scene
+
+    def callback(result):
+        if result.nfev >= 40:
+            swallow(signal.SIGINT)
+
+    with entry._quiet_and_interruptible():
+        result = plan(demo_scene(), method="random", max_evals=2000, seed=0, callback=callback)
+        with pytest.raises(KeyboardInterrupt):  # the user asked to stop: later searches too
+            plan(demo_scene(), method="random", max_evals=50, seed=0)
+    assert result.stop == "interrupted"
+    assert 40 <= result.evaluations < 2000
+    after = plan(demo_scene(), method="random", max_evals=50, seed=0)
+    assert after.evaluations == 50  # forgotten when the CLI's context ends

@@ -16,10 +16,25 @@ import pytest
 SRC = str(Path(__file__).resolve().parent.parent / "src")
 
 
+#: The children started by the running test.
+STARTED: list[subprocess.Popen] = []
+
+
+@pytest.fixture(autouse=True)
+def _no_child_left():
+    """Kill what a test started, if it still runs (a failed or timed-out test)."""
+    yield
+    while STARTED:
+        process = STARTED.pop()
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+
+
 def start(*args, cwd, hook=None):
     path = SRC if hook is None else f"{hook}{os.pathsep}{SRC}"
     env = {**os.environ, "PYTHONPATH": path}
-    return subprocess.Popen(
+    process = subprocess.Popen(
         [sys.executable, "-m", "viewplan", *args],
         cwd=cwd,
         env=env,
@@ -27,6 +42,8 @@ def start(*args, cwd, hook=None):
         stderr=subprocess.PIPE,
         text=True,
     )
+    STARTED.append(process)
+    return process
 
 
 def wait_for_handlers(process, timeout=60.0):

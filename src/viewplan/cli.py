@@ -528,7 +528,7 @@ def _run_batch(args) -> int:
     import time
 
     from viewplan import batch
-    from viewplan.interrupts import deferred_interrupts
+    from viewplan.interrupts import deferred_interrupts, raise_if_interrupted
     from viewplan.render.outputs import check_out, write_files
 
     out = None if args.out is None else check_out(args.out)
@@ -563,6 +563,7 @@ def _run_batch(args) -> int:
         if progress is not None:
             seconds = time.perf_counter() - start
             progress.update(len(finished), seconds, f"{counts['failed']} failed")
+        raise_if_interrupted()  # one a library swallowed stops the batch here
 
     try:
         rows = batch.run_batch(

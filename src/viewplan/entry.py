@@ -2,9 +2,10 @@
 :func:`viewplan.cli.main`: signals and library noise.
 
 * SIGINT and SIGTERM at any moment end in one line on stderr and exit status 130: both
-  raise :class:`KeyboardInterrupt`, which the search turns into "best plan so far",
-  the output writer into "left as it was" and everything else (start-up, imports,
-  argument parsing) into "interrupted" here.
+  raise :class:`KeyboardInterrupt` (:func:`viewplan.interrupts.interrupt`), which the
+  search turns into "best plan so far", the output writer into "left as it was" and
+  everything else (start-up, imports, argument parsing) into "interrupted" here. One
+  that a library swallowed is raised again before the search's next batch.
 * Library warnings (numpy RuntimeWarnings, ...) and log records (yourdfpy, trimesh)
   are silenced, so an error is the one line the CLI prints.
 """
@@ -21,11 +22,9 @@ import threading
 import warnings
 from pathlib import Path
 
+from viewplan.interrupts import forget_interrupts, interrupt
+
 EXIT_INTERRUPTED = 130
-
-
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
 
 
 @contextlib.contextmanager
@@ -35,7 +34,7 @@ def _quiet_and_interruptible():
     previous = {}
     if threading.current_thread() is threading.main_thread():
         for number in (signal.SIGINT, signal.SIGTERM):
-            previous[number] = signal.signal(number, _interrupt)
+            previous[number] = signal.signal(number, interrupt)
     root = logging.getLogger()
     silent = logging.NullHandler()  # keeps logging's last-resort stderr handler away
     root.addHandler(silent)
@@ -50,6 +49,7 @@ def _quiet_and_interruptible():
         root.removeHandler(silent)
         for number, handler in previous.items():
             signal.signal(number, handler)
+        forget_interrupts()
 
 
 def main(argv: list[str] | None = None) -> int:

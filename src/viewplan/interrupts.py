@@ -1,5 +1,10 @@
-"""Sections that a signal must not cut in two (writing a result folder, removing a
-staging folder, recording that a plan finished).
+"""The CLI's SIGINT/SIGTERM handler, and sections a signal must not cut in two (writing
+a result folder, removing a staging folder, recording that a plan finished).
+
+The handler raises :class:`KeyboardInterrupt` and also remembers the signal, because a
+library may swallow the exception: trimesh's optional imports catch ``BaseException``,
+so a Ctrl-C during ``import trimesh`` would otherwise be lost and the search run to its
+end. The search calls :func:`raise_if_interrupted` before each batch.
 
 SIGINT and SIGTERM arriving inside :func:`deferred_interrupts` are held and delivered
 again, to the handlers that were in place, when the section ends: the CLI's handler
@@ -12,8 +17,31 @@ import contextlib
 import signal
 import threading
 from collections.abc import Iterator
+from types import FrameType
+from typing import NoReturn
 
 DEFERRED_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+#: Signals :func:`interrupt` took since :func:`forget_interrupts`.
+_taken: list[int] = []
+
+
+def interrupt(signum: int, frame: FrameType | None) -> NoReturn:
+    """Signal handler: remember ``signum``, raise :class:`KeyboardInterrupt`."""
+    _taken.append(signum)
+    raise KeyboardInterrupt
+
+
+def raise_if_interrupted() -> None:
+    """Raise :class:`KeyboardInterrupt` if :func:`interrupt` has taken a signal (again:
+    whether or not its first exception reached the caller)."""
+    if _taken:
+        raise KeyboardInterrupt
+
+
+def forget_interrupts() -> None:
+    """Forget the signals taken (the CLI runs in-process too, e.g. in tests)."""
+    _taken.clear()
 
 
 @contextlib.contextmanager

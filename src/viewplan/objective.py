@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
+from viewplan.interrupts import raise_if_interrupted
 
 #: Points per ``evaluate_many`` call, the unit of work handed to a worker.
 CHUNK = 4
@@ -74,6 +75,7 @@ class BatchObjective:
         self.start = time.perf_counter()
 
     def __call__(self, params: np.ndarray) -> np.ndarray:
+        raise_if_interrupted()  # a Ctrl-C that a library swallowed still ends the search
         params = np.atleast_2d(params)
         chunks = [params[start : start + CHUNK] for start in range(0, len(params), CHUNK)]
         if self._pool is None:
