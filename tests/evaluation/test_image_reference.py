@@ -20,8 +20,8 @@ import pytest
 import shapely
 from shapely.geometry.polygon import orient  # shapely 2.0 has no orient_polygons (2.1)
 
+from mitre_reference import mitred_half_planes
 from viewplan.evaluation.evaluator import Evaluator
-from viewplan.geometry.polygons import MITRE_LIMIT
 from viewplan.geometry.projection import clip_to_near_plane, project_camera_points
 from viewplan.geometry.separation import triangle_planes
 from viewplan.geometry.transforms import invert, look_at, transform_points
@@ -41,32 +41,7 @@ def hull_image(points_cam: np.ndarray, camera_matrix, z_near: float) -> shapely.
 
 def mitred(polygon: shapely.Polygon, distance: float) -> shapely.Geometry:
     """Exact mitred outward offset of a convex polygon, corners cut at MITRE_LIMIT."""
-    corners = np.asarray(orient(polygon, 1.0).exterior.coords)[:-1]
-    big = 1e6
-    half_planes = []
-    for i, start in enumerate(corners):
-        end = corners[(i + 1) % len(corners)]
-        along = (end - start) / np.linalg.norm(end - start)
-        normal = np.array([along[1], -along[0]])
-        base = start + distance * normal
-        half_planes.append(
-            shapely.Polygon(
-                [base - big * along, base + big * along, base + big * (along - normal)]
-                + [base - big * (along + normal)]
-            )
-        )
-        before = (start - corners[i - 1]) / np.linalg.norm(start - corners[i - 1])
-        bisector = np.array([before[1], -before[0]]) + normal
-        bisector /= np.linalg.norm(bisector)
-        tip = start + MITRE_LIMIT * distance * bisector
-        side = np.array([-bisector[1], bisector[0]])
-        half_planes.append(
-            shapely.Polygon(
-                [tip - big * side, tip + big * side, tip + big * (side - bisector)]
-                + [tip - big * (side + bisector)]
-            )
-        )
-    return shapely.intersection_all(half_planes)
+    return mitred_half_planes(np.asarray(orient(polygon, 1.0).exterior.coords)[:-1], distance, 1e6)
 
 
 def image_parts(evaluator: Evaluator, cam2world: np.ndarray, joints):

@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from shapely import affinity  # a submodule shapely 2.0 does not import itself
 from shapely.geometry.polygon import orient  # shapely 2.0 has no orient_polygons (2.1)
 
+from mitre_reference import mitred_half_planes
 from viewplan.geometry.polygons import (
     MITRE_LIMIT,
     ConvexPolygons,
@@ -159,39 +160,7 @@ def test_mitre_offset_is_the_intersection_of_the_offset_and_corner_half_planes(p
     if not isinstance(shape, shapely.Polygon) or shape.area < 1e-6:
         return
     corners = outline(shape)
-    big = 1e4
-    half_planes = []
-    for i, (start, end) in enumerate(zip(corners, np.roll(corners, -1, axis=0), strict=True)):
-        along = (end - start) / np.linalg.norm(end - start)
-        normal = np.array([along[1], -along[0]])
-        base = start + distance * normal  # the offset edge line, kept side inward
-        half_planes.append(
-            shapely.Polygon(
-                [
-                    base - big * along,
-                    base + big * along,
-                    base + big * (along - normal),
-                    base - big * (along + normal),
-                ]
-            )
-        )
-        previous = corners[i - 1]
-        before = (start - previous) / np.linalg.norm(start - previous)
-        bisector = np.array([before[1], -before[0]]) + normal
-        bisector /= np.linalg.norm(bisector)
-        tip = start + MITRE_LIMIT * distance * bisector
-        side = np.array([-bisector[1], bisector[0]])
-        half_planes.append(
-            shapely.Polygon(
-                [
-                    tip - big * side,
-                    tip + big * side,
-                    tip + big * (side - bisector),
-                    tip - big * (side + bisector),
-                ]
-            )
-        )
-    expected = shapely.intersection_all(half_planes).area
+    expected = mitred_half_planes(corners, distance, 1e4).area
     ours = polygon_area(mitre_offset(corners, distance, MITRE_LIMIT))
     assert ours == pytest.approx(expected, rel=1e-8)
 
