@@ -79,23 +79,25 @@ def hull_into(points: Array, out: Array, start: int) -> int:
     p = _sort_lexicographic(points)
     size = 0
     for i in range(n):  # lower chain
-        while size >= 2:
-            o, a = out[start + size - 2], out[start + size - 1]
-            if (a[0] - o[0]) * (p[i, 1] - o[1]) - (a[1] - o[1]) * (p[i, 0] - o[0]) > 0:
-                break
-            size -= 1
-        out[start + size] = p[i]
-        size += 1
+        size = _push_turning_left(out, start, size, 2, p[i])
     lower = size + 1
     for i in range(n - 2, -1, -1):  # upper chain
-        while size >= lower:
-            o, a = out[start + size - 2], out[start + size - 1]
-            if (a[0] - o[0]) * (p[i, 1] - o[1]) - (a[1] - o[1]) * (p[i, 0] - o[0]) > 0:
-                break
-            size -= 1
-        out[start + size] = p[i]
-        size += 1
+        size = _push_turning_left(out, start, size, lower, p[i])
     return size - 1  # the last point repeats the first
+
+
+@compiled
+def _push_turning_left(out: Array, start: int, size: int, floor: int, point: Array) -> int:
+    """Append ``point`` to the chain ``out[start : start + size]`` after dropping its last
+    points while it holds at least ``floor`` and does not turn left (counter-clockwise)
+    into ``point``; returns the chain's new size."""
+    while size >= floor:
+        o, a = out[start + size - 2], out[start + size - 1]
+        if (a[0] - o[0]) * (point[1] - o[1]) - (a[1] - o[1]) * (point[0] - o[0]) > 0:
+            break
+        size -= 1
+    out[start + size] = point
+    return size + 1
 
 
 @compiled
