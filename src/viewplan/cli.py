@@ -626,15 +626,15 @@ def format_summary(rows) -> str:
 
 
 def _run_methods(args) -> int:
-    from viewplan.optimize import method_summary, methods
-    from viewplan.spaces import get_space, space_names
+    # the catalogue reads the built-in classes' source: no numpy, no back-end imported
+    from viewplan.catalogue import builtin_drivers, builtin_spaces, driver_summary
 
     print("search drivers (--method):")
-    for name in methods():
-        print(f"  {name:<16} {method_summary(name)}")
+    for name in builtin_drivers():
+        print(f"  {name:<16} {driver_summary(name)}")
     print("search spaces (--space):")
-    for name in space_names():
-        print(f"  {name:<16} {_first_line(get_space(name).__doc__)}")
+    for name, summary in builtin_spaces().items():
+        print(f"  {name:<16} {summary}")
     return 0
 
 
@@ -643,10 +643,6 @@ def _run_schema(args) -> int:
 
     print(json.dumps(scene_schema(), indent=2))
     return 0
-
-
-def _first_line(doc: str | None) -> str:
-    return (doc or "").strip().splitlines()[0] if doc and doc.strip() else ""
 
 
 def _why(evaluation) -> str:

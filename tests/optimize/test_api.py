@@ -13,6 +13,7 @@ import pytest
 from viewplan.errors import ViewplanValueError
 from viewplan.optimize import api
 from viewplan.optimize.api import Optimizer, check_bounds, methods, minimize, register
+from viewplan.spaces import get_space, space_names
 
 
 class Scripted(Optimizer):
@@ -139,19 +140,22 @@ def test_listing_methods_imports_no_driver_module_nor_optional_back_end():
     assert out.stdout.strip() == "['viewplan.optimize.api']", out.stderr
 
 
-def test_viewplan_methods_lists_summaries_without_importing_drivers_or_scipy():
+def test_viewplan_methods_lists_summaries_without_importing_numpy_or_drivers():
     code = (
         "import sys; from viewplan.cli import main; main(['methods']); "
-        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('cma', 'scipy', 'numba') "
-        "or m.startswith('viewplan.optimize.')), file=sys.stderr)"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('cma', 'scipy', 'numba', "
+        "'numpy') or m.startswith(('viewplan.optimize', 'viewplan.spaces'))), file=sys.stderr)"
     )
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
-    assert out.stderr.strip() == "['viewplan.optimize.api']"
+    assert out.stderr.strip() == "[]"
     # each summary is the first docstring line of the class, read here by importing it
     for name in methods():
         first = api.get_method(name).__doc__.strip().splitlines()[0].strip()
         assert api.method_summary(name) == first
+        assert f"  {name:<16} {first}" in out.stdout.splitlines()
+    for name in space_names():
+        first = get_space(name).__doc__.strip().splitlines()[0].strip()
         assert f"  {name:<16} {first}" in out.stdout.splitlines()
 
 

@@ -3,48 +3,35 @@
 A driver minimises a black-box ``fun(x) -> float`` over a box. It knows nothing of
 cameras. Drivers subclass :class:`Optimizer`, implement :meth:`Optimizer._ask` and
 :meth:`Optimizer._tell`, and are found by name: the built-in ones through
-:data:`BUILTIN_DRIVERS` (imported only when asked for, so listing names loads no
-optional back-end), third-party ones with :func:`register`.
+:data:`viewplan.catalogue.BUILTIN_DRIVERS` (imported only when asked for, so listing
+names loads no optional back-end), third-party ones with :func:`register`.
 """
 
 from __future__ import annotations
 
-import ast
 import enum
 import importlib
-import importlib.util
 import inspect
 import math
 import numbers
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, ClassVar, cast
 
 import numpy as np
 
+from viewplan.catalogue import (
+    BUILTIN_DRIVERS,
+    builtin_drivers,
+    driver_available,
+    driver_summary,
+    first_line,
+)
 from viewplan.errors import ViewplanValueError
 from viewplan.registry import Registry
 
 _DRIVERS: Registry[type[Optimizer]] = Registry("method")
-
-# Built-in drivers, name -> (module:class, optional package it needs). Declared once
-# here; a module is imported the first time one of its drivers is asked for.
-BUILTIN_DRIVERS: dict[str, tuple[str, str | None]] = {
-    "annealing": ("viewplan.optimize.baselines:SimulatedAnnealing", None),
-    "bfgs": ("viewplan.optimize.quasi_newton:QuasiNewton", None),
-    "cma": ("viewplan.optimize.adapters:CMAES", "cma"),
-    "gradient": ("viewplan.optimize.local:GradientDescent", None),
-    "neldermead": ("viewplan.optimize.local:NelderMead", None),
-    "probabilistic": ("viewplan.optimize.probabilistic:DelaunaySearch", None),
-    "random": ("viewplan.optimize.baselines:RandomSearch", None),
-    "scipy-da": ("viewplan.optimize.adapters:ScipyDualAnnealing", None),
-    "scipy-de": ("viewplan.optimize.adapters:ScipyDifferentialEvolution", None),
-    "scipy-direct": ("viewplan.optimize.adapters:ScipyDirect", None),
-    "sobol": ("viewplan.optimize.baselines:SobolSearch", None),
-    "tree": ("viewplan.optimize.tree:TreeSearch", None),
-}
 
 
 class Status(enum.IntEnum):
@@ -160,41 +147,23 @@ def register(name: str) -> Callable[[type[Optimizer]], type[Optimizer]]:
     return _DRIVERS.register(name)
 
 
-def _available(name: str) -> bool:
-    needs = BUILTIN_DRIVERS[name][1]
-    return needs is None or importlib.util.find_spec(needs) is not None
-
-
 def methods() -> list[str]:
     """Registered driver names (built-in ones whose optional package is installed),
     sorted. Imports no driver module."""
-    builtin = [name for name in BUILTIN_DRIVERS if _available(name)]
-    return sorted({*builtin, *_DRIVERS.names()})
+    return sorted({*builtin_drivers(), *_DRIVERS.names()})
 
 
 def method_summary(name: str) -> str:
     """The first line of driver ``name``'s docstring. A built-in driver's is read from
     its module's source, which is not imported (nor its back-end, e.g. scipy)."""
     if name in _DRIVERS.names() or name not in BUILTIN_DRIVERS:
-        return _first_line(get_method(name).__doc__)
-    module, attribute = BUILTIN_DRIVERS[name][0].split(":")
-    spec = importlib.util.find_spec(module)
-    origin = None if spec is None else spec.origin
-    tree = ast.parse(Path(origin).read_text(encoding="utf-8") if origin else "")
-    classes = [node for node in tree.body if isinstance(node, ast.ClassDef)]
-    return next(
-        (_first_line(ast.get_docstring(node)) for node in classes if node.name == attribute), ""
-    )
-
-
-def _first_line(doc: str | None) -> str:
-    lines = (doc or "").strip().splitlines()
-    return lines[0].strip() if lines else ""
+        return first_line(get_method(name).__doc__)
+    return driver_summary(name)
 
 
 def get_method(name: str) -> type[Optimizer]:
     """The driver class registered as ``name``; ViewplanValueError if unknown."""
-    if name in BUILTIN_DRIVERS and name not in _DRIVERS.names() and _available(name):
+    if name in BUILTIN_DRIVERS and name not in _DRIVERS.names() and driver_available(name):
         module, attribute = BUILTIN_DRIVERS[name][0].split(":")
         driver = getattr(importlib.import_module(module), attribute)
         _DRIVERS.register(name)(driver)
