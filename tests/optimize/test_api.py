@@ -88,6 +88,37 @@ def test_ask_clips_into_the_box_and_tell_tracks_the_best():
     assert [f for _, f in driver.history] == [3.0, math.inf, 1.0]
 
 
+@pytest.mark.parametrize(
+    "values",
+    [
+        [3.0, math.nan, 1.0],
+        np.array([3.0, math.nan, 1.0]),
+        [3, np.float32(math.nan), np.array(1.0)],
+    ],
+)
+def test_values_of_any_real_type_are_floats_with_nan_as_inf(values):
+    driver = Scripted([(0, 1)], points=[(0.1,), (0.2,), (0.3,)])
+    driver.tell(driver.ask(3), values)
+    told = [f for _, f in driver.history]
+    assert told == [3.0, math.inf, 1.0] and all(type(f) is float for f in told)
+
+
+@pytest.mark.parametrize("values", [[1.0, -math.inf], np.array([1.0, -math.inf]), [1, -np.inf]])
+def test_minus_infinity_is_refused(values):
+    driver = Scripted([(0, 1)], points=[(0.1,), (0.2,)])
+    with pytest.raises(ViewplanValueError, match="-inf"):
+        driver.tell(driver.ask(2), values)
+
+
+def test_changing_what_ask_returned_changes_no_recorded_point():
+    driver = Scripted([(0, 1)], points=[(0.25,), (0.5,)])
+    asked = driver.ask(2)
+    asked.x[:] = 9.0
+    driver.tell(asked, [2.0, 1.0])
+    assert [x.tolist() for x, _ in driver.history] == [[0.25], [0.5]]
+    assert driver.best_x.tolist() == [0.5]
+
+
 def test_tell_refuses_mismatched_lengths():
     driver = Scripted([(0, 1)])
     with pytest.raises(ViewplanValueError, match="2 points but 1 values"):

@@ -116,6 +116,15 @@ def test_random_is_uniform_in_the_box():
     np.testing.assert_allclose(points.mean(axis=0), [3.0, -0.5], atol=4 * 2 / np.sqrt(48000))
 
 
+def test_random_draws_the_numbers_of_numpy_uniform():
+    bounds = [(2.0, 4.0), (-1.0, 0.0), (-1e3, 7.5)]
+    driver = get_method("random")(bounds, rng=3)
+    asked = np.vstack([driver.ask(n).x for n in (1, 4, 2)])
+    low, high = np.array(bounds).T
+    expected = np.random.default_rng(3).uniform(low, high, size=(7, 3))
+    np.testing.assert_array_equal(asked, expected)
+
+
 @pytest.mark.parametrize("method", ["scipy-direct", "scipy-de", "scipy-da"])
 def test_scipy_adapters_cannot_be_asked(method):
     with pytest.raises(ViewplanNotImplementedError, match="only through run"):

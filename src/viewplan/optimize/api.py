@@ -12,12 +12,13 @@ from __future__ import annotations
 import enum
 import importlib
 import inspect
+import itertools
 import math
 import numbers
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, cast
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -258,13 +259,25 @@ def check_value(value: Any) -> float:
 def check_values(fs: Any) -> np.ndarray:
     """Values (k,) float from a sequence or array of objective values (each as
     :func:`check_value`)."""
+    return _checked_values(fs)[0]
+
+
+def _checked_values(fs: Any) -> tuple[np.ndarray, list[float]]:
+    """:func:`check_values`, and the same values as a list of Python floats."""
     if isinstance(fs, np.ndarray) and fs.dtype.kind in "fiu":
         values = fs.astype(float).reshape(-1)
         if np.any(values == -math.inf):
             raise ViewplanValueError("the objective returned -inf; values must be finite or +inf")
-        return np.where(np.isnan(values), math.inf, values)
+        values = np.where(np.isnan(values), math.inf, values)
+        return values, values.tolist()
     items = fs.reshape(-1).tolist() if isinstance(fs, np.ndarray) else list(fs)
-    return np.array([check_value(f) for f in items], dtype=float).reshape(-1)
+    if all(type(f) is float for f in items):  # the usual case, without check_value's tests
+        floats = [math.inf if f != f else f for f in items]  # NaN counts as +inf
+        if -math.inf in floats:
+            raise ViewplanValueError("the objective returned -inf; values must be finite or +inf")
+    else:
+        floats = [check_value(f) for f in items]
+    return np.array(floats, dtype=float), floats
 
 
 # -- coordinates ------------------------------------------------------------------
@@ -317,6 +330,7 @@ class Optimizer:
                 f"{self.name} needs at least {self.min_dim}{most} dimensions, got {self.dim}"
                 + (f" ({self.dim_reason})" if self.dim_reason else "")
             )
+        self._low, self._high = self.bounds[:, 0].copy(), self.bounds[:, 1].copy()
         self.rng = check_rng(rng)
         self.history: list[tuple[np.ndarray, float]] = []
         self.best_x: np.ndarray | None = None
@@ -380,16 +394,24 @@ class Optimizer:
     # -- public ---------------------------------------------------------------
     def ask(self, n: int = 1) -> Asked:
         """Propose up to ``n`` points to evaluate: :class:`Asked` with 1 <= k <= n."""
-        proposal = self._ask(max(int(n), 1))
+        n = max(int(n), 1)
+        proposal = self._ask(n)
         points, tags = proposal if isinstance(proposal, tuple) else (proposal, None)
-        xs = np.atleast_2d(np.asarray(points, dtype=float))[: max(int(n), 1)]
-        xs = np.minimum(np.maximum(xs, self.bounds[:, 0]), self.bounds[:, 1])  # np.clip's
-        tags = [None] * len(xs) if tags is None else list(tags)[: len(xs)]
+        xs = np.asarray(points, dtype=float)
+        if xs.ndim != 2:
+            xs = np.atleast_2d(xs)
+        if len(xs) > n:
+            xs = xs[:n]
+        xs = np.minimum(np.maximum(xs, self._low), self._high)  # np.clip's, a new array
         self.nit += 1
         first = self._next_id
         self._next_id += len(xs)
-        for i, x, tag in zip(range(first, self._next_id), xs, tags, strict=True):
-            self._pending[i] = (x, tag)
+        # the rows of xs stay private to the driver: the caller gets a copy
+        if tags is None:
+            entries = zip(xs, itertools.repeat(None))
+        else:
+            entries = zip(xs, list(tags)[: len(xs)], strict=True)
+        self._pending.update(zip(range(first, self._next_id), entries, strict=True))
         return Asked(xs.copy(), np.arange(first, self._next_id))
 
     def tell(self, asked: Asked | np.ndarray, fs: Sequence[float] | np.ndarray) -> None:
@@ -397,22 +419,31 @@ class Optimizer:
         by their ids), or of any other points (k, d) of the box (only recorded, and
         used by drivers that can use them)."""
         if isinstance(asked, Asked):
-            known = [self._pending.pop(i, None) for i in asked.ids.tolist()]
-            if any(entry is None for entry in known):
-                raise ViewplanValueError("tell got an id that was not asked or already told")
-            entries = cast("list[tuple[np.ndarray, Any]]", known)
-            xs = np.array([x for x, _ in entries]).reshape(len(known), self.dim)
+            pending = self._pending
+            ids = asked.ids.tolist()
+            try:
+                entries = [pending.pop(i) for i in ids]
+            except KeyError:
+                for i in ids:  # every known id is consumed, as told
+                    pending.pop(i, None)
+                raise ViewplanValueError(
+                    "tell got an id that was not asked or already told"
+                ) from None
+            rows = [x for x, _ in entries]  # private to the driver (see ask)
             tags = [tag for _, tag in entries]
+            xs = np.array(rows).reshape(len(rows), self.dim)
         else:
             xs = np.atleast_2d(np.asarray(asked, dtype=float))
             if xs.ndim != 2 or xs.shape[1] != self.dim:
                 raise ViewplanValueError(f"tell needs (k, {self.dim}) points, got {xs.shape}")
             tags = [None] * len(xs)
-        values = check_values(fs)
-        if len(values) != len(xs):
-            raise ViewplanValueError(f"tell got {len(xs)} points but {len(values)} values")
-        for x, f in zip(xs, values.tolist(), strict=True):
-            self.history.append((x.copy(), f))
+            rows = list(xs.copy())
+        values, floats = _checked_values(fs)
+        if len(floats) != len(rows):
+            raise ViewplanValueError(f"tell got {len(rows)} points but {len(floats)} values")
+        history = self.history
+        for x, f in zip(rows, floats, strict=True):
+            history.append((x, f))
             if f < self.best_f or self.best_x is None:
                 self.best_f, self.best_x = f, x.copy()
         self._tell(xs, values, tags)

@@ -16,8 +16,14 @@ from viewplan.optimize.sequential import Search
 class RandomSearch(Optimizer):
     """Independent uniform samples in the box (no options)."""
 
+    def _configure(self) -> None:  # type: ignore[override]  # no options
+        self._width = self._high - self._low
+
     def _ask(self, n: int) -> np.ndarray:
-        return self.rng.uniform(self.bounds[:, 0], self.bounds[:, 1], size=(n, self.dim))
+        # rng.uniform(low, high)'s numbers (low + (high - low) * u, u = rng.random()),
+        # without its per-call argument checks
+        points: np.ndarray = self._low + self._width * self.rng.random((n, self.dim))
+        return points
 
     def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         pass
