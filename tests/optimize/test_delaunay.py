@@ -553,3 +553,29 @@ def test_edges_are_every_vertex_pair_of_a_simplex_once_sorted(d):
         {(min(a, b), max(a, b)) for s in dt.simplices().tolist() for a in s for b in s if a != b}
     )
     np.testing.assert_array_equal(dt.edges(), np.array(brute).reshape(-1, 2))
+
+
+def _brute_edges(dt):
+    pairs = {(min(a, b), max(a, b)) for s in dt.simplices().tolist() for a in s for b in s}
+    return np.array(sorted((a, b) for a, b in pairs if a != b)).reshape(-1, 2)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), d=st.integers(1, 4), every=st.integers(1, 30))
+def test_edges_follow_insertions_onto_box_faces_and_grids(seed, d, every):
+    # edges() is kept up by insertion (a log of the edges each adds and removes): it
+    # must equal the pairs of the alive simplices' vertices when read after any insertion,
+    # also for points on box faces (skipped coplanar facets) and co-spherical grids
+    rng = np.random.default_rng(seed)
+    dt = DelaunayTriangulation(np.zeros(d), np.ones(d))
+    for i in range(60):
+        point = rng.random(d) if i % 3 else rng.integers(0, 5, d) / 4.0
+        if i % 4 == 0:
+            point[rng.integers(d)] = float(rng.integers(2))
+        try:
+            dt.insert(point)
+        except ViewplanValueError:  # a duplicate grid point
+            continue
+        if i % every == 0:
+            np.testing.assert_array_equal(dt.edges(), _brute_edges(dt))
+    np.testing.assert_array_equal(dt.edges(), _brute_edges(dt))

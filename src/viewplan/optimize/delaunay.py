@@ -28,7 +28,9 @@ The walk, the conflict-region search and the retriangulation run as compiled ker
 insertion; the exact predicates stay here, in Python, for the rare cases the float
 filter cannot decide.  Memory: per storage row (the peak number of alive simplices)
 (d+1) * 8 bytes of vertices and neighbours, (d+2) * 8 of sphere, d*d*8 of walking
-transform (d <= 4) and 8 * 7 of flags and scratch; per vertex (d + 1) * 8.
+transform (d <= 4) and 8 * 7 of flags and scratch; per vertex (d + 3) * 8; per edge
+8 bytes of sorted key, and as much again at most in the logs of changes since the last
+:meth:`DelaunayTriangulation.edges`.
 
 Robustness rule
 ---------------
@@ -127,6 +129,8 @@ class DelaunayTriangulation:
         self._points = np.empty((max(2 ** (d + 1), 64), d))
         self._points[: 2**d] = np.where(bits == 1, upper, lower)
         self._vertex_simplex = np.zeros(len(self._points), dtype=np.int64)
+        self._vertex_slot = np.zeros(len(self._points), dtype=np.int64)  # edge log scratch
+        self._vertex_tag = np.full(len(self._points), -1, dtype=np.int64)
         self.n_points = 2**d
 
         kuhn = _kuhn_simplices(d)
@@ -161,6 +165,14 @@ class DelaunayTriangulation:
         local = self._match_facets(kuhn)
         self._write(rows, kuhn, np.where(local >= 0, rows[local], -1))
         self._last = int(rows[-1])
+        # the edge set: sorted keys, and the edges added / removed since (logs)
+        kernels = _kernels()
+        pairs = kernels.edges(self._vertices, rows, self.n_points)
+        self._edge_keys = (pairs[:, 0] << kernels.EDGE_SHIFT) | pairs[:, 1]
+        self._edges_added = np.empty(1024, dtype=np.int64)
+        self._edges_removed = np.empty(1024, dtype=np.int64)
+        self._n_added = self._n_removed = 0
+        self._next_tag = 0
 
     # ----------------------------------------------------------------- accessors
     @property
@@ -212,10 +224,23 @@ class DelaunayTriangulation:
 
     def edges(self) -> np.ndarray:
         """(k, 2) int64, the vertex ids ``(a, b)``, ``a < b``, of every edge of the alive
-        simplices once, sorted by ``a`` then ``b``."""
-        self._compact_table()
-        rows = self._table_rows[: self._table_len]
-        return cast(np.ndarray, _kernels().edges(self._vertices, rows, self.n_points))
+        simplices once, sorted by ``a`` then ``b``.
+
+        Kept up to date by insertion (each logs the edges it adds and removes), so this
+        costs O(edges + changes since the last call), not a pass over the simplices."""
+        self._merge_edge_log()
+        shift = _kernels().EDGE_SHIFT
+        keys = self._edge_keys
+        return np.stack([keys >> shift, keys & ((1 << shift) - 1)], axis=1)
+
+    def _merge_edge_log(self) -> None:
+        """Fold the logged edge changes into the sorted edge keys."""
+        if self._n_added or self._n_removed:
+            self._edge_keys = _kernels().merge_edges(
+                self._edge_keys, self._edges_added, self._n_added,
+                self._edges_removed, self._n_removed,
+            )  # fmt: skip
+            self._n_added = self._n_removed = 0
 
     @property
     def n_rows(self) -> int:
@@ -439,19 +464,25 @@ class DelaunayTriangulation:
         if self._n_rows + most > len(self._id_of):
             self._grow_rows(max(self._n_rows + most, 2 * len(self._id_of)))
         self._reserve_table(self._table_len + most)
+        self._reserve_edge_log(most * max(self.dim, 2) // 2)
         vid = self._add_point(p)
-        counters = np.array(
-            [self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive]
-        )
+        counters = np.array([
+            self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive,
+            self._n_added, self._n_removed, self._next_tag,
+        ])  # fmt: skip
         removed = np.empty(n_cav, dtype=np.int64)
         created = np.empty(most, dtype=np.int64)
         k = kernels.retriangulate(
             self._points, self._vertices, self._neighbors, self._spheres,
             self._to_barycentric, self._cache_barycentric, self._mark, self._id_of,
             self._vertex_simplex, self._free, self._table_ids, self._table_rows, counters,
-            cavity, n_cav, self._stamp, p, vid, removed, created,
+            cavity, n_cav, self._stamp, p, vid, removed, created, self._vertex_slot,
+            self._vertex_tag, self._edges_added, self._edges_removed,
         )  # fmt: skip
-        self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive = counters.tolist()
+        (
+            self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive,
+            self._n_added, self._n_removed, self._next_tag,
+        ) = counters.tolist()  # fmt: skip
         created = created[:k]
         self._last = int(created[-1])
         return Insertion(vid, removed.tolist(), self._id_of[created].tolist(), created)
@@ -542,6 +573,9 @@ class DelaunayTriangulation:
             self._vertex_simplex = np.concatenate(
                 [self._vertex_simplex, np.zeros_like(self._vertex_simplex)]
             )
+            self._vertex_slot = np.concatenate([self._vertex_slot, self._vertex_slot])
+            unset = np.full_like(self._vertex_tag, -1)
+            self._vertex_tag = np.concatenate([self._vertex_tag, unset])
         self._points[self.n_points] = p
         self.n_points += 1
         return cast(int, self.n_points - 1)
@@ -561,6 +595,18 @@ class DelaunayTriangulation:
         self._table_rows[self._table_len : end] = rows
         self._table_len = end
         return rows
+
+    def _reserve_edge_log(self, room: int) -> None:
+        """Room for ``room`` more entries in each edge log; the logs are folded into the
+        edge keys once they outgrow them (so they stay within the edge set's size)."""
+        if self._n_added + self._n_removed > max(len(self._edge_keys), 4096):
+            self._merge_edge_log()
+        for name, used in (("_edges_added", self._n_added), ("_edges_removed", self._n_removed)):
+            old = getattr(self, name)
+            if used + room > len(old):
+                grown = np.empty(max(used + room, 2 * len(old)), dtype=np.int64)
+                grown[:used] = old[:used]
+                setattr(self, name, grown)
 
     def _reserve_table(self, size: int) -> None:
         """Room for ``size`` entries in the id table."""

@@ -447,22 +447,135 @@ def _match_facets(new_vertices: Array, skip: Array, k: int, local: Array) -> Arr
     return local
 
 
+EDGE_SHIFT = 32  # an edge (a, b), a < b, as the key a << EDGE_SHIFT | b
+
+
+@_compiled
+def _edge_changes(
+    vertices: Array, cavity: Array, n_cav: int, source: Array, pos: Array, k: int, vid: int,
+    vertex_slot: Array, vertex_tag: Array, added: Array, n_added: int, removed: Array,
+    n_removed: int, tag: int,
+) -> tuple[int, int, int]:  # fmt: skip
+    """Log the edges an insertion adds and removes (keys, :data:`EDGE_SHIFT`), before the
+    cavity's rows are overwritten.
+
+    The new simplices are the cones from ``vid`` over the boundary facets kept
+    (facet ``pos[i]`` of row ``source[i]``, ``i < k``): their new edges join ``vid`` to
+    the facets' vertices. An edge of the cavity survives iff a kept boundary facet holds
+    it: the simplices around an edge are connected through the facets holding it, so an
+    outer simplex holding it is reached through such a facet, and a new simplex holds it
+    only in its facet. ``vertex_slot``, ``vertex_tag`` (per vertex, int64): scratch,
+    the tags valid from ``tag`` on. Returns (n_added, n_removed, next tag).
+    """
+    width = vertices.shape[1]
+    # the cavity's vertices, numbered 0..m-1 in order of appearance
+    first_tag = tag
+    local = np.empty(n_cav * width, dtype=np.int64)
+    m = 0
+    for a in range(n_cav):
+        for c in range(width):
+            v = vertices[cavity[a], c]
+            if vertex_tag[v] != first_tag:
+                vertex_tag[v] = first_tag
+                vertex_slot[v] = m
+                local[m] = v
+                m += 1
+    tag += 1
+    # per local vertex: the kept facets (as i) and the cavity simplices holding it
+    facet_start = np.zeros(m + 1, dtype=np.int64)
+    simplex_start = np.zeros(m + 1, dtype=np.int64)
+    for i in range(k):
+        for c in range(width):
+            if c != pos[i]:
+                facet_start[vertex_slot[vertices[source[i], c]] + 1] += 1
+    for a in range(n_cav):
+        for c in range(width):
+            simplex_start[vertex_slot[vertices[cavity[a], c]] + 1] += 1
+    for u in range(m):
+        facet_start[u + 1] += facet_start[u]
+        simplex_start[u + 1] += simplex_start[u]
+    facets = np.empty(facet_start[m], dtype=np.int64)
+    simplices = np.empty(simplex_start[m], dtype=np.int64)
+    fill = facet_start[:m].copy()
+    for i in range(k):
+        for c in range(width):
+            if c != pos[i]:
+                u = vertex_slot[vertices[source[i], c]]
+                facets[fill[u]] = i
+                fill[u] += 1
+    fill[:] = simplex_start[:m]
+    for a in range(n_cav):
+        for c in range(width):
+            u = vertex_slot[vertices[cavity[a], c]]
+            simplices[fill[u]] = cavity[a]
+            fill[u] += 1
+    for u in range(m):
+        va = local[u]
+        if facet_start[u + 1] > facet_start[u]:  # on a kept facet: joined to vid
+            added[n_added] = (va << EDGE_SHIFT) | vid
+            n_added += 1
+        for e in range(facet_start[u], facet_start[u + 1]):  # tag the kept neighbours
+            i = facets[e]
+            for c in range(width):
+                if c != pos[i]:
+                    vertex_tag[vertices[source[i], c]] = tag
+        for e in range(simplex_start[u], simplex_start[u + 1]):
+            row = simplices[e]
+            for c in range(width):
+                b = vertices[row, c]
+                if b > va and vertex_tag[b] != tag:
+                    vertex_tag[b] = tag  # once
+                    removed[n_removed] = (va << EDGE_SHIFT) | b
+                    n_removed += 1
+        tag += 1
+    return n_added, n_removed, tag
+
+
+@_compiled
+def merge_edges(
+    base: Array, added: Array, n_added: int, removed: Array, n_removed: int
+) -> Array:  # fmt: skip
+    """The sorted edge keys ``base`` with ``added[:n_added]`` (none in ``base``) joined
+    and ``removed[:n_removed]`` (each in one of them, once) taken out, sorted."""
+    joined = np.sort(added[:n_added])
+    gone = np.sort(removed[:n_removed])
+    out = np.empty(base.shape[0] + n_added, dtype=np.int64)
+    i = j = r = n = 0
+    while i < base.shape[0] or j < n_added:
+        if j == n_added or (i < base.shape[0] and base[i] < joined[j]):
+            key = base[i]
+            i += 1
+        else:
+            key = joined[j]
+            j += 1
+        if r < n_removed and gone[r] == key:
+            r += 1
+            continue
+        out[n] = key
+        n += 1
+    merged: Array = out[:n].copy()
+    return merged
+
+
 @_compiled
 def retriangulate(
     points: Array, vertices: Array, neighbors: Array, spheres: Array, to_bary: Array,
     cached: bool, mark: Array, id_of: Array, vertex_simplex: Array, free: Array,
     table_ids: Array, table_rows: Array, counters: Array, cavity: Array, n_cav: int,
-    member: int, p: Array, vid: int, removed: Array, created: Array,
+    member: int, p: Array, vid: int, removed: Array, created: Array, vertex_slot: Array,
+    vertex_tag: Array, edges_added: Array, edges_removed: Array,
 ) -> int:  # fmt: skip
     """Replace the cavity ``cavity[:n_cav]`` (rows marked ``member``) by the star of
     vertex ``vid`` at ``p`` over its boundary, in place.
 
-    ``counters`` (int64): n_free, n_rows, n_ids, table_len, n_alive, updated. The cavity's
+    ``counters`` (int64): n_free, n_rows, n_ids, table_len, n_alive, then the edge log's
+    n_added, n_removed and next tag (:func:`_edge_changes`), updated. The cavity's
     rows join the free stack and its ids go to ``removed[:n_cav]``; the new simplices take
     rows from the top of the free stack, then fresh rows, and the next ids; their rows go
     to ``created``. The caller guarantees room: ``n_rows + n_cav * (d + 1)`` rows and
-    table entries. Box-surface facets lying in a box face through ``p`` are skipped.
-    Returns the number of new simplices.
+    table entries, and ``n_cav * (d + 1) * max(d, 2) / 2`` entries in each edge log.
+    Box-surface facets lying in a box face through ``p`` are skipped. Returns the number
+    of new simplices.
     """
     d = p.shape[0]
     width = d + 1
@@ -506,6 +619,10 @@ def retriangulate(
                     break
     local = np.empty((k, width), dtype=np.int64)
     _match_facets(new_vertices, pos, k, local)
+    counters[5], counters[6], counters[7] = _edge_changes(
+        vertices, cavity, n_cav, source, pos, k, vid, vertex_slot, vertex_tag,
+        edges_added, counters[5], edges_removed, counters[6], counters[7],
+    )  # fmt: skip
 
     n_free, n_rows, n_ids, table_len, n_alive = (
         counters[0], counters[1], counters[2], counters[3], counters[4],
