@@ -192,9 +192,10 @@ class RegionSearch(Optimizer):
                 return
             xs, fs = xs[~mask], fs[~mask]
             tags = [t for t, p in zip(tags, polished, strict=True) if not p]
-        best = int(np.argmin(fs))
-        if fs[best] < self._region_best:
-            self._region_best, self._region_best_x = float(fs[best]), xs[best].copy()
+        values = fs.tolist()
+        lowest = min(values)
+        if lowest < self._region_best:  # the first lowest, as np.argmin
+            self._region_best, self._region_best_x = lowest, xs[values.index(lowest)].copy()
         self._tell_regions(xs, fs, tags)
         if self.polisher is not None and not self.polisher.active:
             converged = self.finished is not None
@@ -272,12 +273,13 @@ class RegionSearch(Optimizer):
         ``f_min``; it moves (and everything is re-scored) only when
         :meth:`VariationModel.refresh` says so.
         """
-        self._observed.extend(fs.tolist())
+        values = fs.tolist()
+        self._observed.extend(values)
         n = len(self._observed)
         if self._region_best < self._stamped_best:  # every stored key is an upper bound now
             self._stamped_best = self._region_best
             self._stamp += 1
-        if n < self._next_check and not np.min(fs) < self.model.f_min:
+        if n < self._next_check and not min(values) < self.model.f_min:
             return False
         self._next_check = n + max(1, n // 32)
         if self.model.refresh(*self._model_data()):
@@ -580,7 +582,8 @@ class DelaunaySearch(RegionSearch):
         if not kept:
             return self._hand_out(self.rng.random((1, self.dim)), [None])
         # jittered off exact co-sphericity; points on box faces stay on them
-        shake = self.rng.uniform(-1.0, 1.0, (len(kept), self.dim)) if self.jitter else None
+        # rng.uniform(-1.0, 1.0)'s numbers, without its per-call argument checks
+        shake = -1.0 + 2.0 * self.rng.random((len(kept), self.dim)) if self.jitter else None
         box = region_kernels.jittered_candidates(
             self._sx_cand, self._sx_dx, np.array(kept, dtype=np.int64), self.jitter,
             np.zeros((len(kept), self.dim)) if shake is None else shake, self.bounds,

@@ -23,6 +23,15 @@ from viewplan.optimize.probabilistic import RegionSearch
 GRID_BITS = 40  # corners are integer multiples of 2**-GRID_BITS in the unit cube
 
 
+def _grid_key(point: list[float], low: list[float], width: list[float]) -> tuple[int, ...]:
+    """Grid key of a box point: ``rint(clip(to_unit(point), 0, 1) * 2^GRID_BITS)``, the
+    same arithmetic on Python floats (``round``: half to even, as ``np.rint``); -1 for
+    a NaN coordinate (no corner has it)."""
+    scale = 2.0**GRID_BITS
+    units = [min(max((x - a) / w, 0.0), 1.0) for x, a, w in zip(point, low, width, strict=True)]
+    return tuple(round(u * scale) if u == u else -1 for u in units)
+
+
 class TreeSearch(RegionSearch):
     """Probabilistic recursive search on a 2^d-tree (longest-side bisection).
 
@@ -65,7 +74,12 @@ class TreeSearch(RegionSearch):
         self._waiting_on: dict[int, list[int]] = {}
         self._n_waiting = 0
         self._ready: list[int] = []  # boxes whose last corner has just become known
-        self._add_box(np.zeros(d, dtype=np.int64), np.full(d, 2**GRID_BITS, dtype=np.int64))
+        self._offset_rows = [tuple(row) for row in self._offsets.tolist()]
+        self._unit_low = self._low.tolist()  # box coordinates as Python floats
+        self._unit_width = (self._high - self._low).tolist()
+        top = 2**GRID_BITS
+        corners = [tuple(top * o for o in offset) for offset in self._offset_rows]
+        self._add_box([0] * d, [top] * d, [self._vertex(key) for key in corners])
 
     # -- region structure -------------------------------------------------------
     def _alive_regions(self) -> np.ndarray:
@@ -110,16 +124,16 @@ class TreeSearch(RegionSearch):
             self._to_ask.append(key)
         return vertex
 
-    def _add_box(self, lo: np.ndarray, hi: np.ndarray) -> None:
+    def _add_box(self, lo: list[int], hi: list[int], vertices: list[int]) -> None:
+        """Add the box ``lo``..``hi`` (grid units) with corner vertex ids ``vertices``
+        (in the order of ``_offsets``)."""
         box = self._n_boxes
         if box >= len(self._box_owner):
             for name in ("_box_lo", "_box_hi", "_box_corners", "_box_complete", "_box_missing"):
                 old = getattr(self, name)
                 setattr(self, name, np.concatenate([old, np.zeros_like(old)]))
             self._box_owner = np.concatenate([self._box_owner, np.full_like(self._box_owner, -1)])
-        corners = lo + self._offsets * (hi - lo)
         self._box_lo[box], self._box_hi[box] = lo, hi
-        vertices = [self._vertex(tuple(c)) for c in corners.tolist()]
         self._box_corners[box] = vertices
         self._box_owner[box] = box
         self._n_boxes += 1
@@ -134,18 +148,30 @@ class TreeSearch(RegionSearch):
             self._ready.append(box)
 
     def _bisect(self, box: int) -> None:
-        """Replace ``box`` by its two halves across its longest side (if it has room)."""
+        """Replace ``box`` by its two halves across its longest side (if it has room).
+
+        The halves share the parent's corners but for the 2^(d-1) corners of the
+        mid-plane, looked up (and queued when new) in corner order."""
         self._n_regions -= int(self._box_owner[box] >= 0 and self._box_complete[box])
         self._box_owner[box] = -1
-        lo, hi = self._box_lo[box], self._box_hi[box]
-        axis = int(np.argmax(hi - lo))
-        if hi[axis] - lo[axis] < 2:
+        lo, hi = self._box_lo[box].tolist(), self._box_hi[box].tolist()
+        sides = [h - l for l, h in zip(lo, hi, strict=True)]
+        axis = sides.index(max(sides))  # the first longest, as np.argmax
+        if sides[axis] < 2:
             return
         middle = (lo[axis] + hi[axis]) // 2
-        upper_lo, lower_hi = lo.copy(), hi.copy()
-        upper_lo[axis] = lower_hi[axis] = middle
-        self._add_box(lo, lower_hi)
-        self._add_box(upper_lo, hi)
+        lower = self._box_corners[box].tolist()
+        upper = list(lower)
+        flip = 1 << (self.dim - 1 - axis)  # corner index bit of ``axis`` (see _offsets)
+        for corner, offset in enumerate(self._offset_rows):
+            if offset[axis]:  # lower half's upper face: the mid-plane
+                key = [h if o else l for l, h, o in zip(lo, hi, offset, strict=True)]
+                key[axis] = middle
+                lower[corner] = upper[corner ^ flip] = self._vertex(tuple(key))
+        lower_hi, upper_lo = list(hi), list(lo)
+        lower_hi[axis] = upper_lo[axis] = middle
+        self._add_box(lo, lower_hi, lower)
+        self._add_box(upper_lo, hi, upper)
 
     # -- ask / tell -------------------------------------------------------------
     def _ask_regions(self, n: int) -> np.ndarray:
@@ -163,7 +189,11 @@ class TreeSearch(RegionSearch):
             self._enqueue(self._collect_complete())
         if not keys:
             return self.to_box(self.rng.random((1, self.dim)))
-        return self.to_box(np.array(keys, dtype=float) / 2.0**GRID_BITS)
+        # to_box's arithmetic on Python floats: low + (key / 2^GRID_BITS) * (high - low)
+        scale, low, width = 2.0**GRID_BITS, self._unit_low, self._unit_width
+        return np.array(
+            [[a + (k / scale) * w for k, a, w in zip(key, low, width, strict=True)] for key in keys]
+        )
 
     def _collect_complete(self) -> list[int]:
         """Mark the boxes whose corners have all become known complete; return them, in
@@ -172,13 +202,14 @@ class TreeSearch(RegionSearch):
         if known:
             self._ready = []
             self._n_waiting -= len(known)
-            self._box_complete[known] = True
-            self._n_regions += int(np.count_nonzero(self._box_owner[known] >= 0))
+            for box in known:  # a few boxes: scalar writes beat fancy indexing
+                self._box_complete[box] = True
+                self._n_regions += int(self._box_owner[box] >= 0)
         return known
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
-        keys = np.rint(np.clip(self.to_unit(xs), 0.0, 1.0) * 2.0**GRID_BITS).astype(np.int64)
-        for key, value in zip(map(tuple, keys.tolist()), fs.tolist(), strict=True):
+        keys = [_grid_key(point, self._unit_low, self._unit_width) for point in xs.tolist()]
+        for key, value in zip(keys, fs.tolist(), strict=True):
             if key in self._awaiting:  # points the tree did not ask for are only recorded
                 self._awaiting.discard(key)
                 vertex = self._vertex_of[key]
