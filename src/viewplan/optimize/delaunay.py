@@ -476,8 +476,8 @@ class DelaunayTriangulation:
             self._points, self._vertices, self._neighbors, self._spheres,
             self._to_barycentric, self._cache_barycentric, self._mark, self._id_of,
             self._vertex_simplex, self._free, self._table_ids, self._table_rows, counters,
-            cavity, n_cav, self._stamp, p, vid, removed, created, self._vertex_slot,
-            self._vertex_tag, self._edges_added, self._edges_removed,
+            cavity, n_cav, self._stamp, p, vid, removed, created, self._slot,
+            self._vertex_slot, self._vertex_tag, self._edges_added, self._edges_removed,
         )  # fmt: skip
         (
             self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive,

@@ -386,65 +386,55 @@ def _write_sphere(
 
 
 @_compiled
-def _match_facets(new_vertices: Array, skip: Array, k: int, local: Array) -> Array:
-    """Neighbours among ``k`` new simplices around the newest vertex by pairing their
-    facets through it (all but the one opposite it, column ``skip``): ``local[i, j]`` is
-    the index of the simplex across facet j of simplex i, -1 if none."""
-    width = new_vertices.shape[1]
-    n_facets = k * (width - 1)
-    keys = np.empty(n_facets, dtype=np.int64)
-    owner = np.empty(n_facets, dtype=np.int64)
-    sorted_ids = np.empty((n_facets, max(width - 2, 1)), dtype=np.int64)
-    f = 0
+def _link_star(
+    vertices: Array, neighbors: Array, mark: Array, member: int, position: Array,
+    cavity: Array, n_cav: int, source: Array, pos: Array, k: int, local: Array,
+) -> None:  # fmt: skip
+    """Neighbours among the ``k`` new simplices (the cones over the kept boundary facets
+    ``(source[i], pos[i])`` of the cavity, rows marked ``member``): ``local[i, j]`` the
+    index of the simplex across facet j of new simplex i, -1 if none (-1 also across
+    facet ``pos[i]``, which faces the old triangulation).
+
+    Facet j of new simplex i holds the new vertex and the ridge R of its base facet
+    without column j. The partner's base is the next boundary facet holding R, found by
+    turning about R through the cavity from ``source[i]`` (leaving by the facet opposite
+    column j, then each time by the other facet holding R); a skipped (coplanar box)
+    facet there means facet j lies on the box surface. ``position`` (rows,): scratch.
+    """
+    width = vertices.shape[1]
+    star = np.full((n_cav, width), -1, dtype=np.int64)  # base facet -> new simplex
+    for a in range(n_cav):
+        position[cavity[a]] = a
     for i in range(k):
+        star[position[source[i]], pos[i]] = i
         for j in range(width):
             local[i, j] = -1
-            if j == skip[i]:
+    for i in range(k):
+        for j in range(width):
+            if j == pos[i] or local[i, j] >= 0:
                 continue
-            # the facet opposite j, minus the new vertex (column skip[i])
-            n = 0
-            for c in range(width):
-                if c != j and c != skip[i]:
-                    sorted_ids[f, n] = new_vertices[i, c]
-                    n += 1
-            for t in range(1, n):  # insertion sort: a facet has at most d - 1 ids here
-                value = sorted_ids[f, t]
-                u = t
-                while u > 0 and sorted_ids[f, u - 1] > value:
-                    sorted_ids[f, u] = sorted_ids[f, u - 1]
-                    u -= 1
-                sorted_ids[f, u] = value
-            h = np.int64(n)
-            for t in range(n):
-                h = h * np.int64(1000003) ^ sorted_ids[f, t]
-            keys[f] = h
-            owner[f] = i * width + j
-            f += 1
-    order = np.argsort(keys)
-    a = 0
-    while a < n_facets:
-        b = a + 1
-        while b < n_facets and keys[order[b]] == keys[order[a]]:
-            b += 1
-        for x in range(a, b):  # pair equal facets within a run of equal keys
-            fx = order[x]
-            ix, jx = owner[fx] // width, owner[fx] % width
-            if local[ix, jx] >= 0:
-                continue
-            for y in range(x + 1, b):
-                fy = order[y]
-                iy, jy = owner[fy] // width, owner[fy] % width
-                same = True
-                for t in range(width - 2):
-                    if sorted_ids[fx, t] != sorted_ids[fy, t]:
-                        same = False
-                        break
-                if local[iy, jy] < 0 and same:
-                    local[ix, jx] = iy
-                    local[iy, jy] = ix
+            cell, leave, other = source[i], j, vertices[source[i], pos[i]]
+            for _ in range(n_cav + 1):
+                ahead = neighbors[cell, leave]
+                if ahead < 0 or mark[ahead] != member:  # a boundary facet holding R
                     break
-        a = b
-    return local
+                # in ``ahead``: leave next by the facet opposite ``other``; the vertex
+                # across the facet just crossed becomes the other one off R
+                entered = -1
+                for c in range(width):
+                    if neighbors[ahead, c] == cell:
+                        entered = c
+                    if vertices[ahead, c] == other:
+                        leave = c
+                cell, other = ahead, vertices[ahead, entered]
+            else:
+                raise RuntimeError("turning about a ridge did not leave the cavity")
+            partner = star[position[cell], leave]
+            local[i, j] = partner
+            if partner >= 0:
+                for c in range(width):
+                    if vertices[cell, c] == other:
+                        local[partner, c] = i
 
 
 EDGE_SHIFT = 32  # an edge (a, b), a < b, as the key a << EDGE_SHIFT | b
@@ -562,8 +552,8 @@ def retriangulate(
     points: Array, vertices: Array, neighbors: Array, spheres: Array, to_bary: Array,
     cached: bool, mark: Array, id_of: Array, vertex_simplex: Array, free: Array,
     table_ids: Array, table_rows: Array, counters: Array, cavity: Array, n_cav: int,
-    member: int, p: Array, vid: int, removed: Array, created: Array, vertex_slot: Array,
-    vertex_tag: Array, edges_added: Array, edges_removed: Array,
+    member: int, p: Array, vid: int, removed: Array, created: Array, position: Array,
+    vertex_slot: Array, vertex_tag: Array, edges_added: Array, edges_removed: Array,
 ) -> int:  # fmt: skip
     """Replace the cavity ``cavity[:n_cav]`` (rows marked ``member``) by the star of
     vertex ``vid`` at ``p`` over its boundary, in place.
@@ -574,8 +564,8 @@ def retriangulate(
     rows from the top of the free stack, then fresh rows, and the next ids; their rows go
     to ``created``. The caller guarantees room: ``n_rows + n_cav * (d + 1)`` rows and
     table entries, and ``n_cav * (d + 1) * max(d, 2) / 2`` entries in each edge log.
-    Box-surface facets lying in a box face through ``p`` are skipped. Returns the number
-    of new simplices.
+    Box-surface facets lying in a box face through ``p`` are skipped. ``position``
+    (rows,) int64: scratch. Returns the number of new simplices.
     """
     d = p.shape[0]
     width = d + 1
@@ -618,7 +608,7 @@ def retriangulate(
                     slots[i] = s
                     break
     local = np.empty((k, width), dtype=np.int64)
-    _match_facets(new_vertices, pos, k, local)
+    _link_star(vertices, neighbors, mark, member, position, cavity, n_cav, source, pos, k, local)
     counters[5], counters[6], counters[7] = _edge_changes(
         vertices, cavity, n_cav, source, pos, k, vid, vertex_slot, vertex_tag,
         edges_added, counters[5], edges_removed, counters[6], counters[7],
