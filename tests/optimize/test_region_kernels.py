@@ -150,3 +150,14 @@ def test_ranks_equal_numpy_searchsorted_lookups():
     np.testing.assert_array_equal(table(values), want)
     np.testing.assert_array_equal(table(values[:6].reshape(2, 3)), want[:6].reshape(2, 3))
     assert table(0.05).shape == ()
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3, 6])
+def test_edge_lengths_are_numpy_norms_bit_for_bit(dim):
+    rng = np.random.default_rng(dim)
+    points = rng.random((200, dim)) * np.array([1e-9, 1.0, 1e3, 7.0, 0.5, 3.0])[:dim]
+    pairs = rng.integers(0, 200, (1000, 2))
+    lengths = np.empty(len(pairs))
+    region_kernels.edge_lengths(points, pairs, lengths)
+    expected = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
+    np.testing.assert_array_equal(lengths, expected)

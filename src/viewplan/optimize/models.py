@@ -416,7 +416,7 @@ class VariationModel:
                 pairs, lengths = neighbours
                 usable = np.all(values[pairs] < plateau, axis=1) & (lengths > 0.0)
                 if np.any(usable):
-                    ranked = ranks(values[pairs[usable]])
+                    ranked = ranks(values)[pairs[usable]]  # each vertex ranked once
                     F = edge_scale(ranked, lengths[usable] / self.L, self.nu) or F
         else:
             F = spread

@@ -504,8 +504,8 @@ class DelaunaySearch(RegionSearch):
         unit-cube lengths), from which the model estimates its function scale."""
         pairs = self.tri.edges()  # each edge once
         n = self.tri.n_points
-        points = self.tri.points
-        lengths = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
+        lengths = np.empty(len(pairs))
+        region_kernels.edge_lengths(self.tri.points, pairs, lengths)
         values = self._vertex_f[:n]
         if not self._fantasised:
             return values, (pairs, lengths)

@@ -266,6 +266,19 @@ def jittered_candidates(
     return out
 
 
+@_compiled
+def edge_lengths(points: Array, pairs: Array, out: Array) -> None:
+    """``out[i]`` the length of edge ``pairs[i]`` (k, 2) between ``points`` (n, d):
+    ``np.linalg.norm(points[a] - points[b])``'s arithmetic (squares summed in order)."""
+    for i in range(pairs.shape[0]):
+        a, b = pairs[i, 0], pairs[i, 1]
+        total = 0.0
+        for t in range(points.shape[1]):
+            delta = points[a, t] - points[b, t]
+            total += delta * delta
+        out[i] = math.sqrt(total)
+
+
 # -- model values -----------------------------------------------------------------
 @_compiled
 def ranks(values: Array, distinct: Array, padded: Array, out: Array) -> None:
