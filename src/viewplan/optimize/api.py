@@ -264,13 +264,11 @@ def check_values(fs: Any) -> np.ndarray:
 
 def _checked_values(fs: Any) -> tuple[np.ndarray, list[float]]:
     """:func:`check_values`, and the same values as a list of Python floats."""
-    if isinstance(fs, np.ndarray) and fs.dtype.kind in "fiu":
-        values = fs.astype(float).reshape(-1)
-        if np.any(values == -math.inf):
-            raise ViewplanValueError("the objective returned -inf; values must be finite or +inf")
-        values = np.where(np.isnan(values), math.inf, values)
-        return values, values.tolist()
-    items = fs.reshape(-1).tolist() if isinstance(fs, np.ndarray) else list(fs)
+    if isinstance(fs, np.ndarray):
+        numeric = fs.dtype.kind in "fiu"
+        items = (fs.astype(float) if numeric else fs).reshape(-1).tolist()
+    else:
+        items = list(fs)
     if all(type(f) is float for f in items):  # the usual case, without check_value's tests
         floats = [math.inf if f != f else f for f in items]  # NaN counts as +inf
         if -math.inf in floats:

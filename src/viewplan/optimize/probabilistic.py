@@ -185,11 +185,12 @@ class RegionSearch(Optimizer):
     def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         polished = [isinstance(t, tuple) and t[0] == "polish" for t in tags]
         if any(polished):
-            mask = np.array(polished, dtype=bool)
             ids = np.array([t[1] for t, p in zip(tags, polished, strict=True) if p])
-            cast(Polish, self.polisher).tell(Asked(xs[mask], ids), fs[mask])
-            if mask.all():
+            if all(polished):  # the polish reads its points by id
+                cast(Polish, self.polisher).tell(Asked(xs, ids), fs)
                 return
+            mask = np.array(polished, dtype=bool)
+            cast(Polish, self.polisher).tell(Asked(xs[mask], ids), fs[mask])
             xs, fs = xs[~mask], fs[~mask]
             tags = [t for t, p in zip(tags, polished, strict=True) if not p]
         values = fs.tolist()
