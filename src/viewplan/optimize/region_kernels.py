@@ -102,19 +102,18 @@ def _singular_ratio_ok(a: Array, flat_condition: float) -> bool:
 
 @_compiled
 def _circumcentre(edges: Array, norms2: Array, lu: Array, perm: Array, offset: Array,
-                  lam: Array) -> bool:  # fmt: skip
+                  lam: Array, half: Array, z: Array) -> bool:  # fmt: skip
     """``offset`` with ``edges @ offset = norms2 / 2`` (the circumcentre minus v0) and
-    ``lam`` with ``edges.T @ lam = offset`` (its barycentric coordinates 1..d)."""
+    ``lam`` with ``edges.T @ lam = offset`` (its barycentric coordinates 1..d).
+    ``half``, ``z`` (d,): scratch."""
     d = edges.shape[0]
     lu[:, :] = edges
     if not lu_factor(lu, perm):
         return False
-    half = np.empty(d)
     for r in range(d):
         half[r] = 0.5 * norms2[r]
     lu_solve(lu, perm, half, offset)
     # A^T = U^T L^T P: U^T z = offset, L^T w = z, lam = P^T w
-    z = np.empty(d)
     for r in range(d):
         acc = offset[r]
         for t in range(r):
@@ -131,18 +130,56 @@ def _circumcentre(edges: Array, norms2: Array, lu: Array, perm: Array, offset: A
 
 
 @_compiled
+def _triangular_inverse_norms2(lu: Array, column: Array) -> float:
+    """``||L^-1||_F^2 ||U^-1||_F^2`` for the factors ``lu`` of :func:`lu_factor`
+    (unit ``L`` below the diagonal, ``U`` on and above it), column by column of each
+    inverse (``column`` (d,): scratch)."""
+    d = lu.shape[0]
+    lower2 = 0.0
+    upper2 = 0.0
+    for j in range(d):
+        # L x = e_j: x[:j] = 0, x[j] = 1, rows below by forward substitution
+        lower2 += 1.0
+        for r in range(j + 1, d):
+            acc = -lu[r, j]
+            for t in range(j + 1, r):
+                acc -= lu[r, t] * column[t]
+            column[r] = acc
+            lower2 += acc * acc
+        # U x = e_j: x[j + 1:] = 0, rows j, j - 1, ... by back substitution
+        column[j] = 1.0 / lu[j, j]
+        upper2 += column[j] * column[j]
+        for r in range(j - 1, -1, -1):
+            acc = 0.0
+            for t in range(r + 1, j + 1):
+                acc -= lu[r, t] * column[t]
+            column[r] = acc / lu[r, r]
+            upper2 += column[r] * column[r]
+    return lower2 * upper2
+
+
+@_compiled
 def _well_conditioned(a: Array, lu: Array, perm: Array, flat_condition: float,
-                      column: Array) -> bool:  # fmt: skip
+                      column: Array, unit: Array) -> bool:  # fmt: skip
     """Whether ``||a||_F ||a^-1||_F`` (>= the 2-norm condition number) is below
     ``flat_condition / 10``, with ``lu``, ``perm`` the factors of ``a``: then the
-    singular values need not be computed (the test is decided with a margin)."""
+    singular values need not be computed (the test is decided with a margin).
+
+    First by the cheaper, larger ``||a||_F ||L^-1||_F ||U^-1||_F`` (``a^-1 = U^-1
+    L^-1 P``): when that passes, so does ``||a||_F ||a^-1||_F`` (up to rounding, where
+    the singular values pass too, the condition number being ~10 times below the
+    limit), which is only worked out (by d solves) when it does not. ``column``,
+    ``unit`` (d,): scratch, ``unit`` all zeros (and left so)."""
     d = a.shape[0]
     norm2 = 0.0
     for r in range(d):
         for t in range(d):
             norm2 += a[r, t] * a[r, t]
+    if math.sqrt(norm2 * _triangular_inverse_norms2(lu, column)) * (1.0 + 1e-6) < (
+        0.1 * flat_condition
+    ):
+        return True
     inverse2 = 0.0
-    unit = np.zeros(d)
     for j in range(d):  # column j of a^-1
         unit[j] = 1.0
         lu_solve(lu, perm, unit, column)
@@ -176,6 +213,9 @@ def simplex_geometry(
     lam = np.empty(d)
     bary = np.empty(k)
     column = np.empty(d)
+    unit = np.zeros(d)
+    half = np.empty(d)
+    z = np.empty(d)
     for row in rows:
         for c in range(k):
             sx_verts[row, c] = tri_vertices[row, c]
@@ -190,22 +230,23 @@ def simplex_geometry(
                 acc += edges[r, t] * edges[r, t]
             norms2[r] = acc
         # longest edge: first maximum of the (k, k) table of squared lengths, row-major
+        # (numpy's argmax in simplex_candidates). The table is symmetric bit for bit
+        # with a zero diagonal (its column 0 below the diagonal is zero), so its first
+        # maximum lies above the diagonal: only that half is scanned
         best_i, best_j, longest = 0, 0, 0.0
         for i in range(k):
-            for j in range(k):
-                if i == 0 and j > 0:
+            for j in range(i + 1, k):
+                if i == 0:
                     length2 = norms2[j - 1]
-                elif i > 0 and j > 0:
+                else:
                     gram = 0.0
                     for t in range(d):
                         gram += edges[i - 1, t] * edges[j - 1, t]
                     length2 = norms2[i - 1] + norms2[j - 1] - 2.0 * gram
-                else:
-                    length2 = 0.0
                 if length2 > longest:
                     best_i, best_j, longest = i, j, length2
-        inside = _circumcentre(edges, norms2, work, perm, offset, lam)
-        if inside and not _well_conditioned(edges, work, perm, flat_condition, column):
+        inside = _circumcentre(edges, norms2, work, perm, offset, lam, half, z)
+        if inside and not _well_conditioned(edges, work, perm, flat_condition, column, unit):
             work[:, :] = edges
             inside = _singular_ratio_ok(work, flat_condition)
         if inside:
