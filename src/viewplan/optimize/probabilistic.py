@@ -242,9 +242,9 @@ class RegionSearch(Optimizer):
     def _enqueue(self, ids: Any, rows: np.ndarray | None = None) -> None:
         """Score alive regions ``ids`` (kept at ``rows``, if known) and push those that
         can still matter."""
-        ids = np.asarray(ids, dtype=np.int64)
-        if ids.size == 0:
+        if not len(ids):
             return
+        ids = np.asarray(ids, dtype=np.int64)
         gains = self._gains(ids)
         rows = self._rows_of(ids) if rows is None else rows
         self._queue.push(gains, ids, rows, self._stamp, self._prune_level())

@@ -182,10 +182,11 @@ class TreeSearch(RegionSearch):
                 self._awaiting.add(key)
                 keys.append(key)
                 continue
-            best = self._best_regions(1)
-            if not best:
+            top = self._pop_top()  # _best_regions(1), without its batch bookkeeping
+            if top is None:
                 break
-            self._bisect(best[0][0])
+            self.max_gain = top[0]
+            self._bisect(top[1])
             self._enqueue(self._collect_complete())
         if not keys:
             return self.to_box(self.rng.random((1, self.dim)))
