@@ -266,7 +266,9 @@ def nearest_vertex(
 def _invert(edges: Array, inverse: Array, work: Array) -> None:
     """Float inverse of the (d, d) ``edges`` into ``inverse`` (Gauss-Jordan, partial
     pivoting); the pseudo-inverse of a float-singular sliver (the a-posteriori error
-    bound measures either). ``work`` (d, 2 d): scratch."""
+    bound measures either). ``work`` (d, 2 d): scratch. Step c reads the left half's
+    columns c.. only, so its updates skip the columns before c (reduced already; the
+    right half, the inverse, is the same bit for bit)."""
     d = edges.shape[0]
     for r in range(d):
         for c in range(d):
@@ -281,15 +283,15 @@ def _invert(edges: Array, inverse: Array, work: Array) -> None:
             inverse[:, :] = np.linalg.pinv(edges)
             return
         if best != c:
-            for t in range(2 * d):
+            for t in range(c, 2 * d):
                 work[c, t], work[best, t] = work[best, t], work[c, t]
         pivot = work[c, c]
-        for t in range(2 * d):
+        for t in range(c + 1, 2 * d):
             work[c, t] /= pivot
         for r in range(d):
             if r != c and work[r, c] != 0.0:
                 factor = work[r, c]
-                for t in range(2 * d):
+                for t in range(c + 1, 2 * d):
                     work[r, t] -= factor * work[c, t]
     for r in range(d):
         for c in range(d):
@@ -440,11 +442,14 @@ def _link_star(
 EDGE_SHIFT = 32  # an edge (a, b), a < b, as the key a << EDGE_SHIFT | b
 
 
+PAIR_TABLE_BYTES = 1 << 22  # _edge_changes' table of vertex pairs, at most
+
+
 @_compiled
 def _edge_changes(
-    vertices: Array, cavity: Array, n_cav: int, source: Array, pos: Array, k: int, vid: int,
-    vertex_slot: Array, vertex_tag: Array, added: Array, n_added: int, removed: Array,
-    n_removed: int, tag: int,
+    vertices: Array, cavity: Array, n_cav: int, position: Array, source: Array, pos: Array,
+    k: int, vid: int, vertex_slot: Array, vertex_tag: Array, added: Array, n_added: int,
+    removed: Array, n_removed: int, tag: int,
 ) -> tuple[int, int, int]:  # fmt: skip
     """Log the edges an insertion adds and removes (keys, :data:`EDGE_SHIFT`), before the
     cavity's rows are overwritten.
@@ -454,71 +459,64 @@ def _edge_changes(
     the facets' vertices. An edge of the cavity survives iff a kept boundary facet holds
     it: the simplices around an edge are connected through the facets holding it, so an
     outer simplex holding it is reached through such a facet, and a new simplex holds it
-    only in its facet. ``vertex_slot``, ``vertex_tag`` (per vertex, int64): scratch,
-    the tags valid from ``tag`` on. Returns (n_added, n_removed, next tag).
+    only in its facet. The cavity's m vertices are numbered 0..m-1 and their pairs
+    marked in an (m, m) table (in blocks of rows when that would pass
+    :data:`PAIR_TABLE_BYTES`). ``position[row]``: a cavity row's index in ``cavity``;
+    ``vertex_slot``, ``vertex_tag`` (per vertex, int64): scratch, tags below ``tag``
+    are stale. Returns (n_added, n_removed, next tag).
     """
     width = vertices.shape[1]
-    # the cavity's vertices, numbered 0..m-1 in order of appearance
-    first_tag = tag
-    local = np.empty(n_cav * width, dtype=np.int64)
+    local = np.empty(n_cav * width, dtype=np.int64)  # local number -> vertex id
+    numbered = np.empty((n_cav, width), dtype=np.int64)  # the cavity's local numbers
     m = 0
     for a in range(n_cav):
         for c in range(width):
             v = vertices[cavity[a], c]
-            if vertex_tag[v] != first_tag:
-                vertex_tag[v] = first_tag
+            if vertex_tag[v] != tag:
+                vertex_tag[v] = tag
                 vertex_slot[v] = m
                 local[m] = v
                 m += 1
-    tag += 1
-    # per local vertex: the kept facets (as i) and the cavity simplices holding it
-    facet_start = np.zeros(m + 1, dtype=np.int64)
-    simplex_start = np.zeros(m + 1, dtype=np.int64)
+            numbered[a, c] = vertex_slot[v]
+    joined = np.zeros(m, dtype=np.bool_)  # on a kept facet: joined to vid
     for i in range(k):
         for c in range(width):
             if c != pos[i]:
-                facet_start[vertex_slot[vertices[source[i], c]] + 1] += 1
-    for a in range(n_cav):
-        for c in range(width):
-            simplex_start[vertex_slot[vertices[cavity[a], c]] + 1] += 1
+                joined[vertex_slot[vertices[source[i], c]]] = True
     for u in range(m):
-        facet_start[u + 1] += facet_start[u]
-        simplex_start[u + 1] += simplex_start[u]
-    facets = np.empty(facet_start[m], dtype=np.int64)
-    simplices = np.empty(simplex_start[m], dtype=np.int64)
-    fill = facet_start[:m].copy()
-    for i in range(k):
-        for c in range(width):
-            if c != pos[i]:
-                u = vertex_slot[vertices[source[i], c]]
-                facets[fill[u]] = i
-                fill[u] += 1
-    fill[:] = simplex_start[:m]
-    for a in range(n_cav):
-        for c in range(width):
-            u = vertex_slot[vertices[cavity[a], c]]
-            simplices[fill[u]] = cavity[a]
-            fill[u] += 1
-    for u in range(m):
-        va = local[u]
-        if facet_start[u + 1] > facet_start[u]:  # on a kept facet: joined to vid
-            added[n_added] = (va << EDGE_SHIFT) | vid
+        if joined[u]:
+            added[n_added] = (local[u] << EDGE_SHIFT) | vid
             n_added += 1
-        for e in range(facet_start[u], facet_start[u + 1]):  # tag the kept neighbours
-            i = facets[e]
-            for c in range(width):
-                if c != pos[i]:
-                    vertex_tag[vertices[source[i], c]] = tag
-        for e in range(simplex_start[u], simplex_start[u + 1]):
-            row = simplices[e]
-            for c in range(width):
-                b = vertices[row, c]
-                if b > va and vertex_tag[b] != tag:
-                    vertex_tag[b] = tag  # once
-                    removed[n_removed] = (va << EDGE_SHIFT) | b
+    block = max(1, min(m, PAIR_TABLE_BYTES // max(m, 1)))
+    pairs = np.empty((block, m), dtype=np.uint8)  # 1: a cavity edge, 2: also kept
+    for first in range(0, m, block):
+        end = min(first + block, m)
+        pairs[:, :] = 0
+        for a in range(n_cav):
+            for x in range(width):
+                for y in range(x + 1, width):
+                    u, w = numbered[a, x], numbered[a, y]
+                    if u > w:
+                        u, w = w, u
+                    if first <= u < end:
+                        pairs[u - first, w] = 1
+        for i in range(k):
+            a = position[source[i]]
+            for x in range(width):
+                for y in range(x + 1, width):
+                    if x != pos[i] and y != pos[i]:
+                        u, w = numbered[a, x], numbered[a, y]
+                        if u > w:
+                            u, w = w, u
+                        if first <= u < end:
+                            pairs[u - first, w] = 2
+        for u in range(first, end):
+            for w in range(u + 1, m):
+                if pairs[u - first, w] == 1:
+                    va, vb = local[u], local[w]
+                    removed[n_removed] = (min(va, vb) << EDGE_SHIFT) | max(va, vb)
                     n_removed += 1
-        tag += 1
-    return n_added, n_removed, tag
+    return n_added, n_removed, tag + 1
 
 
 @_compiled
@@ -610,7 +608,7 @@ def retriangulate(
     local = np.empty((k, width), dtype=np.int64)
     _link_star(vertices, neighbors, mark, member, position, cavity, n_cav, source, pos, k, local)
     counters[5], counters[6], counters[7] = _edge_changes(
-        vertices, cavity, n_cav, source, pos, k, vid, vertex_slot, vertex_tag,
+        vertices, cavity, n_cav, position, source, pos, k, vid, vertex_slot, vertex_tag,
         edges_added, counters[5], edges_removed, counters[6], counters[7],
     )  # fmt: skip
 
