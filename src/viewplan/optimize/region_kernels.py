@@ -133,10 +133,14 @@ def _circumcentre(edges: Array, norms2: Array, lu: Array, perm: Array, offset: A
 def _triangular_inverse_norms2(lu: Array, column: Array) -> float:
     """``||L^-1||_F^2 ||U^-1||_F^2`` for the factors ``lu`` of :func:`lu_factor`
     (unit ``L`` below the diagonal, ``U`` on and above it), column by column of each
-    inverse (``column`` (d,): scratch)."""
+    inverse, dividing by ``U``'s diagonal through its reciprocals (``column`` (2 d,):
+    scratch)."""
     d = lu.shape[0]
     lower2 = 0.0
     upper2 = 0.0
+    reciprocal = column[d:]  # of U's diagonal
+    for r in range(d):
+        reciprocal[r] = 1.0 / lu[r, r]
     for j in range(d):
         # L x = e_j: x[:j] = 0, x[j] = 1, rows below by forward substitution
         lower2 += 1.0
@@ -147,20 +151,20 @@ def _triangular_inverse_norms2(lu: Array, column: Array) -> float:
             column[r] = acc
             lower2 += acc * acc
         # U x = e_j: x[j + 1:] = 0, rows j, j - 1, ... by back substitution
-        column[j] = 1.0 / lu[j, j]
+        column[j] = reciprocal[j]
         upper2 += column[j] * column[j]
         for r in range(j - 1, -1, -1):
             acc = 0.0
             for t in range(r + 1, j + 1):
                 acc -= lu[r, t] * column[t]
-            column[r] = acc / lu[r, r]
+            column[r] = acc * reciprocal[r]
             upper2 += column[r] * column[r]
     return lower2 * upper2
 
 
 @_compiled
 def _well_conditioned(a: Array, lu: Array, perm: Array, flat_condition: float,
-                      column: Array, unit: Array) -> bool:  # fmt: skip
+                      column: Array, unit: Array, scratch: Array) -> bool:  # fmt: skip
     """Whether ``||a||_F ||a^-1||_F`` (>= the 2-norm condition number) is below
     ``flat_condition / 10``, with ``lu``, ``perm`` the factors of ``a``: then the
     singular values need not be computed (the test is decided with a margin).
@@ -169,13 +173,13 @@ def _well_conditioned(a: Array, lu: Array, perm: Array, flat_condition: float,
     L^-1 P``): when that passes, so does ``||a||_F ||a^-1||_F`` (up to rounding, where
     the singular values pass too, the condition number being ~10 times below the
     limit), which is only worked out (by d solves) when it does not. ``column``,
-    ``unit`` (d,): scratch, ``unit`` all zeros (and left so)."""
+    ``unit`` (d,), ``scratch`` (2 d,): scratch, ``unit`` all zeros (and left so)."""
     d = a.shape[0]
     norm2 = 0.0
     for r in range(d):
         for t in range(d):
             norm2 += a[r, t] * a[r, t]
-    if math.sqrt(norm2 * _triangular_inverse_norms2(lu, column)) * (1.0 + 1e-6) < (
+    if math.sqrt(norm2 * _triangular_inverse_norms2(lu, scratch)) * (1.0 + 1e-6) < (
         0.1 * flat_condition
     ):
         return True
@@ -216,6 +220,7 @@ def simplex_geometry(
     unit = np.zeros(d)
     half = np.empty(d)
     z = np.empty(d)
+    scratch = np.empty(2 * d)
     for row in rows:
         for c in range(k):
             sx_verts[row, c] = tri_vertices[row, c]
@@ -246,7 +251,9 @@ def simplex_geometry(
                 if length2 > longest:
                     best_i, best_j, longest = i, j, length2
         inside = _circumcentre(edges, norms2, work, perm, offset, lam, half, z)
-        if inside and not _well_conditioned(edges, work, perm, flat_condition, column, unit):
+        if inside and not _well_conditioned(
+            edges, work, perm, flat_condition, column, unit, scratch
+        ):
             work[:, :] = edges
             inside = _singular_ratio_ok(work, flat_condition)
         if inside:
