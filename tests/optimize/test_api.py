@@ -262,3 +262,11 @@ def test_lazy_info_reads_diagnostics_once():
     assert info["a"] == 1 and info.get("c") is None and sorted(info) == ["a", "b"]
     assert len(info) == 2 and "b" in info
     assert calls == [1]
+
+
+def test_recorded_points_own_their_memory():
+    # a view would keep its whole asked batch alive beside the history (memory per sample)
+    driver = Scripted([(0, 1)], points=[(0.25,), (0.5,), (0.75,)])
+    driver.tell(driver.ask(3), [3.0, 2.0, 1.0])
+    driver.tell(np.array([[0.1], [0.2]]), [5.0, 4.0])
+    assert all(x.base is None for x, _ in driver.history)

@@ -404,7 +404,7 @@ class Optimizer:
         self.nit += 1
         first = self._next_id
         self._next_id += len(xs)
-        # the rows of xs stay private to the driver: the caller gets a copy
+        # the caller gets a copy: the rows of xs stay the driver's
         if tags is None:
             entries = zip(xs, itertools.repeat(None))
         else:
@@ -427,7 +427,7 @@ class Optimizer:
                 raise ViewplanValueError(
                     "tell got an id that was not asked or already told"
                 ) from None
-            rows = [x for x, _ in entries]  # private to the driver (see ask)
+            rows = [x for x, _ in entries]
             tags = [tag for _, tag in entries]
             xs = np.array(rows).reshape(len(rows), self.dim)
         else:
@@ -435,13 +435,13 @@ class Optimizer:
             if xs.ndim != 2 or xs.shape[1] != self.dim:
                 raise ViewplanValueError(f"tell needs (k, {self.dim}) points, got {xs.shape}")
             tags = [None] * len(xs)
-            rows = list(xs.copy())
+            rows = list(xs)
         values, floats = _checked_values(fs)
         if len(floats) != len(rows):
             raise ViewplanValueError(f"tell got {len(rows)} points but {len(floats)} values")
         history = self.history
         for x, f in zip(rows, floats, strict=True):
-            history.append((x, f))
+            history.append((x.copy(), f))  # its own (d,) array: no view keeps a batch alive
             if f < self.best_f or self.best_x is None:
                 self.best_f, self.best_x = f, x.copy()
         self._tell(xs, values, tags)
