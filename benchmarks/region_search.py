@@ -14,7 +14,11 @@ its history (no method's choices depend on the budget). Methods:
 
     taskset -c 1 python benchmarks/region_search.py [--seeds 10] [--budgets 250 1000]
         [--scenes demo examples/monitoring.yaml ...] [--methods region random direct-l]
-        [--out benchmarks/results/region_search.md]
+        [--out benchmarks/results/region_search.md] [--first-seed 0] [--raw runs.json]
+    python benchmarks/region_search.py --merge a.json b.json ... [--out ...]
+
+``--raw`` writes every run's best per budget; ``--merge`` builds the table from such
+files (runs split over processes by scene or ``--first-seed``) without running anything.
 
 Reported: the median over the seeds of the best badness within each budget, and how many
 seeds the region search beats random / DIRECT-L on (strictly lower badness).
@@ -128,6 +132,74 @@ def best_within(values: np.ndarray, budget: int) -> float:
     return float(np.min(values[:budget])) if len(values) else np.inf
 
 
+def run_all(args) -> dict[str, dict[str, list[list[float]]]]:
+    """Every run's best per budget: ``raw[scene][method]`` (one row per seed, one
+    column per budget; DIRECT-L one row)."""
+    raw: dict[str, dict[str, list[list[float]]]] = {}
+    top = max(args.budgets)
+    for scene in args.scenes:
+        fun, bounds = scene_objective(scene, args.space)
+        for method in args.methods:
+            start = time.process_time()
+            first = args.first_seed
+            seeds = [0] if method == "direct-l" else range(first, first + args.seeds)
+            runs = [history(method, fun, bounds, top, seed) for seed in seeds]
+            cpu = time.process_time() - start
+            best = [[best_within(v, b) for b in args.budgets] for v in runs]
+            raw.setdefault(scene, {})[method] = best
+            print(scene, method, np.median(best, axis=0), f"{cpu:.0f}s CPU",
+                  file=sys.stderr, flush=True)  # fmt: skip
+    return raw
+
+
+def merged(paths: list[str]) -> tuple[list[int], dict[str, dict[str, list[list[float]]]]]:
+    """(budgets, raw) of several ``--raw`` files, the seeds of each method concatenated
+    in file order (a deterministic method's repeated run is kept once)."""
+    budgets: list[int] | None = None
+    raw: dict[str, dict[str, list[list[float]]]] = {}
+    for path in paths:
+        data = json.loads(Path(path).read_text())
+        if budgets not in (None, data["budgets"]):
+            raise SystemExit(f"{path}: budgets {data['budgets']} differ from {budgets}")
+        budgets = data["budgets"]
+        for scene, methods in data["runs"].items():
+            for method, rows in methods.items():
+                kept = raw.setdefault(scene, {}).setdefault(method, [])
+                if not (method == "direct-l" and kept):
+                    kept.extend(rows)
+    return budgets or [], raw
+
+
+def table(budgets: list[int], raw: dict[str, dict[str, list[list[float]]]]) -> list[str]:
+    """The results table: medians per scene, method and budget, and how many seeds the
+    region search beats each other method on."""
+    methods = list(dict.fromkeys(m for runs in raw.values() for m in runs))
+    others = [m for m in methods if m != "region"]
+    verdict = "region" in methods
+    lines = [
+        f"| scene | budget | {' | '.join(methods)} | "
+        + " | ".join(f"region beats {m}" for m in others)
+        + (" | region vs all |" if verdict else " |"),
+        "|---|---:|" + "---:|" * (len(methods) + len(others)) + ("---|" if verdict else ""),
+    ]  # fmt: skip
+    for scene, runs in raw.items():
+        seeds = max(len(rows) for rows in runs.values())
+        shape = (seeds, len(budgets))
+        best = {m: np.broadcast_to(np.array(rows), shape) for m, rows in runs.items()}
+        for j, budget in enumerate(budgets):
+            median = {m: float(np.median(best[m][:, j])) for m in best}
+            cells = [f"{median[m]:.5f}" if m in best else "" for m in methods]
+            if "region" in best:
+                cells += [
+                    f"{int(np.sum(best['region'][:, j] < best[m][:, j]))}/{seeds}"
+                    if m in best else "" for m in others
+                ]  # fmt: skip
+                lost = [m for m in others if m in best and median[m] <= median["region"]]
+                cells.append("loses to " + ", ".join(lost) if lost else "wins")
+            lines.append(f"| {scene} | {budget:,} | {' | '.join(cells)} |")
+    return lines
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10)
@@ -138,40 +210,16 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default=None)
     parser.add_argument("--first-seed", type=int, default=0, help="seeds first..first+seeds-1")
     parser.add_argument("--raw", default=None, help="write every run's best per budget (JSON)")
+    parser.add_argument(
+        "--merge", nargs="+", default=None, help="no runs: the table of these --raw files"
+    )
     args = parser.parse_args(argv)
-    raw: dict[str, dict[str, list[list[float]]]] = {}
-    top = max(args.budgets)
-    lines = []
-    for scene in args.scenes:
-        fun, bounds = scene_objective(scene, args.space)
-        best: dict[str, np.ndarray] = {}
-        cpu: dict[str, float] = {}
-        for method in args.methods:
-            start = time.process_time()
-            first = args.first_seed
-            seeds = [0] if method == "direct-l" else range(first, first + args.seeds)
-            runs = [history(method, fun, bounds, top, seed) for seed in seeds]
-            cpu[method] = time.process_time() - start
-            best[method] = np.array([[best_within(v, b) for b in args.budgets] for v in runs])
-            raw.setdefault(scene, {})[method] = best[method].tolist()
-            best[method] = np.broadcast_to(best[method], (args.seeds, len(args.budgets)))
-            print(scene, method, np.median(best[method], axis=0), f"{cpu[method]:.0f}s CPU",
-                  file=sys.stderr, flush=True)  # fmt: skip
-        for j, budget in enumerate(args.budgets):
-            cells = [f"{np.median(best[m][:, j]):.3f}" for m in args.methods]
-            wins = ""
-            if "region" in best:
-                wins = " | ".join(
-                    f"{int(np.sum(best['region'][:, j] < best[m][:, j]))}/{args.seeds}"
-                    for m in args.methods if m != "region"
-                )  # fmt: skip
-            lines.append(f"| {scene} | {budget} | {' | '.join(cells)} | {wins} |")
-    others = [m for m in args.methods if m != "region"]
-    header = [
-        f"| scene | budget | {' | '.join(args.methods)} | "
-        + " | ".join(f"region beats {m}" for m in others) + " |",
-        "|---|---:|" + "---:|" * (len(args.methods) + len(others)),
-    ]  # fmt: skip
+    if args.merge:
+        budgets, raw = merged(args.merge)
+        seeds = "as merged"
+    else:
+        budgets, raw = args.budgets, run_all(args)
+        seeds = f"{args.first_seed}..{args.first_seed + args.seeds - 1}"
     command = "python " + " ".join(shlex.quote(a) for a in [sys.argv[0], *(argv or sys.argv[1:])])
     text = "\n".join(
         [
@@ -180,18 +228,16 @@ def main(argv=None) -> int:
             f"Command: `taskset -c 1 {command}`  ",
             f"Date: {datetime.date.today()}, Python {platform.python_version()}, "
             f"{platform.machine()} (machine shared with other jobs); space: "
-            f"{args.space or 'each scenes own'}; median best badness over seeds "
-            f"{args.first_seed}..{args.first_seed + args.seeds - 1} "
+            f"{args.space or 'each scenes own'}; median best badness over seeds {seeds} "
             "(DIRECT-L is deterministic: one run).",
             "",
-            *header,
-            *lines,
+            *table(budgets, raw),
             "",
         ]
     )
     print(text)
     if args.raw:
-        Path(args.raw).write_text(json.dumps({"budgets": args.budgets, "runs": raw}))
+        Path(args.raw).write_text(json.dumps({"budgets": budgets, "runs": raw}))
     if args.out:
         Path(args.out).write_text(text)
     return 0

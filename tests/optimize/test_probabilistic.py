@@ -136,6 +136,30 @@ def test_a_minimum_on_the_edge_of_the_plateau_is_found(seed):
     assert result.fun - 1.01 < 1e-3
 
 
+def test_a_censored_vertex_stands_in_between_the_near_value_and_the_simplexs_mean():
+    # The design of [0, 1]^2: corners and centre, corner (1, 0) on the plateau. The
+    # triangle (0, 0), (1, 0), centre proposes the midpoint (0.5, 0) of its corner edge
+    # (weights 1/2, 1/2, 0; dx = 1/2). Ranks of the ordinary values 1, 2, 3, 4: 0, 1/3,
+    # 2/3, 1; the censored vertex ranks 1. The candidate is ordinary with probability
+    # p = 1/2, around 0.5 * 0 + 0.5 * s: the censored vertex stands in at
+    # s = 0 + r * (mean(0, 1/3) - 0), from the ordinary interpolant 0 (the best vertex
+    # alone) towards the simplex's ordinary mean by r = (dx / L)^nu = (0.5 / sqrt 2)^0.5
+    # (nu = 0.5); else around f_lin = 1/2.
+    values = {(0.0, 0.0): 1.0, (0.5, 0.5): 2.0, (0.0, 1.0): 3.0, (1.0, 1.0): 4.0, (1.0, 0.0): 1e4}
+    driver = get_method("probabilistic")([(0, 1), (0, 1)], rng=0, polish=False)
+    design = driver.ask(5)
+    driver.tell(design, [values[tuple(x)] for x in design.x.tolist()])
+    assert driver.model.plateau == 1e4
+    alive = driver._alive_regions()
+    corners = driver.tri.points[driver._sx_verts[driver.tri.rows_of(alive)]]
+    wanted = {(0.0, 0.0), (1.0, 0.0), (0.5, 0.5)}
+    sid = [s for s, c in zip(alive, corners, strict=True) if set(map(tuple, c)) == wanted]
+    stand_in = (0.5 / np.sqrt(2.0)) ** 0.5 / 6.0
+    centres = np.array([0.5 * stand_in, 0.5])
+    expected = 0.5 * driver.model.gain(centres, np.array([0.5, 0.5]), 1.0).sum()
+    assert driver._gains(np.array(sid))[0] == pytest.approx(expected, rel=1e-12)
+
+
 def test_a_spread_batch_covers_distinct_neighbourhoods():
     # spread: ask(n) takes the best simplices whose candidates lie farther apart than either's
     # distance to its nearest vertex (not n points round one vertex), each among the

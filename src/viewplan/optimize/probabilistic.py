@@ -451,10 +451,15 @@ class DelaunaySearch(RegionSearch):
         """Expected gains of regions ``ids``. A simplex with censored vertices (on the
         plateau) and an interpolated share ``p`` of ordinary ones at its candidate
         takes the mixture ``p G(f_ordinary) + (1 - p) G(f_lin)``: its candidate is
-        ordinary with probability ``p``, around ``f_ordinary``, the interpolant of the
-        ordinary vertices alone; else around ``f_lin`` (the censored vertices at the
-        worst ordinary value, the plateau's soft slope unknown). So a minimum on the
-        edge of the plateau is not hidden behind the censored values."""
+        ordinary with probability ``p``, around ``f_ordinary``, the interpolant with
+        each censored vertex standing in at ``f_near + (dx / L)^nu (f_mean - f_near)``
+        (``f_near`` the interpolant of the ordinary vertices alone, ``f_mean`` the
+        plain mean of their values); else around ``f_lin`` (the censored vertices at
+        the worst ordinary value, the plateau's soft slope unknown). So a minimum on the
+        edge of the plateau is not hidden behind the censored values: short edges
+        across it are bisected as if their far end were like the near one, while the
+        midpoint of a long edge from the best vertex to a censored one is not expected
+        to be as good as the best (docs/algorithm.md)."""
         code = self._compiled_density()
         rows = self.tri.rows_of(ids)
         if code is None:
@@ -482,12 +487,12 @@ class DelaunaySearch(RegionSearch):
         if not mixed.any():
             return
         values = self._vertex_values(self.tri.n_points)[verts[mixed]]
-        shares = weights[mixed] * ordinary[mixed]
-        f_ordinary = np.einsum("ij,ij->i", shares, values) / p[mixed]
-        lowest = np.where(ordinary[mixed], values, np.inf).min(axis=1)
-        highest = np.where(ordinary[mixed], values, -np.inf).max(axis=1)
-        f_ordinary = np.clip(f_ordinary, lowest, highest)
-        ordinary_gain = self.model.gain(f_ordinary, self._sx_dx[rows[mixed]], self._region_best)
+        ordinary, dx, share = ordinary[mixed], self._sx_dx[rows[mixed]], p[mixed]
+        f_mean = np.einsum("ij,ij->i", ordinary, values) / ordinary.sum(axis=1)
+        f_near = np.einsum("ij,ij->i", weights[mixed] * ordinary, values) / share
+        stand_in = f_near + (dx / self.model.L) ** self.model.nu * (f_mean - f_near)
+        f_ordinary = share * f_near + (1.0 - share) * stand_in  # in the ordinary range
+        ordinary_gain = self.model.gain(f_ordinary, dx, self._region_best)
         gains[mixed] = p[mixed] * ordinary_gain + (1.0 - p[mixed]) * gains[mixed]
 
     def _touches(self, region: int, chosen: list[int]) -> bool:
