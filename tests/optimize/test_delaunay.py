@@ -579,3 +579,4 @@ def test_edges_follow_insertions_onto_box_faces_and_grids(seed, d, every):
         if i % every == 0:
             np.testing.assert_array_equal(dt.edges(), _brute_edges(dt))
     np.testing.assert_array_equal(dt.edges(), _brute_edges(dt))
+    assert_valid(dt)  # and the star linked about its ridges is the right adjacency
