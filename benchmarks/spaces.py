@@ -133,12 +133,25 @@ def landscape(scenes, samples: int = 1000) -> list[str]:
     return lines
 
 
+def ratio_cell(value: float | None, reference: float | None) -> str:
+    """``value / reference`` to 4 decimals, marked '(over)' beyond the goal; '-' if missing."""
+    if value is None or reference is None:
+        return "-"
+    ratio = value / reference
+    return f"{ratio:.4f}" + ("" if ratio <= GOAL else " (over)")
+
+
 def table(runs: dict[str, dict], scenes, spaces, budgets, staged: bool) -> list[str]:
-    """Markdown rows: per scene and budget, each space's median badness (seeds) and ratio."""
+    """Markdown rows: per scene and budget, each space's median badness (seeds), its ratio
+    to the upright median, and to the best upright run of the scene (any seed, budget)."""
+    others = [s for s in spaces if s != "upright"]
     header = ["scene", "evals", *[f"{s} (median)" for s in spaces]]
-    header += [f"{s} / upright" for s in spaces if s != "upright"] + ["seeds", "CPU s/run"]
+    header += [f"{s} / upright" for s in others] + [f"{s} / best upright" for s in others]
+    header += ["seeds", "CPU s/run"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for scene in scenes:
+        upright = [r["badness"] for r in runs.values()
+                   if r["scene"] == scene and r["space"] == "upright"]  # fmt: skip
         for budget in budgets:
             medians, counts, cpus = {}, [], []
             for space in spaces:
@@ -156,15 +169,9 @@ def table(runs: dict[str, dict], scenes, spaces, budgets, staged: bool) -> list[
                 continue
             row = [scene, str(budget)]
             row += [f"{medians[s]:.4g}" if s in medians else "-" for s in spaces]
-            for space in spaces:
-                if space == "upright":
-                    continue
-                if space in medians and "upright" in medians:
-                    ratio = medians[space] / medians["upright"]
-                    mark = "" if ratio <= GOAL else " (over)"
-                    row.append(f"{ratio:.4f}{mark}")
-                else:
-                    row.append("-")
+            references = (medians.get("upright"), min(upright, default=None))
+            for reference in references:
+                row += [ratio_cell(medians.get(space), reference) for space in others]
             row += ["/".join(map(str, counts)), "/".join(f"{c:.1f}" for c in cpus)]
             lines.append("| " + " | ".join(row) + " |")
     return lines
@@ -208,7 +215,8 @@ def main(argv: list[str] | None = None) -> None:
         "Median final badness over the seeds (`seeds`: runs per space); CPU s/run: median",
         "CPU time of one `plan()` (evaluator set-up, probe, search, re-evaluation; a",
         "process's first run also compiles the numba kernels). '(over)': more than 1 %",
-        "above the upright median.",
+        "above the upright median; 'best upright': the lowest badness of all the scene's",
+        "upright runs (every seed and budget), the upright space's optimum as far as known.",
         "",
         "## Pose and joints searched in stages (the default)",
         "",
