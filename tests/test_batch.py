@@ -6,16 +6,20 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
+import select
 import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 
 import pytest
 
 import viewplan
+from viewplan import batch
 from viewplan.batch import SUMMARY_FIELDS, run_batch, scene_jobs, task_pose_jobs
 from viewplan.cli import main
 from viewplan.errors import SceneError
@@ -71,6 +75,26 @@ def test_a_local_pool_gives_the_serial_plans_and_reports_a_failing_scene(folder,
     results, done = _collect()
     rows = run_batch(scene_jobs([str(folder)]), OPTIONS, workers=2, on_done=done)
     _check(rows, results, serial)
+
+
+def test_pool_workers_hand_back_a_path_small_enough_for_one_pipe_write(folder, tmp_path):
+    # A result with its pictures is ~0.5 MB: sent through the pool's pipe it took many
+    # writes, and a worker stopped between two (Ctrl-C) hung the pool's reader thread.
+    (job,) = scene_jobs([str(folder / "a.yaml")])
+    path = batch._spooled_job(job, OPTIONS, True, str(tmp_path))
+    assert len(pickle.dumps(path)) + 200 < select.PIPE_BUF  # 200: the pool's own wrapper
+    assert os.path.getsize(path) > select.PIPE_BUF  # the result went to the file
+    row, files = batch._unspooled(path)
+    assert not os.path.exists(path)
+    assert row == batch.run_job(job, OPTIONS, True)[0] | {"seconds": row["seconds"]}
+    assert sorted(files) == sorted(OUTPUT_FILES)
+
+
+def test_a_pool_batch_leaves_no_spooled_results(folder, tmp_path, monkeypatch):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    rows = run_batch(scene_jobs([str(folder)]), OPTIONS, workers=2, pictures=False)
+    assert [row["name"] for row in rows] == ["a", "b", "broken"]
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_task_poses_plan_one_scene_per_pose(folder, tmp_path):

@@ -19,6 +19,7 @@ import csv
 import io
 import json
 import math
+import pickle
 import signal
 import tempfile
 import time
@@ -231,26 +232,53 @@ def _in_pool(jobs, options, workers: int, pictures: bool) -> Iterator[Finished]:
 
     from viewplan.objective import _context
 
-    pool = ProcessPoolExecutor(workers, mp_context=_context(), initializer=_ignore_interrupts)
-    futures = {pool.submit(run_job, job, options, pictures): job.name for job in jobs}
+    with tempfile.TemporaryDirectory(prefix="viewplan-batch-") as spool:
+        pool = ProcessPoolExecutor(workers, mp_context=_context(), initializer=_ignore_interrupts)
+        futures = {
+            pool.submit(_spooled_job, job, options, pictures, spool): job.name for job in jobs
+        }
+        try:
+            for future in as_completed(futures):
+                try:
+                    yield _unspooled(future.result())
+                except BrokenProcessPool:
+                    yield failed_row(futures[future], "the worker process died (killed?)"), None
+        except BaseException:
+            # Ctrl-C (or the caller's error): stop the running plans now, not after them
+            # (Python < 3.14 has no public way to end a pool's workers).
+            processes = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for process in processes:
+                process.terminate()
+            for process in processes:
+                process.join(5)
+            pool.shutdown(wait=True)  # its manager thread ends now, not in atexit
+            raise
+        pool.shutdown()
+
+
+def _spooled_job(job: Job, options: dict[str, Any], pictures: bool, spool: str) -> str:
+    """:func:`run_job` in a pool worker, its result left in a file in folder ``spool``;
+    returns that file's path.
+
+    So the worker's message to the pool is a path, a few hundred bytes that one
+    ``write(2)`` puts in the result pipe whole. A result itself (three pictures, ~0.5 MB)
+    takes many writes; a worker terminated between two of them (Ctrl-C stops the
+    running plans) left half a message in the pipe, and the pool's reader thread then
+    waited for the rest for ever: the batch hung at exit instead of ending with 130."""
+    finished = run_job(job, options, pictures)
+    with tempfile.NamedTemporaryFile(dir=spool, suffix=".pickle", delete=False) as file:
+        pickle.dump(finished, file, protocol=pickle.HIGHEST_PROTOCOL)
+    return file.name
+
+
+def _unspooled(path: str) -> Finished:
+    """The result :func:`_spooled_job` left at ``path``; the file is removed."""
     try:
-        for future in as_completed(futures):
-            try:
-                yield future.result()
-            except BrokenProcessPool:
-                yield failed_row(futures[future], "the worker process died (killed?)"), None
-    except BaseException:
-        # Ctrl-C (or the caller's error): stop the running plans now, not after them
-        # (Python < 3.14 has no public way to end a pool's workers).
-        processes = list((getattr(pool, "_processes", None) or {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        for process in processes:
-            process.terminate()
-        for process in processes:
-            process.join(5)
-        pool.shutdown(wait=True)  # its manager thread ends now, not in atexit (broken pipe)
-        raise
-    pool.shutdown()
+        with open(path, "rb") as file:
+            return pickle.load(file)
+    finally:
+        Path(path).unlink()
 
 
 def _ignore_interrupts() -> None:
