@@ -290,11 +290,18 @@ class RankTable:
         mean_rank = (np.cumsum(counts) - 0.5 * (counts + 1)) / max(levels.size - 1, 1)
         self.padded = np.concatenate([[0.0], mean_rank, [1.0]])  # below / above every level
 
-    def __call__(self, values: Any) -> np.ndarray:
+    def __call__(self, values: Any, out: np.ndarray | None = None) -> np.ndarray:
+        """Ranks of ``values``, written into ``out`` (values' shape, 1-D) when given."""
         values = np.asarray(values, dtype=float)
         if self.distinct.size < 2:
-            return np.zeros_like(values)
-        ranks = np.empty(values.size)  # compiled: a search ranks one new value per sample
+            if out is None:
+                return np.zeros_like(values)
+            out[:] = 0.0
+            return out
+        if out is not None:  # a search ranks one new value per sample: no temporaries
+            region_kernels.ranks(values, self.distinct, self.padded, out)
+            return out
+        ranks = np.empty(values.size)
         region_kernels.ranks(values.ravel(), self.distinct, self.padded, ranks)
         return cast(np.ndarray, ranks.reshape(values.shape))
 
@@ -437,11 +444,12 @@ class VariationModel:
             self._ranks = ranks  # censored values rank as the worst ordinary one
         return moved
 
-    def model_values(self, values: Any) -> np.ndarray:
-        """Values as the model sees them: ranks, or clipped to ``cap`` (inf included)."""
+    def model_values(self, values: Any, out: np.ndarray | None = None) -> np.ndarray:
+        """Values as the model sees them: ranks, or clipped to ``cap`` (inf included);
+        written into ``out`` (1-D, values' shape) when given."""
         if self.transform == "rank":
-            return self._ranks(values)
-        return cast(np.ndarray, np.minimum(values, self.cap))
+            return self._ranks(values, out)
+        return cast(np.ndarray, np.minimum(values, self.cap, out=out))
 
     def gain(self, f_lin: np.ndarray, dx: np.ndarray, f_best: float) -> np.ndarray:
         """Expected gain (m,), model units, at candidates with (model-unit) interpolant

@@ -223,7 +223,7 @@ class RegionSearch(Optimizer):
             self._m_count = 0
         if self._m_count < n:
             start = self._m_count
-            self._vertex_m[start:n] = self.model.model_values(self._vertex_f[start:n])
+            self.model.model_values(self._vertex_f[start:n], out=self._vertex_m[start:n])
             self._m_count = n
         return self._vertex_m
 

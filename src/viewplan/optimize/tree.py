@@ -70,7 +70,7 @@ class TreeSearch(RegionSearch):
         self._n_regions = 0  # alive complete boxes: what _alive_regions lists
         # boxes whose corners are not all evaluated: a count of the unknown corners per
         # box and, per unknown vertex, the boxes waiting on it (no scan of the boxes)
-        self._box_missing = np.zeros(64, dtype=np.int64)
+        self._box_missing: list[int] = []  # by box
         self._waiting_on: dict[int, list[int]] = {}
         self._n_waiting = 0
         self._ready: list[int] = []  # boxes whose last corner has just become known
@@ -79,7 +79,7 @@ class TreeSearch(RegionSearch):
         self._unit_width = (self._high - self._low).tolist()
         top = 2**GRID_BITS
         corners = [tuple(top * o for o in offset) for offset in self._offset_rows]
-        self._add_box([0] * d, [top] * d, [self._vertex(key) for key in corners])
+        self._add_boxes([[0] * d], [[top] * d], [[self._vertex(key) for key in corners]])
 
     # -- region structure -------------------------------------------------------
     def _alive_regions(self) -> np.ndarray:
@@ -124,28 +124,34 @@ class TreeSearch(RegionSearch):
             self._to_ask.append(key)
         return vertex
 
-    def _add_box(self, lo: list[int], hi: list[int], vertices: list[int]) -> None:
-        """Add the box ``lo``..``hi`` (grid units) with corner vertex ids ``vertices``
-        (in the order of ``_offsets``)."""
-        box = self._n_boxes
-        if box >= len(self._box_owner):
-            for name in ("_box_lo", "_box_hi", "_box_corners", "_box_complete", "_box_missing"):
+    def _add_boxes(
+        self, lo: list[list[int]], hi: list[list[int]], vertices: list[list[int]]
+    ) -> None:
+        """Add the boxes ``lo[i]``..``hi[i]`` (grid units) with corner vertex ids
+        ``vertices[i]`` (in the order of ``_offsets``)."""
+        first = self._n_boxes
+        end = first + len(lo)
+        while end > len(self._box_owner):
+            for name in ("_box_lo", "_box_hi", "_box_corners", "_box_complete"):
                 old = getattr(self, name)
                 setattr(self, name, np.concatenate([old, np.zeros_like(old)]))
             self._box_owner = np.concatenate([self._box_owner, np.full_like(self._box_owner, -1)])
-        self._box_lo[box], self._box_hi[box] = lo, hi
-        self._box_corners[box] = vertices
-        self._box_owner[box] = box
-        self._n_boxes += 1
-        missing = 0
-        for vertex in vertices:
-            if vertex in self._waiting_on:
-                self._waiting_on[vertex].append(box)
-                missing += 1
-        self._box_missing[box] = missing
-        self._n_waiting += 1
-        if not missing:
-            self._ready.append(box)
+        self._box_lo[first:end], self._box_hi[first:end] = lo, hi
+        self._box_corners[first:end] = vertices
+        self._box_owner[first:end] = range(first, end)
+        self._n_boxes = end
+        self._n_waiting += len(lo)
+        waiting_on = self._waiting_on
+        for box, corners in enumerate(vertices, first):
+            missing = 0
+            for vertex in corners:
+                waiting = waiting_on.get(vertex)
+                if waiting is not None:
+                    waiting.append(box)
+                    missing += 1
+            self._box_missing.append(missing)
+            if not missing:
+                self._ready.append(box)
 
     def _bisect(self, box: int) -> None:
         """Replace ``box`` by its two halves across its longest side (if it has room).
@@ -170,11 +176,10 @@ class TreeSearch(RegionSearch):
                 lower[corner] = upper[corner ^ flip] = self._vertex(tuple(key))
         lower_hi, upper_lo = list(hi), list(lo)
         lower_hi[axis] = upper_lo[axis] = middle
-        self._add_box(lo, lower_hi, lower)
-        self._add_box(upper_lo, hi, upper)
+        self._add_boxes([lo, upper_lo], [lower_hi, hi], [lower, upper])
 
     # -- ask / tell -------------------------------------------------------------
-    def _ask_regions(self, n: int) -> np.ndarray:
+    def _ask_regions(self, n: int) -> np.ndarray | tuple[np.ndarray, list[Any]]:
         keys: list[tuple[int, ...]] = []
         while len(keys) < n:
             if self._to_ask:
@@ -191,10 +196,12 @@ class TreeSearch(RegionSearch):
         if not keys:
             return self.to_box(self.rng.random((1, self.dim)))
         # to_box's arithmetic on Python floats: low + (key / 2^GRID_BITS) * (high - low)
+        # each point's tag is its grid key, so tell need not work it out again
         scale, low, width = 2.0**GRID_BITS, self._unit_low, self._unit_width
-        return np.array(
-            [[a + (k / scale) * w for k, a, w in zip(key, low, width, strict=True)] for key in keys]
-        )
+        points = [
+            [a + (k / scale) * w for k, a, w in zip(key, low, width, strict=True)] for key in keys
+        ]
+        return np.array(points), keys
 
     def _collect_complete(self) -> list[int]:
         """Mark the boxes whose corners have all become known complete; return them, in
@@ -209,7 +216,11 @@ class TreeSearch(RegionSearch):
         return known
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
-        keys = [_grid_key(point, self._unit_low, self._unit_width) for point in xs.tolist()]
+        keys = [
+            _grid_key(point, self._unit_low, self._unit_width) if tag is None else tag
+            for point, tag in zip(xs.tolist(), tags, strict=True)
+        ]
+        missing = self._box_missing
         for key, value in zip(keys, fs.tolist(), strict=True):
             if key in self._awaiting:  # points the tree did not ask for are only recorded
                 self._awaiting.discard(key)
@@ -217,8 +228,8 @@ class TreeSearch(RegionSearch):
                 self._vertex_f[vertex] = value
                 self._m_count = min(self._m_count, vertex)  # its model value is stale
                 for box in self._waiting_on.pop(vertex):
-                    self._box_missing[box] -= 1
-                    if not self._box_missing[box]:
+                    missing[box] -= 1
+                    if not missing[box]:
                         self._ready.append(box)
         complete = self._collect_complete()
         if not self._observe(fs):
