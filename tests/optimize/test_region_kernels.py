@@ -161,3 +161,14 @@ def test_edge_lengths_are_numpy_norms_bit_for_bit(dim):
     region_kernels.edge_lengths(points, pairs, lengths)
     expected = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
     np.testing.assert_array_equal(lengths, expected)
+
+
+def test_rank_table_levels_equal_numpy_unique():
+    rng = np.random.default_rng(6)
+    for size in (0, 1, 2, 7, 300):
+        levels = np.sort(np.round(rng.standard_normal(size), 1))  # many ties
+        table = RankTable(levels)
+        distinct, counts = np.unique(levels, return_counts=True)
+        mean_rank = (np.cumsum(counts) - 0.5 * (counts + 1)) / max(size - 1, 1)
+        np.testing.assert_array_equal(table.distinct, distinct)
+        np.testing.assert_array_equal(table.padded, np.concatenate([[0.0], mean_rank, [1.0]]))

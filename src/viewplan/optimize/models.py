@@ -198,7 +198,11 @@ def plateau_level(values: np.ndarray) -> float:
     (Goldstein-Price) has no such gap, nor has a tight cluster of samples at a minimum
     below a continuum of values. Infinite values are always censored.
     """
-    v = np.sort(values[np.isfinite(values)])
+    return _plateau_of_sorted(np.sort(values[np.isfinite(values)]))
+
+
+def _plateau_of_sorted(v: np.ndarray) -> float:
+    """:func:`plateau_level` of the sorted finite values ``v`` (n,)."""
     if v.size < 5:
         return math.inf
     below = v[:-1] - v[0]
@@ -286,7 +290,11 @@ class RankTable:
     levels until its model is refreshed)."""
 
     def __init__(self, levels: np.ndarray) -> None:
-        self.distinct, counts = np.unique(levels, return_counts=True)
+        # np.unique(levels, return_counts=True) without its sort: levels are sorted
+        new_level = np.ones(levels.size, dtype=bool)
+        new_level[1:] = levels[1:] != levels[:-1]
+        first = np.flatnonzero(new_level)
+        self.distinct, counts = levels[first], np.diff(np.append(first, levels.size))
         mean_rank = (np.cumsum(counts) - 0.5 * (counts + 1)) / max(levels.size - 1, 1)
         self.padded = np.concatenate([[0.0], mean_rank, [1.0]])  # below / above every level
 
@@ -408,13 +416,14 @@ class VariationModel:
         (k,) in unit-cube units. On the rank scale ``F`` is then estimated from them
         (:func:`edge_scale`) instead of the fixed :data:`RANK_F`.
         """
-        plateau = plateau_level(values)
-        ordinary = values[values < plateau]
+        finite = np.sort(values[np.isfinite(values)])  # one sort for plateau and ranks
+        plateau = _plateau_of_sorted(finite)
+        ordinary = finite[: np.searchsorted(finite, plateau)]  # values < plateau, sorted
         spread, cap = robust_scale(ordinary)
         if self._count and plateau == self.plateau:  # samples crowd into basins: no fall
             spread, cap = max(spread, self.spread), max(cap, self.cap)
         cap = min(cap, plateau)
-        ranks = RankTable(np.sort(ordinary)) if self.transform == "rank" else self._ranks
+        ranks = RankTable(ordinary) if self.transform == "rank" else self._ranks
         if self.F_option is not None:
             F = self.F_option
         elif self.transform == "rank":
