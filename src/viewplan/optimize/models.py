@@ -186,23 +186,18 @@ def expected_gain(
     return cast(np.ndarray, np.where(positive, gain, certain).reshape(shape))
 
 
-def plateau_level(values: np.ndarray) -> float:
+def plateau_level(v: np.ndarray) -> float:
     """Lowest value of a plateau of censored values (e.g. infeasible poses scoring
-    1e4 + a soft term), or ``inf`` when there is none.
+    1e4 + a soft term) among the sorted finite values ``v`` (n,), or ``inf`` when
+    there is none (infinite values, left out of ``v``, are always censored).
 
-    In the sorted finite values ``v``, the plateau starts at the first ``v[k]`` (k >= 4)
-    whose jump from ``v[k-1]`` exceeds ``PLATEAU_GAP`` times the whole spread below it,
-    ``v[k-1] - v[0] > 0``, and ``1 / PLATEAU_GAP`` times the spread above it, ``v[-1] -
-    v[k]``: values that far above every ordinary one, and close together in comparison,
-    carry no information on how good the ordinary values are. A heavy upper tail
-    (Goldstein-Price) has no such gap, nor has a tight cluster of samples at a minimum
-    below a continuum of values. Infinite values are always censored.
+    The plateau starts at the first ``v[k]`` (k >= 4) whose jump from ``v[k-1]``
+    exceeds ``PLATEAU_GAP`` times the whole spread below it, ``v[k-1] - v[0] > 0``, and
+    ``1 / PLATEAU_GAP`` times the spread above it, ``v[-1] - v[k]``: values that far
+    above every ordinary one, and close together in comparison, carry no information on
+    how good the ordinary values are. A heavy upper tail (Goldstein-Price) has no such
+    gap, nor has a tight cluster of samples at a minimum below a continuum of values.
     """
-    return _plateau_of_sorted(np.sort(values[np.isfinite(values)]))
-
-
-def _plateau_of_sorted(v: np.ndarray) -> float:
-    """:func:`plateau_level` of the sorted finite values ``v`` (n,)."""
     if v.size < 5:
         return math.inf
     below = v[:-1] - v[0]
@@ -417,7 +412,7 @@ class VariationModel:
         (:func:`edge_scale`) instead of the fixed :data:`RANK_F`.
         """
         finite = np.sort(values[np.isfinite(values)])  # one sort for plateau and ranks
-        plateau = _plateau_of_sorted(finite)
+        plateau = plateau_level(finite)
         ordinary = finite[: np.searchsorted(finite, plateau)]  # values < plateau, sorted
         spread, cap = robust_scale(ordinary)
         if self._count and plateau == self.plateau:  # samples crowd into basins: no fall
