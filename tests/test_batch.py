@@ -236,7 +236,9 @@ def test_sigint_mid_batch_is_one_line_130_and_only_whole_plan_folders(tmp_path, 
     for i in range(8):
         x = f"{0.3 + 0.01 * i:.2f}"
         (scenes / f"cell{i}.yaml").write_text(text.replace("xyz: [0.3,", f"xyz: [{x},", 1))
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    scratch = tmp_path / "tmp"  # the batch's temporary folders: none may be left
+    scratch.mkdir()
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path), "TMPDIR": str(scratch)}
     flags = ["--method", "sobol", "--max-evals", "150", "--workers", workers, "--quiet"]
     process = subprocess.Popen(
         [sys.executable, "-m", "viewplan", "batch", str(scenes), *flags, "--out", str(out)],
@@ -265,6 +267,7 @@ def test_sigint_mid_batch_is_one_line_130_and_only_whole_plan_folders(tmp_path, 
     for name in folders:
         assert sorted(p.name for p in (out / name).iterdir()) == sorted(OUTPUT_FILES)
         assert json.loads((out / name / "result.json").read_text())["evaluations"] == 150
+    assert not [p.name for p in scratch.iterdir() if p.name.startswith("viewplan-")]
 
 
 def test_a_signal_just_after_a_plan_folder_is_written_still_lists_that_plan(

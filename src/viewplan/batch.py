@@ -140,12 +140,15 @@ def _unique(names: list[str]) -> list[str]:
     return unique
 
 
-def run_job(job: Job, options: dict[str, Any], pictures: bool = True) -> Finished:
+def run_job(
+    job: Job, options: dict[str, Any], pictures: bool = True, scratch: str | None = None
+) -> Finished:
     """Plan ``job`` with :func:`viewplan.plan` ``options``: (summary row, output files or
     ``None`` when it failed). The files are result.json and, if ``pictures``, the
-    plan's predicted.png, scene.png and convergence.png. Any error of this one plan
-    becomes the row's reason (a user's error as its message, anything else with its
-    type), so the batch goes on."""
+    plan's predicted.png, scene.png and convergence.png, drawn in a temporary folder
+    inside ``scratch`` (the system's temporary folder if ``None``). Any error of this
+    one plan becomes the row's reason (a user's error as its message, anything else
+    with its type), so the batch goes on."""
     import viewplan
 
     start = time.perf_counter()
@@ -154,7 +157,7 @@ def run_job(job: Job, options: dict[str, Any], pictures: bool = True) -> Finishe
         plan = viewplan.plan(scene, **options)
         if plan.stop == "interrupted":  # Ctrl-C here stops the batch, not just this plan
             raise KeyboardInterrupt
-        files = plan_files(plan, scene, pictures)
+        files = plan_files(plan, scene, pictures, scratch)
     except ViewplanError as error:
         return failed_row(job.name, str(error), time.perf_counter() - start), None
     except Exception as error:  # one plan's bug must not end a batch of thousands
@@ -174,13 +177,14 @@ def failed_row(name: str, reason: str, seconds: float = 0.0) -> dict[str, Any]:
     return row
 
 
-def plan_files(plan, scene, pictures: bool) -> dict[str, bytes]:
-    """A plan's output files, name -> bytes: result.json, and the pictures if asked."""
+def plan_files(plan, scene, pictures: bool, scratch: str | None = None) -> dict[str, bytes]:
+    """A plan's output files, name -> bytes: result.json, and the pictures if asked
+    (drawn in a temporary folder inside ``scratch``, see :func:`run_job`)."""
     files = {"result.json": (plan.to_json() + "\n").encode()}
     if pictures:
         from viewplan.render.outputs import write_pictures
 
-        with tempfile.TemporaryDirectory(prefix="viewplan-batch-") as folder:
+        with tempfile.TemporaryDirectory(prefix="viewplan-batch-", dir=scratch) as folder:
             write_pictures(scene, plan.evaluation, folder, plan=plan, robots=plan.robots)
             files.update({path.name: path.read_bytes() for path in sorted(Path(folder).iterdir())})
     return files
@@ -265,8 +269,10 @@ def _spooled_job(job: Job, options: dict[str, Any], pictures: bool, spool: str) 
     ``write(2)`` puts in the result pipe whole. A result itself (three pictures, ~0.5 MB)
     takes many writes; a worker terminated between two of them (Ctrl-C stops the
     running plans) left half a message in the pipe, and the pool's reader thread then
-    waited for the rest for ever: the batch hung at exit instead of ending with 130."""
-    finished = run_job(job, options, pictures)
+    waited for the rest for ever: the batch hung at exit instead of ending with 130.
+    The pictures are drawn inside ``spool`` too: a worker terminated while drawing
+    cannot clean up, and the parent removes the whole folder."""
+    finished = run_job(job, options, pictures, spool)
     with tempfile.NamedTemporaryFile(dir=spool, suffix=".pickle", delete=False) as file:
         pickle.dump(finished, file, protocol=pickle.HIGHEST_PROTOCOL)
     return file.name
