@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
-import numpy as np
+from itertools import product
 
-from viewplan.optimize import get_method, minimize
+import numpy as np
+import pytest
+
+from viewplan.optimize import get_method, minimize, region_kernels, tree_kernels
+from viewplan.optimize.region_queue import RegionQueue
 from viewplan.optimize.tree import GRID_BITS
 
 
@@ -70,3 +74,57 @@ def test_the_region_count_is_kept_not_recounted():
         driver.run(lambda x: float(np.sum((x - 0.3) ** 2)), max_evals=400, callback=check)
         assert len(scans) > 50 and scans[-1][1] > 1
         assert all(kept == scanned for kept, scanned in scans)
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3, 6])
+def test_split_box_halves_across_the_first_longest_side(dim):
+    """tree_kernels.split_box against the bisection worked out with numpy: the halves'
+    bounds, their corners copied from the parent, the mid-plane keys in corner order."""
+    rng = np.random.default_rng(dim)
+    offsets = np.array(list(product((0, 1), repeat=dim)))
+    for _ in range(50):
+        lo = rng.integers(0, 1000, (3, dim))
+        hi = lo + rng.choice([1, 2, 8, 8, 13], (3, dim))  # ties for the longest side
+        corners = rng.integers(0, 10**6, (3, 2**dim))
+        owner = np.arange(3)
+        mid_keys = np.full((2 ** (dim - 1), dim), -1)
+        box_lo, box_hi, box_corners = (np.vstack([a, np.zeros_like(a)]) for a in (lo, hi, corners))
+        box_owner = np.concatenate([owner, [-1, -1, -1]])
+        axis = tree_kernels.split_box(1, 3, box_lo, box_hi, box_corners, box_owner, mid_keys)
+        assert box_owner[1] == -1
+        sides = hi[1] - lo[1]
+        if sides.max() < 2:
+            assert axis == -1
+            continue
+        assert axis == np.argmax(sides)
+        middle = (lo[1, axis] + hi[1, axis]) // 2
+        lower_hi, upper_lo = hi[1].copy(), lo[1].copy()
+        lower_hi[axis] = upper_lo[axis] = middle
+        np.testing.assert_array_equal(box_lo[3:5], [lo[1], upper_lo])
+        np.testing.assert_array_equal(box_hi[3:5], [lower_hi, hi[1]])
+        np.testing.assert_array_equal(box_corners[3:5], [corners[1], corners[1]])
+        np.testing.assert_array_equal(box_owner, [0, -1, 2, 3, 4, -1])
+        high = offsets[:, axis] == 1
+        keys = np.where(offsets[high] == 1, hi[1], lo[1])
+        keys[:, axis] = middle
+        np.testing.assert_array_equal(mid_keys, keys)
+
+
+def test_push_box_gains_queues_what_box_gains_and_push_queue():
+    driver = get_method("tree")([(0.0, 1.0)] * 3, rng=0, polish=False)
+    while len(driver.history) < 300:
+        asked = driver.ask(1)
+        driver.tell(asked, [sphere(x) for x in asked.x])
+    boxes = driver._alive_regions()
+    arguments = driver._gain_arguments()
+    gains = np.empty(len(boxes))
+    region_kernels.box_gains(boxes, *arguments, gains)
+    prune = float(np.median(gains))  # some boxes pruned
+    separate, fused = RegionQueue(), RegionQueue()
+    separate.push(gains, boxes, boxes, 7, prune)
+    keys, ints = fused.reserve(len(boxes))
+    fused.size = tree_kernels.push_box_gains(boxes, *arguments, keys, ints, 0, 7, prune)
+    assert 0 < fused.size < len(boxes)
+    for a, b in zip(fused.entries(), separate.entries(), strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(fused._ints[: fused.size, 2], separate._ints[: separate.size, 2])

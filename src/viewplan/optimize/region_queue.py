@@ -173,13 +173,19 @@ class RegionQueue:
 
     def push(self, gains: Array, regions: Array, rows: Array, stamp: int, prune: float) -> None:
         """Queue each region whose gain exceeds ``prune`` (gains, regions, rows (m,))."""
-        need = self.size + len(gains)
+        keys, ints = self.reserve(len(gains))
+        self.size = push(keys, ints, self.size, gains, regions, rows, stamp, prune)
+
+    def reserve(self, count: int) -> tuple[Array, Array]:
+        """The entry arrays (keys, ints), with room for ``count`` more entries: for a
+        compiled caller that pushes with :func:`push` and sets :attr:`size` itself."""
+        need = self.size + count
         if need > len(self._keys):
             capacity = max(need, 2 * len(self._keys))
             keys, ints = np.empty(capacity), np.empty((capacity, 3), dtype=np.int64)
             keys[: self.size], ints[: self.size] = self._keys[: self.size], self._ints[: self.size]
             self._keys, self._ints = keys, ints
-        self.size = push(self._keys, self._ints, self.size, gains, regions, rows, stamp, prune)
+        return self._keys, self._ints
 
     def head(self, owner: Array, stamp: int, take: bool) -> tuple[int, float, int, int]:
         """(status, gain, region, row) as :func:`head`; STALE: ``region`` counts the

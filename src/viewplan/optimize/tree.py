@@ -17,10 +17,15 @@ from typing import Any
 
 import numpy as np
 
-from viewplan.optimize import region_kernels
+from viewplan.optimize import region_kernels, tree_kernels
 from viewplan.optimize.probabilistic import RegionSearch
 
 GRID_BITS = 40  # corners are integer multiples of 2**-GRID_BITS in the unit cube
+# what region_kernels.box_gains takes after its boxes: box_lo, box_hi, box_corners,
+# vertex model values, grid steps, F, L, nu, reference, f_min, density code
+GainArguments = tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, float, float, float, float, float, int
+]
 
 
 def _grid_key(point: list[float], low: list[float], width: list[float]) -> tuple[int, ...]:
@@ -74,12 +79,22 @@ class TreeSearch(RegionSearch):
         self._waiting_on: dict[int, list[int]] = {}
         self._n_waiting = 0
         self._ready: list[int] = []  # boxes whose last corner has just become known
-        self._offset_rows = [tuple(row) for row in self._offsets.tolist()]
         self._unit_low = self._low.tolist()  # box coordinates as Python floats
         self._unit_width = (self._high - self._low).tolist()
+        # a bisection across axis t: the mid-plane keys, and where their vertex ids go
+        # in the halves' corner rows (lower half: the corners with axis t high; upper
+        # half: the same corners with it low), see tree_kernels.split_box
+        self._mid_keys = np.zeros((2 ** (d - 1), d), dtype=np.int64)
+        self._mid_rows = np.repeat([0, 1], 2 ** (d - 1))
+        self._mid_columns = []
+        for t in range(d):
+            high = np.flatnonzero(self._offsets[:, t])
+            self._mid_columns.append(np.concatenate([high, high ^ (1 << (d - 1 - t))]))
         top = 2**GRID_BITS
-        corners = [tuple(top * o for o in offset) for offset in self._offset_rows]
-        self._add_boxes([[0] * d], [[top] * d], [[self._vertex(key) for key in corners]])
+        corners = [self._vertex(tuple(top * o for o in row)) for row in self._offsets.tolist()]
+        self._box_hi[0], self._box_corners[0], self._box_owner[0] = top, corners, 0
+        self._n_boxes = 1
+        self._wait([0], corners)
 
     # -- region structure -------------------------------------------------------
     def _alive_regions(self) -> np.ndarray:
@@ -100,18 +115,43 @@ class TreeSearch(RegionSearch):
         sides = (self._box_hi[ids] - self._box_lo[ids]) / 2.0**GRID_BITS
         return values.mean(axis=1), 0.5 * np.sqrt(np.sum(sides**2, axis=1))
 
-    def _gains(self, ids: np.ndarray) -> np.ndarray:
+    def _gain_arguments(self) -> GainArguments | None:
+        """What :func:`region_kernels.box_gains` takes after its boxes, or None where
+        the numpy path scores (a density not compiled, or more corners than its sum
+        takes)."""
         code = self._compiled_density()
         if code is None or len(self._offsets) > region_kernels.PAIRWISE_BLOCK:
-            return super()._gains(ids)
+            return None
         reference, f_min = self._gain_reference()
-        model, out = self.model, np.empty(len(ids))
-        region_kernels.box_gains(
-            ids, self._box_lo, self._box_hi, self._box_corners,
+        model = self.model
+        return (
+            self._box_lo, self._box_hi, self._box_corners,
             self._vertex_values(len(self._vertex_of)), 2.0**GRID_BITS, model.F, model.L,
-            model.nu, reference, f_min, code, out,
+            model.nu, reference, f_min, code,
         )  # fmt: skip
+
+    def _gains(self, ids: np.ndarray) -> np.ndarray:
+        arguments = self._gain_arguments()
+        if arguments is None:
+            return super()._gains(ids)
+        out = np.empty(len(ids))
+        region_kernels.box_gains(ids, *arguments, out)
         return out
+
+    def _enqueue(self, ids: Any, rows: np.ndarray | None = None) -> None:
+        """:meth:`RegionSearch._enqueue`, scored and pushed in one compiled call."""
+        arguments = self._gain_arguments() if len(ids) else None
+        if arguments is None:
+            super()._enqueue(ids, rows)
+            return
+        queue = self._queue
+        keys, ints = queue.reserve(len(ids))
+        queue.size = tree_kernels.push_box_gains(
+            np.asarray(ids, dtype=np.int64), *arguments, keys, ints, queue.size,
+            self._stamp, self._prune_level(),
+        )  # fmt: skip
+        if len(queue) > self._compact_at:
+            self._compact_heap()
 
     def _vertex(self, key: tuple[int, ...]) -> int:
         """Vertex id of grid corner ``key``, queueing it for evaluation when new."""
@@ -124,59 +164,46 @@ class TreeSearch(RegionSearch):
             self._to_ask.append(key)
         return vertex
 
-    def _add_boxes(
-        self, lo: list[list[int]], hi: list[list[int]], vertices: list[list[int]]
-    ) -> None:
-        """Add the boxes ``lo[i]``..``hi[i]`` (grid units) with corner vertex ids
-        ``vertices[i]`` (in the order of ``_offsets``)."""
+    def _wait(self, boxes: list[int], vertices: list[int]) -> None:
+        """Count, for new ``boxes``, their corners among ``vertices`` still unknown (the
+        same for every box: their other corners are known), and list the boxes with
+        each such vertex; boxes without one are ready."""
+        missing = 0
+        for vertex in vertices:
+            waiting = self._waiting_on.get(vertex)
+            if waiting is not None:
+                waiting.extend(boxes)
+                missing += 1
+        self._box_missing.extend([missing] * len(boxes))
+        self._n_waiting += len(boxes)
+        if not missing:
+            self._ready.extend(boxes)
+
+    def _bisect(self, box: int) -> None:
+        """Replace ``box`` (alive, complete) by its two halves across its longest side
+        (if it has room).
+
+        The halves share the parent's corners but for the 2^(d-1) corners of the
+        mid-plane, looked up (and queued when new) in corner order."""
+        self._n_regions -= 1
         first = self._n_boxes
-        end = first + len(lo)
-        while end > len(self._box_owner):
+        while first + 2 > len(self._box_owner):
             for name in ("_box_lo", "_box_hi", "_box_corners", "_box_complete"):
                 old = getattr(self, name)
                 setattr(self, name, np.concatenate([old, np.zeros_like(old)]))
             self._box_owner = np.concatenate([self._box_owner, np.full_like(self._box_owner, -1)])
-        self._box_lo[first:end], self._box_hi[first:end] = lo, hi
-        self._box_corners[first:end] = vertices
-        self._box_owner[first:end] = range(first, end)
-        self._n_boxes = end
-        self._n_waiting += len(lo)
-        waiting_on = self._waiting_on
-        for box, corners in enumerate(vertices, first):
-            missing = 0
-            for vertex in corners:
-                waiting = waiting_on.get(vertex)
-                if waiting is not None:
-                    waiting.append(box)
-                    missing += 1
-            self._box_missing.append(missing)
-            if not missing:
-                self._ready.append(box)
-
-    def _bisect(self, box: int) -> None:
-        """Replace ``box`` by its two halves across its longest side (if it has room).
-
-        The halves share the parent's corners but for the 2^(d-1) corners of the
-        mid-plane, looked up (and queued when new) in corner order."""
-        self._n_regions -= int(self._box_owner[box] >= 0 and self._box_complete[box])
-        self._box_owner[box] = -1
-        lo, hi = self._box_lo[box].tolist(), self._box_hi[box].tolist()
-        sides = [h - l for l, h in zip(lo, hi, strict=True)]
-        axis = sides.index(max(sides))  # the first longest, as np.argmax
-        if sides[axis] < 2:
+        axis = tree_kernels.split_box(
+            box, first, self._box_lo, self._box_hi, self._box_corners, self._box_owner,
+            self._mid_keys,
+        )  # fmt: skip
+        if axis < 0:
             return
-        middle = (lo[axis] + hi[axis]) // 2
-        lower = self._box_corners[box].tolist()
-        upper = list(lower)
-        flip = 1 << (self.dim - 1 - axis)  # corner index bit of ``axis`` (see _offsets)
-        for corner, offset in enumerate(self._offset_rows):
-            if offset[axis]:  # lower half's upper face: the mid-plane
-                key = [h if o else l for l, h, o in zip(lo, hi, offset, strict=True)]
-                key[axis] = middle
-                lower[corner] = upper[corner ^ flip] = self._vertex(tuple(key))
-        lower_hi, upper_lo = list(hi), list(lo)
-        lower_hi[axis] = upper_lo[axis] = middle
-        self._add_boxes([lo, upper_lo], [lower_hi, hi], [lower, upper])
+        middle = [self._vertex(key) for key in map(tuple, self._mid_keys.tolist())]
+        self._box_corners[first : first + 2][self._mid_rows, self._mid_columns[axis]] = (
+            middle + middle
+        )
+        self._n_boxes = first + 2
+        self._wait([first, first + 1], middle)
 
     # -- ask / tell -------------------------------------------------------------
     def _ask_regions(self, n: int) -> np.ndarray | tuple[np.ndarray, list[Any]]:
@@ -216,10 +243,12 @@ class TreeSearch(RegionSearch):
         return known
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
-        keys = [
-            _grid_key(point, self._unit_low, self._unit_width) if tag is None else tag
-            for point, tag in zip(xs.tolist(), tags, strict=True)
-        ]
+        keys = tags
+        if None in tags:
+            keys = [
+                _grid_key(point, self._unit_low, self._unit_width) if tag is None else tag
+                for point, tag in zip(xs.tolist(), tags, strict=True)
+            ]
         missing = self._box_missing
         for key, value in zip(keys, fs.tolist(), strict=True):
             if key in self._awaiting:  # points the tree did not ask for are only recorded
