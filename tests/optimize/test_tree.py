@@ -128,3 +128,27 @@ def test_push_box_gains_queues_what_box_gains_and_push_queue():
     for a, b in zip(fused.entries(), separate.entries(), strict=True):
         np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(fused._ints[: fused.size, 2], separate._ints[: separate.size, 2])
+
+
+@pytest.mark.parametrize(
+    "bounds", [[(1e10, 1e10 + 1.0), (-3e12, -3e12 + 1.0)], [(1e16, 1e16 + 2.0)]]
+)
+def test_boxes_far_from_the_origin_complete_when_told_as_plain_points(bounds):
+    """Far from the origin an asked corner's point loses grid steps to rounding (at
+    1e10 a double is 2e-6 apart, at 1e16 the mid-point 1e16 + 1 does not exist), so
+    its rounded grid key can name another corner. Told as plain points (no ids), every
+    asked corner must still be found, or its boxes would wait for ever; with ids
+    (run) the same."""
+    centre = np.array([a + 0.3 * (b - a) for a, b in bounds])
+
+    def bowl(x):
+        return float(np.sum((x - centre) ** 2))
+
+    driver = get_method("tree")(bounds, rng=0, polish=False, gain_tol=0.0)
+    for _ in range(1500):
+        asked = driver.ask(2)
+        driver.tell(asked.x, [bowl(x) for x in asked.x])
+        assert not driver._awaiting  # every asked corner was found
+    assert driver.diagnostics()["regions"] > 500  # bisections, not random points
+    result = get_method("tree")(bounds, rng=0, polish=False).run(bowl, max_evals=3000)
+    assert result.nfev == 3000 and result.info["regions"] > 1000

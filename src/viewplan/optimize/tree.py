@@ -219,16 +219,34 @@ class TreeSearch(RegionSearch):
                 break
             self.max_gain = top[0]
             self._bisect(top[1])
-            self._enqueue(self._collect_complete())
+            complete = self._collect_complete()
+            if complete:
+                self._enqueue(complete)
         if not keys:
             return self.to_box(self.rng.random((1, self.dim)))
-        # to_box's arithmetic on Python floats: low + (key / 2^GRID_BITS) * (high - low)
         # each point's tag is its grid key, so tell need not work it out again
+        return np.array([self._point_of(key) for key in keys]), keys
+
+    def _point_of(self, key: tuple[int, ...]) -> list[float]:
+        """The box point of grid corner ``key``: to_box's arithmetic on Python floats,
+        ``low + (key / 2^GRID_BITS) * (high - low)``."""
         scale, low, width = 2.0**GRID_BITS, self._unit_low, self._unit_width
-        points = [
-            [a + (k / scale) * w for k, a, w in zip(key, low, width, strict=True)] for key in keys
-        ]
-        return np.array(points), keys
+        return [a + (k / scale) * w for k, a, w in zip(key, low, width, strict=True)]
+
+    def _told_key(self, point: list[float]) -> tuple[int, ...]:
+        """The grid key of a point told without its tag: its rounded grid coordinates
+        (:func:`_grid_key`); when no awaited corner has them (far from the origin the
+        asked point has lost grid steps to rounding), the lowest awaited corner asked at
+        exactly this point."""
+        key = _grid_key(point, self._unit_low, self._unit_width)
+        if key in self._awaiting:
+            return key
+        bounds = self.bounds.tolist()
+        for awaited in sorted(self._awaiting):  # ask's point, as Optimizer.ask clips it
+            asked = self._point_of(awaited)
+            if [min(max(x, a), b) for x, (a, b) in zip(asked, bounds, strict=True)] == point:
+                return awaited
+        return key
 
     def _collect_complete(self) -> list[int]:
         """Mark the boxes whose corners have all become known complete; return them, in
@@ -237,20 +255,16 @@ class TreeSearch(RegionSearch):
         if known:
             self._ready = []
             self._n_waiting -= len(known)
+            self._n_regions += len(known)  # alive: a box is bisected once complete
             for box in known:  # a few boxes: scalar writes beat fancy indexing
                 self._box_complete[box] = True
-                self._n_regions += int(self._box_owner[box] >= 0)
         return known
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
-        keys = tags
-        if None in tags:
-            keys = [
-                _grid_key(point, self._unit_low, self._unit_width) if tag is None else tag
-                for point, tag in zip(xs.tolist(), tags, strict=True)
-            ]
+        points = xs.tolist() if None in tags else tags  # points only for untagged ones
         missing = self._box_missing
-        for key, value in zip(keys, fs.tolist(), strict=True):
+        for tag, point, value in zip(tags, points, fs.tolist(), strict=True):
+            key = self._told_key(point) if tag is None else tag
             if key in self._awaiting:  # points the tree did not ask for are only recorded
                 self._awaiting.discard(key)
                 vertex = self._vertex_of[key]
