@@ -580,3 +580,34 @@ def test_edges_follow_insertions_onto_box_faces_and_grids(seed, d, every):
             np.testing.assert_array_equal(dt.edges(), _brute_edges(dt))
     np.testing.assert_array_equal(dt.edges(), _brute_edges(dt))
     assert_valid(dt)  # and the star linked about its ridges is the right adjacency
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), d=st.integers(1, 40))
+def test_kernel_squared_distance_sums_like_numpy(seed, d):
+    # the jump compares these sums, so they must round as numpy's row sums do
+    rng = np.random.default_rng(seed)
+    points = rng.random((6, d)) * 10.0 ** rng.integers(-8, 9, (6, d))
+    p = rng.random(d)
+    for v in range(len(points)):
+        assert delaunay_kernels._squared_distance(points, v, p) == ((points[v] - p) ** 2).sum()
+
+
+@pytest.mark.parametrize("d", [1, 2, 3, 6])
+def test_jump_starts_at_a_simplex_of_the_nearest_sampled_vertex(d):
+    # reference: every ~sqrt(n)-th vertex from the newest and the last simplex's first
+    # vertex, the first of the nearest (numpy's argmin), then its recorded simplex
+    rng = np.random.default_rng(20 + d)
+    dt = DelaunayTriangulation(np.zeros(d), np.ones(d))
+    for point in rng.random((300 if d < 6 else 40, d)):
+        dt.insert(point)
+    n = dt.n_points
+    sample = np.arange(n - 1, -1, -int(math.sqrt(n)))
+    sample = np.append(sample, dt._vertices[dt._last, 0])
+    for query in [*rng.random((50, d)), dt.points[sample[3]], dt.points[sample[-1]]]:
+        nearest = sample[np.argmin(((dt.points[sample] - query) ** 2).sum(axis=1))]
+        row = dt._jump(query)
+        assert row == dt._vertex_simplex[nearest] or (
+            dt._id_of[dt._vertex_simplex[nearest]] < 0 and row == dt._last
+        )
+        assert dt._id_of[row] >= 0

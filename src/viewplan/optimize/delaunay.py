@@ -23,9 +23,10 @@ stack (``_free``) for reuse, the most recent first.
 
 Speed
 -----
-The walk, the conflict-region search and the retriangulation run as compiled kernels
-(:mod:`viewplan.optimize.delaunay_kernels`, numba) on these arrays, a handful of calls an
-insertion; the exact predicates stay here, in Python, for the rare cases the float
+The jump, the walk, the conflict-region search and the retriangulation run as compiled
+kernels (:mod:`viewplan.optimize.delaunay_kernels`, numba) on these arrays, in one call
+an insertion (:func:`~viewplan.optimize.delaunay_kernels.insert_point`) unless an array
+must grow first; the exact predicates stay here, in Python, for the rare cases the float
 filter cannot decide.  Memory: per storage row (the peak number of alive simplices)
 (d+1) * 8 bytes of vertices and neighbours, (d+2) * 8 of sphere, d*d*8 of walking
 transform (d <= 4) and 8 * 7 of flags and scratch; per vertex (d + 3) * 8; per edge
@@ -122,6 +123,7 @@ class DelaunayTriangulation:
         self.lower = lower
         self.upper = upper
         self._duplicate_dist = _DUPLICATE_RTOL * float(np.linalg.norm(upper - lower))
+        self._duplicate_dist2 = self._duplicate_dist**2
         # facet j of a simplex = its vertex columns other than j
         self._facet_cols = np.array([[c for c in range(d + 1) if c != j] for j in range(d + 1)])
 
@@ -367,12 +369,11 @@ class DelaunayTriangulation:
         return 100 + 20 * int(round(self._n_alive ** (1.0 / self.dim)))
 
     def _jump(self, point: np.ndarray) -> int:
-        n = self.n_points
-        sample = np.arange(n - 1, -1, -max(1, int(math.sqrt(n))))
-        sample = np.append(sample, self._vertices[self._last, 0])
-        gaps = ((self._points[sample] - point) ** 2).sum(axis=1)
-        row = int(self._vertex_simplex[sample[np.argmin(gaps)]])
-        return row if self._id_of[row] >= 0 else self._last
+        """Row to start a walk from (:func:`~viewplan.optimize.delaunay_kernels.jump`)."""
+        return cast(int, _kernels().jump(
+            self._points, self.n_points, self._vertices, self._vertex_simplex, self._id_of,
+            self._last, point,
+        ))  # fmt: skip
 
     def _locate_by_scan(self, point: np.ndarray) -> int:
         # Fallback when a float walk fails to settle: test every alive simplex at once.
@@ -437,26 +438,42 @@ class DelaunayTriangulation:
         self._exact_stamp += 1
         queued = self._stamp + 1
         self._stamp += 2
-        status, count, vertex, gap2 = kernels.find_cavity(
-            self._points, self._vertices, self._neighbors, self._spheres,
+        counters = np.array([
+            self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive,
+            self._n_added, self._n_removed, self._next_tag,
+        ])  # fmt: skip
+        status, count, vertex, removed, created = kernels.insert_point(
+            self._points, self.n_points, self._vertices, self._neighbors, self._spheres,
             self._to_barycentric, self._cache_barycentric, self._mark, self._slot,
             self._verdict_stamp, self._verdict, self._exact_stamp, p, self.lower, self.upper,
-            self._jump(p) if row < 0 else row, self._walk_steps(), _WALK_TOL, queued,
-            self.dim <= _LOOKAHEAD_DIM, self._cavity, self._scratch,
+            row, self._last, self._walk_steps(), _WALK_TOL, queued, self.dim <= _LOOKAHEAD_DIM,
+            self._cavity, self._scratch, self._duplicate_dist2, self._id_of,
+            self._vertex_simplex, self._free, self._table_ids, self._table_rows, counters,
+            len(self._edge_keys), self._vertex_slot, self._vertex_tag, self._edges_added,
+            self._edges_removed,
         )  # fmt: skip
+        if status == kernels.DONE:  # the common case, in one call
+            self.n_points += 1
+            return self._inserted(vertex, removed, created, counters)
         if status == kernels.OUTSIDE:
             if not np.all(np.isfinite(p)):
                 raise ViewplanValueError(f"point must be {self.dim} finite numbers, got {point!r}")
             raise ViewplanValueError(f"point {p.tolist()} lies outside the box")
-        if status == kernels.DONE:  # the common case, in one call
+        if status == kernels.DUPLICATE:  # (its gap is within the tolerance)
+            self._refuse_duplicate(p, vertex, 0.0)
+        if status == kernels.NEEDS_ROOM:
             cavity = self._cavity[:count].copy()
-            self._refuse_duplicate(p, vertex, gap2)
         else:  # the exact or rounding cases, step by step (the same cavity)
             cavity = self._grow_cavity(p, self._locate_row(p, hint))
             self._refuse_duplicate(p, *kernels.nearest_vertex(
                 self._points, self._vertices, cavity, len(cavity), p
             ))  # fmt: skip
+        return self._retriangulate(p, cavity)
 
+    def _retriangulate(self, p: np.ndarray, cavity: np.ndarray) -> Insertion:
+        """Make room, then replace the rows ``cavity`` (marked with the current stamp)
+        by the star of the new vertex ``p``."""
+        kernels = _kernels()
         n_cav = len(cavity)
         most = n_cav * (self.dim + 1)  # new simplices: at most one per cavity facet
         if self._table_len - (self._n_alive - n_cav) > max((self._n_alive - n_cav) // 4, 4096):
@@ -479,17 +496,22 @@ class DelaunayTriangulation:
             cavity, n_cav, self._stamp, p, vid, removed, created, self._slot,
             self._vertex_slot, self._vertex_tag, self._edges_added, self._edges_removed,
         )  # fmt: skip
+        return self._inserted(vid, removed, created[:k], counters)
+
+    def _inserted(
+        self, vid: int, removed: np.ndarray, created: np.ndarray, counters: np.ndarray
+    ) -> Insertion:
+        """Take the storage counters back from a kernel; the insertion's record."""
         (
             self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive,
             self._n_added, self._n_removed, self._next_tag,
         ) = counters.tolist()  # fmt: skip
-        created = created[:k]
         self._last = int(created[-1])
         return Insertion(vid, removed.tolist(), self._id_of[created].tolist(), created)
 
     def _refuse_duplicate(self, p: np.ndarray, vertex: int, gap2: float) -> None:
         """Raise if the vertex nearest to ``p`` (at squared distance ``gap2``) is ``p``."""
-        if gap2 <= self._duplicate_dist**2:
+        if gap2 <= self._duplicate_dist2:
             raise ViewplanValueError(
                 f"point {p.tolist()} duplicates vertex {vertex} {self._points[vertex].tolist()}"
             )

@@ -2,8 +2,8 @@
 
 :class:`~viewplan.optimize.delaunay.DelaunayTriangulation` keeps its storage in numpy
 arrays; these functions walk, grow the conflict region and retriangulate it in place, one
-insertion at a time, so an insertion costs a few calls instead of ~100 numpy calls on
-arrays of 3-30 rows. They follow the numpy code they replaced step by step (the same
+insertion at a time, so an insertion costs one call (:func:`insert_point`) instead of
+~100 numpy calls on arrays of 3-30 rows. They follow the numpy code they replaced step by step (the same
 breadth-first order, rows recycled in the same order), so the triangulation, its
 simplex ids and rows are the same.
 
@@ -47,7 +47,9 @@ LEAVES_BOX = 2  # walk: the step would leave the box (rounding)
 OUT_OF_STEPS = 3  # walk: the step limit was reached
 NO_SEED = 4  # grow_cavity: the start and its ring are not in conflict
 DONE = 5  # grow_cavity: the cavity is complete
-OUTSIDE = 6  # find_cavity: the point is outside the box or not finite
+OUTSIDE = 6  # insert_point: the point is outside the box or not finite
+DUPLICATE = 7  # insert_point: the point duplicates a vertex
+NEEDS_ROOM = 8  # insert_point: an array must grow (or be compacted) first
 
 
 @_compiled
@@ -658,36 +660,127 @@ def retriangulate(
 
 
 @_compiled
-def find_cavity(
-    points: Array, vertices: Array, neighbors: Array, spheres: Array, to_bary: Array,
-    cached: bool, mark: Array, slot: Array, verdict_stamp: Array, verdict: Array,
-    exact_stamp: int, p: Array, lower: Array, upper: Array, row: int, steps: int, tol: float,
-    queued: int, look_ahead: bool, cavity: Array, pending: Array,
-) -> tuple[int, int, int, float]:  # fmt: skip
-    """Check that ``p`` lies in the box ``[lower, upper]`` (OUTSIDE if not, or not
-    finite), :func:`walk` from ``row``, then :func:`grow_cavity` from where it ends (not
-    seeded), then :func:`nearest_vertex` of the cavity: the common case of an insertion
-    in one call.
+def _squared_distance(points: Array, v: int, p: Array) -> float:
+    """|points[v] - p|^2, summed in numpy's order for a row of d terms (one after the
+    other below 8, eight interleaved partial sums above; d <= 128), so that it equals
+    ``((points[v] - p) ** 2).sum()`` bit for bit."""
+    d = p.shape[0]
+    total = 0.0
+    if d < 8:
+        for t in range(d):
+            diff = points[v, t] - p[t]
+            total += diff * diff
+        return total
+    partial = np.empty(8)
+    for t in range(8):
+        diff = points[v, t] - p[t]
+        partial[t] = diff * diff
+    tail = d - d % 8
+    for start in range(8, tail, 8):
+        for t in range(8):
+            diff = points[v, start + t] - p[start + t]
+            partial[t] += diff * diff
+    total = float(
+        ((partial[0] + partial[1]) + (partial[2] + partial[3]))
+        + ((partial[4] + partial[5]) + (partial[6] + partial[7]))
+    )
+    for t in range(tail, d):
+        diff = points[v, t] - p[t]
+        total += diff * diff
+    return total
 
-    Returns (status, count, vertex, squared gap): DONE with the cavity in
-    ``cavity[:count]`` and its vertex nearest to ``p``; any other status (the walk's or
-    the cavity's) when the caller must take the step-by-step path (nothing was changed
-    but marks older than ``queued + 2``).
+
+@_compiled
+def jump(
+    points: Array, n_points: int, vertices: Array, vertex_simplex: Array, id_of: Array,
+    last: int, p: Array,
+) -> int:  # fmt: skip
+    """The row to start a walk to ``p`` from: a simplex of the vertex nearest to ``p``
+    among every ~sqrt(n)-th vertex (from the newest back) and the first vertex of the
+    last created simplex ``last`` (the first of equally near ones), or ``last`` if that
+    vertex's recorded simplex has been removed."""
+    step = max(1, int(math.sqrt(n_points)))
+    best, best_d2 = -1, np.inf
+    for v in range(n_points - 1, -1, -step):
+        d2 = _squared_distance(points, v, p)
+        if d2 < best_d2:
+            best, best_d2 = v, d2
+    v = vertices[last, 0]
+    if _squared_distance(points, v, p) < best_d2:
+        best = v
+    row = vertex_simplex[best]
+    return row if id_of[row] >= 0 else last
+
+
+@_compiled
+def insert_point(
+    points: Array, n_points: int, vertices: Array, neighbors: Array, spheres: Array,
+    to_bary: Array, cached: bool, mark: Array, slot: Array, verdict_stamp: Array,
+    verdict: Array, exact_stamp: int, p: Array, lower: Array, upper: Array, row: int,
+    last: int, steps: int, tol: float, queued: int, look_ahead: bool, cavity: Array,
+    pending: Array, duplicate2: float, id_of: Array, vertex_simplex: Array, free: Array,
+    table_ids: Array, table_rows: Array, counters: Array, n_edge_keys: int,
+    vertex_slot: Array, vertex_tag: Array, edges_added: Array, edges_removed: Array,
+) -> tuple[int, int, int, Array, Array]:  # fmt: skip
+    """The common case of an insertion in one call: check that ``p`` lies in the box
+    ``[lower, upper]``, :func:`walk` from ``row`` (from :func:`jump`'s row if -1), then
+    :func:`grow_cavity` from where it ends (not seeded), refuse a duplicate (the
+    cavity's vertex nearest to ``p`` within ``sqrt(duplicate2)``), and, if every array
+    has room, store ``p`` as vertex ``n_points`` and :func:`retriangulate`.
+
+    ``counters`` as for :func:`retriangulate`. Room: ``n_points < len(points)``, the
+    rows, id table and edge logs :func:`retriangulate` needs, the id table not due for
+    compaction (more stale entries than max(a quarter of the simplices left after
+    removing the cavity, 4096)) and the edge logs not due to be merged (more entries
+    than max(``n_edge_keys``, 4096)).
+
+    Returns (status, count, vertex, removed ids, created rows): DONE (inserted);
+    DUPLICATE (``vertex`` is the duplicate); NEEDS_ROOM (the cavity is in
+    ``cavity[:count]``, nothing changed); OUTSIDE (outside the box or not finite); any
+    other status of the walk or the cavity when the caller must take the step-by-step
+    path (nothing changed but marks older than ``queued + 2``).
     """
+    none = np.empty(0, dtype=np.int64)
     for t in range(p.shape[0]):
         if not (lower[t] <= p[t] <= upper[t]):  # NaN too
-            return OUTSIDE, 0, -1, 0.0
+            return OUTSIDE, 0, -1, none, none
+    if row < 0:
+        row = jump(points, n_points, vertices, vertex_simplex, id_of, last, p)
     row, status, steps = walk(points, vertices, neighbors, to_bary, cached, row, p, steps, tol)
     if status != FOUND:
-        return status, 0, -1, 0.0
+        return status, 0, -1, none, none
     status, count = grow_cavity(
         points, vertices, neighbors, spheres, mark, slot, verdict_stamp, verdict,
         exact_stamp, p, row, queued, look_ahead, False, cavity, pending,
     )  # fmt: skip
     if status != DONE:
-        return status, 0, -1, 0.0
+        return status, 0, -1, none, none
     vertex, gap2 = nearest_vertex(points, vertices, cavity, count, p)
-    return DONE, count, vertex, gap2
+    if gap2 <= duplicate2:
+        return DUPLICATE, count, vertex, none, none
+    most = count * vertices.shape[1]
+    left = counters[4] - count  # simplices left after removing the cavity
+    log_room = most * max(p.shape[0], 2) // 2
+    if (
+        n_points == points.shape[0]
+        or counters[3] - left > max(left // 4, 4096)
+        or counters[1] + most > id_of.shape[0]
+        or counters[3] + most > table_ids.shape[0]
+        or counters[5] + counters[6] > max(n_edge_keys, 4096)
+        or counters[5] + log_room > edges_added.shape[0]
+        or counters[6] + log_room > edges_removed.shape[0]
+    ):
+        return NEEDS_ROOM, count, vertex, none, none
+    points[n_points] = p
+    removed = np.empty(count, dtype=np.int64)
+    created = np.empty(most, dtype=np.int64)
+    k = retriangulate(
+        points, vertices, neighbors, spheres, to_bary, cached, mark, id_of,
+        vertex_simplex, free, table_ids, table_rows, counters, cavity, count, queued + 1,
+        p, n_points, removed, created, slot, vertex_slot, vertex_tag, edges_added,
+        edges_removed,
+    )  # fmt: skip
+    return DONE, count, n_points, removed, created[:k]
 
 
 @_compiled
