@@ -13,13 +13,16 @@ from scipy.integrate import quad
 from viewplan.errors import ViewplanValueError
 from viewplan.optimize.models import (
     DENSITIES,
+    RankTable,
     VariationModel,
     edge_scale,
     empirical_rank,
     expected_gain,
     robust_scale,
+    robust_scale_of_sorted,
     variation_scale,
 )
+from viewplan.optimize.region_kernels import edge_rank_scale
 
 
 def unnormalised_density(density, f_lin, mu, f_min):
@@ -227,6 +230,51 @@ def test_cap_model_keeps_raw_values_below_the_cap():
 def test_bad_model_options(bad):
     with pytest.raises(ViewplanValueError):
         VariationModel(2, **bad)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(
+        st.one_of(st.floats(-1e6, 1e6), st.sampled_from([0.0, 1.0, 1e4, np.inf])),
+        min_size=1,
+        max_size=40,
+    )
+)
+def test_robust_scale_of_sorted_values_is_numpy_quantiles_bit_for_bit(values):
+    finite = np.sort(np.array(values)[np.isfinite(values)])
+    if finite.size == 0:
+        return
+    q25, q75 = np.quantile(finite, [0.25, 0.75])  # the numpy reference
+    cap = float(q75 + 3.0 * (q75 - q25))
+    capped = np.minimum(finite, cap)
+    F = float(max((q75 - q25) / 1.349, 0.25 * float(capped.max() - capped.min())))
+    assert robust_scale_of_sorted(finite) == (F, cap)
+    assert robust_scale(np.array(values)) == (F, cap)
+
+
+@pytest.mark.parametrize("nu", [0.5, 1.0, 0.37])
+def test_edge_rank_scale_is_the_numpy_edge_scale_bit_for_bit(nu):
+    rng = np.random.default_rng(4)
+    values = np.where(rng.random(300) < 0.1, 1e4, rng.random(300))
+    values[:3] = np.inf
+    pairs = rng.integers(0, 300, (2000, 2))
+    lengths = np.where(rng.random(2000) < 0.05, 0.0, rng.random(2000))
+    plateau, L = 1e4, math.sqrt(2)
+    table = RankTable(np.sort(values[values < plateau]))
+    usable = np.all(values[pairs] < plateau, axis=1) & (lengths > 0.0)
+    one_less = usable.copy()
+    one_less[np.flatnonzero(usable)[0]] = False
+    for kept in (usable, one_less):  # an even and an odd count
+        ends, scaled = table(values)[pairs[kept]], lengths[kept] / L
+        got = edge_rank_scale(
+            values, pairs[kept], lengths[kept], plateau, table.distinct, table.padded, L, nu
+        )
+        assert got == edge_scale(ends, scaled, nu)
+    empty = np.zeros((0, 2), dtype=np.int64)
+    assert (
+        edge_rank_scale(values, empty, np.zeros(0), plateau, table.distinct, table.padded, L, nu)
+        == 0.0
+    )
 
 
 def test_edge_scale_by_hand():

@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 
 from viewplan.optimize import get_method, region_kernels
 from viewplan.optimize.models import RankTable, expected_gain
-from viewplan.optimize.probabilistic import FLAT_CONDITION, DelaunaySearch, simplex_candidates
+from viewplan.optimize.probabilistic import (
+    FLAT_CONDITION,
+    DelaunaySearch,
+    RegionSearch,
+    simplex_candidates,
+)
 from viewplan.optimize.tree import TreeSearch
 
 from .test_candidates import degenerate_simplices
@@ -172,3 +179,17 @@ def test_rank_table_levels_equal_numpy_unique():
         mean_rank = (np.cumsum(counts) - 0.5 * (counts + 1)) / max(size - 1, 1)
         np.testing.assert_array_equal(table.distinct, distinct)
         np.testing.assert_array_equal(table.padded, np.concatenate([[0.0], mean_rank, [1.0]]))
+
+
+def test_best_simplex_pops_what_the_python_loop_pops():
+    driver = get_method("probabilistic")([(0.0, 1.0)] * 2, rng=1, polish=False)
+    while len(driver.history) < 200:
+        asked = driver.ask(1)
+        driver.tell(asked, [bumpy(x) for x in asked.x])
+    driver._stamp += 1  # every key stale: each head is re-scored on the way
+    twin = copy.deepcopy(driver)
+    for take in [False] + [True] * 60:
+        got = driver._pop_top(take)  # region_kernels.best_simplex
+        assert got == RegionSearch._pop_top(twin, take)  # queue.head + numpy re-scoring
+    for got, want in zip(driver._queue.entries(), twin._queue.entries(), strict=True):
+        np.testing.assert_array_equal(np.sort(got), np.sort(want))

@@ -222,6 +222,9 @@ def edge_scale(ends: np.ndarray, lengths: np.ndarray, nu: float) -> float:
     Returns
     -------
     float >= 0 (0 for no edge, or when most neighbours are equal).
+
+    :meth:`VariationModel.refresh` takes it of the ranks of neighbouring values, in
+    one compiled pass (:func:`~viewplan.optimize.region_kernels.edge_rank_scale`).
     """
     if lengths.size == 0:
         return 0.0
@@ -247,14 +250,32 @@ def robust_scale(values: np.ndarray) -> tuple[float, float]:
     -------
     (F, cap) floats; ``(0.0, inf)`` when there is no finite value.
     """
-    finite = values[np.isfinite(values)]
+    return robust_scale_of_sorted(np.sort(values[np.isfinite(values)]))
+
+
+def robust_scale_of_sorted(finite: np.ndarray) -> tuple[float, float]:
+    """:func:`robust_scale` of sorted finite values (n,), without a sort: the numbers of
+    ``np.quantile``'s (linear) interpolation between order statistics, bit for bit."""
     if finite.size == 0:
         return 0.0, math.inf
-    q25, q75 = np.quantile(finite, [0.25, 0.75])
-    cap = float(q75 + 3.0 * (q75 - q25))
-    capped = np.minimum(finite, cap)
-    F = max((q75 - q25) / 1.349, 0.25 * float(capped.max() - capped.min()))
-    return float(F), cap
+    q25, q75 = _quantile_of_sorted(finite, 0.25), _quantile_of_sorted(finite, 0.75)
+    cap = q75 + 3.0 * (q75 - q25)
+    spread = min(float(finite[-1]), cap) - min(float(finite[0]), cap)  # of the capped values
+    return max((q75 - q25) / 1.349, 0.25 * spread), cap
+
+
+def _quantile_of_sorted(v: np.ndarray, q: float) -> float:
+    """``np.quantile(v, q)`` (method "linear") of sorted values ``v`` (n >= 1), with
+    numpy's arithmetic: ``a + (b - a) g``, or ``b - (b - a)(1 - g)`` for ``g >= 1/2``."""
+    virtual = (v.size - 1) * q
+    if virtual >= v.size - 1:
+        return float(v[-1])
+    below = math.floor(virtual)
+    gamma = virtual - below
+    a, b = float(v[below]), float(v[below + 1])
+    if gamma >= 0.5:
+        return b - (b - a) * (1 - gamma)
+    return a + (b - a) * gamma
 
 
 def empirical_rank(values: Any, levels: np.ndarray) -> np.ndarray:
@@ -414,7 +435,7 @@ class VariationModel:
         finite = np.sort(values[np.isfinite(values)])  # one sort for plateau and ranks
         plateau = plateau_level(finite)
         ordinary = finite[: np.searchsorted(finite, plateau)]  # values < plateau, sorted
-        spread, cap = robust_scale(ordinary)
+        spread, cap = robust_scale_of_sorted(ordinary)
         if self._count and plateau == self.plateau:  # samples crowd into basins: no fall
             spread, cap = max(spread, self.spread), max(cap, self.cap)
         cap = min(cap, plateau)
@@ -424,11 +445,12 @@ class VariationModel:
         elif self.transform == "rank":
             F = RANK_F if spread > 0.0 else 0.0
             if neighbours is not None and spread > 0.0:
+                # edge_scale of the edges between ordinary values, in one compiled pass
                 pairs, lengths = neighbours
-                usable = np.all(values[pairs] < plateau, axis=1) & (lengths > 0.0)
-                if np.any(usable):
-                    ranked = ranks(values)[pairs[usable]]  # each vertex ranked once
-                    F = edge_scale(ranked, lengths[usable] / self.L, self.nu) or F
+                F = region_kernels.edge_rank_scale(
+                    values, pairs, lengths, plateau, ranks.distinct, ranks.padded, self.L,
+                    self.nu,
+                ) or F  # fmt: skip
         else:
             F = spread
         low = float(np.min(values))

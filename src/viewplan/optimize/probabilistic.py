@@ -274,6 +274,11 @@ class RegionSearch(Optimizer):
         ``f_min``; it moves (and everything is re-scored) only when
         :meth:`VariationModel.refresh` says so.
         """
+        return self._refresh_model() if self._note_values(fs) else False
+
+    def _note_values(self, fs: np.ndarray) -> bool:
+        """Record new values (the first half of :meth:`_observe`); True if a model
+        refresh is due now."""
         values = fs.tolist()
         self._observed.extend(values)
         n = len(self._observed)
@@ -283,6 +288,11 @@ class RegionSearch(Optimizer):
         if n < self._next_check and not min(values) < self.model.f_min:
             return False
         self._next_check = n + max(1, n // 32)
+        return True
+
+    def _refresh_model(self) -> bool:
+        """Re-estimate the model (the second half of :meth:`_observe`); True if it moved
+        and everything was re-scored."""
         if self.model.refresh(*self._model_data()):
             self._rescore_all()
             return True
@@ -476,6 +486,24 @@ class DelaunaySearch(RegionSearch):
             self._mix_censored(rows, out)
         return out
 
+    def _pop_top(self, take: bool = True) -> tuple[float, int, int] | None:
+        """:meth:`RegionSearch._pop_top`, in one compiled call
+        (:func:`region_kernels.best_simplex`) where the gains need neither numpy nor
+        the censored mixture."""
+        code = self._compiled_density()
+        if code is None or math.isfinite(self.model.plateau):
+            return super()._pop_top(take)
+        reference, f_min = self._gain_reference()
+        model, queue = self.model, self._queue
+        keys, ints = queue.reserve(0)
+        status, queue.size, gain, region, row = region_kernels.best_simplex(
+            keys, ints, queue.size, self.tri.row_ids, self._stamp, take, queue.stale,
+            self._prune_level(), self._sx_verts, self._sx_weights, self._sx_dx,
+            self._vertex_values(self.tri.n_points), model.F, model.L, model.nu, reference,
+            f_min, code,
+        )  # fmt: skip
+        return None if status == EMPTY else (gain, region, row)
+
     def _mix_censored(self, rows: np.ndarray, gains: np.ndarray) -> None:
         """Turn ``gains`` (m,) of the simplices in storage ``rows`` that have censored
         vertices into the mixture of :meth:`_gains`, in place."""
@@ -533,13 +561,7 @@ class DelaunaySearch(RegionSearch):
         the alive simplices, not every simplex ever created."""
         if rows.size == 0:
             return
-        if self.tri.n_rows > len(self._sx_dx):
-            grow = max(2 * len(self._sx_dx), self.tri.n_rows)
-            for name in ("_sx_verts", "_sx_weights", "_sx_dx", "_sx_cand"):
-                old = getattr(self, name)
-                new = np.zeros((grow, *old.shape[1:]), dtype=old.dtype)
-                new[: len(old)] = old
-                setattr(self, name, new)
+        self._reserve_geometry()
         if self.compiled:
             region_kernels.simplex_geometry(
                 self.tri.points, self.tri.row_vertices, rows, FLAT_CONDITION,
@@ -550,6 +572,40 @@ class DelaunaySearch(RegionSearch):
         cand, weights, dx = simplex_candidates(self.tri.points[verts])
         self._sx_verts[rows], self._sx_weights[rows] = verts, weights
         self._sx_dx[rows], self._sx_cand[rows] = dx, cand
+
+    def _reserve_geometry(self) -> None:
+        """Grow the per-row arrays of :meth:`_add_geometry` to every storage row."""
+        if self.tri.n_rows > len(self._sx_dx):
+            grow = max(2 * len(self._sx_dx), self.tri.n_rows)
+            for name in ("_sx_verts", "_sx_weights", "_sx_dx", "_sx_cand"):
+                old = getattr(self, name)
+                new = np.zeros((grow, *old.shape[1:]), dtype=old.dtype)
+                new[: len(old)] = old
+                setattr(self, name, new)
+
+    def _queue_new(self, ids: np.ndarray, rows: np.ndarray, n_created: int) -> bool:
+        """What a tell does with simplices ``ids`` (int64, at storage ``rows``; the first
+        ``n_created`` new, the rest handed out) when no model refresh is due: the alive
+        ones' geometry (the new ones), gains and queue pushes, in one compiled call
+        (:func:`region_kernels.queue_new_simplices`), with the numbers of
+        :meth:`_add_geometry` and :meth:`_enqueue`. False, doing nothing, where the
+        gains take numpy or the censored mixture."""
+        code = self._compiled_density()
+        if code is None or math.isfinite(self.model.plateau):
+            return False
+        self._reserve_geometry()
+        reference, f_min = self._gain_reference()
+        model, queue = self.model, self._queue
+        keys, ints = queue.reserve(len(ids))
+        queue.size, alive = region_kernels.queue_new_simplices(
+            self.tri.points, self.tri.row_vertices, self.tri.row_ids, ids, rows, n_created,
+            FLAT_CONDITION, self._sx_verts, self._sx_weights, self._sx_dx, self._sx_cand,
+            self._vertex_values(self.tri.n_points), model.F, model.L, model.nu, reference,
+            f_min, code, keys, ints, queue.size, self._stamp, self._prune_level(),
+        )  # fmt: skip
+        if alive and len(queue) > self._compact_at:
+            self._compact_heap()
+        return True
 
     # -- ask / tell -------------------------------------------------------------
     def _hand_out(self, units: np.ndarray, tags: list[Any]) -> tuple[np.ndarray, list[Any]]:
@@ -698,15 +754,17 @@ class DelaunaySearch(RegionSearch):
         ids = np.array(created + [sid for sid, _ in self._set_aside], dtype=np.int64)
         rows = np.concatenate([*created_rows, np.array([r for _, r in self._set_aside], int)])
         self._set_aside = []
-        alive = self.tri.row_ids[rows] == ids
-        ids, rows = ids[alive], rows[alive]
-        self._add_geometry(rows[: np.count_nonzero(alive[: len(created)])])
-        if settled:  # and the simplices of settled fantasies, each once
-            extra = self._settle_fantasies(settled)
-            ids, first = np.unique(np.concatenate([ids, extra]), return_index=True)
-            rows = np.concatenate([rows, self.tri.rows_of(extra)])[first]
-        if not self._observe(fs):
-            self._enqueue(ids, rows)
+        due = self._note_values(fs)
+        if settled or due or not self._queue_new(ids, rows, len(created)):
+            alive = self.tri.row_ids[rows] == ids
+            ids, rows = ids[alive], rows[alive]
+            self._add_geometry(rows[: np.count_nonzero(alive[: len(created)])])
+            if settled:  # and the simplices of settled fantasies, each once
+                extra = self._settle_fantasies(settled)
+                ids, first = np.unique(np.concatenate([ids, extra]), return_index=True)
+                rows = np.concatenate([rows, self.tri.rows_of(extra)])[first]
+            if not (due and self._refresh_model()):
+                self._enqueue(ids, rows)
         self._check_converged()
 
 

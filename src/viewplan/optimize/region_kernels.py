@@ -18,6 +18,9 @@ the numpy reference functions step by step:
 - :func:`ranks` is :class:`~viewplan.optimize.models.RankTable`'s lookup.
 - :func:`simplex_gains` combines the two: the interpolant of the vertices' model values
   at each candidate, its variation scale and its expected gain.
+- :func:`queue_new_simplices` is what a sample's tell does with the simplices it made:
+  geometry, gains and queue pushes in one call; :func:`best_simplex` the queue's head
+  with its stale entries re-scored in the same call.
 
 Density codes: :data:`DENSITY_CODES`.
 """
@@ -32,6 +35,7 @@ import numpy as np
 from numba import njit
 
 from viewplan.optimize.lu_kernels import lu_factor, lu_solve
+from viewplan.optimize.region_queue import STALE, head, push
 
 Array = np.ndarray[Any, Any]
 _F = TypeVar("_F", bound=Callable[..., Any])
@@ -355,6 +359,29 @@ def ranks(values: Array, distinct: Array, padded: Array, out: Array) -> None:
             out[i] = 0.5 * (padded[upper] + padded[upper + 1])
 
 
+@_compiled
+def edge_rank_scale(
+    values: Array, pairs: Array, lengths: Array, plateau: float, distinct: Array,
+    padded: Array, L: float, nu: float,
+) -> float:  # fmt: skip
+    """:func:`~viewplan.optimize.models.edge_scale` of the ranks at the ends of the
+    edges ``pairs`` (k, 2) between ``values`` (n,) below ``plateau`` whose ``lengths``
+    (k,) are > 0, over ``L`` (ranks as :func:`ranks`, all 0 with fewer than two
+    ``distinct`` levels): the median of ``|rank_a - rank_b| / (length / L)^nu`` with
+    numpy's arithmetic, 0 without such an edge."""
+    ranked = np.zeros(values.shape[0])
+    if distinct.shape[0] >= 2:
+        ranks(values, distinct, padded, ranked)
+    ratios = np.empty(pairs.shape[0])
+    count = 0
+    for i in range(pairs.shape[0]):
+        a, b = pairs[i, 0], pairs[i, 1]
+        if values[a] < plateau and values[b] < plateau and lengths[i] > 0.0:
+            ratios[count] = abs(ranked[a] - ranked[b]) / variation_scale(lengths[i], 1.0, L, nu)
+            count += 1
+    return float(np.median(ratios[:count])) if count else 0.0
+
+
 # -- expected gains ---------------------------------------------------------------
 @_compiled
 def _ramp_integral(D: float, n: int) -> float:
@@ -540,3 +567,60 @@ def simplex_gains(
             high = max(high, value)
         f_lin = min(max(f_lin, low), high)
         out[i] = region_gain(f_lin, sx_dx[row], F, L, nu, f_best, f_min, density)
+
+
+@_compiled
+def queue_new_simplices(
+    points: Array, tri_vertices: Array, owner: Array, ids: Array, rows: Array,
+    n_created: int, flat_condition: float, sx_verts: Array, sx_weights: Array,
+    sx_dx: Array, sx_cand: Array, vertex_values: Array, F: float, L: float, nu: float,
+    f_best: float, f_min: float, density: int, keys: Array, ints: Array, size: int,
+    stamp: int, prune: float,
+) -> tuple[int, int]:  # fmt: skip
+    """Score and queue the simplices ``ids`` (m,) kept at storage ``rows`` (m,) that
+    are still alive (``owner[row] == id``), the first ``n_created`` of them new.
+
+    The alive ones are moved to the front of ``ids`` and ``rows`` (in order); the new
+    ones among them get their geometry (:func:`simplex_geometry`), all of them their
+    gains (:func:`simplex_gains`), pushed into the queue's ``keys``, ``ints`` (room
+    reserved by the caller) as :func:`~viewplan.optimize.region_queue.push` does.
+    Returns (new queue size, alive count).
+    """
+    count = 0
+    created = 0
+    for i in range(ids.shape[0]):
+        if owner[rows[i]] == ids[i]:
+            ids[count] = ids[i]
+            rows[count] = rows[i]
+            count += 1
+            if i < n_created:
+                created += 1
+    simplex_geometry(points, tri_vertices, rows[:created], flat_condition,
+                     sx_verts, sx_weights, sx_dx, sx_cand)  # fmt: skip
+    gains = np.empty(count)
+    simplex_gains(rows[:count], sx_verts, sx_weights, sx_dx, vertex_values,
+                  F, L, nu, f_best, f_min, density, gains)  # fmt: skip
+    return push(keys, ints, size, gains, ids[:count], rows[:count], stamp, prune), count
+
+
+@_compiled
+def best_simplex(
+    keys: Array, ints: Array, size: int, owner: Array, stamp: int, take: bool,
+    stale: Array, prune: float, sx_verts: Array, sx_weights: Array, sx_dx: Array,
+    vertex_values: Array, F: float, L: float, nu: float, f_best: float, f_min: float,
+    density: int,
+) -> tuple[int, int, float, int, int]:  # fmt: skip
+    """The queue's exact alive head, as :func:`~viewplan.optimize.region_queue.head`
+    (status FOUND or EMPTY, new size, gain, region, row), the stale entries it meets
+    re-scored by :func:`simplex_gains` and pushed back (those above ``prune``) on the
+    way, batch by batch as the caller of ``head`` would."""
+    gains = np.empty(stale.shape[0])
+    while True:
+        status, size, gain, region, row = head(keys, ints, size, owner, stamp, take, stale)
+        if status != STALE:
+            return status, size, gain, region, row
+        ids = stale[:region, 0].copy()
+        rows = stale[:region, 1].copy()
+        simplex_gains(rows, sx_verts, sx_weights, sx_dx, vertex_values,
+                      F, L, nu, f_best, f_min, density, gains)  # fmt: skip
+        size = push(keys, ints, size, gains[:region], ids, rows, stamp, prune)
