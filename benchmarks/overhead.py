@@ -219,7 +219,10 @@ def main(argv: list[str] | None = None) -> None:
         "overhead_quick.md" if args.quick else "overhead.md"
     )
 
-    driver_times("probabilistic", 3, (50,))  # compile (or load) the numba kernels untimed
+    # compile (or load) the numba kernels untimed; the tree's 2-D run to 5,000 samples
+    # also compacts its queue (at ~4,800)
+    driver_times("probabilistic", 3, (50,))
+    driver_times("tree", 2, (5000,))
     load_before = os.getloadavg()
     header = "| dim | method | " + " | ".join(f"n ≤ {n}" for n in sizes) + " |"
     lines = [header, "|" + "---|" * (len(sizes) + 2)]

@@ -78,8 +78,9 @@ def test_the_region_count_is_kept_not_recounted():
 
 @pytest.mark.parametrize("dim", [1, 2, 3, 6])
 def test_split_box_halves_across_the_first_longest_side(dim):
-    """tree_kernels.split_box against the bisection worked out with numpy: the halves'
-    bounds, their corners copied from the parent, the mid-plane keys in corner order."""
+    """tree_kernels.split_box and set_mid_corners against the bisection worked out with
+    numpy: the halves' bounds, their corners (the parent's, the mid-plane ones in corner
+    order), the mid-plane keys in corner order."""
     rng = np.random.default_rng(dim)
     offsets = np.array(list(product((0, 1), repeat=dim)))
     for _ in range(50):
@@ -108,6 +109,14 @@ def test_split_box_halves_across_the_first_longest_side(dim):
         keys = np.where(offsets[high] == 1, hi[1], lo[1])
         keys[:, axis] = middle
         np.testing.assert_array_equal(mid_keys, keys)
+        # the mid-plane vertices: the lower half's high corners, the upper half's low ones
+        vertices = rng.integers(0, 10**6, len(keys))
+        columns = np.flatnonzero(high)
+        columns = np.concatenate([columns, columns ^ (1 << (dim - 1 - axis))])
+        tree_kernels.set_mid_corners(box_corners, 3, columns, vertices)
+        lower, upper = corners[1].copy(), corners[1].copy()
+        lower[high], upper[~high] = vertices, vertices
+        np.testing.assert_array_equal(box_corners[3:5], [lower, upper])
 
 
 def test_push_box_gains_queues_what_box_gains_and_push_queue():

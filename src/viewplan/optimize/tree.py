@@ -85,7 +85,6 @@ class TreeSearch(RegionSearch):
         # in the halves' corner rows (lower half: the corners with axis t high; upper
         # half: the same corners with it low), see tree_kernels.split_box
         self._mid_keys = np.zeros((2 ** (d - 1), d), dtype=np.int64)
-        self._mid_rows = np.repeat([0, 1], 2 ** (d - 1))
         self._mid_columns = []
         for t in range(d):
             high = np.flatnonzero(self._offsets[:, t])
@@ -199,8 +198,8 @@ class TreeSearch(RegionSearch):
         if axis < 0:
             return
         middle = [self._vertex(key) for key in map(tuple, self._mid_keys.tolist())]
-        self._box_corners[first : first + 2][self._mid_rows, self._mid_columns[axis]] = (
-            middle + middle
+        tree_kernels.set_mid_corners(
+            self._box_corners, first, self._mid_columns[axis], np.array(middle)
         )
         self._n_boxes = first + 2
         self._wait([first, first + 1], middle)

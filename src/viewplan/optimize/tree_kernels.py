@@ -1,8 +1,9 @@
 """Compiled (numba) steps of the 2^d-tree search (:mod:`viewplan.optimize.tree`).
 
-A sample of the tree costs one bisection (:func:`split_box`) and the scoring of the
-boxes it completes (:func:`push_box_gains`); each is one call here instead of a few
-dozen numpy calls on rows of 2-64 numbers. Boxes are integer boxes ``[lo, hi]`` on the
+A sample of the tree costs one bisection (:func:`split_box`, then
+:func:`set_mid_corners` once the mid-plane corners are looked up) and the scoring of the
+boxes it completes (:func:`push_box_gains`): a few calls here instead of a few dozen
+numpy calls on rows of 2-64 numbers. Boxes are integer boxes ``[lo, hi]`` on the
 grid of ``2**GRID_BITS`` steps a side, their corners numbered as the rows of
 ``itertools.product((0, 1), repeat=d)``: corner ``c`` takes ``hi[t]`` along axis ``t``
 when bit ``d - 1 - t`` of ``c`` is set, else ``lo[t]``.
@@ -69,6 +70,17 @@ def split_box(
             mid_keys[row, axis] = middle
             row += 1
     return axis
+
+
+@_compiled
+def set_mid_corners(box_corners: Array, first: int, columns: Array, vertices: Array) -> None:
+    """Set the mid-plane corners of the halves :func:`split_box` made at rows ``first``
+    and ``first + 1``: ``vertices`` (h,) go to the lower half's columns ``columns[:h]``
+    and to the upper half's ``columns[h:]``."""
+    h = vertices.shape[0]
+    for j in range(h):
+        box_corners[first, columns[j]] = vertices[j]
+        box_corners[first + 1, columns[h + j]] = vertices[j]
 
 
 @_compiled
