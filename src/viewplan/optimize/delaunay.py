@@ -507,7 +507,8 @@ class DelaunayTriangulation:
             self._n_added, self._n_removed, self._next_tag,
         ) = counters.tolist()  # fmt: skip
         self._last = int(created[-1])
-        return Insertion(vid, removed.tolist(), self._id_of[created].tolist(), created)
+        ids = range(self._n_ids - len(created), self._n_ids)  # issued in order of creation
+        return Insertion(vid, removed.tolist(), list(ids), created)
 
     def _refuse_duplicate(self, p: np.ndarray, vertex: int, gap2: float) -> None:
         """Raise if the vertex nearest to ``p`` (at squared distance ``gap2``) is ``p``."""

@@ -3,9 +3,9 @@
 :class:`~viewplan.optimize.delaunay.DelaunayTriangulation` keeps its storage in numpy
 arrays; these functions walk, grow the conflict region and retriangulate it in place, one
 insertion at a time, so an insertion costs one call (:func:`insert_point`) instead of
-~100 numpy calls on arrays of 3-30 rows. They follow the numpy code they replaced step by step (the same
-breadth-first order, rows recycled in the same order), so the triangulation, its
-simplex ids and rows are the same.
+~100 numpy calls on arrays of 3-30 rows. They follow the numpy code they replaced step
+by step (the same breadth-first order, rows recycled in the same order), so the
+triangulation, its simplex ids and rows are the same.
 
 Exactness stays in Python: where the float in-sphere filter cannot decide
 (:func:`~viewplan.optimize.predicates.insphere_filter`'s bound), :func:`grow_cavity`
