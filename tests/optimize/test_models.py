@@ -11,13 +11,17 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 from viewplan.errors import ViewplanValueError
+from viewplan.optimize import models
 from viewplan.optimize.models import (
     DENSITIES,
+    PLATEAU_BELOW,
+    PLATEAU_ON,
     RankTable,
     VariationModel,
     edge_scale,
     empirical_rank,
     expected_gain,
+    plateau_level,
     robust_scale,
     robust_scale_of_sorted,
     variation_scale,
@@ -284,10 +288,13 @@ def test_edge_scale_by_hand():
     assert edge_scale(np.zeros((0, 2)), np.zeros(0), 0.5) == 0.0
 
 
-def test_rank_model_takes_its_scale_from_neighbouring_ordinary_values():
+def test_rank_model_takes_its_scale_from_neighbouring_ordinary_values(monkeypatch):
     # five samples on a line, values increasing: ranks 0, 1/4, ..., 1; each edge joins
     # rank neighbours 1/4 apart over a length 1/4 (L = 1, nu = 1): F = 1. The edge to
     # the censored sample (1e4) is left out; F is unchanged by squaring the values.
+    # (The plateau test asks for more values below and on a plateau: relaxed here.)
+    monkeypatch.setattr(models, "PLATEAU_BELOW", 4)
+    monkeypatch.setattr(models, "PLATEAU_ON", 1)
     x = np.array([0.0, 0.25, 0.5, 0.75, 1.0, 0.1])
     pairs = np.array([[0, 1], [1, 2], [2, 3], [3, 4], [0, 5]])
     lengths = np.abs(x[pairs[:, 0]] - x[pairs[:, 1]])
@@ -300,3 +307,30 @@ def test_rank_model_takes_its_scale_from_neighbouring_ordinary_values():
     fixed = VariationModel(1, nu=1.0, L=1.0, F=0.3)
     fixed.refresh(values, (pairs, lengths))
     assert fixed.F == 0.3
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    ordinary=st.lists(st.floats(0.5, 20.0), min_size=PLATEAU_BELOW, max_size=40).filter(
+        lambda v: max(v) > min(v)
+    ),
+    soft=st.lists(st.floats(0.0, 1e4), min_size=PLATEAU_ON, max_size=40),
+)
+def test_a_penalty_plateau_beside_ordinary_values_is_found(ordinary, soft):
+    # Camera badness: ordinary values in [0.5, 20], infeasible poses 1e4 + a soft term in
+    # [0, 1e4]. The jump to the plateau, >= 1e4 - 20, is over 30 times the spread below
+    # it (< 20) and over 1/30 of the spread on it (<= 1e4); no jump among the ordinary
+    # values is (each is < 20 against a spread above of >= 1e4 - 20).
+    values = np.sort(np.concatenate([ordinary, 1e4 + np.array(soft)]))
+    assert plateau_level(values) == 1e4 + min(soft)
+
+
+def test_a_plateau_needs_enough_values_below_and_on_it():
+    ordinary = np.linspace(1.0, 2.0, PLATEAU_BELOW)
+    censored = 1e4 + np.arange(PLATEAU_ON, dtype=float)
+    assert plateau_level(np.concatenate([ordinary, censored])) == 1e4
+    assert plateau_level(np.concatenate([ordinary[1:], censored])) == np.inf
+    assert plateau_level(np.concatenate([ordinary, censored[1:]])) == np.inf
+    # a tight cluster of values at a minimum below a continuum is no plateau
+    cluster = 1.0 + 1e-6 * np.arange(PLATEAU_BELOW)
+    assert plateau_level(np.concatenate([cluster, np.linspace(2.0, 100.0, 20)])) == np.inf

@@ -9,11 +9,13 @@ import numpy as np
 import pytest
 
 from viewplan.errors import ViewplanValueError
-from viewplan.optimize import Status, get_method, minimize, probabilistic
+from viewplan.optimize import Status, get_method, minimize, models, probabilistic
+from viewplan.optimize.models import plateau_level
 from viewplan.optimize.probabilistic import simplex_candidates
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 from functions import FUNCTIONS  # noqa: E402
+from heldout_functions import HELDOUT  # noqa: E402
 
 REGION_SEARCHES = ["probabilistic", "tree"]
 BRANIN_BOX = [(-5.0, 10.0), (0.0, 15.0)]
@@ -122,21 +124,48 @@ def test_batch_ask_returns_distinct_points_in_the_box(method):
     assert len(np.unique(seen, axis=0)) == len(seen)
 
 
+def edge_of_plateau(x):
+    """1 + |x - (0.7, 0.3)|^2 where x0 <= 0.6, else infeasible (1e4 + a soft term): the
+    minimum 1.01 lies on the plateau's edge, at (0.6, 0.3)."""
+    return 1.0 + (x[0] - 0.7) ** 2 + (x[1] - 0.3) ** 2 if x[0] <= 0.6 else 1e4 + x[0]
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_a_minimum_on_the_edge_of_the_plateau_is_found(seed):
-    # 1 + |x - (0.7, 0.3)|^2 where x0 <= 0.6, else infeasible (1e4 + a soft term): the
-    # minimum 1.01 lies on the plateau's edge, at (0.6, 0.3). Simplices across the edge
-    # have censored vertices; folded into the interpolant (as the worst ordinary value)
-    # they hid it: 300 evaluations ended 1.5e-3 above it on seeds 0-4.
-    def fun(x):
-        return 1.0 + (x[0] - 0.7) ** 2 + (x[1] - 0.3) ** 2 if x[0] <= 0.6 else 1e4 + x[0]
-
-    result = minimize(fun, [(0, 1), (0, 1)], "probabilistic", max_evals=150, rng=seed,
-                      polish=False)  # fmt: skip
+    # Simplices across the edge have censored vertices; folded into the interpolant (as
+    # the worst ordinary value) they hid it: 300 evaluations ended 1.5e-3 above it on
+    # seeds 0-4. (The plateau is found after 27-32 samples, once 7 ordinary and 6
+    # censored values are in.)
+    driver = get_method("probabilistic")([(0, 1), (0, 1)], rng=seed, polish=False)
+    result = driver.run(edge_of_plateau, max_evals=300)
     assert result.fun - 1.01 < 1e-3
+    # the plateau is found: it starts at 1e4 + x0 of a censored sample, x0 in (0.6, 1]
+    assert 1e4 + 0.6 < driver.model.plateau <= 1e4 + 1.0
 
 
-def test_a_censored_vertex_stands_in_between_the_near_value_and_the_simplexs_mean():
+@pytest.mark.parametrize("name", sorted({**FUNCTIONS, **HELDOUT}))
+def test_no_plateau_is_found_on_continuous_test_functions(name):
+    # The Jones and held-out functions are continuous: no value level is set apart from
+    # the others. Some have heavy upper tails (box corners of Beale or six-hump camel
+    # 70-500 times the spread of the lowest values above them after the first samples)
+    # or flat stretches (Easom, Michalewicz, Shekel's foxholes); no prefix of the
+    # values the model sees (the whole design, 2^d corners and the centre, then each
+    # of the first 50 samples) shows a plateau.
+    function = {**FUNCTIONS, **HELDOUT}[name]
+    design = 2 ** len(function.bounds) + 1
+    for seed in range(3):
+        result = minimize(lambda x: float(function.fun(x)), function.bounds, "probabilistic",
+                          max_evals=design + 50, rng=seed, polish=False)  # fmt: skip
+        values = np.array([f for _, f in result.history])
+        for n in range(design, len(values) + 1):
+            assert plateau_level(np.sort(values[:n])) == np.inf, (seed, n)
+
+
+def test_a_censored_vertex_stands_in_between_the_near_value_and_the_simplexs_mean(monkeypatch):
+    # (The plateau test asks for more values below and on a plateau: relaxed here to
+    # this five-point design.)
+    monkeypatch.setattr(models, "PLATEAU_BELOW", 4)
+    monkeypatch.setattr(models, "PLATEAU_ON", 1)
     # The design of [0, 1]^2: corners and centre, corner (1, 0) on the plateau. The
     # triangle (0, 0), (1, 0), centre proposes the midpoint (0.5, 0) of its corner edge
     # (weights 1/2, 1/2, 0; dx = 1/2). Ranks of the ordinary values 1, 2, 3, 4: 0, 1/3,

@@ -36,7 +36,9 @@ from viewplan.optimize import region_kernels
 DENSITIES = ("linexp", "exponential", "gaussian")
 TRANSFORMS = ("rank", "cap")
 RANK_F = 0.3  # function scale on the rank scale [0, 1] (chosen by measurement)
-PLATEAU_GAP = 10.0  # a jump this many times the spread below it starts a plateau
+PLATEAU_GAP = 30.0  # a jump this many times the spread below it starts a plateau ...
+PLATEAU_BELOW = 7  # ... with at least this many ordinary values below it ...
+PLATEAU_ON = 6  # ... and this many values on it
 
 _SQRT_HALF_PI = math.sqrt(math.pi / 2.0)
 _INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
@@ -191,20 +193,30 @@ def plateau_level(v: np.ndarray) -> float:
     1e4 + a soft term) among the sorted finite values ``v`` (n,), or ``inf`` when
     there is none (infinite values, left out of ``v``, are always censored).
 
-    The plateau starts at the first ``v[k]`` (k >= 4) whose jump from ``v[k-1]``
+    The plateau starts at the first ``v[k]`` with ``k >= PLATEAU_BELOW`` ordinary values
+    below it and ``n - k >= PLATEAU_ON`` values on it whose jump from ``v[k-1]``
     exceeds ``PLATEAU_GAP`` times the whole spread below it, ``v[k-1] - v[0] > 0``, and
     ``1 / PLATEAU_GAP`` times the spread above it, ``v[-1] - v[k]``: values that far
     above every ordinary one, and close together in comparison, carry no information on
     how good the ordinary values are. A heavy upper tail (Goldstein-Price) has no such
     gap, nor has a tight cluster of samples at a minimum below a continuum of values.
+    The counts keep a continuous function's heavy tail or flat stretch from passing for
+    a plateau while few samples span it: after the search's design and first samples the
+    box corners of Beale (~1.7e5 against < 500), six-hump camel or Michalewicz stand
+    70-500 times the spread of the lowest four to six values above them, as the camera's
+    1e4 plateau stands 100-545 times above its first four ordinary values; no Jones or
+    held-out function shows a plateau by this test in its first 50 samples, while the
+    camera plateaus keep a jump of 77-140 times the spread below over 1,000 samples
+    (docs/algorithm.md).
     """
-    if v.size < 5:
+    if v.size < PLATEAU_BELOW + PLATEAU_ON:
         return math.inf
     below = v[:-1] - v[0]
     jump = np.diff(v)
     above = v[-1] - v[1:]
     gap = (below > 0.0) & (jump > PLATEAU_GAP * below) & (PLATEAU_GAP * jump > above)
-    gap[:3] = False
+    gap[: PLATEAU_BELOW - 1] = False  # gap[i]: the plateau would start at v[i + 1]
+    gap[v.size - PLATEAU_ON :] = False
     first = np.flatnonzero(gap)
     return float(v[first[0] + 1]) if first.size else math.inf
 
@@ -352,11 +364,12 @@ class VariationModel:
 
     ``F``, the cap or rank levels, and the effective ``f_min`` are estimated from the
     observed values and *frozen*: :meth:`refresh` re-estimates them and reports whether
-    they moved enough (``F`` by more than a factor 1.25, ``f_min`` switching, or the
-    sample count doubling) that every region must be re-scored. Between refreshes the
-    model is fixed, so a region's expected gain can only fall as ``f_best`` falls and
-    queue keys are exact upper bounds; re-scoring at a refresh (O(regions), vectorised)
-    is amortised because the estimates settle as data come in.
+    they moved enough (``F`` by more than a factor 1.25, ``f_min`` switching, the
+    sample count doubling, or a plateau appearing or vanishing) that every region must
+    be re-scored. Between refreshes the model is fixed, so a region's expected gain can
+    only fall as ``f_best`` falls and queue keys are exact upper bounds; re-scoring at a
+    refresh (O(regions), vectorised) is amortised because the estimates settle as data
+    come in.
 
     Parameters
     ----------
@@ -462,6 +475,7 @@ class VariationModel:
             not (0.8 * self.F <= F <= 1.25 * self.F)
             or f_min != self.f_min
             or values.size >= 2 * self._count
+            or math.isfinite(plateau) != math.isfinite(self.plateau)
         )
         if moved:
             self.F, self.spread, self.cap, self.f_min = F, spread, cap, f_min
