@@ -31,6 +31,23 @@ def test_pops_come_out_in_heapq_order(pushed):
     assert queue.head(owner, 0, take=True)[0] == EMPTY
 
 
+@given(entries)
+@settings(max_examples=40, deadline=None)
+def test_pop_after_a_peek_takes_what_a_taking_head_takes(pushed):
+    """RegionQueue.pop after head(take=False) found the top: the queue pops the rest in
+    heapq order, as after head(take=True)."""
+    queue, reference = RegionQueue(), []
+    owner = np.arange(6, dtype=np.int64)
+    for gain, region, stamp in pushed:
+        queue.push(np.array([gain]), np.array([region]), np.array([region]), stamp, 0.0)
+        heapq.heappush(reference, (-gain, region, stamp))
+    while reference:
+        key, region, stamp = heapq.heappop(reference)
+        assert queue.head(owner, stamp, take=False)[:3] == (FOUND, -key, region)
+        queue.pop()
+        assert len(queue) == len(reference)
+
+
 def test_dead_and_pruned_regions_never_come_out_and_stale_ones_come_back():
     queue = RegionQueue()
     owner = np.array([0, -1, 2, 3], dtype=np.int64)  # region 1 is dead

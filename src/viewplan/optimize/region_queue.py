@@ -195,6 +195,11 @@ class RegionQueue:
         )
         return status, gain, region, row
 
+    def pop(self) -> None:
+        """Remove the top entry: the one a :meth:`head` (``take`` False) has just found
+        exact and alive, nothing pushed or popped since."""
+        self.size = _pop(self._keys, self._ints, self.size)
+
     @property
     def stale(self) -> Array:
         """(STALE_BATCH, 2) int64: the (region, row) pairs of the last STALE head."""

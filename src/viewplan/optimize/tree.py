@@ -79,6 +79,7 @@ class TreeSearch(RegionSearch):
         self._waiting_on: dict[int, list[int]] = {}
         self._n_waiting = 0
         self._ready: list[int] = []  # boxes whose last corner has just become known
+        self._peeked: tuple[float, int, int] | None = None  # see _pop_top
         self._unit_low = self._low.tolist()  # box coordinates as Python floats
         self._unit_width = (self._high - self._low).tolist()
         # a bisection across axis t: the mid-plane keys, and where their vertex ids go
@@ -232,6 +233,18 @@ class TreeSearch(RegionSearch):
         scale, low, width = 2.0**GRID_BITS, self._unit_low, self._unit_width
         return [a + (k / scale) * w for k, a, w in zip(key, low, width, strict=True)]
 
+    def _pop_top(self, take: bool = True) -> tuple[float, int, int] | None:
+        """:meth:`RegionSearch._pop_top`; the top that the peek (``take`` False) at the
+        end of the last tell found is popped without reading the queue again."""
+        peeked, self._peeked = self._peeked, None
+        if take and peeked is not None:
+            self._queue.pop()
+            return peeked
+        top = super()._pop_top(take)
+        if not take:
+            self._peeked = top
+        return top
+
     def _told_key(self, point: list[float]) -> tuple[int, ...]:
         """The grid key of a point told without its tag: its rounded grid coordinates
         (:func:`_grid_key`); when no awaited corner has them (far from the origin the
@@ -260,6 +273,7 @@ class TreeSearch(RegionSearch):
         return known
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
+        self._peeked = None  # the queue changes
         points = xs.tolist() if None in tags else tags  # points only for untagged ones
         missing = self._box_missing
         for tag, point, value in zip(tags, points, fs.tolist(), strict=True):
@@ -268,13 +282,14 @@ class TreeSearch(RegionSearch):
                 self._awaiting.discard(key)
                 vertex = self._vertex_of[key]
                 self._vertex_f[vertex] = value
-                self._m_count = min(self._m_count, vertex)  # its model value is stale
+                if vertex < self._m_count:  # its model value is stale
+                    self._m_count = vertex
                 for box in self._waiting_on.pop(vertex):
                     missing[box] -= 1
                     if not missing[box]:
                         self._ready.append(box)
         complete = self._collect_complete()
-        if not self._observe(fs):
+        if not self._observe(fs) and complete:
             self._enqueue(complete)
         if not self._n_waiting:
             self._check_converged()
