@@ -193,3 +193,16 @@ def test_best_simplex_pops_what_the_python_loop_pops():
         assert got == RegionSearch._pop_top(twin, take)  # queue.head + numpy re-scoring
     for got, want in zip(driver._queue.entries(), twin._queue.entries(), strict=True):
         np.testing.assert_array_equal(np.sort(got), np.sort(want))
+
+
+def test_unit_points_are_numpy_to_unit_and_clip_bit_for_bit():
+    rng = np.random.default_rng(5)
+    bounds = np.array([[-2.0, 3.0], [0.0, 1e-3], [1e10, 1e10 + 1.0]])
+    xs = bounds[:, 0] + (bounds[:, 1] - bounds[:, 0]) * rng.uniform(-0.2, 1.2, (500, 3))
+    xs[:20] = bounds[:, 0]  # on the lower face
+    xs[20:40] = bounds[:, 1]
+    xs[40, 1], xs[41, 0] = -0.0, np.nan
+    low, high = bounds[:, 0], bounds[:, 1]
+    want = np.minimum(np.maximum((xs - low) / (high - low), 0.0), 1.0)
+    got = region_kernels.unit_points(xs, bounds)
+    np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))  # signed zeros too

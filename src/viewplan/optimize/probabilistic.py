@@ -628,7 +628,13 @@ class DelaunaySearch(RegionSearch):
             return self._hand_out(self._design[pending], [("design", i) for i in pending])
         if n > 1 and self.batch_rule in ("believer", "liar"):
             return self._ask_fantasised(n)
-        best = self._best_regions(n)
+        if n == 1:  # _best_regions(1), without its batch bookkeeping
+            top = self._pop_top()
+            if top is not None:
+                self.max_gain = top[0]
+            best = [] if top is None else [top[1:]]
+        else:
+            best = self._best_regions(n)
         self._set_aside.extend(best)  # re-queued on tell if they survive it
         kept: list[int] = []
         kept_sids: list[int] = []
@@ -717,7 +723,7 @@ class DelaunaySearch(RegionSearch):
         settled: list[int] = []
         kind: str | None
         index: Any
-        units = np.minimum(np.maximum(self.to_unit(xs), 0.0), 1.0)  # np.clip's
+        units = region_kernels.unit_points(xs, self.bounds)
         for unit, value, tag in zip(units, fs.tolist(), tags, strict=True):
             kind, index = (None, None) if tag is None else tag[:2]
             if kind == "fantasy":  # already a vertex: the true value replaces the fantasy

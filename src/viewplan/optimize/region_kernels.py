@@ -319,6 +319,25 @@ def jittered_candidates(
 
 
 @_compiled
+def unit_points(xs: Array, bounds: Array) -> Array:
+    """Box points ``xs`` (k, d) in the unit cube of the box ``bounds`` (d, 2), clipped
+    to it: ``np.minimum(np.maximum(to_unit(bounds, xs), 0.0), 1.0)`` with numpy's
+    arithmetic and its rules (NaN kept, -0.0 to 0.0)."""
+    k, d = xs.shape
+    out = np.empty((k, d))
+    for i in range(k):
+        for t in range(d):
+            low = bounds[t, 0]
+            unit = (xs[i, t] - low) / (bounds[t, 1] - low)
+            if not (unit > 0.0 or unit != unit):  # np.maximum(unit, 0.0)
+                unit = 0.0
+            if not (unit < 1.0 or unit != unit):  # np.minimum(unit, 1.0)
+                unit = 1.0
+            out[i, t] = unit
+    return out
+
+
+@_compiled
 def edge_lengths(points: Array, pairs: Array, out: Array) -> None:
     """``out[i]`` the length of edge ``pairs[i]`` (k, 2) between ``points`` (n, d):
     ``np.linalg.norm(points[a] - points[b])``'s arithmetic (squares summed in order)."""

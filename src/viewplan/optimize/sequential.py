@@ -35,7 +35,8 @@ class SequentialOptimizer(Optimizer):
         self._batch_no = 0
         self._batch = self._next_batch(None)
         self._handed_out = 0
-        self._values = np.full(len(self._batch), np.nan)  # told values of the batch
+        self._values = np.empty(len(self._batch))  # told values of the batch
+        self._told = 0  # how many of them (each point is told once: tell takes it by id)
 
     # -- what a driver writes -------------------------------------------------
     def _search(self) -> Search:
@@ -82,10 +83,11 @@ class SequentialOptimizer(Optimizer):
         for tag, value in zip(tags, fs.tolist(), strict=True):
             if tag is not None and tag[0] == self._batch_no:  # other points: history only
                 self._values[tag[1]] = value
-        if not np.isnan(self._values).any():
-            values, self._handed_out = self._values, 0
+                self._told += 1
+        if self._told == len(self._values):
+            values, self._handed_out, self._told = self._values, 0, 0
             self._batch = self._next_batch(values)
-            self._values = np.full(len(self._batch), np.nan)
+            self._values = np.empty(len(self._batch))
 
 
 class MultiStart(SequentialOptimizer):
