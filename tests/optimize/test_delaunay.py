@@ -611,3 +611,32 @@ def test_jump_starts_at_a_simplex_of_the_nearest_sampled_vertex(d):
             dt._id_of[dt._vertex_simplex[nearest]] < 0 and row == dt._last
         )
         assert dt._id_of[row] >= 0
+
+
+def test_vertex_beyond_the_walks_slack_is_refused_as_a_duplicate():
+    # 0.0 lies within the walk's barycentric slack of the interval [7.5e-4, 7.9e7], so
+    # the walk may end there; no simplex is in conflict with a vertex, and the search
+    # must report the duplicate (it raised "triangulation corrupt")
+    dt = DelaunayTriangulation([0.0], [1e8])
+    for x in (78844271.39535505, 0.00075212, 91724926.79286486):
+        last = dt.insert([x])
+    with pytest.raises(ViewplanValueError, match="duplicates vertex 0"):
+        dt.insert([0.0], hint=last.created[-1])
+    assert_valid(dt)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), d=st.integers(1, 3), scale=st.sampled_from([1e-3, 1, 1e8]))
+def test_every_vertex_is_refused_from_every_start(seed, d, scale):
+    rng = np.random.default_rng(seed)
+    dt = DelaunayTriangulation(np.zeros(d), np.full(d, scale))
+    points = rng.random((12, d)) * rng.choice([1.0, 1e-6, 1e-11], (12, 1))
+    for point in scale * points:
+        if np.linalg.norm(dt.points - point, axis=1).min() > 1e-12 * scale * math.sqrt(d):
+            dt.insert(point)
+    sids = dt.alive_simplices()
+    for v in range(dt.n_points):
+        for hint in (None, int(sids[0]), int(sids[-1])):
+            with pytest.raises(ViewplanValueError, match="duplicates"):
+                dt.insert(dt.points[v].copy(), hint=hint)
+    assert_valid(dt)

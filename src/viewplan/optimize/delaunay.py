@@ -547,6 +547,10 @@ class DelaunayTriangulation:
         hits = rows[self._in_conflict(p, rows)]
         if hits.size:
             return int(hits[0])
+        # A simplex holding p in its closed hull is in conflict unless p is its vertex.
+        gaps = ((self._points[: self.n_points] - p) ** 2).sum(axis=1)
+        nearest = int(np.argmin(gaps))
+        self._refuse_duplicate(p, nearest, float(gaps[nearest]))
         raise RuntimeError(f"no simplex in conflict with {p.tolist()}: triangulation corrupt")
 
     def _grow_cavity(self, p: np.ndarray, start: int) -> np.ndarray:
@@ -582,9 +586,10 @@ class DelaunayTriangulation:
                     self._verdict[row] = self._exact_conflict(p, row)
                 self._verdict_stamp[rows] = self._exact_stamp
                 continue  # from scratch with new marks: same order as without the stop
-            # NO_SEED: the walk ended just beside the cavity
+            # NO_SEED: the walk ended just beside the cavity (or, within its slack, beside
+            # the vertex p duplicates: the tested rows hold the simplices around it)
             self._refuse_duplicate(p, *kernels.nearest_vertex(
-                self._points, self._vertices, np.array([start]), 1, p
+                self._points, self._vertices, rows, len(rows), p
             ))  # fmt: skip
             seed, seeded = self._conflict_seed(p, rows), True
             self._stamp -= 2  # keep the marks of the tested rows
