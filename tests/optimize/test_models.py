@@ -18,12 +18,10 @@ from viewplan.optimize.models import (
     PLATEAU_ON,
     RankTable,
     VariationModel,
-    edge_scale,
     empirical_rank,
     expected_gain,
     plateau_level,
     robust_scale,
-    robust_scale_of_sorted,
     variation_scale,
 )
 from viewplan.optimize.region_kernels import edge_rank_scale
@@ -35,6 +33,21 @@ def unnormalised_density(density, f_lin, mu, f_min):
     if density in ("linexp", "exponential"):
         return lambda f: math.exp(-abs(f - f_lin) / mu)
     return lambda f: math.exp(-0.5 * ((f - f_lin) / mu) ** 2)
+
+
+def sorted_finite(values) -> np.ndarray:
+    """What a model refresh hands :func:`robust_scale`: the finite values, sorted."""
+    values = np.asarray(values, dtype=float)
+    return np.sort(values[np.isfinite(values)])
+
+
+def edge_scale(ends: np.ndarray, lengths: np.ndarray, nu: float) -> float:
+    """The numpy definition of the edge scale (the reference for the compiled
+    ``edge_rank_scale``): the median of ``|f_i - f_j| / length**nu`` over edges with
+    values ``ends`` (k, 2) and lengths over L ``lengths`` (k,) > 0; 0 for no edge."""
+    if lengths.size == 0:
+        return 0.0
+    return float(np.median(np.abs(ends[:, 0] - ends[:, 1]) / lengths**nu))
 
 
 def gain_by_quadrature(density, f_lin, mu, f_best, f_min):
@@ -136,13 +149,14 @@ def test_variation_scale_is_the_power_law():
 
 
 def test_robust_scale_by_hand():
-    F, cap = robust_scale(np.array([0.0, 1.0, 2.0, 3.0, 4.0, np.inf]))
+    F, cap = robust_scale(sorted_finite([0.0, 1.0, 2.0, 3.0, 4.0, np.inf]))
     # finite values 0..4: q25 = 1, q75 = 3 -> cap = 3 + 3 * 2, F = max(2 / 1.349, 4 / 4)
     assert cap == 9.0
     assert pytest.approx(2 / 1.349) == F
     assert robust_scale(np.full(5, 7.0)) == (0.0, 7.0)
+    assert robust_scale(sorted_finite([np.inf])) == (0.0, math.inf)
     # tied penalties make the IQR 0; the range floor keeps F positive
-    F, cap = robust_scale(np.array([1.0, 1e4, 1e4, 1e4, 1e4]))
+    F, cap = robust_scale(sorted_finite([1e4, 1.0, 1e4, 1e4, 1e4]))
     assert cap == 1e4 and pytest.approx((1e4 - 1.0) / 4) == F
 
 
@@ -244,16 +258,15 @@ def test_bad_model_options(bad):
         max_size=40,
     )
 )
-def test_robust_scale_of_sorted_values_is_numpy_quantiles_bit_for_bit(values):
-    finite = np.sort(np.array(values)[np.isfinite(values)])
+def test_robust_scale_is_numpy_quantiles_bit_for_bit(values):
+    finite = sorted_finite(values)
     if finite.size == 0:
         return
     q25, q75 = np.quantile(finite, [0.25, 0.75])  # the numpy reference
     cap = float(q75 + 3.0 * (q75 - q25))
     capped = np.minimum(finite, cap)
     F = float(max((q75 - q25) / 1.349, 0.25 * float(capped.max() - capped.min())))
-    assert robust_scale_of_sorted(finite) == (F, cap)
-    assert robust_scale(np.array(values)) == (F, cap)
+    assert robust_scale(finite) == (F, cap)
 
 
 @pytest.mark.parametrize("nu", [0.5, 1.0, 0.37])

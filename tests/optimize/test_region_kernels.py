@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 
-from viewplan.optimize import get_method, region_kernels
+from viewplan.optimize import region_kernels
 from viewplan.optimize.models import RankTable, expected_gain
 from viewplan.optimize.probabilistic import (
     FLAT_CONDITION,
@@ -18,6 +18,7 @@ from viewplan.optimize.probabilistic import (
 )
 from viewplan.optimize.tree import TreeSearch
 
+from .driving import driven
 from .test_candidates import degenerate_simplices
 
 
@@ -92,10 +93,7 @@ def bumpy(x: np.ndarray) -> float:
 
 def asked_points(monkeypatch, compiled: bool, dim: int, batch: int, **options) -> np.ndarray:
     monkeypatch.setattr(DelaunaySearch, "compiled", compiled)
-    driver = get_method("probabilistic")([(0.0, 1.0)] * dim, rng=3, **options)
-    while len(driver.history) < 300:
-        asked = driver.ask(batch)
-        driver.tell(asked, [bumpy(x) for x in asked.x])
+    driver = driven("probabilistic", dim, bumpy, 300, batch=batch, rng=3, **options)
     return np.array([x for x, _ in driver.history])
 
 
@@ -116,10 +114,7 @@ def test_a_run_asks_the_points_of_the_numpy_reference_path(monkeypatch, dim, bat
 
 def tree_points(monkeypatch, compiled: bool, dim: int, **options) -> np.ndarray:
     monkeypatch.setattr(TreeSearch, "compiled", compiled)
-    driver = get_method("tree")([(0.0, 1.0)] * dim, rng=0, **options)
-    while len(driver.history) < 400:
-        asked = driver.ask(3)
-        driver.tell(asked, [bumpy(x) for x in asked.x])
+    driver = driven("tree", dim, bumpy, 400, batch=3, **options)
     return np.array([x for x, _ in driver.history])
 
 
@@ -134,10 +129,7 @@ def test_the_tree_asks_the_points_of_the_numpy_reference_path_bit_for_bit(
 
 
 def test_box_gains_equal_the_numpy_gains_of_the_boxes():
-    driver = get_method("tree")([(0.0, 1.0)] * 3, rng=0, polish=False)
-    while len(driver.history) < 200:
-        asked = driver.ask(1)
-        driver.tell(asked, [bumpy(x) for x in asked.x])
+    driver = driven("tree", 3, bumpy, 200, polish=False)
     boxes = driver._alive_regions()
     f_lin, dx = driver._region_inputs(boxes)
     want = driver.model.gain(f_lin, dx, driver._region_best)
@@ -182,10 +174,8 @@ def test_rank_table_levels_equal_numpy_unique():
 
 
 def test_best_simplex_pops_what_the_python_loop_pops():
-    driver = get_method("probabilistic")([(0.0, 1.0)] * 2, rng=1, polish=False)
-    while len(driver.history) < 200:
-        asked = driver.ask(1)
-        driver.tell(asked, [bumpy(x) for x in asked.x])
+    driver = driven("probabilistic", 2, bumpy, 200, rng=1, polish=False)
+    assert driver.compiled and driver._unmixed_code() is not None  # the compiled path
     driver._stamp += 1  # every key stale: each head is re-scored on the way
     twin = copy.deepcopy(driver)
     for take in [False] + [True] * 60:
@@ -206,3 +196,23 @@ def test_unit_points_are_numpy_to_unit_and_clip_bit_for_bit():
     want = np.minimum(np.maximum((xs - low) / (high - low), 0.0), 1.0)
     got = region_kernels.unit_points(xs, bounds)
     np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))  # signed zeros too
+
+
+@pytest.mark.parametrize("dim, batch", [(2, 1), (3, 3)])
+def test_new_simplices_are_queued_as_the_python_path_queues_them(monkeypatch, dim, batch):
+    """A tell's one compiled call (``_queue_new``: geometry, gains, pushes) leaves the
+    driver as the Python path (``_add_geometry`` + ``_enqueue``) does: same asks, same
+    queue entries, same per-simplex geometry."""
+    fast = driven("probabilistic", dim, bumpy, 300, batch=batch, polish=False)
+    assert fast._unmixed_code() is not None  # the compiled path was open to it
+    monkeypatch.setattr(DelaunaySearch, "_queue_new", lambda self, *args: False)
+    slow = driven("probabilistic", dim, bumpy, 300, batch=batch, polish=False)
+    for (x, f), (x_slow, f_slow) in zip(fast.history, slow.history, strict=True):
+        np.testing.assert_array_equal(x, x_slow)  # the same points and values, in order
+        assert f == f_slow
+    for got, want in zip(fast._queue.entries(), slow._queue.entries(), strict=True):
+        np.testing.assert_array_equal(got, want)
+    alive = fast.tri.alive_simplices()
+    rows = fast.tri.rows_of(np.asarray(alive, dtype=np.int64))
+    for name in ("_sx_verts", "_sx_weights", "_sx_dx", "_sx_cand"):
+        np.testing.assert_array_equal(getattr(fast, name)[rows], getattr(slow, name)[rows])

@@ -11,6 +11,8 @@ from viewplan.optimize import get_method, minimize, region_kernels, tree_kernels
 from viewplan.optimize.region_queue import RegionQueue
 from viewplan.optimize.tree import GRID_BITS
 
+from .driving import driven
+
 
 def sphere(x):
     return float(np.sum((x - 0.3) ** 2))
@@ -120,10 +122,7 @@ def test_split_box_halves_across_the_first_longest_side(dim):
 
 
 def test_push_box_gains_queues_what_box_gains_and_push_queue():
-    driver = get_method("tree")([(0.0, 1.0)] * 3, rng=0, polish=False)
-    while len(driver.history) < 300:
-        asked = driver.ask(1)
-        driver.tell(asked, [sphere(x) for x in asked.x])
+    driver = driven("tree", 3, sphere, 300, polish=False)
     boxes = driver._alive_regions()
     arguments = driver._gain_arguments()
     gains = np.empty(len(boxes))

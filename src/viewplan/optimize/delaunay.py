@@ -26,8 +26,9 @@ Speed
 The jump, the walk, the conflict-region search and the retriangulation run as compiled
 kernels (:mod:`viewplan.optimize.delaunay_kernels`, numba) on these arrays, in one call
 an insertion (:func:`~viewplan.optimize.delaunay_kernels.insert_point`) unless an array
-must grow first; the exact predicates stay here, in Python, for the rare cases the float
-filter cannot decide.  Memory: per storage row (the peak number of alive simplices)
+must grow, the id table be compacted or the edge log merged first; the exact
+predicates stay here, in Python, for the rare cases the float filter cannot decide.
+Memory: per storage row (the peak number of alive simplices)
 (d+1) * 8 bytes of vertices and neighbours, (d+2) * 8 of sphere, d*d*8 of walking
 transform (d <= 4) and 8 * 7 of flags and scratch; per vertex (d + 3) * 8; per edge
 8 bytes of sorted key, and as much again at most in the logs of changes since the last
@@ -460,8 +461,8 @@ class DelaunayTriangulation:
                 raise ViewplanValueError(f"point must be {self.dim} finite numbers, got {point!r}")
             raise ViewplanValueError(f"point {p.tolist()} lies outside the box")
         if status == kernels.DUPLICATE:  # (its gap is within the tolerance)
-            self._refuse_duplicate(p, vertex, 0.0)
-        if status == kernels.NEEDS_ROOM:
+            self._refuse_duplicate(p, vertex, 0.0)  # raises
+        elif status == kernels.NEEDS_ROOM:
             cavity = self._cavity[:count].copy()
         else:  # the exact or rounding cases, step by step (the same cavity)
             cavity = self._grow_cavity(p, self._locate_row(p, hint))

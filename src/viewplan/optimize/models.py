@@ -221,53 +221,23 @@ def plateau_level(v: np.ndarray) -> float:
     return float(v[first[0] + 1]) if first.size else math.inf
 
 
-def edge_scale(ends: np.ndarray, lengths: np.ndarray, nu: float) -> float:
-    """Hoelder scale ``F`` of ``|f_i - f_j| <= F (|x_i - x_j| / L) ** nu`` typical of
-    neighbouring samples: the median of ``|f_i - f_j| / (length / L) ** nu``.
-
-    Parameters
-    ----------
-    ends : (k, 2) float, the values at both ends of k edges (model units).
-    lengths : (k,) float > 0, the edges' lengths over the length scale ``L``.
-    nu : the volatility index.
-
-    Returns
-    -------
-    float >= 0 (0 for no edge, or when most neighbours are equal).
-
-    :meth:`VariationModel.refresh` takes it of the ranks of neighbouring values, in
-    one compiled pass (:func:`~viewplan.optimize.region_kernels.edge_rank_scale`).
-    """
-    if lengths.size == 0:
-        return 0.0
-    return float(np.median(np.abs(ends[:, 0] - ends[:, 1]) / lengths**nu))
-
-
-def robust_scale(values: np.ndarray) -> tuple[float, float]:
-    """Function scale ``F`` and value cap from observed values (a model refresh).
+def robust_scale(finite: np.ndarray) -> tuple[float, float]:
+    """Function scale ``F`` and value cap from the sorted finite values ``finite`` (n,)
+    (a model refresh; infinite values are left out).
 
     ``cap = q75 + 3 * IQR`` (Tukey's far-out fence; infinities and huge penalties are
     clipped to it so they do not poison the interpolant). ``F = max(IQR / 1.349,
     (max - min) / 4)`` of the capped values: a Gaussian-consistent spread, floored by
     the range so that it is positive whenever the values are not all equal (ties among
     penalties make the IQR 0) and does not collapse as samples crowd into one basin
-    (benchmarks/results/tuning.md). All values equal:
-    ``F = 0`` (no variation is expected).
-
-    Parameters
-    ----------
-    values : (n,) float, may contain inf.
+    (benchmarks/results/tuning.md). All values equal: ``F = 0`` (no variation is
+    expected). The quantiles are ``np.quantile``'s (linear interpolation between order
+    statistics) bit for bit, without its sort.
 
     Returns
     -------
-    (F, cap) floats; ``(0.0, inf)`` when there is no finite value.
+    (F, cap) floats; ``(0.0, inf)`` when there is no value.
     """
-    return robust_scale_of_sorted(np.sort(values[np.isfinite(values)]))
-
-
-def robust_scale_of_sorted(finite: np.ndarray) -> tuple[float, float]:
-    """:func:`robust_scale` of sorted finite values (n,), without a sort: the numbers of
-    ``np.quantile``'s (linear) interpolation between order statistics, bit for bit."""
     if finite.size == 0:
         return 0.0, math.inf
     q25, q75 = _quantile_of_sorted(finite, 0.25), _quantile_of_sorted(finite, 0.75)
@@ -351,7 +321,8 @@ class VariationModel:
         the empirical distribution function of the values observed at the last refresh
         (:func:`empirical_rank`): 0 at the lowest, 1 at the highest, with ``F`` the
         Hoelder scale of neighbouring samples' ranks when the search gives their pairs
-        (:meth:`refresh`, :func:`edge_scale`; the Delaunay search does), else ``RANK_F``.
+        (:meth:`refresh`, :func:`~viewplan.optimize.region_kernels.edge_rank_scale`;
+        the Delaunay search does), else ``RANK_F``.
         Depth is replaced by order, so a deep narrow well is no more surprising than a
         shallow one and huge penalties weigh no more than the worst ordinary value
         (measured in benchmarks/results/tuning.md). Censored values
@@ -443,12 +414,13 @@ class VariationModel:
         ``neighbours``, optional: ``(pairs, lengths)``, pairs (k, 2) of indices into
         ``values`` of neighbouring samples (a triangulation's edges) and their lengths
         (k,) in unit-cube units. On the rank scale ``F`` is then estimated from them
-        (:func:`edge_scale`) instead of the fixed :data:`RANK_F`.
+        (:func:`~viewplan.optimize.region_kernels.edge_rank_scale`) instead of the fixed
+        :data:`RANK_F`.
         """
         finite = np.sort(values[np.isfinite(values)])  # one sort for plateau and ranks
         plateau = plateau_level(finite)
         ordinary = finite[: np.searchsorted(finite, plateau)]  # values < plateau, sorted
-        spread, cap = robust_scale_of_sorted(ordinary)
+        spread, cap = robust_scale(ordinary)
         if self._count and plateau == self.plateau:  # samples crowd into basins: no fall
             spread, cap = max(spread, self.spread), max(cap, self.cap)
         cap = min(cap, plateau)
@@ -458,7 +430,7 @@ class VariationModel:
         elif self.transform == "rank":
             F = RANK_F if spread > 0.0 else 0.0
             if neighbours is not None and spread > 0.0:
-                # edge_scale of the edges between ordinary values, in one compiled pass
+                # the rank scale of the edges between ordinary values, in one compiled pass
                 pairs, lengths = neighbours
                 F = region_kernels.edge_rank_scale(
                     values, pairs, lengths, plateau, ranks.distinct, ranks.padded, self.L,

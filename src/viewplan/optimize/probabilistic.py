@@ -25,6 +25,8 @@ from viewplan.optimize.models import VariationModel
 from viewplan.optimize.polish import Polish
 from viewplan.optimize.region_queue import EMPTY, FOUND, RegionQueue
 
+# what the compiled gains take after the simplices' geometry (DelaunaySearch._model_arguments)
+ModelArguments = tuple[np.ndarray, float, float, float, float, float, int]
 FLAT_CONDITION = 1e8  # edge matrices with a larger condition number count as flat
 PRUNE_FRACTION = 1e-3  # regions whose gain < this * gain_tol * F are dropped from the queue
 HEAP_COMPACT_MIN = 4096  # the queue is never compacted below this many entries
@@ -208,6 +210,9 @@ class RegionSearch(Optimizer):
 
     # -- model and queue --------------------------------------------------------
     def _gains(self, ids: np.ndarray) -> np.ndarray:
+        """Expected gains (m,) of regions ``ids`` (m,). The subclasses' compiled paths
+        (``DelaunaySearch._pop_top`` and ``_queue_new``, ``TreeSearch._enqueue``) score
+        without calling this: an override must replace them too."""
         f_lin, dx = self._region_inputs(ids)
         return self.model.gain(f_lin, dx, self._region_best)
 
@@ -248,6 +253,10 @@ class RegionSearch(Optimizer):
         gains = self._gains(ids)
         rows = self._rows_of(ids) if rows is None else rows
         self._queue.push(gains, ids, rows, self._stamp, self._prune_level())
+        self._compact_if_due()
+
+    def _compact_if_due(self) -> None:
+        """:meth:`_compact_heap` once the queue has grown past its threshold."""
         if len(self._queue) > self._compact_at:
             self._compact_heap()
 
@@ -475,32 +484,41 @@ class DelaunaySearch(RegionSearch):
         if code is None:
             out = super()._gains(ids)
         else:
-            reference, f_min = self._gain_reference()
-            model, out = self.model, np.empty(len(rows))
+            out = np.empty(len(rows))
             region_kernels.simplex_gains(
                 rows, self._sx_verts, self._sx_weights, self._sx_dx,
-                self._vertex_values(self.tri.n_points), model.F, model.L, model.nu,
-                reference, f_min, code, out,
+                *self._model_arguments(code), out,
             )  # fmt: skip
         if math.isfinite(self.model.plateau):
             self._mix_censored(rows, out)
         return out
 
+    def _unmixed_code(self) -> int | None:
+        """:meth:`_compiled_density` where no vertex can be censored (no plateau), so
+        the compiled gains are the whole score: the fast paths' condition."""
+        return None if math.isfinite(self.model.plateau) else self._compiled_density()
+
+    def _model_arguments(self, code: int) -> ModelArguments:
+        """The compiled gains' model arguments after the simplices' geometry: the
+        vertices' model values, F, L, nu, the reference level, f_min and ``code``."""
+        reference, f_min = self._gain_reference()
+        model = self.model
+        values = self._vertex_values(self.tri.n_points)
+        return values, model.F, model.L, model.nu, reference, f_min, code
+
     def _pop_top(self, take: bool = True) -> tuple[float, int, int] | None:
         """:meth:`RegionSearch._pop_top`, in one compiled call
         (:func:`region_kernels.best_simplex`) where the gains need neither numpy nor
         the censored mixture."""
-        code = self._compiled_density()
-        if code is None or math.isfinite(self.model.plateau):
+        code = self._unmixed_code()
+        if code is None:
             return super()._pop_top(take)
-        reference, f_min = self._gain_reference()
-        model, queue = self.model, self._queue
+        queue = self._queue
         keys, ints = queue.reserve(0)
         status, queue.size, gain, region, row = region_kernels.best_simplex(
             keys, ints, queue.size, self.tri.row_ids, self._stamp, take, queue.stale,
             self._prune_level(), self._sx_verts, self._sx_weights, self._sx_dx,
-            self._vertex_values(self.tri.n_points), model.F, model.L, model.nu, reference,
-            f_min, code,
+            *self._model_arguments(code),
         )  # fmt: skip
         return None if status == EMPTY else (gain, region, row)
 
@@ -590,21 +608,20 @@ class DelaunaySearch(RegionSearch):
         (:func:`region_kernels.queue_new_simplices`), with the numbers of
         :meth:`_add_geometry` and :meth:`_enqueue`. False, doing nothing, where the
         gains take numpy or the censored mixture."""
-        code = self._compiled_density()
-        if code is None or math.isfinite(self.model.plateau):
+        code = self._unmixed_code()
+        if code is None:
             return False
         self._reserve_geometry()
-        reference, f_min = self._gain_reference()
-        model, queue = self.model, self._queue
+        queue = self._queue
         keys, ints = queue.reserve(len(ids))
         queue.size, alive = region_kernels.queue_new_simplices(
             self.tri.points, self.tri.row_vertices, self.tri.row_ids, ids, rows, n_created,
             FLAT_CONDITION, self._sx_verts, self._sx_weights, self._sx_dx, self._sx_cand,
-            self._vertex_values(self.tri.n_points), model.F, model.L, model.nu, reference,
-            f_min, code, keys, ints, queue.size, self._stamp, self._prune_level(),
+            *self._model_arguments(code), keys, ints, queue.size, self._stamp,
+            self._prune_level(),
         )  # fmt: skip
-        if alive and len(queue) > self._compact_at:
-            self._compact_heap()
+        if alive:
+            self._compact_if_due()
         return True
 
     # -- ask / tell -------------------------------------------------------------

@@ -383,11 +383,11 @@ def edge_rank_scale(
     values: Array, pairs: Array, lengths: Array, plateau: float, distinct: Array,
     padded: Array, L: float, nu: float,
 ) -> float:  # fmt: skip
-    """:func:`~viewplan.optimize.models.edge_scale` of the ranks at the ends of the
-    edges ``pairs`` (k, 2) between ``values`` (n,) below ``plateau`` whose ``lengths``
-    (k,) are > 0, over ``L`` (ranks as :func:`ranks`, all 0 with fewer than two
-    ``distinct`` levels): the median of ``|rank_a - rank_b| / (length / L)^nu`` with
-    numpy's arithmetic, 0 without such an edge."""
+    """Hoelder scale ``F`` of ``|r_a - r_b| <= F (length / L)^nu`` typical of
+    neighbouring samples, ``r`` the ranks of the model (as :func:`ranks`, all 0 with
+    fewer than two ``distinct`` levels): the median of ``|r_a - r_b| / (length / L)^nu``
+    over the edges ``pairs`` (k, 2) between ``values`` (n,) below ``plateau`` whose
+    ``lengths`` (k,) are > 0, with numpy's arithmetic; 0 without such an edge."""
     ranked = np.zeros(values.shape[0])
     if distinct.shape[0] >= 2:
         ranks(values, distinct, padded, ranked)

@@ -150,8 +150,7 @@ class TreeSearch(RegionSearch):
             np.asarray(ids, dtype=np.int64), *arguments, keys, ints, queue.size,
             self._stamp, self._prune_level(),
         )  # fmt: skip
-        if len(queue) > self._compact_at:
-            self._compact_heap()
+        self._compact_if_due()
 
     def _vertex(self, key: tuple[int, ...]) -> int:
         """Vertex id of grid corner ``key``, queueing it for evaluation when new."""
