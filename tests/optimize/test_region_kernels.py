@@ -177,6 +177,7 @@ def test_best_simplex_pops_what_the_python_loop_pops():
     driver = driven("probabilistic", 2, bumpy, 200, rng=1, polish=False)
     assert driver.compiled and driver._unmixed_code() is not None  # the compiled path
     driver._stamp += 1  # every key stale: each head is re-scored on the way
+    driver._peeked = None  # (and the last tell's peek at the head forgotten)
     twin = copy.deepcopy(driver)
     for take in [False] + [True] * 60:
         got = driver._pop_top(take)  # region_kernels.best_simplex
@@ -216,3 +217,41 @@ def test_new_simplices_are_queued_as_the_python_path_queues_them(monkeypatch, di
     rows = fast.tri.rows_of(np.asarray(alive, dtype=np.int64))
     for name in ("_sx_verts", "_sx_weights", "_sx_dx", "_sx_cand"):
         np.testing.assert_array_equal(getattr(fast, name)[rows], getattr(slow, name)[rows])
+
+
+def told_extras(dim: int, batch: int, polish: bool) -> DelaunaySearch:
+    """A 2-D or 3-D search told, after every third batch, one point it did not ask for."""
+    driver = DelaunaySearch([(0.0, 1.0)] * dim, rng=0, polish=polish)
+    extras = np.random.default_rng(1)
+    for count in range(300):
+        asked = driver.ask(batch)
+        driver.tell(asked, [bumpy(x) for x in asked.x])
+        if count % 3 == 0:
+            extra = extras.random((1, dim))
+            driver.tell(extra, [bumpy(extra[0])])
+    return driver
+
+
+@pytest.mark.parametrize("dim, batch, polish", [(2, 1, True), (3, 1, False), (3, 3, True)])
+def test_the_peek_at_the_head_is_what_reading_the_queue_again_finds(
+    monkeypatch, dim, batch, polish
+):
+    """An ask pops the head that the last tell's peek (``_queue_new``'s compiled one,
+    or ``_check_converged``'s) found, without reading the queue again: the same asks
+    and queue entries as a driver that forgets every peek, also when points it did not
+    ask for are told in between."""
+    fast = told_extras(dim, batch, polish)
+    assert fast._peeked is not None  # the last tell left one
+    reading = DelaunaySearch._pop_top
+
+    def forgetful(self, take=True):
+        self._peeked = None
+        return reading(self, take)
+
+    monkeypatch.setattr(DelaunaySearch, "_pop_top", forgetful)
+    slow = told_extras(dim, batch, polish)
+    for (x, f), (x_slow, f_slow) in zip(fast.history, slow.history, strict=True):
+        np.testing.assert_array_equal(x, x_slow)
+        assert f == f_slow
+    for got, want in zip(fast._queue.entries(), slow._queue.entries(), strict=True):
+        np.testing.assert_array_equal(got, want)

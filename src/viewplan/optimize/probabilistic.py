@@ -265,7 +265,11 @@ class RegionSearch(Optimizer):
         (their keys stay valid upper bounds for the live ones), so the queue follows the
         live regions, not every region ever made; amortised O(1) per push."""
         self._queue.compact(self._owner())
-        self._compact_at = max(HEAP_COMPACT_MIN, 2 * len(self._queue))
+        self._compacted(len(self._queue))
+
+    def _compacted(self, length: int) -> None:
+        """Set the next compaction's threshold after one that left ``length`` entries."""
+        self._compact_at = max(HEAP_COMPACT_MIN, 2 * length)
 
     def _rescore_all(self) -> None:
         """Rebuild the queue from every alive region (after a model refresh)."""
@@ -445,6 +449,7 @@ class DelaunaySearch(RegionSearch):
         self._vertex_f = np.full(n_corners, np.nan)
         self._ready = False
         self._set_aside: list[tuple[int, int]] = []  # (id, row) of simplices handed out
+        self._peeked: tuple[float, int, int] | None = None  # see _pop_top
         capacity = 64 * n_corners
         self._sx_verts = np.zeros((capacity, d + 1), dtype=int)
         self._sx_weights = np.zeros((capacity, d + 1))
@@ -509,18 +514,31 @@ class DelaunaySearch(RegionSearch):
     def _pop_top(self, take: bool = True) -> tuple[float, int, int] | None:
         """:meth:`RegionSearch._pop_top`, in one compiled call
         (:func:`region_kernels.best_simplex`) where the gains need neither numpy nor
-        the censored mixture."""
+        the censored mixture. The top that the last peek (``take`` False, or the one of
+        :meth:`_queue_new`) found is handed back, and popped, without reading the queue
+        again; a tell forgets it."""
+        peeked, self._peeked = self._peeked, None
+        if peeked is not None:
+            if take:
+                self._queue.pop()
+            else:
+                self._peeked = peeked
+            return peeked
         code = self._unmixed_code()
         if code is None:
-            return super()._pop_top(take)
-        queue = self._queue
-        keys, ints = queue.reserve(0)
-        status, queue.size, gain, region, row = region_kernels.best_simplex(
-            keys, ints, queue.size, self.tri.row_ids, self._stamp, take, queue.stale,
-            self._prune_level(), self._sx_verts, self._sx_weights, self._sx_dx,
-            *self._model_arguments(code),
-        )  # fmt: skip
-        return None if status == EMPTY else (gain, region, row)
+            top = super()._pop_top(take)
+        else:
+            queue = self._queue
+            keys, ints = queue.reserve(0)
+            status, queue.size, gain, region, row = region_kernels.best_simplex(
+                keys, ints, queue.size, self.tri.row_ids, self._stamp, take, queue.stale,
+                self._prune_level(), self._sx_verts, self._sx_weights, self._sx_dx,
+                *self._model_arguments(code),
+            )  # fmt: skip
+            top = None if status == EMPTY else (gain, region, row)
+        if not take:
+            self._peeked = top
+        return top
 
     def _mix_censored(self, rows: np.ndarray, gains: np.ndarray) -> None:
         """Turn ``gains`` (m,) of the simplices in storage ``rows`` that have censored
@@ -604,24 +622,26 @@ class DelaunaySearch(RegionSearch):
     def _queue_new(self, ids: np.ndarray, rows: np.ndarray, n_created: int) -> bool:
         """What a tell does with simplices ``ids`` (int64, at storage ``rows``; the first
         ``n_created`` new, the rest handed out) when no model refresh is due: the alive
-        ones' geometry (the new ones), gains and queue pushes, in one compiled call
+        ones' geometry (the new ones), gains and queue pushes, the compaction if due and
+        the peek at the head (kept for :meth:`_pop_top`), in one compiled call
         (:func:`region_kernels.queue_new_simplices`), with the numbers of
-        :meth:`_add_geometry` and :meth:`_enqueue`. False, doing nothing, where the
-        gains take numpy or the censored mixture."""
+        :meth:`_add_geometry`, :meth:`_enqueue` and ``_pop_top(take=False)``. False,
+        doing nothing, where the gains take numpy or the censored mixture."""
         code = self._unmixed_code()
         if code is None:
             return False
         self._reserve_geometry()
         queue = self._queue
         keys, ints = queue.reserve(len(ids))
-        queue.size, alive = region_kernels.queue_new_simplices(
+        queue.size, compacted, status, gain, region, row = region_kernels.queue_new_simplices(
             self.tri.points, self.tri.row_vertices, self.tri.row_ids, ids, rows, n_created,
             FLAT_CONDITION, self._sx_verts, self._sx_weights, self._sx_dx, self._sx_cand,
             *self._model_arguments(code), keys, ints, queue.size, self._stamp,
-            self._prune_level(),
+            self._prune_level(), self._compact_at, queue.stale,
         )  # fmt: skip
-        if alive:
-            self._compact_if_due()
+        if compacted >= 0:
+            self._compacted(compacted)
+        self._peeked = None if status == EMPTY else (gain, region, row)
         return True
 
     # -- ask / tell -------------------------------------------------------------
@@ -648,8 +668,10 @@ class DelaunaySearch(RegionSearch):
         if n == 1:  # _best_regions(1), without its batch bookkeeping
             top = self._pop_top()
             if top is not None:
-                self.max_gain = top[0]
-            best = [] if top is None else [top[1:]]
+                self.max_gain, sid, row = top
+                self._set_aside.append((sid, row))  # re-queued on tell if it survives it
+                return self._candidates([sid], [row])
+            best = []
         else:
             best = self._best_regions(n)
         self._set_aside.extend(best)  # re-queued on tell if they survive it
@@ -666,14 +688,20 @@ class DelaunaySearch(RegionSearch):
             kept, kept_sids = list(rows[order]), list(np.asarray(alive)[order])
         if not kept:
             return self._hand_out(self.rng.random((1, self.dim)), [None])
-        # jittered off exact co-sphericity; points on box faces stay on them
+        return self._candidates(kept_sids, kept)
+
+    def _candidates(self, sids: list[int], rows: list[int]) -> tuple[np.ndarray, list[Any]]:
+        """Box points (k, d) to sample for simplices ``sids`` (k,) at storage ``rows``:
+        their candidates jittered off exact co-sphericity (points on box faces stay on
+        them), tagged ``("simplex", sid, row)``."""
+        k = len(rows)
         # rng.uniform(-1.0, 1.0)'s numbers, without its per-call argument checks
-        shake = -1.0 + 2.0 * self.rng.random((len(kept), self.dim)) if self.jitter else None
+        shake = -1.0 + 2.0 * self.rng.random((k, self.dim)) if self.jitter else None
         box = region_kernels.jittered_candidates(
-            self._sx_cand, self._sx_dx, np.array(kept, dtype=np.int64), self.jitter,
-            np.zeros((len(kept), self.dim)) if shake is None else shake, self.bounds,
+            self._sx_cand, self._sx_dx, np.array(rows, dtype=np.int64), self.jitter,
+            np.zeros((k, self.dim)) if shake is None else shake, self.bounds,
         )  # fmt: skip
-        return box, [("simplex", s, r) for s, r in zip(kept_sids, kept, strict=True)]
+        return box, [("simplex", s, r) for s, r in zip(sids, rows, strict=True)]
 
     def _ask_fantasised(self, n: int) -> tuple[np.ndarray, list[Any]]:
         """Up to ``n`` candidates, one at a time: the best simplex's candidate is inserted
@@ -735,8 +763,9 @@ class DelaunaySearch(RegionSearch):
         return np.asarray(alive[touching], dtype=np.int64)
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
+        self._peeked = None  # the queue changes
         created: list[int] = []
-        created_rows: list[np.ndarray] = []
+        created_rows: list[int] = []
         settled: list[int] = []
         kind: str | None
         index: Any
@@ -762,7 +791,7 @@ class DelaunaySearch(RegionSearch):
                 continue
             self._store_vertex(insertion.vertex, value)
             created.extend(insertion.created)
-            created_rows.append(insertion.created_rows)
+            created_rows.extend(insertion.created_rows.tolist())
         if not self._ready:
             self._observed.extend(fs.tolist())
             if self._design_told.all():
@@ -775,7 +804,7 @@ class DelaunaySearch(RegionSearch):
         # the new simplices and those handed out, while alive (a later point of the
         # batch may have removed them), in that order
         ids = np.array(created + [sid for sid, _ in self._set_aside], dtype=np.int64)
-        rows = np.concatenate([*created_rows, np.array([r for _, r in self._set_aside], int)])
+        rows = np.array(created_rows + [row for _, row in self._set_aside], dtype=np.int64)
         self._set_aside = []
         due = self._note_values(fs)
         if settled or due or not self._queue_new(ids, rows, len(created)):

@@ -19,8 +19,9 @@ the numpy reference functions step by step:
 - :func:`simplex_gains` combines the two: the interpolant of the vertices' model values
   at each candidate, its variation scale and its expected gain.
 - :func:`queue_new_simplices` is what a sample's tell does with the simplices it made:
-  geometry, gains and queue pushes in one call; :func:`best_simplex` the queue's head
-  with its stale entries re-scored in the same call.
+  geometry, gains, queue pushes and the peek at the new head in one call;
+  :func:`best_simplex` the queue's head with its stale entries re-scored in the same
+  call.
 
 Density codes: :data:`DENSITY_CODES`.
 """
@@ -35,7 +36,7 @@ import numpy as np
 from numba import njit
 
 from viewplan.optimize.lu_kernels import lu_factor, lu_solve
-from viewplan.optimize.region_queue import STALE, head, push
+from viewplan.optimize.region_queue import STALE, compact, head, push
 
 Array = np.ndarray[Any, Any]
 _F = TypeVar("_F", bound=Callable[..., Any])
@@ -594,16 +595,21 @@ def queue_new_simplices(
     n_created: int, flat_condition: float, sx_verts: Array, sx_weights: Array,
     sx_dx: Array, sx_cand: Array, vertex_values: Array, F: float, L: float, nu: float,
     f_best: float, f_min: float, density: int, keys: Array, ints: Array, size: int,
-    stamp: int, prune: float,
-) -> tuple[int, int]:  # fmt: skip
+    stamp: int, prune: float, compact_at: int, stale: Array,
+) -> tuple[int, int, int, float, int, int]:  # fmt: skip
     """Score and queue the simplices ``ids`` (m,) kept at storage ``rows`` (m,) that
-    are still alive (``owner[row] == id``), the first ``n_created`` of them new.
+    are still alive (``owner[row] == id``), the first ``n_created`` of them new, then
+    peek at the queue's head.
 
     The alive ones are moved to the front of ``ids`` and ``rows`` (in order); the new
     ones among them get their geometry (:func:`simplex_geometry`), all of them their
     gains (:func:`simplex_gains`), pushed into the queue's ``keys``, ``ints`` (room
-    reserved by the caller) as :func:`~viewplan.optimize.region_queue.push` does.
-    Returns (new queue size, alive count).
+    reserved by the caller) as :func:`~viewplan.optimize.region_queue.push` does. If
+    any was pushed and the queue holds more than ``compact_at`` entries, its dead
+    entries are dropped (:func:`~viewplan.optimize.region_queue.compact`). Last, the
+    head is found as :func:`best_simplex` finds it, not popped.
+    Returns (new queue size, queue size after the compaction or -1 without one, and
+    the head's status, gain, region and row).
     """
     count = 0
     created = 0
@@ -619,7 +625,16 @@ def queue_new_simplices(
     gains = np.empty(count)
     simplex_gains(rows[:count], sx_verts, sx_weights, sx_dx, vertex_values,
                   F, L, nu, f_best, f_min, density, gains)  # fmt: skip
-    return push(keys, ints, size, gains, ids[:count], rows[:count], stamp, prune), count
+    size = push(keys, ints, size, gains, ids[:count], rows[:count], stamp, prune)
+    compacted = -1
+    if count and size > compact_at:
+        size = compact(keys, ints, size, owner)
+        compacted = size
+    status, size, gain, region, row = best_simplex(
+        keys, ints, size, owner, stamp, False, stale, prune, sx_verts, sx_weights, sx_dx,
+        vertex_values, F, L, nu, f_best, f_min, density,
+    )  # fmt: skip
+    return size, compacted, status, gain, region, row
 
 
 @_compiled
