@@ -269,7 +269,7 @@ def _checked_values(fs: Any) -> tuple[np.ndarray, list[float]]:
         items = (fs.astype(float) if numeric else fs).reshape(-1).tolist()
     else:
         items = list(fs)
-    if all(type(f) is float for f in items):  # the usual case, without check_value's tests
+    if set(map(type, items)) <= {float}:  # the usual case, without check_value's tests
         floats = [math.inf if f != f else f for f in items]  # NaN counts as +inf
         if -math.inf in floats:
             raise ViewplanValueError("the objective returned -inf; values must be finite or +inf")
@@ -400,7 +400,8 @@ class Optimizer:
             xs = np.atleast_2d(xs)
         if len(xs) > n:
             xs = xs[:n]
-        xs = np.minimum(np.maximum(xs, self._low), self._high)  # np.clip's, a new array
+        xs = np.maximum(xs, self._low)  # np.clip's numbers, in a new array
+        np.minimum(xs, self._high, out=xs)
         self.nit += 1
         first = self._next_id
         self._next_id += len(xs)

@@ -9,6 +9,7 @@ stage of the region searches' polish).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Generator
 from typing import Any, cast
 
@@ -77,9 +78,9 @@ class RestartingDescent(SequentialOptimizer):
         """
         backtracks = 0
         while True:
-            trial = np.clip(point + step * direction, 0.0, 1.0)
+            trial = (point + step * direction).clip(0.0, 1.0)  # np.clip, without its wrapper
             move = trial - point
-            if np.linalg.norm(move) < self.min_step:
+            if np.sqrt(move.dot(move)) < self.min_step:  # np.linalg.norm's arithmetic
                 return None
             if self.max_backtracks is not None and backtracks > self.max_backtracks:
                 return None
@@ -197,28 +198,28 @@ class NelderMead(RestartingDescent):
             self.expand, self.contract, self.shrink = 2.0, 0.5, 0.5
 
     def _converged(self, simplex: np.ndarray, values: np.ndarray) -> bool:
-        if not np.isfinite(values[0]):
+        if not math.isfinite(values[0]):
             return True
         return bool(
-            np.max(np.abs(simplex[1:] - simplex[0])) <= self.xtol
+            np.abs(simplex[1:] - simplex[0]).max() <= self.xtol
             or values[-1] - values[0] <= self.ftol
         )
 
     def _descend(self, start: np.ndarray) -> Search:
         edges = np.where(start + self.initial_size <= 1.0, self.initial_size, -self.initial_size)
-        simplex = np.vstack([start, np.clip(start + np.diag(edges), 0.0, 1.0)])
+        simplex = np.vstack([start, (start + np.diag(edges)).clip(0.0, 1.0)])
         values = yield simplex
         while True:
-            order = np.argsort(values, kind="stable")
+            order = values.argsort(kind="stable")
             simplex, values = simplex[order], values[order]
             if self._converged(simplex, values):
                 return
-            centroid = simplex[:-1].mean(axis=0)
+            centroid = simplex[:-1].sum(axis=0) / (len(simplex) - 1)  # np.mean's arithmetic
             worst = simplex[-1]
-            reflected = np.clip(2 * centroid - worst, 0.0, 1.0)
+            reflected = (2 * centroid - worst).clip(0.0, 1.0)
             (f_reflected,) = yield reflected[None]
             if f_reflected < values[0]:
-                expanded = np.clip(centroid + self.expand * (reflected - centroid), 0.0, 1.0)
+                expanded = (centroid + self.expand * (reflected - centroid)).clip(0.0, 1.0)
                 (f_expanded,) = yield expanded[None]
                 if f_expanded < f_reflected:
                     simplex[-1], values[-1] = expanded, f_expanded

@@ -648,7 +648,7 @@ class DelaunaySearch(RegionSearch):
     def _hand_out(self, units: np.ndarray, tags: list[Any]) -> tuple[np.ndarray, list[Any]]:
         """Box points (k, d) for unit points ``units`` (k, d), each tagged with its
         source: ``("design", index)``, ``("simplex", sid, row)`` or None (a random point)."""
-        return np.clip(self.to_box(units), self.bounds[:, 0], self.bounds[:, 1]), tags
+        return self.to_box(units).clip(self.bounds[:, 0], self.bounds[:, 1]), tags
 
     def _jittered(self, points: np.ndarray, dx: np.ndarray) -> np.ndarray:
         """Unit points (k, d) moved by up to ``jitter * dx`` (k,) off exact co-sphericity;
@@ -657,7 +657,7 @@ class DelaunaySearch(RegionSearch):
             return points
         interior = (points > 0.0) & (points < 1.0)
         shake = self.rng.uniform(-1.0, 1.0, points.shape) * interior
-        return np.clip(points + self.jitter * dx[:, None] * shake, 0.0, 1.0)
+        return (points + self.jitter * dx[:, None] * shake).clip(0.0, 1.0)
 
     def _ask_regions(self, n: int) -> tuple[np.ndarray, list[Any]]:
         if not self._ready:

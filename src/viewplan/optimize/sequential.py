@@ -67,7 +67,7 @@ class SequentialOptimizer(Optimizer):
         except StopIteration:  # a search that ends (a descent without restarts)
             self.finish(Status.STAGE_FINISHED, self.finished_why())
             return np.empty((0, self.dim))
-        return self.to_box(np.clip(np.atleast_2d(unit_points), 0.0, 1.0))
+        return self.to_box(np.atleast_2d(unit_points).clip(0.0, 1.0))  # np.clip, unwrapped
 
     def _ask(self, n: int) -> tuple[np.ndarray, list[Any]]:
         start = self._handed_out
