@@ -329,6 +329,7 @@ class Optimizer:
                 + (f" ({self.dim_reason})" if self.dim_reason else "")
             )
         self._low, self._high = self.bounds[:, 0].copy(), self.bounds[:, 1].copy()
+        self._span = self._high - self._low  # (d,) box widths, for to_box / to_unit
         self.rng = check_rng(rng)
         self.history: list[tuple[np.ndarray, float]] = []
         self.best_x: np.ndarray | None = None
@@ -382,12 +383,14 @@ class Optimizer:
 
     # -- coordinates ----------------------------------------------------------
     def to_box(self, unit_points: np.ndarray) -> np.ndarray:
-        """Map (..., d) unit-cube points to the box."""
-        return to_box(self.bounds, unit_points)
+        """Map (..., d) unit-cube points to the box (:func:`to_box`'s arithmetic)."""
+        points: np.ndarray = self._low + np.asarray(unit_points, dtype=float) * self._span
+        return points
 
     def to_unit(self, points: np.ndarray) -> np.ndarray:
-        """Map (..., d) box points to the unit cube."""
-        return to_unit(self.bounds, points)
+        """Map (..., d) box points to the unit cube (:func:`to_unit`'s arithmetic)."""
+        units: np.ndarray = (np.asarray(points, dtype=float) - self._low) / self._span
+        return units
 
     # -- public ---------------------------------------------------------------
     def ask(self, n: int = 1) -> Asked:

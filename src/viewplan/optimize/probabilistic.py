@@ -694,12 +694,12 @@ class DelaunaySearch(RegionSearch):
         """Box points (k, d) to sample for simplices ``sids`` (k,) at storage ``rows``:
         their candidates jittered off exact co-sphericity (points on box faces stay on
         them), tagged ``("simplex", sid, row)``."""
-        k = len(rows)
-        # rng.uniform(-1.0, 1.0)'s numbers, without its per-call argument checks
-        shake = -1.0 + 2.0 * self.rng.random((k, self.dim)) if self.jitter else None
+        shape = (len(rows), self.dim)
+        # shaken by rng.uniform(-1.0, 1.0)'s numbers, without its per-call argument checks
+        uniform = self.rng.random(shape) if self.jitter else np.full(shape, 0.5)
         box = region_kernels.jittered_candidates(
-            self._sx_cand, self._sx_dx, np.array(rows, dtype=np.int64), self.jitter,
-            np.zeros((k, self.dim)) if shake is None else shake, self.bounds,
+            self._sx_cand, self._sx_dx, np.array(rows, dtype=np.int64), self.jitter, uniform,
+            self.bounds,
         )  # fmt: skip
         return box, [("simplex", s, r) for s, r in zip(sids, rows, strict=True)]
 

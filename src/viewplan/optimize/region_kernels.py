@@ -299,21 +299,23 @@ def simplex_geometry(
 
 @_compiled
 def jittered_candidates(
-    sx_cand: Array, sx_dx: Array, rows: Array, jitter: float, shake: Array, bounds: Array
+    sx_cand: Array, sx_dx: Array, rows: Array, jitter: float, uniform: Array, bounds: Array
 ) -> Array:  # fmt: skip
     """Box points (m, d) to sample for the simplices at storage ``rows`` (m,): each
-    candidate moved by ``jitter * dx * shake`` (``shake`` (m, d) in [-1, 1]) along the
-    coordinates strictly inside the unit cube (points on a box face stay on it), clipped
-    to the unit cube, mapped to the box ``bounds`` (d, 2) and clipped to it: numpy's
-    arithmetic in numpy's order."""
-    m, d = shake.shape
+    candidate moved by ``jitter * dx * shake``, ``shake = -1 + 2 uniform`` in [-1, 1]
+    (``uniform`` (m, d) in [0, 1]; 0.5: no shake) along the coordinates strictly
+    inside the unit cube (points on a box face stay on it), clipped to the unit cube,
+    mapped to the box ``bounds`` (d, 2) and clipped to it: numpy's arithmetic in
+    numpy's order."""
+    m, d = uniform.shape
     out = np.empty((m, d))
     for i in range(m):
         step = jitter * sx_dx[rows[i]]
         for t in range(d):
             unit = sx_cand[rows[i], t]
             inside = 1.0 if 0.0 < unit < 1.0 else 0.0
-            unit = min(max(unit + step * (shake[i, t] * inside), 0.0), 1.0)
+            shake = -1.0 + 2.0 * uniform[i, t]
+            unit = min(max(unit + step * (shake * inside), 0.0), 1.0)
             low, high = bounds[t, 0], bounds[t, 1]
             out[i, t] = min(max(low + unit * (high - low), low), high)
     return out
