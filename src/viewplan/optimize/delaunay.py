@@ -55,9 +55,8 @@ import functools
 import itertools
 import math
 import types
-from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any, cast
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 
@@ -84,10 +83,10 @@ def _kernels() -> types.ModuleType:
     return delaunay_kernels
 
 
-@dataclass(frozen=True)
-class Insertion:
+class Insertion(NamedTuple):
     """What one insertion changed: the new vertex id, removed and created simplex ids,
-    and the created simplices' storage rows (int64, in the order of ``created``)."""
+    and the created simplices' storage rows (int64, in the order of ``created``). (A
+    named tuple: made on every insertion, in a third of a frozen dataclass's time.)"""
 
     vertex: int
     removed: list[int]
@@ -135,6 +134,7 @@ class DelaunayTriangulation:
         self._vertex_slot = np.zeros(len(self._points), dtype=np.int64)  # edge log scratch
         self._vertex_tag = np.full(len(self._points), -1, dtype=np.int64)
         self.n_points = 2**d
+        self._views: dict[str, np.ndarray] = {}  # see _read_only
 
         kuhn = _kuhn_simplices(d)
         capacity = max(256, 4 * len(kuhn))
@@ -178,12 +178,22 @@ class DelaunayTriangulation:
         self._next_tag = 0
 
     # ----------------------------------------------------------------- accessors
+    def _read_only(self, name: str) -> np.ndarray:
+        """A read-only view of the whole array ``self.<name>``, made once per array (an
+        array is replaced when it grows): slices of it are read-only views too, without
+        the ~1 us of setting a view's flags on every access."""
+        array = getattr(self, name)
+        view = self._views.get(name)
+        if view is None or view.base is not array:
+            view = array.view()
+            view.flags.writeable = False
+            self._views[name] = view
+        return view
+
     @property
     def points(self) -> np.ndarray:
         """(n_points, d) float, all vertices in insertion order (a read-only view)."""
-        view = self._points[: self.n_points]
-        view.flags.writeable = False
-        return view
+        return self._read_only("_points")[: self.n_points]
 
     @property
     def n_simplices(self) -> int:
@@ -255,17 +265,13 @@ class DelaunayTriangulation:
     def row_vertices(self) -> np.ndarray:
         """(n_rows, d+1) int32, the vertex ids of every storage row (those of removed
         simplices are stale): a read-only view, valid until the next insertion."""
-        view = self._vertices[: self._n_rows]
-        view.flags.writeable = False
-        return view
+        return self._read_only("_vertices")[: self._n_rows]
 
     @property
     def row_ids(self) -> np.ndarray:
         """(capacity,) int64, the id of the simplex at each storage row, -1 for a free
         row: a read-only view, valid until the next insertion."""
-        view: np.ndarray = self._id_of.view()
-        view.flags.writeable = False
-        return view
+        return self._read_only("_id_of")
 
     def rows_of(self, sids: Any) -> np.ndarray:
         """(k,) int, the storage rows of alive simplices ``sids``, in ``[0, n_rows)``.
