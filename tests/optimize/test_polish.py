@@ -7,7 +7,7 @@ import pytest
 
 from viewplan.errors import ViewplanValueError
 from viewplan.optimize import Status, get_method, minimize
-from viewplan.optimize.polish import Polish
+from viewplan.optimize.polish import HANDOVER_OPTIONS, STAGE_OPTIONS, Polish
 
 
 def bowl(x: np.ndarray) -> float:
@@ -35,15 +35,43 @@ def test_polish_runs_its_chain_within_its_budget_then_hands_back():
     polish.observe(1, bowl(np.array([0.9, 0.1])), [0.9, 0.1], spread=1.0, converged=True)
     spent = 0
     while polish.active:
-        asked = polish.ask(1)
-        polish.tell(asked, [bowl(x) for x in asked.x])
-        spent += len(asked)
+        points, tags = polish.ask(1)
+        polish.tell(points, np.array([bowl(x) for x in points]), tags)
+        spent += len(points)
     assert spent <= 40
     # the same record is not polished twice; a better one is
     polish.observe(1, bowl(np.array([0.9, 0.1])), [0.9, 0.1], spread=1.0, converged=True)
     assert not polish.active
     polish.observe(1, 0.01, [0.35, 0.3], spread=1.0, converged=True)
     assert polish.active
+
+
+def test_a_polish_stage_asks_and_records_what_its_public_ask_and_tell_would():
+    """The polish hands its stage's points out and their values in by the stage's own
+    ``_ask`` / ``_tell`` (the search's ask and tell clip and check them): the stage asks
+    the points, and keeps the history and best, of the same driver run by ask / tell."""
+    polish = Polish(np.array([[0.0, 1.0]] * 2), np.random.default_rng(0), evals=40)
+    start = np.array([0.9, 0.1])
+    polish.observe(1, bowl(start), start, spread=1.0, converged=True)
+    stage = polish.stage
+    twin = get_method("bfgs")(
+        [(0.0, 1.0)] * 2, rng=0, x0=start, restart=False, **STAGE_OPTIONS["bfgs"],
+        **HANDOVER_OPTIONS["bfgs"],
+    )  # fmt: skip
+    twin.tell(twin.ask(1), [bowl(start)])
+    while polish.stage is stage:
+        points, tags = polish.ask(1)
+        asked = twin.ask(1)
+        np.testing.assert_array_equal(points, asked.x)
+        values = np.array([bowl(x) for x in points])
+        polish.tell(points, values, tags)
+        twin.tell(asked, values)
+    assert len(stage.history) == len(twin.history) > 5
+    for (x, f), (x_twin, f_twin) in zip(stage.history, twin.history, strict=True):
+        np.testing.assert_array_equal(x, x_twin)
+        assert f == f_twin
+    np.testing.assert_array_equal(stage.best_x, twin.best_x)
+    assert stage.best_f == twin.best_f and stage.finished == twin.finished
 
 
 def test_polish_options_are_checked():

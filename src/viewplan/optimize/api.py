@@ -16,7 +16,7 @@ import itertools
 import math
 import numbers
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -443,12 +443,17 @@ class Optimizer:
         values, floats = _checked_values(fs)
         if len(floats) != len(rows):
             raise ViewplanValueError(f"tell got {len(rows)} points but {len(floats)} values")
+        self._record(rows, floats)
+        self._tell(xs, values, tags)
+
+    def _record(self, rows: Iterable[np.ndarray], floats: list[float]) -> None:
+        """Append points ``rows`` (each (d,)) with their checked values ``floats`` to the
+        history and keep the best (the first of equal values)."""
         history = self.history
         for x, f in zip(rows, floats, strict=True):
             history.append((x.copy(), f))  # its own (d,) array: no view keeps a batch alive
             if f < self.best_f or self.best_x is None:
                 self.best_f, self.best_x = f, x.copy()
-        self._tell(xs, values, tags)
 
     def result(
         self, message: str, seconds: float = 0.0, status: Status = Status.RUNNING

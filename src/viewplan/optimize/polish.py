@@ -16,7 +16,7 @@ from typing import Any, cast
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
-from viewplan.optimize.api import Asked, Optimizer, Status, check_positive, get_method
+from viewplan.optimize.api import Optimizer, Status, check_positive, get_method
 
 STAGE_OPTIONS = {  # local drivers a polish can run, with their options
     "bfgs": {},
@@ -100,14 +100,21 @@ class Polish:
             first, *self._stages_left = self.method.split("+")
             self.stage = self._stage(first, np.asarray(record_x, dtype=float), record_f)
 
-    def ask(self, n: int) -> Asked:
-        """Points of the current stage (the polish must be active)."""
-        return cast(Optimizer, self.stage).ask(n)
+    def ask(self, n: int) -> tuple[np.ndarray, list[Any]]:
+        """Up to ``n`` points (k, d) of the current stage and their tags (the polish
+        must be active). The stage's own ``_ask``: the search's :meth:`Optimizer.ask`
+        clips and hands them out, so the stage's public ask would only do it twice."""
+        points, tags = cast(tuple[np.ndarray, list[Any]], cast(Optimizer, self.stage)._ask(n))
+        return points, tags
 
-    def tell(self, asked: Asked, fs: np.ndarray) -> None:
-        """Values of points from :meth:`ask`; ends the stage or the polish when due."""
+    def tell(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
+        """Values ``fs`` (k,) of points ``xs`` (k, d) from :meth:`ask` with their
+        ``tags``, as the search's :meth:`Optimizer.tell` hands them on (clipped to the
+        box, values checked); recorded in the stage's history and best as its own tell
+        would. Ends the stage or the polish when due."""
         stage = cast(Optimizer, self.stage)
-        stage.tell(asked, fs)
+        stage._record(xs, fs.tolist())
+        stage._tell(xs, fs, tags)
         self._spent += len(fs)
         done = stage.finished is not None and stage.finished[0] is Status.STAGE_FINISHED
         if self._spent >= self.evals or (done and not self._stages_left):

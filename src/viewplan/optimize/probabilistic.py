@@ -19,7 +19,7 @@ import numpy as np
 
 from viewplan.errors import ViewplanValueError
 from viewplan.optimize import region_kernels
-from viewplan.optimize.api import Asked, Optimizer, Status
+from viewplan.optimize.api import Optimizer, Status
 from viewplan.optimize.delaunay import DelaunayTriangulation
 from viewplan.optimize.models import VariationModel
 from viewplan.optimize.polish import Polish
@@ -180,19 +180,19 @@ class RegionSearch(Optimizer):
     # -- ask / tell with the optional local polish ----------------------------------
     def _ask(self, n: int) -> np.ndarray | tuple[np.ndarray, list[Any]]:
         if self.polisher is not None and self.polisher.active:
-            asked = self.polisher.ask(n)
-            return asked.x, [("polish", i) for i in asked.ids.tolist()]
+            points, tags = self.polisher.ask(n)
+            return points, [("polish", tag) for tag in tags]
         return self._ask_regions(n)
 
     def _tell(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         polished = [isinstance(t, tuple) and t[0] == "polish" for t in tags]
         if any(polished):
-            ids = np.array([t[1] for t, p in zip(tags, polished, strict=True) if p])
-            if all(polished):  # the polish reads its points by id
-                cast(Polish, self.polisher).tell(Asked(xs, ids), fs)
+            stage_tags = [t[1] for t, p in zip(tags, polished, strict=True) if p]
+            if all(polished):
+                cast(Polish, self.polisher).tell(xs, fs, stage_tags)
                 return
             mask = np.array(polished, dtype=bool)
-            cast(Polish, self.polisher).tell(Asked(xs[mask], ids), fs[mask])
+            cast(Polish, self.polisher).tell(xs[mask], fs[mask], stage_tags)
             xs, fs = xs[~mask], fs[~mask]
             tags = [t for t, p in zip(tags, polished, strict=True) if not p]
         values = fs.tolist()
