@@ -180,11 +180,24 @@ def kernel_circumspheres(vertices: np.ndarray):
     return spheres[:, :d], spheres[:, d], spheres[:, d + 1], to_bary
 
 
-@pytest.mark.parametrize("spheres_of", [circumspheres, kernel_circumspheres])
+def kernel_circumspheres_uncached(vertices: np.ndarray):
+    """The same without the walking transform (d > 4): the unpivoted inverse first."""
+    k, width, d = vertices.shape
+    points = vertices.reshape(k * width, d).copy()
+    rows = np.arange(k * width, dtype=np.int32).reshape(k, width)
+    spheres = np.empty((k, d + 2))
+    for row in range(k):
+        delaunay_kernels.write_sphere(points, rows, spheres, np.empty((k, 0, 0)), False, row)
+    return spheres[:, :d], spheres[:, d], spheres[:, d + 1], None
+
+
+@pytest.mark.parametrize(
+    "spheres_of", [circumspheres, kernel_circumspheres, kernel_circumspheres_uncached]
+)
 @settings(deadline=None)
 @given(
     seed=st.integers(0, 2**32 - 1),
-    d=st.integers(2, 5),
+    d=st.integers(2, 6),
     squash=st.sampled_from([1.0, 1e-4, 1e-8]),
 )
 def test_circumcentre_error_bound_holds(spheres_of, seed, d, squash):
@@ -200,9 +213,28 @@ def test_circumcentre_error_bound_holds(spheres_of, seed, d, squash):
         assert gap <= err[k]
 
 
-@pytest.mark.parametrize("spheres_of", [circumspheres, kernel_circumspheres])
+@pytest.mark.parametrize("d", [2, 5, 6])
+@pytest.mark.parametrize("lead", [0.0, 1e-14, 1e-300])
+def test_uncached_sphere_pivots_where_its_unpivoted_inverse_is_poor(d, lead):
+    # the first edge vector's first coordinate is (almost) zero: the unpivoted inverse
+    # fails or loses all accuracy; the bound must still hold and stay tight (a
+    # well-conditioned simplex of unit size: ~1e-14-1e-13 with pivoting)
+    rng = np.random.default_rng(d)
+    vertices = np.vstack([np.zeros(d), np.eye(d)[::-1] + 0.25 * rng.random((d, d))])
+    vertices[1, 0] = lead
+    centres, radii2, err, _ = kernel_circumspheres_uncached(vertices[None])
+    exact = exact_circumcentre(vertices)
+    pairs = zip(centres[0].tolist(), exact, strict=True)
+    gap = math.sqrt(sum((Fraction(c) - e) ** 2 for c, e in pairs))
+    assert gap <= err[0] < 1e-12
+    assert math.isclose(radii2[0], float(sum(e * e for e in exact)), rel_tol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "spheres_of", [circumspheres, kernel_circumspheres, kernel_circumspheres_uncached]
+)
 @settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), d=st.integers(2, 4), shift=st.integers(-60, 60))
+@given(seed=st.integers(0, 2**32 - 1), d=st.integers(2, 6), shift=st.integers(-60, 60))
 def test_insphere_filter_never_contradicts_exact(spheres_of, seed, d, shift):
     # points on, and a few ulps off, the circumsphere of a random simplex
     rng = np.random.default_rng(seed)

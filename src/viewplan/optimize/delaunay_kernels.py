@@ -300,13 +300,69 @@ def _invert(edges: Array, inverse: Array, work: Array) -> None:
             inverse[r, c] = work[r, d + c]
 
 
+UNPIVOTED_DEFECT = 1e-10  # _write_sphere: above this |I - X E|, invert with pivoting
+
+
+@_compiled
+def _invert_unpivoted(edges: Array, inverse: Array, work: Array) -> bool:
+    """Float inverse of the (d, d) ``edges`` into ``inverse`` by Gauss-Jordan without
+    pivoting (each row scaled by its pivot's reciprocal); False at a zero pivot. Its
+    fixed pattern of operations compiles to much faster code than pivoting's; the
+    caller measures the result's defect and inverts with pivoting if it is poor.
+    ``work`` (d, 2 d): scratch (its left half)."""
+    d = edges.shape[0]
+    for r in range(d):
+        for c in range(d):
+            work[r, c] = edges[r, c]
+            inverse[r, c] = 1.0 if r == c else 0.0
+    for c in range(d):
+        pivot = work[c, c]
+        if pivot == 0.0:
+            return False
+        scale = 1.0 / pivot
+        for t in range(d):
+            work[c, t] *= scale
+            inverse[c, t] *= scale
+        for r in range(d):
+            if r != c:
+                factor = work[r, c]
+                for t in range(d):
+                    work[r, t] -= factor * work[c, t]
+                    inverse[r, t] -= factor * inverse[c, t]
+    return True
+
+
+@_compiled
+def _defect(edges: Array, inverse: Array, edges_norm: float) -> tuple[float, float]:
+    """(``|X|``, a bound on ``|I - X E|``) for the float inverse ``X`` (``inverse``) of
+    the float ``E`` (``edges``, Frobenius norm ``edges_norm``), Frobenius norms, the
+    product's rounding included."""
+    d = edges.shape[0]
+    inverse_norm2 = 0.0
+    defect2 = 0.0
+    for r in range(d):
+        for c in range(d):
+            inverse_norm2 += inverse[r, c] * inverse[r, c]
+            acc = 0.0
+            for t in range(d):
+                acc += inverse[r, t] * edges[t, c]
+            if r == c:
+                acc -= 1.0
+            defect2 += acc * acc
+    inverse_norm = math.sqrt(inverse_norm2)
+    return inverse_norm, math.sqrt(defect2) + (2.02 * (d + 2) * EPS) * (inverse_norm * edges_norm)
+
+
 @_compiled
 def write_sphere(
     points: Array, vertices: Array, spheres: Array, to_bary: Array, cached: bool, row: int
 ) -> None:  # fmt: skip
     """Cache the circumsphere of ``row`` with a bound on its centre's error (the
     computation of :func:`viewplan.optimize.predicates.circumspheres`, one simplex); a
-    non-finite sphere gets a finite stand-in with an infinite bound (always exact)."""
+    non-finite sphere gets a finite stand-in with an infinite bound (always exact).
+    Without ``cached`` walking transforms (d > 4) the inverse comes from
+    :func:`_invert_unpivoted` unless its defect passes :data:`UNPIVOTED_DEFECT` (the
+    bound holds for any approximate inverse; its tightness follows the defect)."""
     d = points.shape[1]
     _write_sphere(points, vertices, spheres, to_bary, cached, row, np.empty((4 * d + 3, d)))
 
@@ -332,7 +388,16 @@ def _write_sphere(
             edges[i, t] = e
             acc += e * e
         rhs[i] = acc
-    _invert(edges, inverse, work)
+    edges_norm2 = 0.0
+    for i in range(d):
+        edges_norm2 += rhs[i]
+    edges_norm = math.sqrt(edges_norm2)
+    if cached or not _invert_unpivoted(edges, inverse, work):  # the walk's transform:
+        _invert(edges, inverse, work)  # always pivoted (the same floats as ever)
+    inverse_norm, defect_norm = _defect(edges, inverse, edges_norm)
+    if not (cached or defect_norm <= UNPIVOTED_DEFECT):  # a poor unpivoted inverse
+        _invert(edges, inverse, work)
+        inverse_norm, defect_norm = _defect(edges, inverse, edges_norm)
     radii2 = 0.0
     for t in range(d):
         acc = 0.0
@@ -342,31 +407,15 @@ def _write_sphere(
         offset[t] = centre[t] - points[v0, t]
         radii2 += offset[t] * offset[t]
     residual2 = 0.0
-    edges_norm2 = 0.0
     for i in range(d):
         acc = 0.0
         for t in range(d):
             acc += edges[i, t] * offset[t]
         r = 2.0 * acc - rhs[i]
         residual2 += r * r
-        edges_norm2 += rhs[i]
-    edges_norm = math.sqrt(edges_norm2)
     residual_norm = math.sqrt(residual2) + (4 * (d + 3) * EPS) * (
         2.02 * math.sqrt(radii2) * edges_norm + edges_norm2
     )
-    inverse_norm2 = 0.0
-    defect2 = 0.0
-    for r in range(d):
-        for c in range(d):
-            inverse_norm2 += inverse[r, c] * inverse[r, c]
-            acc = 0.0
-            for t in range(d):
-                acc += inverse[r, t] * edges[t, c]
-            if r == c:
-                acc -= 1.0
-            defect2 += acc * acc
-    inverse_norm = math.sqrt(inverse_norm2)
-    defect_norm = math.sqrt(defect2) + (2.02 * (d + 2) * EPS) * (inverse_norm * edges_norm)
     err = np.inf
     if defect_norm < 0.5:
         err = 0.505 * inverse_norm * residual_norm / (1.0 - defect_norm)
