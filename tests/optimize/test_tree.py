@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from viewplan.optimize import get_method, minimize, region_kernels, tree_kernels
+from viewplan.optimize.api import Asked
 from viewplan.optimize.region_queue import RegionQueue
 from viewplan.optimize.tree import GRID_BITS
 
@@ -156,7 +157,102 @@ def test_boxes_far_from_the_origin_complete_when_told_as_plain_points(bounds):
     for _ in range(1500):
         asked = driver.ask(2)
         driver.tell(asked.x, [bowl(x) for x in asked.x])
-        assert not driver._awaiting  # every asked corner was found
+        assert not (driver._vertex_state == tree_kernels.AWAITING).any()  # every corner found
     assert driver.diagnostics()["regions"] > 500  # bisections, not random points
     result = get_method("tree")(bounds, rng=0, polish=False).run(bowl, max_evals=3000)
     assert result.nfev == 3000 and result.info["regions"] > 1000
+
+
+def test_the_corner_table_finds_every_key_and_no_other():
+    """tree_kernels' open-addressing table against a dict: keys that share coordinates
+    (so hashes collide in the low bits), looked up after each rebuild into a larger
+    table; absent keys give -1."""
+    rng = np.random.default_rng(3)
+    keys = np.unique(rng.integers(0, 8, (300, 3)) * 2**37, axis=0)
+    keys = keys[rng.permutation(len(keys))]
+    vertex_keys = np.zeros((512, 3), dtype=np.int64)
+    vertex_keys[: len(keys)] = keys
+    for size in (1024, 2048):
+        slots = np.empty(size, dtype=np.int64)
+        tree_kernels.rehash(vertex_keys, len(keys), slots)
+        assert (slots >= 0).sum() == len(keys)
+        for vertex, key in enumerate(keys):
+            assert tree_kernels.find_vertex(key, vertex_keys, slots) == vertex
+        for key in rng.integers(0, 8, (100, 3)) * 2**37 + 1:  # off the keys' grid
+            assert tree_kernels.find_vertex(key, vertex_keys, slots) == -1
+
+
+def _check_tree_state(driver):
+    """The compiled bookkeeping against a recount from the boxes' corners: corner states
+    and values, each box's unknown corners and completeness, the waiting lists, the
+    counters, the grid keys of every alive box's corners."""
+    counts, state, known = driver._counts, driver._vertex_state, tree_kernels.KNOWN
+    made, asked, n = (counts[i] for i in (tree_kernels.VERTICES, tree_kernels.ASKED, 0))
+    assert set(state[:asked]) <= {tree_kernels.AWAITING, known}
+    assert (state[asked:made] == tree_kernels.TO_ASK).all()
+    np.testing.assert_array_equal(np.isnan(driver._vertex_f[:made]), state[:made] != known)
+    alive = np.flatnonzero(driver._box_owner[:n] >= 0)
+    corners = driver._box_corners[alive]
+    unknown = (state[corners] != known).sum(axis=1)
+    np.testing.assert_array_equal(driver._box_complete[alive], unknown == 0)
+    waiting = alive[unknown > 0]
+    groups = np.where(waiting == 0, 0, waiting - 1 + waiting % 2)  # halves: first odd box
+    np.testing.assert_array_equal(driver._box_missing[groups], unknown[unknown > 0])
+    assert counts[tree_kernels.WAITING] == len(waiting)
+    assert counts[tree_kernels.REGIONS] == len(alive) - len(waiting)
+    lists: dict[int, set[int]] = {}
+    for vertex in np.flatnonzero(state[:made] != known):
+        entry, lists[vertex] = driver._wait_head[vertex], set()
+        while entry >= 0:
+            lists[vertex].add(int(driver._waits[entry, 0]))
+            entry = driver._waits[entry, 1]
+    expected: dict[int, set[int]] = {v: set() for v in lists}
+    for box, group in zip(waiting, groups, strict=True):
+        for vertex in driver._box_corners[box]:
+            if state[vertex] != known:
+                expected[int(vertex)].add(int(group))
+    assert lists == expected
+    free, entry = 0, counts[tree_kernels.FREE]
+    while entry >= 0:
+        free, entry = free + 1, driver._waits[entry, 1]
+    assert free + sum(map(len, lists.values())) == counts[tree_kernels.ENTRIES]
+    offsets = driver._offsets.astype(bool)
+    lo, hi = driver._box_lo[alive][:, None, :], driver._box_hi[alive][:, None, :]
+    np.testing.assert_array_equal(driver._vertex_keys[corners], np.where(offsets, hi, lo))
+
+
+@pytest.mark.parametrize("dim, batch", [(1, 1), (2, 1), (2, 5), (3, 2), (4, 9)])
+def test_the_compiled_bookkeeping_matches_a_recount_after_every_step(dim, batch):
+    driver = get_method("tree")([(0.0, 1.0)] * dim, rng=1, polish=False)
+    held = None  # values held back to the next step: boxes wait on older corners
+    for step in range(120):
+        asked = driver.ask(batch)
+        _check_tree_state(driver)
+        half = len(asked) if step % 3 else max(1, len(asked) // 2)
+        tells = [Asked(asked.x[:half], asked.ids[:half]), held]
+        held = Asked(asked.x[half:], asked.ids[half:]) if half < len(asked) else None
+        for told in filter(None, tells):
+            driver.tell(told, [sphere(x) for x in told.x])
+            _check_tree_state(driver)
+    assert driver.diagnostics()["regions"] > 20
+
+
+@pytest.mark.parametrize("transform", ["rank", "cap"])
+def test_model_values_are_the_models(transform):
+    """tree_kernels.model_values against VariationModel.model_values (ranks or cap),
+    on values with ties, inf and NaN (an unknown corner), and below two levels."""
+    driver = driven("tree", 2, sphere, 200, polish=False, transform=transform)
+    rng = np.random.default_rng(0)
+    values = np.concatenate([np.round(rng.random(50), 2), [np.inf, np.nan, -1.0, 5.0]])
+    values = np.concatenate([values, driver._vertex_f[:50]])
+    model = driver.model
+    constants = driver._model_constants()
+    for table in (model._ranks, type(model._ranks)(np.zeros(1))):
+        model._ranks = table
+        out = np.full(len(values) + 3, -7.0)
+        tree_kernels.model_values(
+            values, out, 3, len(values), constants[0], table.distinct, table.padded,
+            model.cap,
+        )  # fmt: skip
+        np.testing.assert_array_equal(out[:3], -7.0)
+        np.testing.assert_array_equal(out[3 : len(values)], model.model_values(values[3:]))

@@ -11,14 +11,15 @@ and d successive bisections give the same 2^d children.
 
 from __future__ import annotations
 
-from collections import deque
 from itertools import product
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from viewplan.optimize import region_kernels, tree_kernels
-from viewplan.optimize.probabilistic import RegionSearch
+from viewplan.optimize.probabilistic import HEAP_COMPACT_MIN, RegionSearch
+from viewplan.optimize.region_queue import EMPTY
+from viewplan.optimize.tree_kernels import AWAITING
 
 GRID_BITS = 40  # corners are integer multiples of 2**-GRID_BITS in the unit cube
 # what region_kernels.box_gains takes after its boxes: box_lo, box_hi, box_corners,
@@ -51,6 +52,12 @@ class TreeSearch(RegionSearch):
     their longest side are no longer split. After convergence ``ask`` proposes uniform
     ``rng`` points.
 
+    The corners, boxes and the boxes' waits for corner values live in numpy arrays that
+    the compiled steps of :mod:`~viewplan.optimize.tree_kernels` update (corners found
+    by their grid keys in an open-addressing table); each asked point is tagged with its
+    corner's vertex id. Memory: per box 16 d + 8 * 2^d + 33 bytes, per corner 8 d + 41
+    (arrays that double when full), per wait of a box on a corner not yet known 16.
+
     Options
     -------
     nu, density, f_min, gain_tol, F, L, transform, margin, polish, polish_patience,
@@ -62,47 +69,109 @@ class TreeSearch(RegionSearch):
         super()._configure_structure(**options)
         d = self.dim
         self._offsets = np.array(list(product((0, 1), repeat=d)), dtype=np.int64)  # (2^d, d)
-        self._vertex_of: dict[tuple[int, ...], int] = {}  # grid key -> vertex id
-        self._vertex_f = np.full(64, np.nan)
-        self._to_ask: deque[tuple[int, ...]] = deque()
-        self._awaiting: set[tuple[int, ...]] = set()
-        self._box_lo = np.zeros((64, d), dtype=np.int64)
-        self._box_hi = np.zeros((64, d), dtype=np.int64)
-        self._box_corners = np.zeros((64, 2**d), dtype=np.int64)  # vertex ids
-        self._box_owner = np.full(64, -1, dtype=np.int64)  # the box's index while alive
-        self._box_complete = np.zeros(64, dtype=bool)
-        self._n_boxes = 0
-        self._n_regions = 0  # alive complete boxes: what _alive_regions lists
-        # boxes whose corners are not all evaluated: a count of the unknown corners per
-        # box and, per unknown vertex, the boxes waiting on it (no scan of the boxes)
-        self._box_missing: list[int] = []  # by box
-        self._waiting_on: dict[int, list[int]] = {}
-        self._n_waiting = 0
-        self._ready: list[int] = []  # boxes whose last corner has just become known
-        self._peeked: tuple[float, int, int] | None = None  # see _pop_top
+        capacity = 2 * len(self._offsets)  # room for the root and its first bisection
+        self._counts = np.zeros(tree_kernels.PENDING + 1, dtype=np.int64)  # BOXES ... PENDING
+        self._counts[[tree_kernels.FREE, tree_kernels.PENDING]] = -1
+        # boxes: integer bounds, corner vertex ids, the box's index while alive, complete
+        self._box_lo = np.zeros((capacity, d), dtype=np.int64)
+        self._box_hi = np.zeros((capacity, d), dtype=np.int64)
+        self._box_corners = np.zeros((capacity, 2**d), dtype=np.int64)
+        self._box_owner = np.full(capacity, -1, dtype=np.int64)
+        self._box_complete = np.zeros(capacity, dtype=bool)
+        # per group of boxes waiting for corner values (named by its first box), the
+        # count of its unknown corners; the ready groups; the boxes a step completes
+        self._box_missing = np.zeros(capacity, dtype=np.int64)
+        self._ready = np.zeros(capacity, dtype=np.int64)
+        self._complete = np.zeros(capacity, dtype=np.int64)
+        # corners, by vertex id (the order they were made, which is the order they are
+        # asked): grid keys, values, state, first wait entry; the key -> id table
+        self._vertex_keys = np.zeros((capacity, d), dtype=np.int64)
+        self._vertex_f = np.full(capacity, np.nan)
+        self._vertex_m = np.zeros(capacity)
+        self._vertex_state = np.zeros(capacity, dtype=np.int8)
+        self._wait_head = np.full(capacity, -1, dtype=np.int64)
+        self._slots = np.full(2 * capacity, -1, dtype=np.int64)
+        self._waits = np.zeros((capacity, 2), dtype=np.int64)  # group, next entry
+        # a peek at the queue head (tree_kernels.PEEK_FOUND / PEEK_EMPTY) and its top,
+        # valid until the queue changes (see _pop_top)
+        self._peek = tree_kernels.NO_PEEK
+        self._peeked: tuple[float, int, int] | None = None
+        self._model_key: tuple[int, float] | None = None  # see _model_arguments
+        self._model_part: tuple[Any, ...] | None = None
         self._unit_low = self._low.tolist()  # box coordinates as Python floats
         self._unit_width = (self._high - self._low).tolist()
+        self._width = self._high - self._low
         # a bisection across axis t: the mid-plane keys, and where their vertex ids go
         # in the halves' corner rows (lower half: the corners with axis t high; upper
         # half: the same corners with it low), see tree_kernels.split_box
         self._mid_keys = np.zeros((2 ** (d - 1), d), dtype=np.int64)
-        self._mid_columns = []
+        columns = []
         for t in range(d):
             high = np.flatnonzero(self._offsets[:, t])
-            self._mid_columns.append(np.concatenate([high, high ^ (1 << (d - 1 - t))]))
-        top = 2**GRID_BITS
-        corners = [self._vertex(tuple(top * o for o in row)) for row in self._offsets.tolist()]
-        self._box_hi[0], self._box_corners[0], self._box_owner[0] = top, corners, 0
-        self._n_boxes = 1
-        self._wait([0], corners)
+            columns.append(np.concatenate([high, high ^ (1 << (d - 1 - t))]))
+        self._mid_columns = np.array(columns, dtype=np.int64)  # (d, 2^d)
+        self._structure()
+        tree_kernels.start(
+            self._offsets * 2**GRID_BITS, self._box_hi, self._box_corners, self._box_owner,
+            self._vertex_keys, self._vertex_state, self._wait_head, self._waits, self._slots,
+            self._box_missing, self._ready, self._counts,
+        )  # fmt: skip
+
+    def _structure(self) -> None:
+        """Gather the arrays the compiled steps take (after any of them is replaced)."""
+        self._bisect_arguments = (
+            self._mid_columns, self._box_lo, self._box_hi, self._box_corners,
+            self._box_owner, self._box_complete, self._box_missing, self._mid_keys,
+            self._vertex_keys, self._vertex_state, self._wait_head, self._waits, self._slots,
+            self._ready, self._complete, self._counts,
+        )  # fmt: skip
+        self._tell_arguments = (
+            self._vertex_f, self._vertex_state, self._wait_head, self._waits,
+            self._box_missing, self._box_complete, self._ready, self._complete, self._counts,
+        )  # fmt: skip
+        self._queue_tell_arguments = (
+            self._box_lo, self._box_hi, self._box_corners, self._box_owner,
+            self._box_complete, self._box_missing, self._vertex_state, self._wait_head,
+            self._waits, self._ready, self._complete, self._counts,
+        )  # fmt: skip
+
+    def _grow(self) -> None:
+        """Double the arrays a bisection has no room in (see tree_kernels.bisect)."""
+        counts, h = self._counts, len(self._mid_keys)
+        if counts[tree_kernels.BOXES] + 2 > len(self._box_owner):
+            for name in ("_box_lo", "_box_hi", "_box_corners", "_box_complete", "_box_missing"):
+                old = getattr(self, name)
+                setattr(self, name, np.concatenate([old, np.zeros_like(old)]))
+            self._box_owner = np.concatenate([self._box_owner, np.full_like(self._box_owner, -1)])
+            self._ready = np.zeros_like(self._box_owner)
+            self._complete = np.zeros_like(self._box_owner)
+        if counts[tree_kernels.VERTICES] + h > len(self._vertex_keys):
+            self._vertex_keys = np.concatenate(
+                [self._vertex_keys, np.zeros_like(self._vertex_keys)]
+            )
+            self._vertex_f = np.concatenate([self._vertex_f, np.full_like(self._vertex_f, np.nan)])
+            self._vertex_m = np.concatenate([self._vertex_m, np.zeros_like(self._vertex_m)])
+            self._vertex_state = np.concatenate(
+                [self._vertex_state, np.zeros_like(self._vertex_state)]
+            )
+            self._wait_head = np.concatenate([self._wait_head, np.full_like(self._wait_head, -1)])
+            self._slots = np.empty(2 * len(self._vertex_keys), dtype=np.int64)
+            tree_kernels.rehash(self._vertex_keys, counts[tree_kernels.VERTICES], self._slots)
+        if counts[tree_kernels.ENTRIES] + h > len(self._waits):
+            self._waits = np.concatenate([self._waits, np.zeros_like(self._waits)])
+        self._structure()
 
     # -- region structure -------------------------------------------------------
+    @property
+    def _n_boxes(self) -> int:
+        return int(self._counts[tree_kernels.BOXES])
+
     def _alive_regions(self) -> np.ndarray:
         n = self._n_boxes
         return np.flatnonzero((self._box_owner[:n] >= 0) & self._box_complete[:n])
 
     def _region_count(self) -> int:
-        return self._n_regions
+        return int(self._counts[tree_kernels.REGIONS])
 
     def _rows_of(self, ids: np.ndarray) -> np.ndarray:
         return ids
@@ -126,8 +195,8 @@ class TreeSearch(RegionSearch):
         model = self.model
         return (
             self._box_lo, self._box_hi, self._box_corners,
-            self._vertex_values(len(self._vertex_of)), 2.0**GRID_BITS, model.F, model.L,
-            model.nu, reference, f_min, code,
+            self._vertex_values(int(self._counts[tree_kernels.VERTICES])), 2.0**GRID_BITS,
+            model.F, model.L, model.nu, reference, f_min, code,
         )  # fmt: skip
 
     def _gains(self, ids: np.ndarray) -> np.ndarray:
@@ -152,143 +221,206 @@ class TreeSearch(RegionSearch):
         )  # fmt: skip
         self._compact_if_due()
 
-    def _vertex(self, key: tuple[int, ...]) -> int:
-        """Vertex id of grid corner ``key``, queueing it for evaluation when new."""
-        vertex = self._vertex_of.get(key)
-        if vertex is None:
-            vertex = self._vertex_of[key] = len(self._vertex_of)
-            self._waiting_on[vertex] = []
-            if vertex >= len(self._vertex_f):
-                self._vertex_f = np.concatenate([self._vertex_f, np.full(vertex + 1, np.nan)])
-            self._to_ask.append(key)
-        return vertex
-
-    def _wait(self, boxes: list[int], vertices: list[int]) -> None:
-        """Count, for new ``boxes``, their corners among ``vertices`` still unknown (the
-        same for every box: their other corners are known), and list the boxes with
-        each such vertex; boxes without one are ready."""
-        missing = 0
-        for vertex in vertices:
-            waiting = self._waiting_on.get(vertex)
-            if waiting is not None:
-                waiting.extend(boxes)
-                missing += 1
-        self._box_missing.extend([missing] * len(boxes))
-        self._n_waiting += len(boxes)
-        if not missing:
-            self._ready.extend(boxes)
-
     def _bisect(self, box: int) -> None:
         """Replace ``box`` (alive, complete) by its two halves across its longest side
-        (if it has room).
+        (if it has room), queue their new corners and the halves already complete."""
+        complete = tree_kernels.bisect(box, *self._bisect_arguments)
+        while complete == tree_kernels.ROOM:
+            self._grow()
+            complete = tree_kernels.bisect(box, *self._bisect_arguments)
+        if complete:
+            self._enqueue(self._complete[:complete])
 
-        The halves share the parent's corners but for the 2^(d-1) corners of the
-        mid-plane, looked up (and queued when new) in corner order."""
-        self._n_regions -= 1
-        first = self._n_boxes
-        while first + 2 > len(self._box_owner):
-            for name in ("_box_lo", "_box_hi", "_box_corners", "_box_complete"):
-                old = getattr(self, name)
-                setattr(self, name, np.concatenate([old, np.zeros_like(old)]))
-            self._box_owner = np.concatenate([self._box_owner, np.full_like(self._box_owner, -1)])
-        axis = tree_kernels.split_box(
-            box, first, self._box_lo, self._box_hi, self._box_corners, self._box_owner,
-            self._mid_keys,
+    def _model_arguments(self) -> tuple[Any, ...] | None:
+        """What the compiled ask and tell (:func:`tree_kernels.ask_corners`,
+        :func:`tree_kernels.tell_and_queue`) take after the tree: the queue (arrays,
+        size, stale rows, stamp, prune level, compaction threshold and minimum) and the
+        model (vertex values and model values, the count valid, the transform and its
+        levels or cap, grid steps, F, L, nu, reference, f_min, density code); None
+        where the numpy path scores. The model's part is kept while neither the stamp
+        (bumped whenever the model moves) nor the best value moves."""
+        key = (self._stamp, self._region_best)
+        if key != self._model_key:
+            self._model_key, self._model_part = key, self._model_constants()
+        if self._model_part is None:
+            return None
+        queue = self._queue
+        keys, ints = queue.reserve(max(2, int(self._counts[tree_kernels.WAITING])))
+        return (
+            keys, ints, queue.size, queue.stale, self._stamp, self._prune_level(),
+            self._compact_at, HEAP_COMPACT_MIN, self._vertex_f, self._vertex_m,
+            self._m_count, *self._model_part,
         )  # fmt: skip
-        if axis < 0:
-            return
-        middle = [self._vertex(key) for key in map(tuple, self._mid_keys.tolist())]
-        tree_kernels.set_mid_corners(
-            self._box_corners, first, self._mid_columns[axis], np.array(middle)
-        )
-        self._n_boxes = first + 2
-        self._wait([first, first + 1], middle)
+
+    def _model_constants(self) -> tuple[Any, ...] | None:
+        """The model's part of :meth:`_model_arguments` (transform to the end), None
+        where the numpy path scores (as :meth:`_gain_arguments`)."""
+        code = self._compiled_density()
+        if code is None or len(self._offsets) > region_kernels.PAIRWISE_BLOCK:
+            return None
+        model = self.model
+        reference, f_min = self._gain_reference()
+        table = model._ranks  # the levels model.model_values ranks against
+        transform = tree_kernels.RANK if model.transform == "rank" else tree_kernels.CAP
+        return (
+            transform, table.distinct, table.padded, model.cap, 2.0**GRID_BITS, model.F,
+            model.L, model.nu, reference, f_min, code,
+        )  # fmt: skip
 
     # -- ask / tell -------------------------------------------------------------
     def _ask_regions(self, n: int) -> np.ndarray | tuple[np.ndarray, list[Any]]:
-        keys: list[tuple[int, ...]] = []
-        while len(keys) < n:
-            if self._to_ask:
-                key = self._to_ask.popleft()
-                self._awaiting.add(key)
-                keys.append(key)
+        points = np.empty((n, self.dim))
+        vertices = self._ask_compiled(n, points)
+        if vertices is None:  # the numpy path
+            vertices = self._ask_vertices(n)
+            tree_kernels.corner_points(
+                vertices, self._vertex_keys, self._low, self._width, 2.0**GRID_BITS, points
+            )
+        if not len(vertices):
+            return self.to_box(self.rng.random((1, self.dim)))
+        # each point's tag is its vertex id, so tell need not look its corner up
+        return points[: len(vertices)], vertices.tolist()
+
+    def _ask_compiled(self, n: int, points: np.ndarray) -> np.ndarray | None:
+        """:meth:`_ask_vertices` in compiled calls (:func:`tree_kernels.ask_corners`),
+        their box points written into ``points`` (n, d); None where the numpy path
+        scores."""
+        arguments = self._model_arguments()
+        if arguments is None:
+            return None
+        vertices = np.empty(n, dtype=np.int64)
+        peek, top = self._peek, self._peeked
+        gain, box = (top[0], top[1]) if peek == tree_kernels.PEEK_FOUND and top else (0.0, -1)
+        taken = 0
+        while True:
+            status, taken, size, compact_at, m_count, popped, top_gain, peek = (
+                tree_kernels.ask_corners(
+                    n,
+                    vertices,
+                    points,
+                    self._low,
+                    self._width,
+                    taken,
+                    peek,
+                    gain,
+                    box,
+                    *self._bisect_arguments,
+                    *arguments,
+                )
+            )
+            self._queue.size, self._compact_at, self._m_count = size, compact_at, m_count
+            if popped:
+                self.max_gain = top_gain
+            if status == tree_kernels.DONE:
+                break
+            self._grow()
+            arguments = cast(tuple[Any, ...], self._model_arguments())
+        self._peek = peek
+        return vertices[:taken]
+
+    def _ask_vertices(self, n: int) -> np.ndarray:
+        """Up to ``n`` corners to ask (vertex ids), marked awaited: those made but not
+        yet asked, in the order they were made, then those of further bisections of the
+        box of largest exact gain while none is left."""
+        counts = self._counts
+        vertices: list[int] = []
+        while len(vertices) < n:
+            asked, made = int(counts[tree_kernels.ASKED]), int(counts[tree_kernels.VERTICES])
+            if asked < made:
+                last = min(made, asked + n - len(vertices))
+                self._vertex_state[asked:last] = tree_kernels.AWAITING
+                counts[tree_kernels.ASKED] = last
+                vertices.extend(range(asked, last))
                 continue
             top = self._pop_top()  # _best_regions(1), without its batch bookkeeping
             if top is None:
                 break
             self.max_gain = top[0]
             self._bisect(top[1])
-            complete = self._collect_complete()
-            if complete:
-                self._enqueue(complete)
-        if not keys:
-            return self.to_box(self.rng.random((1, self.dim)))
-        # each point's tag is its grid key, so tell need not work it out again
-        return np.array([self._point_of(key) for key in keys]), keys
+        return np.array(vertices, dtype=np.int64)
 
-    def _point_of(self, key: tuple[int, ...]) -> list[float]:
+    def _point_of(self, key: list[int]) -> list[float]:
         """The box point of grid corner ``key``: to_box's arithmetic on Python floats,
         ``low + (key / 2^GRID_BITS) * (high - low)``."""
         scale, low, width = 2.0**GRID_BITS, self._unit_low, self._unit_width
         return [a + (k / scale) * w for k, a, w in zip(key, low, width, strict=True)]
 
     def _pop_top(self, take: bool = True) -> tuple[float, int, int] | None:
-        """:meth:`RegionSearch._pop_top`; the top that the peek (``take`` False) at the
-        end of the last tell found is popped without reading the queue again."""
-        peeked, self._peeked = self._peeked, None
-        if take and peeked is not None:
-            self._queue.pop()
-            return peeked
-        top = super()._pop_top(take)
+        """:meth:`RegionSearch._pop_top`, in one compiled call
+        (:func:`tree_kernels.best_box`) where the gains are compiled; after a peek
+        (``take`` False) and no change since, the same top, popped without reading the
+        queue again."""
+        peek, self._peek = self._peek, tree_kernels.NO_PEEK
+        if peek != tree_kernels.NO_PEEK:
+            if not take:
+                self._peek = peek
+            elif self._peeked is not None:
+                self._queue.pop()
+            return self._peeked
+        arguments = self._gain_arguments()
+        if arguments is None:
+            top = super()._pop_top(take)
+        else:
+            queue = self._queue
+            keys, ints = queue.reserve(0)
+            status, queue.size, gain, region, row = tree_kernels.best_box(
+                keys, ints, queue.size, self._box_owner, self._stamp, take, queue.stale,
+                self._prune_level(), *arguments,
+            )  # fmt: skip
+            top = None if status == EMPTY else (gain, region, row)
         if not take:
+            self._peek = tree_kernels.PEEK_EMPTY if top is None else tree_kernels.PEEK_FOUND
             self._peeked = top
         return top
 
-    def _told_key(self, point: list[float]) -> tuple[int, ...]:
-        """The grid key of a point told without its tag: its rounded grid coordinates
-        (:func:`_grid_key`); when no awaited corner has them (far from the origin the
-        asked point has lost grid steps to rounding), the lowest awaited corner asked at
-        exactly this point."""
-        key = _grid_key(point, self._unit_low, self._unit_width)
-        if key in self._awaiting:
-            return key
-        bounds = self.bounds.tolist()
-        for awaited in sorted(self._awaiting):  # ask's point, as Optimizer.ask clips it
-            asked = self._point_of(awaited)
-            if [min(max(x, a), b) for x, (a, b) in zip(asked, bounds, strict=True)] == point:
-                return awaited
-        return key
+    def _told_vertices(self, xs: np.ndarray, tags: list[Any]) -> np.ndarray:
+        """The vertex ids (k,) of told points ``xs`` (k, d): a point's tag, or for one
+        told without it (None) the awaited corner at its point (:meth:`_told_vertex`),
+        -1 if none; each point in turn (two corners can round to the same point)."""
+        vertices: list[int] = []
+        for point, tag in zip(xs.tolist(), tags, strict=True):
+            vertices.append(self._told_vertex(point, vertices) if tag is None else tag)
+        return np.array(vertices, dtype=np.int64)
 
-    def _collect_complete(self) -> list[int]:
-        """Mark the boxes whose corners have all become known complete; return them, in
-        the order they were made."""
-        known = sorted(self._ready)
-        if known:
-            self._ready = []
-            self._n_waiting -= len(known)
-            self._n_regions += len(known)  # alive: a box is bisected once complete
-            for box in known:  # a few boxes: scalar writes beat fancy indexing
-                self._box_complete[box] = True
-        return known
+    def _told_vertex(self, point: list[float], taken: list[int]) -> int:
+        """The vertex id of an awaited corner (not among ``taken``) for a point told
+        without its tag: the one at its rounded grid coordinates (:func:`_grid_key`);
+        when there is none (far from the origin the asked point has lost grid steps to
+        rounding), the awaited corner of lowest key asked at exactly this point; -1 if
+        none."""
+        key = np.array(_grid_key(point, self._unit_low, self._unit_width), dtype=np.int64)
+        vertex = tree_kernels.find_vertex(key, self._vertex_keys, self._slots)
+        state = self._vertex_state
+        if vertex >= 0 and state[vertex] == tree_kernels.AWAITING and vertex not in taken:
+            return vertex
+        awaiting = np.flatnonzero(state[: self._counts[tree_kernels.VERTICES]] == AWAITING)
+        bounds = self.bounds.tolist()
+        candidates = [
+            (self._vertex_keys[v].tolist(), v) for v in awaiting.tolist() if v not in taken
+        ]
+        for key_row, vertex in sorted(candidates):
+            asked = self._point_of(key_row)  # ask's point, as Optimizer.ask clips it
+            if [min(max(x, a), b) for x, (a, b) in zip(asked, bounds, strict=True)] == point:
+                return int(vertex)
+        return -1
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
-        self._peeked = None  # the queue changes
-        points = xs.tolist() if None in tags else tags  # points only for untagged ones
-        missing = self._box_missing
-        for tag, point, value in zip(tags, points, fs.tolist(), strict=True):
-            key = self._told_key(point) if tag is None else tag
-            if key in self._awaiting:  # points the tree did not ask for are only recorded
-                self._awaiting.discard(key)
-                vertex = self._vertex_of[key]
-                self._vertex_f[vertex] = value
-                if vertex < self._m_count:  # its model value is stale
-                    self._m_count = vertex
-                for box in self._waiting_on.pop(vertex):
-                    missing[box] -= 1
-                    if not missing[box]:
-                        self._ready.append(box)
-        complete = self._collect_complete()
-        if not self._observe(fs) and complete:
-            self._enqueue(complete)
-        if not self._n_waiting:
+        self._peek = tree_kernels.NO_PEEK  # the queue changes
+        vertices = self._told_vertices(xs, tags) if None in tags else np.array(tags, dtype=np.int64)
+        # points the tree did not ask for are only recorded (skipped by the kernels)
+        due = self._note_values(fs)  # _observe's first half: the tree is not read
+        arguments = None if due else self._model_arguments()
+        if arguments is not None:
+            self._queue.size, self._compact_at, self._m_count, peek, gain, box = (
+                tree_kernels.tell_and_queue(vertices, fs, *self._queue_tell_arguments, *arguments)
+            )
+            if peek != tree_kernels.NO_PEEK:  # what _check_converged's peek reads
+                self._peek, self._peeked = peek, (gain, box, box) if box >= 0 else None
+        else:
+            complete, lowest = tree_kernels.tell_corners(vertices, fs, *self._tell_arguments)
+            if lowest < self._m_count:  # model values from the lowest told vertex on are stale
+                self._m_count = lowest
+            if not (due and self._refresh_model()) and complete:
+                self._enqueue(self._complete[:complete])
+        if not self._counts[tree_kernels.WAITING]:
             self._check_converged()

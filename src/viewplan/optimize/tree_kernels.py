@@ -99,3 +99,420 @@ def push_box_gains(
         density, gains,
     )  # fmt: skip
     return region_queue.push(keys, ints, size, gains, boxes, boxes, stamp, prune)
+
+
+# -- the corners and the boxes waiting for them ---------------------------------------
+# A corner's state (``vertex_state``, int8): queued to be asked, asked and awaiting its
+# value, or known.
+TO_ASK, AWAITING, KNOWN = 0, 1, 2
+# ``counts`` (int64), the tree's counters the kernels keep: boxes made, corners made,
+# corners asked, boxes waiting for corner values, alive complete boxes, ready groups,
+# wait entries ever used, the first free wait entry (-1: none), and the box popped for
+# a bisection that found no room (-1: none; see ask_corners)
+BOXES, VERTICES, ASKED, WAITING, REGIONS, READY, ENTRIES, FREE, PENDING = range(9)
+ROOM = -1  # bisect, ask_corners: an array is full: grow it and call again
+DONE = 0  # ask_corners: the batch is full, or nothing is left to bisect
+RANK, CAP = 0, 1  # model values: ranks against sorted levels, or values capped
+NO_PEEK, PEEK_FOUND, PEEK_EMPTY = 0, 1, 2  # a peek at the queue head: none, its top, empty
+_HASH = np.uint64(0x9E3779B97F4A7C15)  # Fibonacci hashing's odd multiplier
+
+
+@_compiled
+def _probe(key: Array, vertex_keys: Array, slots: Array) -> int:
+    """The slot of grid ``key`` (d,) in the open-addressing table ``slots`` (a power of
+    two long, vertex ids, -1 empty) over the corners' keys ``vertex_keys``: the slot
+    holding its vertex, or the empty slot where it goes (linear probing)."""
+    h = np.uint64(0)
+    for t in range(key.shape[0]):
+        h = (h ^ np.uint64(key[t])) * _HASH
+    mask = slots.shape[0] - 1
+    slot = int(np.int64(h >> np.uint64(32)) & mask)
+    while True:
+        vertex = slots[slot]
+        if vertex < 0:
+            return slot
+        same = True
+        for t in range(key.shape[0]):
+            if vertex_keys[vertex, t] != key[t]:
+                same = False
+                break
+        if same:
+            return slot
+        slot = (slot + 1) & mask
+
+
+@_compiled
+def find_vertex(key: Array, vertex_keys: Array, slots: Array) -> int:
+    """The vertex id of grid corner ``key`` (d,), -1 if no corner has it."""
+    return int(slots[_probe(key, vertex_keys, slots)])
+
+
+@_compiled
+def rehash(vertex_keys: Array, count: int, slots: Array) -> None:
+    """Fill ``slots`` (emptied here) with the first ``count`` vertices of ``vertex_keys``."""
+    slots[:] = -1
+    for vertex in range(count):
+        slots[_probe(vertex_keys[vertex], vertex_keys, slots)] = vertex
+
+
+@_compiled
+def _corner(
+    key: Array, vertex_keys: Array, vertex_state: Array, wait_head: Array, slots: Array,
+    counts: Array,
+) -> int:  # fmt: skip
+    """The vertex id of grid corner ``key`` (d,), a new one queued to be asked (the
+    caller guarantees room: the table stays at most half full)."""
+    slot = _probe(key, vertex_keys, slots)
+    vertex = slots[slot]
+    if vertex < 0:
+        vertex = counts[VERTICES]
+        counts[VERTICES] = vertex + 1
+        vertex_keys[vertex] = key
+        vertex_state[vertex] = TO_ASK
+        wait_head[vertex] = -1
+        slots[slot] = vertex
+    return int(vertex)
+
+
+@_compiled
+def _wait(
+    group: int, vertices: Array, vertex_state: Array, wait_head: Array, waits: Array,
+    box_missing: Array, ready: Array, counts: Array,
+) -> None:  # fmt: skip
+    """Make the boxes of ``group`` wait for those of ``vertices`` (their only corners
+    that can be unknown) not yet known: one wait entry each (``waits`` rows: group,
+    next entry of the vertex's list), their count in ``box_missing[group]``; a group
+    without one is ready. A group is named by its first box: box 0 alone, or the halves
+    ``group`` and ``group + 1`` of a bisection."""
+    missing = 0
+    for vertex in vertices:
+        if vertex_state[vertex] != KNOWN:
+            entry = counts[FREE]
+            if entry >= 0:
+                counts[FREE] = waits[entry, 1]
+            else:
+                entry = counts[ENTRIES]
+                counts[ENTRIES] = entry + 1
+            waits[entry, 0] = group
+            waits[entry, 1] = wait_head[vertex]
+            wait_head[vertex] = entry
+            missing += 1
+    box_missing[group] = missing
+    counts[WAITING] += 1 if group == 0 else 2
+    if not missing:
+        ready[counts[READY]] = group
+        counts[READY] += 1
+
+
+@_compiled
+def _collect(box_complete: Array, ready: Array, counts: Array, complete: Array) -> int:
+    """Mark the boxes of the ready groups complete (alive: a box is bisected once
+    complete); write them into ``complete`` in the order they were made and return
+    their count."""
+    count = 0
+    for group in np.sort(ready[: counts[READY]]):
+        for box in range(group, group + (1 if group == 0 else 2)):
+            box_complete[box] = True
+            complete[count] = box
+            count += 1
+    counts[READY] = 0
+    counts[WAITING] -= count
+    counts[REGIONS] += count
+    return count
+
+
+@_compiled
+def start(
+    keys: Array, box_hi: Array, box_corners: Array, box_owner: Array, vertex_keys: Array,
+    vertex_state: Array, wait_head: Array, waits: Array, slots: Array, box_missing: Array,
+    ready: Array, counts: Array,
+) -> None:  # fmt: skip
+    """The root box, the whole grid: its corners ``keys`` (2^d, d) in corner order made
+    vertices 0..2^d - 1, queued to be asked, and waited for (room for them given)."""
+    for c in range(keys.shape[0]):
+        box_corners[0, c] = _corner(keys[c], vertex_keys, vertex_state, wait_head, slots, counts)
+    box_hi[0] = keys[keys.shape[0] - 1]
+    box_owner[0] = 0
+    counts[BOXES] = 1
+    _wait(0, box_corners[0], vertex_state, wait_head, waits, box_missing, ready, counts)
+
+
+@_compiled
+def bisect(
+    box: int, mid_columns: Array, box_lo: Array, box_hi: Array, box_corners: Array,
+    box_owner: Array, box_complete: Array, box_missing: Array, mid_keys: Array,
+    vertex_keys: Array, vertex_state: Array, wait_head: Array, waits: Array, slots: Array,
+    ready: Array, complete: Array, counts: Array,
+) -> int:  # fmt: skip
+    """Replace alive complete ``box`` by its two halves across its longest side
+    (:func:`split_box`; none when it has no room), their mid-plane corners looked up, or
+    made and queued in corner order (the halves share the parent's other corners, all
+    known), and waited for; ``mid_columns`` (d, 2^d) holds each axis's
+    :func:`set_mid_corners` columns.
+
+    Returns the number of boxes completed, written into ``complete``, as
+    :func:`tell_corners`; ROOM (nothing changed) when the boxes (and ``box_missing``,
+    ``ready``, ``complete``, sized as they), the vertices, ``slots`` (twice the
+    vertices) or ``waits`` have no room for two halves and 2^(d-1) new corners.
+    """
+    first, h = counts[BOXES], mid_keys.shape[0]
+    if (first + 2 > box_owner.shape[0] or counts[VERTICES] + h > vertex_keys.shape[0]
+            or counts[ENTRIES] + h > waits.shape[0]):  # fmt: skip
+        return ROOM
+    counts[REGIONS] -= 1
+    axis = split_box(box, first, box_lo, box_hi, box_corners, box_owner, mid_keys)
+    if axis < 0:
+        return 0
+    middle = np.empty(h, dtype=np.int64)
+    for j in range(h):
+        middle[j] = _corner(mid_keys[j], vertex_keys, vertex_state, wait_head, slots, counts)
+    set_mid_corners(box_corners, first, mid_columns[axis], middle)
+    counts[BOXES] = first + 2
+    _wait(first, middle, vertex_state, wait_head, waits, box_missing, ready, counts)
+    return _collect(box_complete, ready, counts, complete)
+
+
+@_compiled
+def tell_corners(
+    vertices: Array, values: Array, vertex_f: Array, vertex_state: Array,
+    wait_head: Array, waits: Array, box_missing: Array, box_complete: Array, ready: Array,
+    complete: Array, counts: Array,
+) -> tuple[int, int]:  # fmt: skip
+    """Record the ``values`` (k,) of the awaited corners among ``vertices`` (k,; others,
+    and -1, are skipped): each known, its waiting groups one corner nearer ready (its
+    wait entries freed); mark the boxes of the groups now ready complete.
+
+    Returns (the number of boxes completed, written into ``complete`` in the order they
+    were made; the lowest vertex told, ``VERTICES`` count if none).
+    """
+    lowest = counts[VERTICES]
+    for i in range(vertices.shape[0]):
+        vertex = vertices[i]
+        if vertex < 0 or vertex_state[vertex] != AWAITING:
+            continue
+        vertex_state[vertex] = KNOWN
+        vertex_f[vertex] = values[i]
+        lowest = min(lowest, vertex)
+        entry = wait_head[vertex]
+        wait_head[vertex] = -1
+        while entry >= 0:
+            group, following = waits[entry, 0], waits[entry, 1]
+            box_missing[group] -= 1
+            if not box_missing[group]:
+                ready[counts[READY]] = group
+                counts[READY] += 1
+            waits[entry, 1] = counts[FREE]
+            counts[FREE] = entry
+            entry = following
+    return _collect(box_complete, ready, counts, complete), lowest
+
+
+@_compiled
+def corner_points(
+    vertices: Array, vertex_keys: Array, low: Array, width: Array, steps: float, out: Array
+) -> None:
+    """The box points (k, d) of corners ``vertices`` (k,) into ``out[:k]``: ``low +
+    (key / steps) * width``, as :func:`~viewplan.optimize.api.to_box` maps the unit grid
+    point."""
+    for i in range(vertices.shape[0]):
+        for t in range(vertex_keys.shape[1]):
+            out[i, t] = low[t] + (vertex_keys[vertices[i], t] / steps) * width[t]
+
+
+@_compiled
+def best_box(
+    keys: Array, ints: Array, size: int, owner: Array, stamp: int, take: bool,
+    stale: Array, prune: float, box_lo: Array, box_hi: Array, box_corners: Array,
+    vertex_values: Array, steps: float, F: float, L: float, nu: float, f_best: float,
+    f_min: float, density: int,
+) -> tuple[int, int, float, int, int]:  # fmt: skip
+    """The queue's exact alive head, as :func:`~viewplan.optimize.region_queue.head`
+    (status FOUND or EMPTY, new size, gain, region, row), the stale boxes it meets
+    re-scored by :func:`~viewplan.optimize.region_kernels.box_gains` and pushed back
+    (those above ``prune``) batch by batch, as the caller of ``head`` would."""
+    gains = np.empty(stale.shape[0])
+    while True:
+        status, size, gain, region, row = region_queue.head(
+            keys, ints, size, owner, stamp, take, stale
+        )
+        if status != region_queue.STALE:
+            return status, size, gain, region, row
+        boxes = stale[:region, 0].copy()
+        region_kernels.box_gains(
+            boxes, box_lo, box_hi, box_corners, vertex_values, steps, F, L, nu, f_best,
+            f_min, density, gains,
+        )  # fmt: skip
+        size = region_queue.push(keys, ints, size, gains[:region], boxes, boxes, stamp, prune)
+
+
+# -- a sample's ask and tell in one call each -------------------------------------
+@_compiled
+def model_values(
+    vertex_f: Array, vertex_m: Array, start: int, stop: int, transform: int,
+    distinct: Array, padded: Array, cap: float,
+) -> int:  # fmt: skip
+    """Model values of vertices ``start..stop - 1`` into ``vertex_m``, as
+    :meth:`~viewplan.optimize.models.VariationModel.model_values` takes them: ranks
+    among the sorted ``distinct`` levels (``padded``: their mean ranks; all 0 below two
+    levels) for RANK, else ``min(f, cap)`` (NaN kept). Returns the count valid from 0,
+    ``max(start, stop)`` (nothing done when ``start >= stop``)."""
+    if start >= stop:
+        return start
+    if transform == RANK:
+        if distinct.shape[0] < 2:
+            vertex_m[start:stop] = 0.0
+        else:
+            region_kernels.ranks(vertex_f[start:stop], distinct, padded, vertex_m[start:stop])
+    else:
+        for vertex in range(start, stop):
+            f = vertex_f[vertex]
+            vertex_m[vertex] = cap if f > cap else f
+    return stop
+
+
+@_compiled
+def _queue_complete(
+    count: int, complete: Array, box_lo: Array, box_hi: Array, box_corners: Array,
+    box_owner: Array, vertex_m: Array, steps: float, F: float, L: float, nu: float,
+    f_best: float, f_min: float, density: int, keys: Array, ints: Array, size: int,
+    stamp: int, prune: float, compact_at: int, compact_min: int,
+) -> tuple[int, int]:  # fmt: skip
+    """Score and push the ``count`` boxes ``complete[:count]`` (:func:`push_box_gains`),
+    then drop the queue's dead entries once it is longer than ``compact_at`` (the next
+    threshold twice the live entries, at least ``compact_min``), as
+    ``RegionSearch._enqueue`` does. Returns (size, compact_at)."""
+    size = push_box_gains(
+        complete[:count], box_lo, box_hi, box_corners, vertex_m, steps, F, L, nu, f_best,
+        f_min, density, keys, ints, size, stamp, prune,
+    )  # fmt: skip
+    if size > compact_at:
+        size = region_queue.compact(keys, ints, size, box_owner)
+        compact_at = max(compact_min, 2 * size)
+    return size, compact_at
+
+
+@_compiled
+def ask_corners(
+    n: int, vertices: Array, points: Array, low: Array, width: Array, taken: int,
+    peek: int, peek_gain: float, peek_box: int,
+    mid_columns: Array, box_lo: Array, box_hi: Array, box_corners: Array,
+    box_owner: Array, box_complete: Array, box_missing: Array, mid_keys: Array,
+    vertex_keys: Array, vertex_state: Array, wait_head: Array, waits: Array, slots: Array,
+    ready: Array, complete: Array, counts: Array,
+    keys: Array, ints: Array, size: int, stale: Array, stamp: int, prune: float,
+    compact_at: int, compact_min: int,
+    vertex_f: Array, vertex_m: Array, m_count: int, transform: int, distinct: Array,
+    padded: Array, cap: float, steps: float, F: float, L: float, nu: float,
+    f_best: float, f_min: float, density: int,
+) -> tuple[int, int, int, int, int, bool, float, int]:  # fmt: skip
+    """``TreeSearch._ask_regions`` in one call: fill ``vertices[taken:n]`` with corners to
+    ask (marked awaited), in the order they were made, and ``points`` (n, d) with their
+    box points (:func:`corner_points`), bisecting the box of largest
+    exact gain (:func:`best_box`; the last tell's ``peek`` at the head, if any, popped
+    without reading the queue again) while none is left, and queueing the halves a
+    bisection completes (:func:`_queue_complete`).
+
+    Returns (DONE or ROOM, taken, queue size, compact_at, m_count, whether a box was
+    popped, its gain (the last one's), peek). ROOM: a bisection (of box
+    ``counts[PENDING]``, popped) or its pushes had no room; the caller grows the
+    arrays and calls again with ``taken``. The queue arrays must have room for 2 more.
+    """
+    popped, popped_gain = False, 0.0
+    while taken < n:
+        asked, made = counts[ASKED], counts[VERTICES]
+        if asked < made:
+            stop = min(made, asked + n - taken)
+            for vertex in range(asked, stop):
+                vertex_state[vertex] = AWAITING
+                vertices[taken] = vertex
+                taken += 1
+            counts[ASKED] = stop
+            continue
+        box = counts[PENDING]
+        if box < 0:
+            if peek == PEEK_EMPTY:
+                break
+            if peek == PEEK_FOUND:
+                size = region_queue._pop(keys, ints, size)
+                gain, box, peek = peek_gain, peek_box, NO_PEEK
+            else:
+                m_count = model_values(
+                    vertex_f, vertex_m, m_count, counts[VERTICES], transform, distinct,
+                    padded, cap,
+                )  # fmt: skip
+                status, size, gain, box, _ = best_box(
+                    keys, ints, size, box_owner, stamp, True, stale, prune, box_lo, box_hi,
+                    box_corners, vertex_m, steps, F, L, nu, f_best, f_min, density,
+                )  # fmt: skip
+                if status == region_queue.EMPTY:
+                    break
+            popped, popped_gain = True, gain
+            counts[PENDING] = box
+        if size + 2 > keys.shape[0]:
+            return ROOM, taken, size, compact_at, m_count, popped, popped_gain, peek
+        count = bisect(
+            box, mid_columns, box_lo, box_hi, box_corners, box_owner, box_complete,
+            box_missing, mid_keys, vertex_keys, vertex_state, wait_head, waits, slots, ready,
+            complete, counts,
+        )  # fmt: skip
+        if count == ROOM:
+            return ROOM, taken, size, compact_at, m_count, popped, popped_gain, peek
+        counts[PENDING] = -1
+        if count:
+            m_count = model_values(
+                vertex_f, vertex_m, m_count, counts[VERTICES], transform, distinct, padded,
+                cap,
+            )  # fmt: skip
+            size, compact_at = _queue_complete(
+                count, complete, box_lo, box_hi, box_corners, box_owner, vertex_m, steps,
+                F, L, nu, f_best, f_min, density, keys, ints, size, stamp, prune,
+                compact_at, compact_min,
+            )  # fmt: skip
+    corner_points(vertices[:taken], vertex_keys, low, width, steps, points)
+    return DONE, taken, size, compact_at, m_count, popped, popped_gain, peek
+
+
+@_compiled
+def tell_and_queue(
+    vertices: Array, values: Array, box_lo: Array, box_hi: Array, box_corners: Array,
+    box_owner: Array, box_complete: Array, box_missing: Array, vertex_state: Array,
+    wait_head: Array, waits: Array, ready: Array, complete: Array, counts: Array,
+    keys: Array, ints: Array, size: int, stale: Array, stamp: int, prune: float,
+    compact_at: int, compact_min: int,
+    vertex_f: Array, vertex_m: Array, m_count: int, transform: int, distinct: Array,
+    padded: Array, cap: float, steps: float, F: float, L: float, nu: float,
+    f_best: float, f_min: float, density: int,
+) -> tuple[int, int, int, int, float, int]:  # fmt: skip
+    """``TreeSearch._tell_regions`` in one call when no model refresh is due: the
+    corners' values (:func:`tell_corners`), the boxes they complete queued
+    (:func:`_queue_complete`; the queue arrays must have room for every waiting box)
+    and, once no box waits, a peek at the exact head (:func:`best_box`, ``take`` False)
+    for the convergence test.
+
+    Returns (queue size, compact_at, m_count, peek, the head's gain, its box).
+    """
+    count, lowest = tell_corners(
+        vertices, values, vertex_f, vertex_state, wait_head, waits, box_missing,
+        box_complete, ready, complete, counts,
+    )  # fmt: skip
+    m_count = min(m_count, lowest)
+    if count:
+        m_count = model_values(
+            vertex_f, vertex_m, m_count, counts[VERTICES], transform, distinct, padded, cap
+        )
+        size, compact_at = _queue_complete(
+            count, complete, box_lo, box_hi, box_corners, box_owner, vertex_m, steps, F, L,
+            nu, f_best, f_min, density, keys, ints, size, stamp, prune, compact_at,
+            compact_min,
+        )  # fmt: skip
+    if counts[WAITING]:
+        return size, compact_at, m_count, NO_PEEK, 0.0, -1
+    m_count = model_values(
+        vertex_f, vertex_m, m_count, counts[VERTICES], transform, distinct, padded, cap
+    )
+    status, size, gain, box, _ = best_box(
+        keys, ints, size, box_owner, stamp, False, stale, prune, box_lo, box_hi,
+        box_corners, vertex_m, steps, F, L, nu, f_best, f_min, density,
+    )  # fmt: skip
+    peek = PEEK_FOUND if status == region_queue.FOUND else PEEK_EMPTY
+    return size, compact_at, m_count, peek, gain, box
