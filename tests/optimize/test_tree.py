@@ -246,13 +246,12 @@ def test_model_values_are_the_models(transform):
     values = np.concatenate([np.round(rng.random(50), 2), [np.inf, np.nan, -1.0, 5.0]])
     values = np.concatenate([values, driver._vertex_f[:50]])
     model = driver.model
-    constants = driver._model_constants()
+    transform = driver._model_constants()[3][tree_kernels.TRANSFORM]
     for table in (model._ranks, type(model._ranks)(np.zeros(1))):
         model._ranks = table
         out = np.full(len(values) + 3, -7.0)
         tree_kernels.model_values(
-            values, out, 3, len(values), constants[0], table.distinct, table.padded,
-            model.cap,
-        )  # fmt: skip
+            values, out, 3, len(values), transform, table.distinct, table.padded, model.cap
+        )
         np.testing.assert_array_equal(out[:3], -7.0)
         np.testing.assert_array_equal(out[3 : len(values)], model.model_values(values[3:]))

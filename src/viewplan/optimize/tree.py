@@ -129,11 +129,6 @@ class TreeSearch(RegionSearch):
             self._vertex_f, self._vertex_state, self._wait_head, self._waits,
             self._box_missing, self._box_complete, self._ready, self._complete, self._counts,
         )  # fmt: skip
-        self._queue_tell_arguments = (
-            self._box_lo, self._box_hi, self._box_corners, self._box_owner,
-            self._box_complete, self._box_missing, self._vertex_state, self._wait_head,
-            self._waits, self._ready, self._complete, self._counts,
-        )  # fmt: skip
 
     def _grow(self) -> None:
         """Double the arrays a bisection has no room in (see tree_kernels.bisect)."""
@@ -231,60 +226,76 @@ class TreeSearch(RegionSearch):
         if complete:
             self._enqueue(self._complete[:complete])
 
-    def _model_arguments(self) -> tuple[Any, ...] | None:
+    def _model_arguments(self, room: int = 2) -> tuple[Any, ...] | None:
         """What the compiled ask and tell (:func:`tree_kernels.ask_corners`,
-        :func:`tree_kernels.tell_and_queue`) take after the tree: the queue (arrays,
-        size, stale rows, stamp, prune level, compaction threshold and minimum) and the
-        model (vertex values and model values, the count valid, the transform and its
-        levels or cap, grid steps, F, L, nu, reference, f_min, density code); None
-        where the numpy path scores. The model's part is kept while neither the stamp
-        (bumped whenever the model moves) nor the best value moves."""
+        :func:`tree_kernels.queue_and_peek`) take after the tree: the queue (arrays with
+        room for ``room`` more entries, size, stale rows, compaction threshold), the
+        vertex values and model values
+        and the count valid, the rank levels and the model's ``params`` and ``codes``;
+        None where the numpy path scores. The model's part is kept while neither the
+        stamp (bumped whenever the model moves) nor the best value moves."""
         key = (self._stamp, self._region_best)
         if key != self._model_key:
             self._model_key, self._model_part = key, self._model_constants()
         if self._model_part is None:
             return None
         queue = self._queue
-        keys, ints = queue.reserve(max(2, int(self._counts[tree_kernels.WAITING])))
+        keys, ints = queue.reserve(room)
         return (
-            keys, ints, queue.size, queue.stale, self._stamp, self._prune_level(),
-            self._compact_at, HEAP_COMPACT_MIN, self._vertex_f, self._vertex_m,
-            self._m_count, *self._model_part,
+            keys, ints, queue.size, queue.stale, self._compact_at, self._vertex_f,
+            self._vertex_m, self._m_count, *self._model_part,
         )  # fmt: skip
 
-    def _model_constants(self) -> tuple[Any, ...] | None:
-        """The model's part of :meth:`_model_arguments` (transform to the end), None
-        where the numpy path scores (as :meth:`_gain_arguments`)."""
+    def _model_constants(self) -> tuple[np.ndarray, ...] | None:
+        """The model's part of :meth:`_model_arguments`: the rank levels (distinct,
+        padded mean ranks), ``params`` and ``codes`` (see tree_kernels.PRUNE, STAMP);
+        None where the numpy path scores (as :meth:`_gain_arguments`)."""
         code = self._compiled_density()
         if code is None or len(self._offsets) > region_kernels.PAIRWISE_BLOCK:
             return None
         model = self.model
         reference, f_min = self._gain_reference()
         table = model._ranks  # the levels model.model_values ranks against
-        transform = tree_kernels.RANK if model.transform == "rank" else tree_kernels.CAP
-        return (
-            transform, table.distinct, table.padded, model.cap, 2.0**GRID_BITS, model.F,
-            model.L, model.nu, reference, f_min, code,
+        transform = tree_kernels.RANKS if model.transform == "rank" else tree_kernels.CAPPED
+        params = np.array(  # in the order of tree_kernels.PRUNE ... F_MIN
+            [self._prune_level(), model.cap, 2.0**GRID_BITS, model.F, model.L, model.nu,
+             reference, f_min]
         )  # fmt: skip
+        codes = np.array([self._stamp, HEAP_COMPACT_MIN, transform, code])  # STAMP ... DENSITY
+        return table.distinct, table.padded, params, codes
 
     # -- ask / tell -------------------------------------------------------------
     def _ask_regions(self, n: int) -> np.ndarray | tuple[np.ndarray, list[Any]]:
         points = np.empty((n, self.dim))
-        vertices = self._ask_compiled(n, points)
+        counts = self._counts
+        vertices: np.ndarray | None = None
+        if counts[tree_kernels.VERTICES] - counts[tree_kernels.ASKED] >= n:
+            vertices = self._take_made(n)  # no bisection: no compiled ask needed
+        else:
+            vertices = self._ask_compiled(n)
         if vertices is None:  # the numpy path
             vertices = self._ask_vertices(n)
-            tree_kernels.corner_points(
-                vertices, self._vertex_keys, self._low, self._width, 2.0**GRID_BITS, points
-            )
         if not len(vertices):
             return self.to_box(self.rng.random((1, self.dim)))
+        tree_kernels.corner_points(
+            vertices, self._vertex_keys, self._low, self._width, 2.0**GRID_BITS, points
+        )
         # each point's tag is its vertex id, so tell need not look its corner up
         return points[: len(vertices)], vertices.tolist()
 
-    def _ask_compiled(self, n: int, points: np.ndarray) -> np.ndarray | None:
-        """:meth:`_ask_vertices` in compiled calls (:func:`tree_kernels.ask_corners`),
-        their box points written into ``points`` (n, d); None where the numpy path
-        scores."""
+    def _take_made(self, n: int) -> np.ndarray:
+        """Up to ``n`` of the corners made but not yet asked (vertex ids), in the order
+        they were made, marked awaited."""
+        counts = self._counts
+        asked = int(counts[tree_kernels.ASKED])
+        last = min(int(counts[tree_kernels.VERTICES]), asked + n)
+        self._vertex_state[asked:last] = tree_kernels.AWAITING
+        counts[tree_kernels.ASKED] = last
+        return np.arange(asked, last)
+
+    def _ask_compiled(self, n: int) -> np.ndarray | None:
+        """:meth:`_ask_vertices` in compiled calls (:func:`tree_kernels.ask_corners`);
+        None where the numpy path scores."""
         arguments = self._model_arguments()
         if arguments is None:
             return None
@@ -295,17 +306,7 @@ class TreeSearch(RegionSearch):
         while True:
             status, taken, size, compact_at, m_count, popped, top_gain, peek = (
                 tree_kernels.ask_corners(
-                    n,
-                    vertices,
-                    points,
-                    self._low,
-                    self._width,
-                    taken,
-                    peek,
-                    gain,
-                    box,
-                    *self._bisect_arguments,
-                    *arguments,
+                    n, vertices, taken, peek, gain, box, *self._bisect_arguments, *arguments
                 )
             )
             self._queue.size, self._compact_at, self._m_count = size, compact_at, m_count
@@ -320,24 +321,22 @@ class TreeSearch(RegionSearch):
 
     def _ask_vertices(self, n: int) -> np.ndarray:
         """Up to ``n`` corners to ask (vertex ids), marked awaited: those made but not
-        yet asked, in the order they were made, then those of further bisections of the
-        box of largest exact gain while none is left."""
+        yet asked (:meth:`_take_made`), then those of further bisections of the box of
+        largest exact gain while none is left."""
         counts = self._counts
-        vertices: list[int] = []
-        while len(vertices) < n:
-            asked, made = int(counts[tree_kernels.ASKED]), int(counts[tree_kernels.VERTICES])
-            if asked < made:
-                last = min(made, asked + n - len(vertices))
-                self._vertex_state[asked:last] = tree_kernels.AWAITING
-                counts[tree_kernels.ASKED] = last
-                vertices.extend(range(asked, last))
+        vertices: list[np.ndarray] = []
+        taken = 0
+        while taken < n:
+            if counts[tree_kernels.ASKED] < counts[tree_kernels.VERTICES]:
+                vertices.append(self._take_made(n - taken))
+                taken += len(vertices[-1])
                 continue
             top = self._pop_top()  # _best_regions(1), without its batch bookkeeping
             if top is None:
                 break
             self.max_gain = top[0]
             self._bisect(top[1])
-        return np.array(vertices, dtype=np.int64)
+        return np.concatenate(vertices) if vertices else np.zeros(0, dtype=np.int64)
 
     def _point_of(self, key: list[int]) -> list[float]:
         """The box point of grid corner ``key``: to_box's arithmetic on Python floats,
@@ -407,20 +406,30 @@ class TreeSearch(RegionSearch):
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         self._peek = tree_kernels.NO_PEEK  # the queue changes
         vertices = self._told_vertices(xs, tags) if None in tags else np.array(tags, dtype=np.int64)
-        # points the tree did not ask for are only recorded (skipped by the kernels)
-        due = self._note_values(fs)  # _observe's first half: the tree is not read
-        arguments = None if due else self._model_arguments()
-        if arguments is not None:
+        # points the tree did not ask for are only recorded (skipped by the kernel)
+        complete, lowest = tree_kernels.tell_corners(vertices, fs, *self._tell_arguments)
+        if lowest < self._m_count:  # model values from the lowest told vertex on are stale
+            self._m_count = lowest
+        waiting = self._counts[tree_kernels.WAITING]
+        due = self._note_values(fs)  # _observe's first half
+        queue = (complete or not waiting) and not due
+        arguments = self._model_arguments(complete) if queue else None
+        if arguments is not None:  # the queue's work in one compiled call
             self._queue.size, self._compact_at, self._m_count, peek, gain, box = (
-                tree_kernels.tell_and_queue(vertices, fs, *self._queue_tell_arguments, *arguments)
+                tree_kernels.queue_and_peek(
+                    complete,
+                    self._complete,
+                    self._box_lo,
+                    self._box_hi,
+                    self._box_corners,
+                    self._box_owner,
+                    self._counts,
+                    *arguments,
+                )
             )
             if peek != tree_kernels.NO_PEEK:  # what _check_converged's peek reads
                 self._peek, self._peeked = peek, (gain, box, box) if box >= 0 else None
-        else:
-            complete, lowest = tree_kernels.tell_corners(vertices, fs, *self._tell_arguments)
-            if lowest < self._m_count:  # model values from the lowest told vertex on are stale
-                self._m_count = lowest
-            if not (due and self._refresh_model()) and complete:
-                self._enqueue(self._complete[:complete])
-        if not self._counts[tree_kernels.WAITING]:
+        elif not (due and self._refresh_model()) and complete:
+            self._enqueue(self._complete[:complete])
+        if not waiting:
             self._check_converged()

@@ -112,7 +112,11 @@ TO_ASK, AWAITING, KNOWN = 0, 1, 2
 BOXES, VERTICES, ASKED, WAITING, REGIONS, READY, ENTRIES, FREE, PENDING = range(9)
 ROOM = -1  # bisect, ask_corners: an array is full: grow it and call again
 DONE = 0  # ask_corners: the batch is full, or nothing is left to bisect
-RANK, CAP = 0, 1  # model values: ranks against sorted levels, or values capped
+RANKS, CAPPED = 0, 1  # model values: ranks against sorted levels, or values capped
+# the model's numbers the compiled ask and tell take, cached while the model and the
+# best value stay: ``params`` (float64) and ``codes`` (int64)
+PRUNE, CAP, STEPS, F_SCALE, L_SCALE, NU, REFERENCE, F_MIN = range(8)
+STAMP, COMPACT_MIN, TRANSFORM, DENSITY = range(4)
 NO_PEEK, PEEK_FOUND, PEEK_EMPTY = 0, 1, 2  # a peek at the queue head: none, its top, empty
 _HASH = np.uint64(0x9E3779B97F4A7C15)  # Fibonacci hashing's odd multiplier
 
@@ -354,11 +358,11 @@ def model_values(
     """Model values of vertices ``start..stop - 1`` into ``vertex_m``, as
     :meth:`~viewplan.optimize.models.VariationModel.model_values` takes them: ranks
     among the sorted ``distinct`` levels (``padded``: their mean ranks; all 0 below two
-    levels) for RANK, else ``min(f, cap)`` (NaN kept). Returns the count valid from 0,
+    levels) for RANKS, else ``min(f, cap)`` (NaN kept). Returns the count valid from 0,
     ``max(start, stop)`` (nothing done when ``start >= stop``)."""
     if start >= stop:
         return start
-    if transform == RANK:
+    if transform == RANKS:
         if distinct.shape[0] < 2:
             vertex_m[start:stop] = 0.0
         else:
@@ -393,21 +397,17 @@ def _queue_complete(
 
 @_compiled
 def ask_corners(
-    n: int, vertices: Array, points: Array, low: Array, width: Array, taken: int,
-    peek: int, peek_gain: float, peek_box: int,
+    n: int, vertices: Array, taken: int, peek: int, peek_gain: float, peek_box: int,
     mid_columns: Array, box_lo: Array, box_hi: Array, box_corners: Array,
     box_owner: Array, box_complete: Array, box_missing: Array, mid_keys: Array,
     vertex_keys: Array, vertex_state: Array, wait_head: Array, waits: Array, slots: Array,
     ready: Array, complete: Array, counts: Array,
-    keys: Array, ints: Array, size: int, stale: Array, stamp: int, prune: float,
-    compact_at: int, compact_min: int,
-    vertex_f: Array, vertex_m: Array, m_count: int, transform: int, distinct: Array,
-    padded: Array, cap: float, steps: float, F: float, L: float, nu: float,
-    f_best: float, f_min: float, density: int,
+    keys: Array, ints: Array, size: int, stale: Array, compact_at: int,
+    vertex_f: Array, vertex_m: Array, m_count: int, distinct: Array, padded: Array,
+    params: Array, codes: Array,
 ) -> tuple[int, int, int, int, int, bool, float, int]:  # fmt: skip
     """``TreeSearch._ask_regions`` in one call: fill ``vertices[taken:n]`` with corners to
-    ask (marked awaited), in the order they were made, and ``points`` (n, d) with their
-    box points (:func:`corner_points`), bisecting the box of largest
+    ask (marked awaited), in the order they were made, bisecting the box of largest
     exact gain (:func:`best_box`; the last tell's ``peek`` at the head, if any, popped
     without reading the queue again) while none is left, and queueing the halves a
     bisection completes (:func:`_queue_complete`).
@@ -417,6 +417,10 @@ def ask_corners(
     ``counts[PENDING]``, popped) or its pushes had no room; the caller grows the
     arrays and calls again with ``taken``. The queue arrays must have room for 2 more.
     """
+    prune, cap, steps, F = params[PRUNE], params[CAP], params[STEPS], params[F_SCALE]
+    L, nu, f_best, f_min = params[L_SCALE], params[NU], params[REFERENCE], params[F_MIN]
+    stamp, compact_min = codes[STAMP], codes[COMPACT_MIN]
+    transform, density = codes[TRANSFORM], codes[DENSITY]
     popped, popped_gain = False, 0.0
     while taken < n:
         asked, made = counts[ASKED], counts[VERTICES]
@@ -468,38 +472,33 @@ def ask_corners(
                 F, L, nu, f_best, f_min, density, keys, ints, size, stamp, prune,
                 compact_at, compact_min,
             )  # fmt: skip
-    corner_points(vertices[:taken], vertex_keys, low, width, steps, points)
     return DONE, taken, size, compact_at, m_count, popped, popped_gain, peek
 
 
 @_compiled
-def tell_and_queue(
-    vertices: Array, values: Array, box_lo: Array, box_hi: Array, box_corners: Array,
-    box_owner: Array, box_complete: Array, box_missing: Array, vertex_state: Array,
-    wait_head: Array, waits: Array, ready: Array, complete: Array, counts: Array,
-    keys: Array, ints: Array, size: int, stale: Array, stamp: int, prune: float,
-    compact_at: int, compact_min: int,
-    vertex_f: Array, vertex_m: Array, m_count: int, transform: int, distinct: Array,
-    padded: Array, cap: float, steps: float, F: float, L: float, nu: float,
-    f_best: float, f_min: float, density: int,
+def queue_and_peek(
+    count: int, complete: Array, box_lo: Array, box_hi: Array, box_corners: Array,
+    box_owner: Array, counts: Array,
+    keys: Array, ints: Array, size: int, stale: Array, compact_at: int,
+    vertex_f: Array, vertex_m: Array, m_count: int, distinct: Array, padded: Array,
+    params: Array, codes: Array,
 ) -> tuple[int, int, int, int, float, int]:  # fmt: skip
-    """``TreeSearch._tell_regions`` in one call when no model refresh is due: the
-    corners' values (:func:`tell_corners`), the boxes they complete queued
-    (:func:`_queue_complete`; the queue arrays must have room for every waiting box)
-    and, once no box waits, a peek at the exact head (:func:`best_box`, ``take`` False)
-    for the convergence test.
+    """The rest of ``TreeSearch._tell_regions`` after :func:`tell_corners` in one call
+    when no model refresh is due: the ``count`` boxes it completed (``complete``) queued
+    (:func:`_queue_complete`; the queue arrays must have room for them) and, once no box
+    waits, a peek at the exact head (:func:`best_box`, ``take`` False) for the
+    convergence test.
 
     Returns (queue size, compact_at, m_count, peek, the head's gain, its box).
     """
-    count, lowest = tell_corners(
-        vertices, values, vertex_f, vertex_state, wait_head, waits, box_missing,
-        box_complete, ready, complete, counts,
-    )  # fmt: skip
-    m_count = min(m_count, lowest)
+    prune, cap, steps, F = params[PRUNE], params[CAP], params[STEPS], params[F_SCALE]
+    L, nu, f_best, f_min = params[L_SCALE], params[NU], params[REFERENCE], params[F_MIN]
+    stamp, compact_min = codes[STAMP], codes[COMPACT_MIN]
+    transform, density = codes[TRANSFORM], codes[DENSITY]
+    m_count = model_values(
+        vertex_f, vertex_m, m_count, counts[VERTICES], transform, distinct, padded, cap
+    )
     if count:
-        m_count = model_values(
-            vertex_f, vertex_m, m_count, counts[VERTICES], transform, distinct, padded, cap
-        )
         size, compact_at = _queue_complete(
             count, complete, box_lo, box_hi, box_corners, box_owner, vertex_m, steps, F, L,
             nu, f_best, f_min, density, keys, ints, size, stamp, prune, compact_at,
@@ -507,9 +506,6 @@ def tell_and_queue(
         )  # fmt: skip
     if counts[WAITING]:
         return size, compact_at, m_count, NO_PEEK, 0.0, -1
-    m_count = model_values(
-        vertex_f, vertex_m, m_count, counts[VERTICES], transform, distinct, padded, cap
-    )
     status, size, gain, box, _ = best_box(
         keys, ints, size, box_owner, stamp, False, stale, prune, box_lo, box_hi,
         box_corners, vertex_m, steps, F, L, nu, f_best, f_min, density,
