@@ -268,18 +268,15 @@ class TreeSearch(RegionSearch):
     def _ask_regions(self, n: int) -> np.ndarray | tuple[np.ndarray, list[Any]]:
         points = np.empty((n, self.dim))
         counts = self._counts
-        vertices: np.ndarray | None = None
-        if counts[tree_kernels.VERTICES] - counts[tree_kernels.ASKED] >= n:
-            vertices = self._take_made(n)  # no bisection: no compiled ask needed
-        else:
-            vertices = self._ask_compiled(n)
-        if vertices is None:  # the numpy path
-            vertices = self._ask_vertices(n)
+        made = counts[tree_kernels.VERTICES] - counts[tree_kernels.ASKED] >= n
+        vertices = None if made else self._ask_compiled(n, points)  # with their points
+        if vertices is None:  # no bisection due (no compiled ask needed), or the numpy path
+            vertices = self._take_made(n) if made else self._ask_vertices(n)
+            tree_kernels.corner_points(
+                vertices, self._vertex_keys, self._low, self._width, 2.0**GRID_BITS, points
+            )
         if not len(vertices):
             return self.to_box(self.rng.random((1, self.dim)))
-        tree_kernels.corner_points(
-            vertices, self._vertex_keys, self._low, self._width, 2.0**GRID_BITS, points
-        )
         # each point's tag is its vertex id, so tell need not look its corner up
         return points[: len(vertices)], vertices.tolist()
 
@@ -293,9 +290,10 @@ class TreeSearch(RegionSearch):
         counts[tree_kernels.ASKED] = last
         return np.arange(asked, last)
 
-    def _ask_compiled(self, n: int) -> np.ndarray | None:
-        """:meth:`_ask_vertices` in compiled calls (:func:`tree_kernels.ask_corners`);
-        None where the numpy path scores."""
+    def _ask_compiled(self, n: int, points: np.ndarray) -> np.ndarray | None:
+        """:meth:`_ask_vertices` in compiled calls (:func:`tree_kernels.ask_corners`),
+        the corners' box points written into ``points`` (n, d); None where the numpy
+        path scores."""
         arguments = self._model_arguments()
         if arguments is None:
             return None
@@ -304,10 +302,9 @@ class TreeSearch(RegionSearch):
         gain, box = (top[0], top[1]) if peek == tree_kernels.PEEK_FOUND and top else (0.0, -1)
         taken = 0
         while True:
+            batch = (n, vertices, points, self._low, self._width, taken, peek, gain, box)
             status, taken, size, compact_at, m_count, popped, top_gain, peek = (
-                tree_kernels.ask_corners(
-                    n, vertices, taken, peek, gain, box, *self._bisect_arguments, *arguments
-                )
+                tree_kernels.ask_corners(*batch, *self._bisect_arguments, *arguments)
             )
             self._queue.size, self._compact_at, self._m_count = size, compact_at, m_count
             if popped:

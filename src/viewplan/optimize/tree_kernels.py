@@ -397,7 +397,8 @@ def _queue_complete(
 
 @_compiled
 def ask_corners(
-    n: int, vertices: Array, taken: int, peek: int, peek_gain: float, peek_box: int,
+    n: int, vertices: Array, points: Array, low: Array, width: Array, taken: int,
+    peek: int, peek_gain: float, peek_box: int,
     mid_columns: Array, box_lo: Array, box_hi: Array, box_corners: Array,
     box_owner: Array, box_complete: Array, box_missing: Array, mid_keys: Array,
     vertex_keys: Array, vertex_state: Array, wait_head: Array, waits: Array, slots: Array,
@@ -407,7 +408,8 @@ def ask_corners(
     params: Array, codes: Array,
 ) -> tuple[int, int, int, int, int, bool, float, int]:  # fmt: skip
     """``TreeSearch._ask_regions`` in one call: fill ``vertices[taken:n]`` with corners to
-    ask (marked awaited), in the order they were made, bisecting the box of largest
+    ask (marked awaited), in the order they were made, and their box points into
+    ``points`` (n, d) (:func:`corner_points`), bisecting the box of largest
     exact gain (:func:`best_box`; the last tell's ``peek`` at the head, if any, popped
     without reading the queue again) while none is left, and queueing the halves a
     bisection completes (:func:`_queue_complete`).
@@ -472,6 +474,7 @@ def ask_corners(
                 F, L, nu, f_best, f_min, density, keys, ints, size, stamp, prune,
                 compact_at, compact_min,
             )  # fmt: skip
+    corner_points(vertices[:taken], vertex_keys, low, width, steps, points)
     return DONE, taken, size, compact_at, m_count, popped, popped_gain, peek
 
 
