@@ -230,10 +230,10 @@ class TreeSearch(RegionSearch):
         """What the compiled ask and tell (:func:`tree_kernels.ask_corners`,
         :func:`tree_kernels.queue_and_peek`) take after the tree: the queue (arrays with
         room for ``room`` more entries, size, stale rows, compaction threshold), the
-        vertex values and model values
-        and the count valid, the rank levels and the model's ``params`` and ``codes``;
-        None where the numpy path scores. The model's part is kept while neither the
-        stamp (bumped whenever the model moves) nor the best value moves."""
+        vertex values, model values and the count valid, the rank levels and the
+        model's ``params`` and ``codes``; None where the numpy path scores. The
+        model's part is kept while neither the stamp (bumped whenever the model moves)
+        nor the best value moves."""
         key = (self._stamp, self._region_best)
         if key != self._model_key:
             self._model_key, self._model_part = key, self._model_constants()

@@ -1,10 +1,12 @@
 """Compiled (numba) steps of the 2^d-tree search (:mod:`viewplan.optimize.tree`).
 
-A sample of the tree costs one bisection (:func:`split_box`, then
-:func:`set_mid_corners` once the mid-plane corners are looked up) and the scoring of the
-boxes it completes (:func:`push_box_gains`): a few calls here instead of a few dozen
-numpy calls on rows of 2-64 numbers. Boxes are integer boxes ``[lo, hi]`` on the
-grid of ``2**GRID_BITS`` steps a side, their corners numbered as the rows of
+A sample of the tree is one compiled ask (:func:`ask_corners`: the queue head, a
+bisection (:func:`bisect`: :func:`split_box`, the mid-plane corners looked up or made in
+an open-addressing table of grid keys, :func:`set_mid_corners`, the halves' waits), the
+pushes of the boxes completed) and one or two compiled tells (:func:`tell_corners`, then
+:func:`queue_and_peek` when a box completed or none waits) instead of a few dozen
+numpy and Python calls on rows of 2-64 numbers. Boxes are integer boxes ``[lo, hi]`` on
+the grid of ``2**GRID_BITS`` steps a side, their corners numbered as the rows of
 ``itertools.product((0, 1), repeat=d)``: corner ``c`` takes ``hi[t]`` along axis ``t``
 when bit ``d - 1 - t`` of ``c`` is set, else ``lo[t]``.
 """
