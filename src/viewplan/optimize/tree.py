@@ -266,38 +266,34 @@ class TreeSearch(RegionSearch):
 
     # -- ask / tell -------------------------------------------------------------
     def _ask_regions(self, n: int) -> np.ndarray | tuple[np.ndarray, list[Any]]:
-        points = np.empty((n, self.dim))
+        vertices, points = np.empty(n, dtype=np.int64), np.empty((n, self.dim))
         counts = self._counts
-        made = counts[tree_kernels.VERTICES] - counts[tree_kernels.ASKED] >= n
-        vertices = None if made else self._ask_compiled(n, points)  # with their points
-        if vertices is None:  # no bisection due (no compiled ask needed), or the numpy path
-            vertices = self._take_made(n) if made else self._ask_vertices(n)
-            tree_kernels.corner_points(
-                vertices, self._vertex_keys, self._low, self._width, 2.0**GRID_BITS, points
-            )
-        if not len(vertices):
+        if counts[tree_kernels.VERTICES] - counts[tree_kernels.ASKED] >= n:
+            taken: int | None = self._take_made(n, vertices, points, 0)  # no bisection due
+        else:
+            taken = self._ask_compiled(n, vertices, points)
+        if taken is None:  # the numpy path
+            taken = self._ask_vertices(n, vertices, points)
+        if not taken:
             return self.to_box(self.rng.random((1, self.dim)))
         # each point's tag is its vertex id, so tell need not look its corner up
-        return points[: len(vertices)], vertices.tolist()
+        return points[:taken], vertices[:taken].tolist()
 
-    def _take_made(self, n: int) -> np.ndarray:
-        """Up to ``n`` of the corners made but not yet asked (vertex ids), in the order
-        they were made, marked awaited."""
-        counts = self._counts
-        asked = int(counts[tree_kernels.ASKED])
-        last = min(int(counts[tree_kernels.VERTICES]), asked + n)
-        self._vertex_state[asked:last] = tree_kernels.AWAITING
-        counts[tree_kernels.ASKED] = last
-        return np.arange(asked, last)
+    def _take_made(self, n: int, vertices: np.ndarray, points: np.ndarray, taken: int) -> int:
+        """:func:`tree_kernels.take_corners`: up to ``n - taken`` of the corners made but
+        not yet asked into ``vertices`` (n,) and their box points into ``points``
+        (n, d); returns the new ``taken``."""
+        return tree_kernels.take_corners(
+            n, vertices, points, taken, self._low, self._width, 2.0**GRID_BITS,
+            self._vertex_keys, self._vertex_state, self._counts,
+        )  # fmt: skip
 
-    def _ask_compiled(self, n: int, points: np.ndarray) -> np.ndarray | None:
-        """:meth:`_ask_vertices` in compiled calls (:func:`tree_kernels.ask_corners`),
-        the corners' box points written into ``points`` (n, d); None where the numpy
-        path scores."""
+    def _ask_compiled(self, n: int, vertices: np.ndarray, points: np.ndarray) -> int | None:
+        """:meth:`_ask_vertices` in compiled calls (:func:`tree_kernels.ask_corners`);
+        None where the numpy path scores."""
         arguments = self._model_arguments()
         if arguments is None:
             return None
-        vertices = np.empty(n, dtype=np.int64)
         peek, top = self._peek, self._peeked
         gain, box = (top[0], top[1]) if peek == tree_kernels.PEEK_FOUND and top else (0.0, -1)
         taken = 0
@@ -314,26 +310,24 @@ class TreeSearch(RegionSearch):
             self._grow()
             arguments = cast(tuple[Any, ...], self._model_arguments())
         self._peek = peek
-        return vertices[:taken]
+        return int(taken)
 
-    def _ask_vertices(self, n: int) -> np.ndarray:
-        """Up to ``n`` corners to ask (vertex ids), marked awaited: those made but not
-        yet asked (:meth:`_take_made`), then those of further bisections of the box of
-        largest exact gain while none is left."""
-        counts = self._counts
-        vertices: list[np.ndarray] = []
-        taken = 0
+    def _ask_vertices(self, n: int, vertices: np.ndarray, points: np.ndarray) -> int:
+        """Up to ``n`` corners to ask into ``vertices`` (n,), marked awaited, and their
+        box points into ``points`` (n, d): those made but not yet asked
+        (:meth:`_take_made`), then those of further bisections of the box of largest
+        exact gain while none is left. Returns how many."""
+        counts, taken = self._counts, 0
         while taken < n:
             if counts[tree_kernels.ASKED] < counts[tree_kernels.VERTICES]:
-                vertices.append(self._take_made(n - taken))
-                taken += len(vertices[-1])
+                taken = self._take_made(n, vertices, points, taken)
                 continue
             top = self._pop_top()  # _best_regions(1), without its batch bookkeeping
             if top is None:
                 break
             self.max_gain = top[0]
             self._bisect(top[1])
-        return np.concatenate(vertices) if vertices else np.zeros(0, dtype=np.int64)
+        return taken
 
     def _point_of(self, key: list[int]) -> list[float]:
         """The box point of grid corner ``key``: to_box's arithmetic on Python floats,

@@ -326,6 +326,26 @@ def corner_points(
 
 
 @_compiled
+def take_corners(
+    n: int, vertices: Array, points: Array, taken: int, low: Array, width: Array,
+    steps: float, vertex_keys: Array, vertex_state: Array, counts: Array,
+) -> int:  # fmt: skip
+    """Take up to ``n - taken`` of the corners made but not yet asked, in the order they
+    were made, marked awaited: their vertex ids into ``vertices[taken:]``, their box
+    points (:func:`corner_points`) into the same rows of ``points``; returns the new
+    ``taken``."""
+    asked = counts[ASKED]
+    stop = min(counts[VERTICES], asked + n - taken)
+    for vertex in range(asked, stop):
+        vertex_state[vertex] = AWAITING
+        vertices[taken + vertex - asked] = vertex
+    counts[ASKED] = stop
+    end = taken + stop - asked
+    corner_points(vertices[taken:end], vertex_keys, low, width, steps, points[taken:end])
+    return int(end)
+
+
+@_compiled
 def best_box(
     keys: Array, ints: Array, size: int, owner: Array, stamp: int, take: bool,
     stale: Array, prune: float, box_lo: Array, box_hi: Array, box_corners: Array,
@@ -410,8 +430,8 @@ def ask_corners(
     params: Array, codes: Array,
 ) -> tuple[int, int, int, int, int, bool, float, int]:  # fmt: skip
     """``TreeSearch._ask_regions`` in one call: fill ``vertices[taken:n]`` with corners to
-    ask (marked awaited), in the order they were made, and their box points into
-    ``points`` (n, d) (:func:`corner_points`), bisecting the box of largest
+    ask and ``points`` (n, d) with their box points (:func:`take_corners`), bisecting
+    the box of largest
     exact gain (:func:`best_box`; the last tell's ``peek`` at the head, if any, popped
     without reading the queue again) while none is left, and queueing the halves a
     bisection completes (:func:`_queue_complete`).
@@ -427,14 +447,11 @@ def ask_corners(
     transform, density = codes[TRANSFORM], codes[DENSITY]
     popped, popped_gain = False, 0.0
     while taken < n:
-        asked, made = counts[ASKED], counts[VERTICES]
-        if asked < made:
-            stop = min(made, asked + n - taken)
-            for vertex in range(asked, stop):
-                vertex_state[vertex] = AWAITING
-                vertices[taken] = vertex
-                taken += 1
-            counts[ASKED] = stop
+        if counts[ASKED] < counts[VERTICES]:
+            taken = take_corners(
+                n, vertices, points, taken, low, width, steps, vertex_keys, vertex_state,
+                counts,
+            )  # fmt: skip
             continue
         box = counts[PENDING]
         if box < 0:
@@ -476,7 +493,6 @@ def ask_corners(
                 F, L, nu, f_best, f_min, density, keys, ints, size, stamp, prune,
                 compact_at, compact_min,
             )  # fmt: skip
-    corner_points(vertices[:taken], vertex_keys, low, width, steps, points)
     return DONE, taken, size, compact_at, m_count, popped, popped_gain, peek
 
 
