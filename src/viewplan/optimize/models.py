@@ -456,6 +456,12 @@ class VariationModel:
             self._ranks = ranks  # censored values rank as the worst ordinary one
         return moved
 
+    @property
+    def rank_table(self) -> RankTable:
+        """The levels :meth:`model_values` ranks against (since the last move), for
+        compiled callers that rank values themselves."""
+        return self._ranks
+
     def model_values(self, values: Any, out: np.ndarray | None = None) -> np.ndarray:
         """Values as the model sees them: ranks, or clipped to ``cap`` (inf included);
         written into ``out`` (1-D, values' shape) when given."""

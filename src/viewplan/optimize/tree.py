@@ -255,7 +255,7 @@ class TreeSearch(RegionSearch):
             return None
         model = self.model
         reference, f_min = self._gain_reference()
-        table = model._ranks  # the levels model.model_values ranks against
+        table = model.rank_table
         transform = tree_kernels.RANKS if model.transform == "rank" else tree_kernels.CAPPED
         params = np.array(  # in the order of tree_kernels.PRUNE ... F_MIN
             [self._prune_level(), model.cap, 2.0**GRID_BITS, model.F, model.L, model.nu,
