@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import sys
 
 import pytest
 
@@ -82,3 +83,64 @@ def test_a_signal_a_library_swallowed_mid_search_gives_the_best_plan_so_far():
     assert 40 <= result.evaluations < 2000
     after = plan(demo_scene(), method="random", max_evals=50, seed=0)
     assert after.evaluations == 50  # forgotten when the CLI's context ends
+
+
+def signal_inside_numba(handler, number):
+    """Run signal ``handler`` as if ``number`` came while a frame of a ``numba`` module ran
+    (numba's ``_numba_unpickle``, called while a kernel's result is boxed)."""
+    namespace = {"__name__": "numba.core.serialize", "handler": handler, "number": number}
+    exec("import sys\ndef _numba_unpickle():\n    handler(number, sys._getframe())", namespace)
+    namespace["_numba_unpickle"]()
+
+
+def test_a_signal_inside_numba_is_remembered_and_raised_at_the_next_check():
+    from viewplan.interrupts import forget_interrupts, interrupt, raise_if_interrupted
+
+    forget_interrupts()
+    try:
+        raise_if_interrupted()  # nothing taken yet
+        with pytest.raises(KeyboardInterrupt):
+            interrupt(signal.SIGTERM, sys._getframe())  # in ordinary code: raises
+        forget_interrupts()
+        try:
+            signal_inside_numba(interrupt, signal.SIGTERM)
+        except KeyboardInterrupt:
+            pytest.fail("the handler raised inside numba's code")
+        with pytest.raises(KeyboardInterrupt):
+            raise_if_interrupted()
+    finally:
+        forget_interrupts()
+
+
+def test_signals_during_kernel_calls_never_surface_as_system_error():
+    """A timer fires the CLI's handler during many calls of a kernel returning arrays;
+    every exception that comes out is KeyboardInterrupt (from the handler, or from the
+    check after a signal that landed inside numba's boxing), never SystemError."""
+    import numba
+    import numpy as np
+
+    from viewplan.interrupts import forget_interrupts, interrupt, raise_if_interrupted
+
+    kernel = numba.njit(lambda n: (np.zeros(n), np.ones(n)))
+    kernel(3)
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    errors = []
+    try:
+        for _ in range(300):
+            forget_interrupts()
+            try:
+                signal.setitimer(signal.ITIMER_REAL, 2e-5)
+                for _ in range(300):
+                    kernel(3)
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                raise_if_interrupted()
+            except KeyboardInterrupt:
+                signal.setitimer(signal.ITIMER_REAL, 0)
+            except Exception as error:  # what the test looks for
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                errors.append(repr(error))
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+        forget_interrupts()
+    assert errors == []

@@ -4,7 +4,11 @@ a result folder, removing a staging folder, recording that a plan finished).
 The handler raises :class:`KeyboardInterrupt` and also remembers the signal, because a
 library may swallow the exception: trimesh's optional imports catch ``BaseException``,
 so a Ctrl-C during ``import trimesh`` would otherwise be lost and the search run to its
-end. The search calls :func:`raise_if_interrupted` before each batch.
+end. The search calls :func:`raise_if_interrupted` before each batch. Nor does the
+handler raise while numba runs Python code for a compiled function (boxing a kernel's
+returned arrays calls ``numba.core.serialize._numba_unpickle``): an exception there
+comes out of the kernel call as ``SystemError``, which no ``except KeyboardInterrupt``
+catches; the signal is only remembered, and the next batch's check raises.
 
 SIGINT and SIGTERM arriving inside :func:`deferred_interrupts` are held and delivered
 again, to the handlers that were in place, when the section ends: the CLI's handler
@@ -18,7 +22,6 @@ import signal
 import threading
 from collections.abc import Iterator
 from types import FrameType
-from typing import NoReturn
 
 DEFERRED_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -26,10 +29,21 @@ DEFERRED_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _taken: list[int] = []
 
 
-def interrupt(signum: int, frame: FrameType | None) -> NoReturn:
-    """Signal handler: remember ``signum``, raise :class:`KeyboardInterrupt`."""
+def interrupt(signum: int, frame: FrameType | None) -> None:
+    """Signal handler: remember ``signum``; raise :class:`KeyboardInterrupt` unless
+    ``frame`` (the code the signal came in) runs inside numba's Python code."""
     _taken.append(signum)
-    raise KeyboardInterrupt
+    if not _inside_numba(frame):
+        raise KeyboardInterrupt
+
+
+def _inside_numba(frame: FrameType | None) -> bool:
+    """True if ``frame`` or one of its callers belongs to a ``numba`` module."""
+    while frame is not None:
+        if frame.f_globals.get("__name__", "").startswith("numba."):
+            return True
+        frame = frame.f_back
+    return False
 
 
 def raise_if_interrupted() -> None:
