@@ -144,3 +144,41 @@ def test_signals_during_kernel_calls_never_surface_as_system_error():
         signal.signal(signal.SIGALRM, previous)
         forget_interrupts()
     assert errors == []
+
+
+def test_signals_while_numba_compiles_never_surface_as_its_errors():
+    """The handler fired by a timer while numba compiles new kernels (the first run on a
+    machine): nothing but KeyboardInterrupt comes out (numba's type inference turned
+    one raised inside it into TypingError on 2 of 6 such compilations)."""
+    import numba
+    import numpy as np
+
+    from viewplan.interrupts import forget_interrupts, interrupt, raise_if_interrupted
+
+    source = (
+        "def kernel(a):\n    s = 0.0\n    for k in range(a.size):\n"
+        "        s += np.sin(a[k]) * {i}\n    return s, a * 2\n"
+    )
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    errors = []
+    try:
+        for i in range(6):
+            forget_interrupts()
+            namespace = {"np": np}
+            exec(source.format(i=i), namespace)
+            kernel = numba.njit(namespace["kernel"])
+            try:
+                signal.setitimer(signal.ITIMER_REAL, 0.05 + 0.03 * i)
+                kernel(np.ones(3))
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                raise_if_interrupted()
+            except KeyboardInterrupt:
+                signal.setitimer(signal.ITIMER_REAL, 0)
+            except Exception as error:  # what the test looks for
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                errors.append(repr(error)[:200])
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+        forget_interrupts()
+    assert errors == []

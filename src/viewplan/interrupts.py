@@ -5,10 +5,12 @@ The handler raises :class:`KeyboardInterrupt` and also remembers the signal, bec
 library may swallow the exception: trimesh's optional imports catch ``BaseException``,
 so a Ctrl-C during ``import trimesh`` would otherwise be lost and the search run to its
 end. The search calls :func:`raise_if_interrupted` before each batch. Nor does the
-handler raise while numba runs Python code for a compiled function (boxing a kernel's
-returned arrays calls ``numba.core.serialize._numba_unpickle``): an exception there
-comes out of the kernel call as ``SystemError``, which no ``except KeyboardInterrupt``
-catches; the signal is only remembered, and the next batch's check raises.
+handler raise while numba's Python code runs: an exception raised where compiled code
+boxes its results (``numba.core.serialize._numba_unpickle``) comes out of the kernel
+call as ``SystemError``, and one raised while numba compiles a kernel (the first run on
+a machine) may come out as ``numba.TypingError``; no ``except KeyboardInterrupt``
+catches either. The signal is only remembered, and the next batch's check raises (after
+the compilation under way, on a first run).
 
 SIGINT and SIGTERM arriving inside :func:`deferred_interrupts` are held and delivered
 again, to the handlers that were in place, when the section ends: the CLI's handler
@@ -31,7 +33,7 @@ _taken: list[int] = []
 
 def interrupt(signum: int, frame: FrameType | None) -> None:
     """Signal handler: remember ``signum``; raise :class:`KeyboardInterrupt` unless
-    ``frame`` (the code the signal came in) runs inside numba's Python code."""
+    ``frame`` (the code the signal came in) is inside numba."""
     _taken.append(signum)
     if not _inside_numba(frame):
         raise KeyboardInterrupt
