@@ -112,6 +112,34 @@ def test_a_signal_inside_numba_is_remembered_and_raised_at_the_next_check():
         forget_interrupts()
 
 
+def errors_under_timer(rounds):
+    """Run each ``(delay, work)`` of ``rounds`` with the CLI's handler on a timer firing
+    after ``delay`` seconds, then the check :func:`raise_if_interrupted`; the reprs of
+    the exceptions other than KeyboardInterrupt that came out."""
+    from viewplan.interrupts import forget_interrupts, interrupt, raise_if_interrupted
+
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    errors = []
+    try:
+        for delay, work in rounds:
+            forget_interrupts()
+            try:
+                signal.setitimer(signal.ITIMER_REAL, delay)
+                work()
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                raise_if_interrupted()
+            except KeyboardInterrupt:
+                signal.setitimer(signal.ITIMER_REAL, 0)
+            except Exception as error:  # what the tests look for
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                errors.append(repr(error)[:200])
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+        forget_interrupts()
+    return errors
+
+
 def test_signals_during_kernel_calls_never_surface_as_system_error():
     """A timer fires the CLI's handler during many calls of a kernel returning arrays;
     every exception that comes out is KeyboardInterrupt (from the handler, or from the
@@ -119,31 +147,14 @@ def test_signals_during_kernel_calls_never_surface_as_system_error():
     import numba
     import numpy as np
 
-    from viewplan.interrupts import forget_interrupts, interrupt, raise_if_interrupted
-
     kernel = numba.njit(lambda n: (np.zeros(n), np.ones(n)))
     kernel(3)
-    previous = signal.signal(signal.SIGALRM, interrupt)
-    errors = []
-    try:
+
+    def calls():
         for _ in range(300):
-            forget_interrupts()
-            try:
-                signal.setitimer(signal.ITIMER_REAL, 2e-5)
-                for _ in range(300):
-                    kernel(3)
-                signal.setitimer(signal.ITIMER_REAL, 0)
-                raise_if_interrupted()
-            except KeyboardInterrupt:
-                signal.setitimer(signal.ITIMER_REAL, 0)
-            except Exception as error:  # what the test looks for
-                signal.setitimer(signal.ITIMER_REAL, 0)
-                errors.append(repr(error))
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-        forget_interrupts()
-    assert errors == []
+            kernel(3)
+
+    assert errors_under_timer((2e-5, calls) for _ in range(300)) == []
 
 
 def test_signals_while_numba_compiles_never_surface_as_its_errors():
@@ -153,32 +164,16 @@ def test_signals_while_numba_compiles_never_surface_as_its_errors():
     import numba
     import numpy as np
 
-    from viewplan.interrupts import forget_interrupts, interrupt, raise_if_interrupted
-
     source = (
         "def kernel(a):\n    s = 0.0\n    for k in range(a.size):\n"
         "        s += np.sin(a[k]) * {i}\n    return s, a * 2\n"
     )
-    previous = signal.signal(signal.SIGALRM, interrupt)
-    errors = []
-    try:
-        for i in range(6):
-            forget_interrupts()
-            namespace = {"np": np}
-            exec(source.format(i=i), namespace)
-            kernel = numba.njit(namespace["kernel"])
-            try:
-                signal.setitimer(signal.ITIMER_REAL, 0.05 + 0.03 * i)
-                kernel(np.ones(3))
-                signal.setitimer(signal.ITIMER_REAL, 0)
-                raise_if_interrupted()
-            except KeyboardInterrupt:
-                signal.setitimer(signal.ITIMER_REAL, 0)
-            except Exception as error:  # what the test looks for
-                signal.setitimer(signal.ITIMER_REAL, 0)
-                errors.append(repr(error)[:200])
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-        forget_interrupts()
-    assert errors == []
+
+    def compile_and_call(i):
+        namespace = {"np": np}
+        exec(source.format(i=i), namespace)
+        kernel = numba.njit(namespace["kernel"])  # compiled at its first call
+        return lambda: kernel(np.ones(3))
+
+    rounds = ((0.05 + 0.03 * i, compile_and_call(i)) for i in range(6))
+    assert errors_under_timer(rounds) == []
