@@ -183,24 +183,52 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def merge(paths: list[Path]) -> tuple[dict[str, dict[str, np.ndarray]], list[str], int, int]:
-    """Rows of several --raw files (disjoint functions), each run's arguments, and the
-    (common) seeds and budget."""
+    """Rows of several --raw files, each run's arguments, and the (common) seeds and
+    budget. The files may split the work by functions, by methods or both, but each
+    (method, function) cell must come from exactly one file and every method must
+    cover the same functions; otherwise SystemExit with what is wrong."""
     rows: dict[str, dict[str, np.ndarray]] = {}
-    runs = []
+    runs, settings = [], set()
     for path in paths:
-        saved = pickle.loads(path.read_bytes())
-        runs.append(" ".join(saved["argv"]))
-        for method, per_function in saved["rows"].items():
+        try:
+            saved = pickle.loads(path.read_bytes())
+            argv, seeds, budget, cells = (
+                saved["argv"],
+                saved["seeds"],
+                saved["budget"],
+                saved["rows"],
+            )
+        except (OSError, pickle.UnpicklingError, EOFError, KeyError, TypeError) as error:
+            raise SystemExit(f"heldout.py: --merge {path}: not a --raw file ({error!r})") from None
+        runs.append(" ".join(argv))
+        settings.add((seeds, budget))
+        for method, per_function in cells.items():
+            twice = sorted(set(per_function) & set(rows.get(method, {})))
+            if twice:
+                raise SystemExit(f"heldout.py: --merge: {method} on {', '.join(twice)} "
+                                 f"is in more than one file ({path} again)")  # fmt: skip
             rows.setdefault(method, {}).update(per_function)
-    return rows, runs, saved["seeds"], saved["budget"]
+    if len(settings) != 1:
+        raise SystemExit(
+            f"heldout.py: --merge: the files' (seeds, budget) differ: {sorted(settings)}"
+        )
+    covered = {method: set(per_function) for method, per_function in rows.items()}
+    every = set().union(*covered.values())
+    missing = {m: sorted(every - fs) for m, fs in covered.items() if fs != every}
+    if missing:
+        gaps = "; ".join(f"{m} lacks {', '.join(fs)}" for m, fs in missing.items())
+        raise SystemExit(f"heldout.py: --merge: methods cover different functions: {gaps}")
+    seeds, budget = settings.pop()
+    return rows, runs, seeds, budget
 
 
 def write_table(rows: dict, args: argparse.Namespace, argv: list[str] | None, runs: list[str]):
     args.methods = list(rows)
     stochastic = [SHORT[m] for m in args.methods if m not in DETERMINISTIC]
     parts = (
-        ["The functions were run in separate processes on disjoint subsets (all methods of a "
-         "function in one process), merged from their --raw files; the runs: "
+        [f"Merged from {len(runs)} --raw files, each from a separate process running a "
+         "subset of the functions and methods (each (method, function) cell from one "
+         "file); the runs: "
          + "; ".join(f"`python benchmarks/heldout.py {r}`" for r in runs) + ".", ""]
         if runs else []
     )  # fmt: skip
