@@ -30,7 +30,8 @@ import numpy as np
 
 import viewplan
 from viewplan.optimize import methods
-from viewplan.planner import DEFAULT_MAX_EVALS, plan
+from viewplan.planner import plan
+from viewplan.settings import DEFAULT_MAX_EVALS
 
 REFERENCE = "probabilistic"
 TOLERANCE = 0.01  # "reached the target": within 1 % of the best badness of any run

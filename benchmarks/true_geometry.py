@@ -20,11 +20,14 @@ CPU time per evaluation is ``time.process_time`` over the same poses (best of 3)
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parents[1]))  # the repository root: its tests package
 from tests.evaluation.conftest import PointerRobot, make_scene
 from tests.evaluation.test_true_geometry import (
     ARCH_BOXES,
