@@ -2,8 +2,8 @@
 reports: a library change that breaks a benchmark (as e705ffb's new Polish.ask broke
 heldout.py's polish-only column, unnoticed until the next re-run) fails here.
 
-Peers that need nlopt (in the ``bench`` extra, not ``dev``) are left out when it is
-missing."""
+Left out: startup_batch.py (whole CLI runs, ~15 s CPU), and the peers that need nlopt
+(the ``bench`` extra, not ``dev``) where it is missing."""
 
 from __future__ import annotations
 
@@ -110,3 +110,11 @@ def test_evaluator_ik_and_geometry_scripts_print_their_tables():
                        "--repeat", "1")  # fmt: skip
     assert len(run("ik_speed.py", "--poses", "5").splitlines()) >= 3
     assert len(run("true_geometry.py", "--poses", "2").splitlines()) >= 3
+
+
+def test_urdf_arms_and_view_sets_run(tmp_path):
+    tables = run("urdf_arms.py", "--evaluations", "5", "--repeat", "1")
+    assert "ur5 closed form" in tables and "panda closed form" in tables
+    out = tmp_path / "views.md"
+    run("view_sets.py", "--views", "2", "--seeds", "1", "--out", out)
+    assert len(_rows(out.read_text(), "0")) == 1  # seed 0's row
