@@ -84,3 +84,22 @@ def test_polish_options_are_checked():
 
 def test_bfgs_is_a_registered_driver():
     assert get_method("bfgs").__name__ == "QuasiNewton"
+
+
+def test_the_bfgs_stage_converges_on_a_smooth_bowl_before_handing_over():
+    # A smooth quadratic never fails BFGS's line search, so its short final moves are
+    # convergence: the polish reaches the minimum 0 at (0.3, 0.3) (to 1e-10) by BFGS
+    # samples alone, before the Nelder-Mead stage starts.
+    def valley(x: np.ndarray) -> float:
+        return float((x[0] - 0.3) ** 2 + 30.0 * (x[1] - 0.3) ** 2)
+
+    polish = Polish(np.array([[0.0, 1.0]] * 2), np.random.default_rng(0))
+    polish.observe(1, valley(np.array([0.9, 0.1])), [0.9, 0.1], spread=1.0, converged=True)
+    best = np.inf
+    while polish.active and best > 1e-10:
+        assert type(polish.stage).__name__ == "QuasiNewton"
+        asked = polish.ask(1)
+        values = [valley(x) for x in asked.x]
+        polish.tell(asked, values)
+        best = min(best, *values)
+    assert best <= 1e-10

@@ -24,9 +24,11 @@ STAGE_OPTIONS = {  # local drivers a polish can run, with their options
     "gradient": {"initial_step": 0.02, "min_step": 1e-8},
 }
 # A stage followed by another hands over once its moves are this short (unit cube), or
-# (BFGS) once a line search needs more than 2 halvings: its quadratic model does not fit
+# (BFGS) once a line search needs more than 2 halvings: its quadratic model does not fit.
+# BFGS's short moves near a smooth minimum are its convergence, not a kink (those fail
+# the line search), so it keeps going down to 1e-5.
 HANDOVER_OPTIONS = {
-    "bfgs": {"min_step": 1e-3, "max_backtracks": 2},
+    "bfgs": {"min_step": 1e-5, "max_backtracks": 2},
     "gradient": {"min_step": 1e-3},
     "neldermead": {"xtol": 1e-3},
 }
