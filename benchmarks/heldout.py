@@ -60,9 +60,10 @@ def multistart_polish(recorder: Recorder, seed: int) -> None:
         start = qmc.scale(sobol.random(1), box[:, 0], box[:, 1])[0]
         polish = Polish(box, rng)
         polish.observe(1, recorder(start), start, spread=1.0, converged=True)
-        while polish.active:
-            asked = polish.ask(1)
-            polish.tell(asked, np.array([recorder(x) for x in asked.x]))
+        while polish.active:  # the polish's ask and tell, as a region search calls them
+            points, tags = polish.ask(1)
+            xs = np.minimum(np.maximum(points, box[:, 0]), box[:, 1])  # the search clips
+            polish.tell(xs, np.array([recorder(x) for x in xs]), tags)
 
 
 METHODS: dict[str, Runner] = {
