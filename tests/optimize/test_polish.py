@@ -98,8 +98,40 @@ def test_the_bfgs_stage_converges_on_a_smooth_bowl_before_handing_over():
     best = np.inf
     while polish.active and best > 1e-10:
         assert type(polish.stage).__name__ == "QuasiNewton"
-        asked = polish.ask(1)
-        values = [valley(x) for x in asked.x]
-        polish.tell(asked, values)
+        points, tags = polish.ask(1)
+        values = np.array([valley(x) for x in points])
+        polish.tell(points, values, tags)
         best = min(best, *values)
     assert best <= 1e-10
+
+
+def test_bfgs_takes_a_move_between_1e5_and_1e3_before_handing_over():
+    # 1-D parabola (x - 0.3)^2 from x0 = 0.3205: the first BFGS step has length
+    # initial_step 0.02 (H0 = 0.02 / |g0|), to x1 = 0.3005; in 1-D the BFGS update is the
+    # secant H1 = s / y, so the second trial is x2 = x1 - g1 s / y, a move of ~5e-4
+    # (gradients: forward differences with step h = 1e-7). A hand-over at moves < 1e-3
+    # would skip it and hand x1 on; at 1e-5 BFGS takes it, and its next move (~h / 2)
+    # ends the stage: Nelder-Mead starts from x2.
+    def parabola(x: np.ndarray) -> float:
+        return float((x[0] - 0.3) ** 2)
+
+    h = 1e-7
+    x0 = 0.3205
+    x1 = x0 - 0.02
+
+    def slope(x: float) -> float:
+        return (parabola(np.array([x + h])) - parabola(np.array([x]))) / h
+
+    x2 = x1 - slope(x1) * (x1 - x0) / (slope(x1) - slope(x0))
+    assert 1e-5 < abs(x2 - x1) < 1e-3
+    polish = Polish(np.array([[0.0, 1.0]]), np.random.default_rng(0))
+    polish.observe(1, parabola(np.array([x0])), [x0], spread=1.0, converged=True)
+    asked = []
+    while type(polish.stage).__name__ == "QuasiNewton":
+        points, tags = polish.ask(1)
+        polish.tell(points, np.array([parabola(x) for x in points]), tags)
+        asked.append(points[0, 0])
+    expected = [x0 + h, x1, x1 + h, x2, x2 + h]
+    np.testing.assert_allclose(asked, expected, rtol=0, atol=1e-12)
+    assert type(polish.stage).__name__ == "NelderMead"
+    np.testing.assert_allclose(polish.stage.x0, [x2], rtol=0, atol=1e-12)

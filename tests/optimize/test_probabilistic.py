@@ -386,19 +386,14 @@ def test_queue_compaction_drops_dead_regions_without_changing_the_search(monkeyp
 @pytest.mark.parametrize("method", REGION_SEARCHES)
 def test_a_narrow_box_far_from_the_origin_is_searched_like_the_unit_cube(method):
     # Box -> unit -> box round trips drift by ~1e-7 here; a search that matched its own
-    # points by coordinates would ask the same point forever. The region search's own
-    # samples are all distinct; the polish, once it has converged to the box's float
-    # resolution (1e-13 at 1e3, 1e-7 of the side), may repeat points, so the default
-    # run is checked for its accuracy only.
+    # points by coordinates would ask the same point forever.
     centre = np.array([1e3 + 3e-7, 1e3 + 6e-7])
     box = [(1e3, 1e3 + 1e-6)] * 2
-
-    def bowl(x):
-        return float(np.sum(((x - centre) / 1e-6) ** 2))
-
-    alone = minimize(bowl, box, method, max_evals=150, rng=0, polish=False)
-    assert len({tuple(x) for x, _ in alone.history}) == alone.nfev == 150
-    assert minimize(bowl, box, method, max_evals=150, rng=0).fun < 1e-8
+    result = minimize(
+        lambda x: float(np.sum(((x - centre) / 1e-6) ** 2)), box, method, max_evals=150, rng=0
+    )
+    assert len({tuple(x) for x, _ in result.history}) == result.nfev == 150
+    assert result.fun < 1e-8
 
 
 @pytest.mark.parametrize("name, budget", [("branin", 150), ("hartmann3", 300)])

@@ -73,30 +73,3 @@ def test_a_kink_ends_the_descent_when_backtracking_is_limited():
     assert evaluations_to_first_restart(limited, kinked) < 40
     assert evaluations_to_first_restart(unlimited, kinked) > 80
     assert limited.best_f < kinked(np.array(start))
-
-
-def test_first_update_rescales_to_the_measured_curvature():
-    # Before its first BFGS update H becomes (s . y) / (y . y) times the identity (s the
-    # first move, y the change of gradient). On a rotated anisotropic quadratic the
-    # second trial point is then x1 - H1 g1 with H1 the BFGS update of that scaled
-    # identity; worked out here from the analytic gradient (the driver's are forward
-    # differences, so they agree to ~1e-6).
-    hessian = np.array([[30.0, 12.0], [12.0, 8.0]])
-    minimiser = np.array([0.4, 0.55])
-
-    def quadratic(x):
-        return float(0.5 * (x - minimiser) @ hessian @ (x - minimiser))
-
-    driver = QuasiNewton([(0, 1)] * 2, rng=0, x0=[0.9, 0.2], restart=False)
-    points = []
-    for _ in range(7):  # x0, its gradient (2), x1, its gradient (2), the second trial
-        x = driver.ask(1)
-        points.append(x[0])
-        driver.tell(x, [quadratic(x[0])])
-    x0, x1 = points[0], points[3]
-    g0, g1 = hessian @ (x0 - minimiser), hessian @ (x1 - minimiser)
-    s, y = x1 - x0, g1 - g0
-    rho = 1.0 / (s @ y)
-    left = np.eye(2) - rho * np.outer(s, y)
-    h1 = left @ (np.eye(2) * (s @ y) / (y @ y)) @ left.T + rho * np.outer(s, s)
-    np.testing.assert_allclose(points[6], np.clip(x1 - h1 @ g1, 0.0, 1.0), atol=1e-5)

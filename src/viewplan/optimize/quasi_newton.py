@@ -25,10 +25,7 @@ class QuasiNewton(RestartingDescent):
     (Armijo) search along ``-H g`` projected onto the box, ``H`` the BFGS inverse-Hessian
     estimate (initially ``initial_step / |g|`` times the identity, so the first trial
     step has length ``initial_step``). ``H`` is updated with the projected move ``s``
-    and the change of gradient ``y`` when the curvature ``s . y`` is positive; before
-    its first update it is rescaled to ``(s . y) / (y . y)`` times the identity, the
-    curvature measured along that first step (Nocedal & Wright, eq. 6.20), so the
-    arbitrary first step length does not linger in ``H``. The descent
+    and the change of gradient ``y`` when the curvature ``s . y`` is positive. The descent
     has converged when a projected move is shorter than ``min_step`` (or the gradient is
     zero or not finite), or when one line search needed more than ``max_backtracks``
     halvings (the quadratic model does not fit: a kink or plateau, where a direct search
@@ -72,7 +69,6 @@ class QuasiNewton(RestartingDescent):
         if not np.isfinite(norm) or norm == 0:
             return
         inverse_hessian = np.eye(self.dim) * (self.initial_step / norm)
-        scaled = False  # H rescaled to the measured curvature (before its first update)
         while True:
             direction = -inverse_hessian @ gradient
             if gradient @ direction >= 0:  # lost descent (box projection): reset H
@@ -90,9 +86,6 @@ class QuasiNewton(RestartingDescent):
             turned = new_gradient - gradient
             curvature = move @ turned
             if curvature > 1e-12 * np.linalg.norm(move) * np.linalg.norm(turned):
-                if not scaled:
-                    inverse_hessian = np.eye(self.dim) * (curvature / (turned @ turned))
-                    scaled = True
                 rho = 1.0 / curvature
                 left = np.eye(self.dim) - rho * np.outer(move, turned)
                 inverse_hessian = left @ inverse_hessian @ left.T + rho * np.outer(move, move)
