@@ -62,6 +62,19 @@ def test_points_stay_inside_bounds(method):
     assert np.all(np.array(fun.calls) >= box[:, 0]) and np.all(np.array(fun.calls) <= box[:, 1])
 
 
+@pytest.mark.parametrize("method", [m for m in ALL if get_method(m).asks_in_box])
+def test_drivers_that_ask_in_the_box_stay_in_a_box_that_rounding_overshoots(method):
+    # 0.3 + 1.0 * (0.9 - 0.3) > 0.9: a unit-cube face mapped to the box without clipping
+    # leaves it; ask does not clip these drivers' points again
+    bounds = [(0.3, 0.9), (-0.7, 0.3)]
+    assert all(low + 1.0 * (high - low) > high for low, high in bounds)
+    corner = np.array([0.9, 0.3])  # the minimiser, on the upper faces
+    fun = counted(lambda x: float(np.sum((x - corner) ** 2)))
+    minimize(fun, bounds, method, max_evals=150, rng=0)
+    calls, box = np.array(fun.calls), np.array(bounds)
+    assert np.all(calls >= box[:, 0]) and np.all(calls <= box[:, 1])
+
+
 @pytest.mark.parametrize("method", ALL)
 @pytest.mark.parametrize("budget", [1, 2, 7, 40])
 def test_budget_never_exceeded(method, budget):

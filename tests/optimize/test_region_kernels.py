@@ -199,6 +199,18 @@ def test_unit_points_are_numpy_to_unit_and_clip_bit_for_bit():
     np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))  # signed zeros too
 
 
+def test_box_points_are_numpy_clip_to_box_and_clip_bit_for_bit():
+    rng = np.random.default_rng(6)
+    bounds = np.array([[-2.0, 3.0], [0.0, 1e-3], [-0.0, 0.7], [1e10, 1e10 + 1.0]])
+    units = rng.uniform(-0.2, 1.2, (500, 4))
+    specials = [-0.0, 0.0, 1.0, np.nextafter(1.0, 2.0), -1e-300, np.nan, np.inf, -np.inf]
+    units[:100] = rng.choice(specials, (100, 4))
+    low, high = bounds[:, 0], bounds[:, 1]
+    want = np.minimum(np.maximum(low + units.clip(0.0, 1.0) * (high - low), low), high)
+    got = region_kernels.box_points(units, bounds)
+    np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))  # signed zeros too
+
+
 @pytest.mark.parametrize("dim, batch", [(2, 1), (3, 3)])
 def test_new_simplices_are_queued_as_the_python_path_queues_them(monkeypatch, dim, batch):
     """A tell's one compiled call (``_queue_new``: geometry, gains, pushes) leaves the

@@ -312,12 +312,16 @@ class Optimizer:
     ----------------
     min_dim, max_dim : the dimensions the driver accepts (a box outside them is refused
         with a ViewplanValueError saying why; ``max_dim`` None: no limit).
+    asks_in_box : True for a driver whose :meth:`_ask` returns points inside the box
+        (clipped to it), in an array it does not write again: :meth:`ask` hands them
+        out without clipping them once more.
     """
 
     name: ClassVar[str] = "?"
     min_dim: ClassVar[int] = 1
     max_dim: ClassVar[int | None] = None
     dim_reason: ClassVar[str] = ""
+    asks_in_box: ClassVar[bool] = False
 
     def __init__(self, bounds: Any, *, rng: Any = None, **options: Any) -> None:
         self.bounds = check_bounds(bounds)
@@ -403,17 +407,21 @@ class Optimizer:
             xs = np.atleast_2d(xs)
         if len(xs) > n:
             xs = xs[:n]
-        xs = np.maximum(xs, self._low)  # np.clip's numbers, in a new array
-        np.minimum(xs, self._high, out=xs)
+        if not self.asks_in_box:
+            xs = np.maximum(xs, self._low)  # np.clip's numbers, in a new array
+            np.minimum(xs, self._high, out=xs)
         self.nit += 1
         first = self._next_id
         self._next_id += len(xs)
         # the caller gets a copy: the rows of xs stay the driver's
-        if tags is None:
-            entries = zip(xs, itertools.repeat(None))
+        if len(xs) == 1:  # the usual ask, without the zips
+            self._pending[first] = (xs[0], None if tags is None else tags[0])
         else:
-            entries = zip(xs, list(tags)[: len(xs)], strict=True)
-        self._pending.update(zip(range(first, self._next_id), entries, strict=True))
+            if tags is None:
+                entries = zip(xs, itertools.repeat(None))
+            else:
+                entries = zip(xs, list(tags)[: len(xs)], strict=True)
+            self._pending.update(zip(range(first, self._next_id), entries, strict=True))
         return Asked(xs.copy(), np.arange(first, self._next_id))
 
     def tell(self, asked: Asked | np.ndarray, fs: Sequence[float] | np.ndarray) -> None:

@@ -427,6 +427,7 @@ class DelaunaySearch(RegionSearch):
 
     max_dim = 6
     dim_reason = "the Delaunay triangulation of the box starts from d! simplices"
+    asks_in_box = True  # candidates and polish points come clipped to the box
 
     def _configure_structure(
         self, *, jitter: float = 1e-3, batch_rule: str = "believer", **options: Any

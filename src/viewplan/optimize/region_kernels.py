@@ -341,6 +341,32 @@ def unit_points(xs: Array, bounds: Array) -> Array:
 
 
 @_compiled
+def box_points(units: Array, bounds: Array) -> Array:
+    """Unit-cube points ``units`` (k, d) clipped to the cube, mapped to the box
+    ``bounds`` (d, 2) and clipped to it: ``np.minimum(np.maximum(to_box(bounds,
+    units.clip(0.0, 1.0)), low), high)`` with numpy's arithmetic and its rules (NaN
+    kept; ``clip`` keeps -0.0, ``np.maximum`` / ``np.minimum`` return the bound on a
+    tie)."""
+    k, d = units.shape
+    out = np.empty((k, d))
+    for i in range(k):
+        for t in range(d):
+            unit = units[i, t]
+            if unit < 0.0:  # ndarray.clip(0.0, 1.0)
+                unit = 0.0
+            elif unit > 1.0:
+                unit = 1.0
+            low, high = bounds[t, 0], bounds[t, 1]
+            point = low + unit * (high - low)
+            if not (point > low or point != point):  # np.maximum(point, low)
+                point = low
+            if not (point < high or point != point):  # np.minimum(point, high)
+                point = high
+            out[i, t] = point
+    return out
+
+
+@_compiled
 def edge_lengths(points: Array, pairs: Array, out: Array) -> None:
     """``out[i]`` the length of edge ``pairs[i]`` (k, 2) between ``points`` (n, d):
     ``np.linalg.norm(points[a] - points[b])``'s arithmetic (squares summed in order)."""

@@ -21,13 +21,17 @@ from typing import Any, cast
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
+from viewplan.optimize import region_kernels
 from viewplan.optimize.api import Optimizer, Status, check_positive
 
 Search = Generator[np.ndarray, np.ndarray, None]
 
 
 class SequentialOptimizer(Optimizer):
-    """Base for drivers whose search is a generator on the unit cube [0, 1]^d."""
+    """Base for drivers whose search is a generator on the unit cube [0, 1]^d (its
+    points clipped to the cube, mapped to the box and clipped to it, once per batch)."""
+
+    asks_in_box = True  # see Optimizer
 
     def __init__(self, bounds: Any, *, rng: Any = None, **options: Any) -> None:
         super().__init__(bounds, rng=rng, **options)
@@ -67,7 +71,9 @@ class SequentialOptimizer(Optimizer):
         except StopIteration:  # a search that ends (a descent without restarts)
             self.finish(Status.STAGE_FINISHED, self.finished_why())
             return np.empty((0, self.dim))
-        return self.to_box(np.atleast_2d(unit_points).clip(0.0, 1.0))  # np.clip, unwrapped
+        units = np.asarray(unit_points, dtype=float)
+        return region_kernels.box_points(units if units.ndim == 2 else np.atleast_2d(units),
+                                         self.bounds)  # fmt: skip
 
     def _ask(self, n: int) -> tuple[np.ndarray, list[Any]]:
         start = self._handed_out
