@@ -199,6 +199,28 @@ def test_unit_points_are_numpy_to_unit_and_clip_bit_for_bit():
     np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))  # signed zeros too
 
 
+@pytest.mark.parametrize("transform", ["rank", "cap"])
+def test_model_values_are_the_models(transform):
+    """region_kernels.model_values against VariationModel.model_values (ranks or cap,
+    np.minimum's rules), on values with ties, inf, NaN, signed zeros and the cap itself,
+    and ranks below two levels."""
+    driver = driven("probabilistic", 2, bumpy, 200, polish=False, transform=transform)
+    model = driver.model
+    rng = np.random.default_rng(0)
+    values = np.concatenate([np.round(rng.random(50), 2), [np.inf, np.nan, -1.0, 5.0]])
+    values = np.concatenate([values, [-0.0, 0.0, model.cap], driver._vertex_f[:50]])
+    code = region_kernels.RANKS if transform == "rank" else region_kernels.CAPPED
+    for table in (model.rank_table, RankTable(np.zeros(1))):
+        model._ranks = table
+        out = np.full(len(values) + 3, -7.0)
+        region_kernels.model_values(
+            values, out, 3, len(values), code, table.distinct, table.padded, model.cap
+        )
+        np.testing.assert_array_equal(out[:3], -7.0)
+        want = model.model_values(values[3:])
+        np.testing.assert_array_equal(out[3 : len(values)].view(np.int64), want.view(np.int64))
+
+
 def test_box_points_are_numpy_clip_to_box_and_clip_bit_for_bit():
     rng = np.random.default_rng(6)
     bounds = np.array([[-2.0, 3.0], [0.0, 1e-3], [-0.0, 0.7], [1e10, 1e10 + 1.0]])

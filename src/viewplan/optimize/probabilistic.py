@@ -223,14 +223,19 @@ class RegionSearch(Optimizer):
     def _vertex_values(self, n: int) -> np.ndarray:
         """Model values of the first ``n`` vertices (``_vertex_f``), kept until the model
         moves, so a new sample costs one :meth:`VariationModel.model_values` call."""
-        if len(self._vertex_m) < n:
-            self._vertex_m = np.zeros(len(self._vertex_f))
-            self._m_count = 0
+        self._reserve_vertex_values(n)
         if self._m_count < n:
             start = self._m_count
             self.model.model_values(self._vertex_f[start:n], out=self._vertex_m[start:n])
             self._m_count = n
         return self._vertex_m
+
+    def _reserve_vertex_values(self, n: int) -> None:
+        """Room in ``_vertex_m`` for the model values of ``n`` vertices (a new, longer
+        array is empty: none valid)."""
+        if len(self._vertex_m) < n:
+            self._vertex_m = np.zeros(len(self._vertex_f))
+            self._m_count = 0
 
     def _gain_reference(self) -> tuple[float, float]:
         """:meth:`VariationModel.reference` at the best region-search value, kept while
@@ -451,6 +456,8 @@ class DelaunaySearch(RegionSearch):
         self._ready = False
         self._set_aside: list[tuple[int, int]] = []  # (id, row) of simplices handed out
         self._peeked: tuple[float, int, int] | None = None  # see _pop_top
+        self._compiled_key: tuple[int, float] | None = None  # see _compiled_model
+        self._compiled_state: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
         capacity = 64 * n_corners
         self._sx_verts = np.zeros((capacity, d + 1), dtype=int)
         self._sx_weights = np.zeros((capacity, d + 1))
@@ -622,28 +629,55 @@ class DelaunaySearch(RegionSearch):
 
     def _queue_new(self, ids: np.ndarray, rows: np.ndarray, n_created: int) -> bool:
         """What a tell does with simplices ``ids`` (int64, at storage ``rows``; the first
-        ``n_created`` new, the rest handed out) when no model refresh is due: the alive
-        ones' geometry (the new ones), gains and queue pushes, the compaction if due and
-        the peek at the head (kept for :meth:`_pop_top`), in one compiled call
+        ``n_created`` new, the rest handed out) when no model refresh is due: the new
+        vertices' model values, the alive simplices' geometry (the new ones), gains and
+        queue pushes, the compaction if due and the peek at the head (kept for
+        :meth:`_pop_top`), in one compiled call
         (:func:`region_kernels.queue_new_simplices`), with the numbers of
-        :meth:`_add_geometry`, :meth:`_enqueue` and ``_pop_top(take=False)``. False,
-        doing nothing, where the gains take numpy or the censored mixture."""
-        code = self._unmixed_code()
-        if code is None:
+        :meth:`_vertex_values`, :meth:`_add_geometry`, :meth:`_enqueue` and
+        ``_pop_top(take=False)``. False, doing nothing, where the gains take numpy or
+        the censored mixture."""
+        state = self._compiled_model()
+        if state is None:
             return False
         self._reserve_geometry()
+        self._reserve_vertex_values(self.tri.n_points)
         queue = self._queue
         keys, ints = queue.reserve(len(ids))
-        queue.size, compacted, status, gain, region, row = region_kernels.queue_new_simplices(
-            self.tri.points, self.tri.row_vertices, self.tri.row_ids, ids, rows, n_created,
-            FLAT_CONDITION, self._sx_verts, self._sx_weights, self._sx_dx, self._sx_cand,
-            *self._model_arguments(code), keys, ints, queue.size, self._stamp,
-            self._prune_level(), self._compact_at, queue.stale,
+        queue.size, compacted, self._m_count, status, gain, region, row = (
+            region_kernels.queue_new_simplices(
+                self.tri.points, self.tri.row_vertices, self.tri.row_ids, ids, rows, n_created,
+                self._sx_verts, self._sx_weights, self._sx_dx, self._sx_cand, self._vertex_f,
+                self._vertex_m, self._m_count, *state, keys, ints, queue.size,
+                self._compact_at, queue.stale,
+            )
         )  # fmt: skip
         if compacted >= 0:
             self._compacted(compacted)
         self._peeked = None if status == EMPTY else (gain, region, row)
         return True
+
+    def _compiled_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """The model's arguments of :func:`region_kernels.queue_new_simplices`: the rank
+        levels (distinct, padded mean ranks), ``params`` and ``codes``, kept while
+        neither the stamp nor the best region-search value moves (the model moves only
+        with the stamp); None where :meth:`_unmixed_code` is."""
+        key = (self._stamp, self._region_best)
+        if key != self._compiled_key:
+            code = self._unmixed_code()
+            if code is None:
+                return None
+            reference, f_min = self._gain_reference()
+            model, table = self.model, self.model.rank_table
+            params = np.array([
+                model.F, model.L, model.nu, reference, f_min, self._prune_level(), model.cap,
+                FLAT_CONDITION,
+            ])  # fmt: skip  # in the order of region_kernels.PARAM_F ... PARAM_FLAT
+            transform = region_kernels.RANKS if model.transform == "rank" else region_kernels.CAPPED
+            codes = np.array([code, transform, self._stamp], dtype=np.int64)
+            self._compiled_state = (table.distinct, table.padded, params, codes)
+            self._compiled_key = key
+        return self._compiled_state
 
     # -- ask / tell -------------------------------------------------------------
     def _hand_out(self, units: np.ndarray, tags: list[Any]) -> tuple[np.ndarray, list[Any]]:

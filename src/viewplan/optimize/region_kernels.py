@@ -617,28 +617,68 @@ def simplex_gains(
         out[i] = region_gain(f_lin, sx_dx[row], F, L, nu, f_best, f_min, density)
 
 
+# queue_new_simplices' float params and int codes, in this order
+PARAM_F, PARAM_L, PARAM_NU, PARAM_REFERENCE, PARAM_F_MIN = range(5)
+PARAM_PRUNE, PARAM_CAP, PARAM_FLAT = range(5, 8)
+CODE_DENSITY, CODE_TRANSFORM, CODE_STAMP = range(3)
+RANKS, CAPPED = 0, 1  # transforms: VariationModel.transform "rank", "cap"
+
+
+@_compiled
+def model_values(
+    vertex_f: Array, vertex_m: Array, start: int, stop: int, transform: int,
+    distinct: Array, padded: Array, cap: float,
+) -> None:  # fmt: skip
+    """Model values of vertices ``start..stop - 1`` (``vertex_f``) into ``vertex_m``, as
+    :meth:`~viewplan.optimize.models.VariationModel.model_values` takes them: ranks
+    among the sorted ``distinct`` levels (``padded``: their mean ranks; all 0 below two
+    levels) for RANKS, else ``np.minimum(f, cap)`` (NaN kept)."""
+    if transform == RANKS:
+        if distinct.shape[0] < 2:
+            vertex_m[start:stop] = 0.0
+        else:
+            ranks(vertex_f[start:stop], distinct, padded, vertex_m[start:stop])
+        return
+    for vertex in range(start, stop):
+        f = vertex_f[vertex]
+        vertex_m[vertex] = f if (f < cap or f != f) else cap
+
+
 @_compiled
 def queue_new_simplices(
     points: Array, tri_vertices: Array, owner: Array, ids: Array, rows: Array,
-    n_created: int, flat_condition: float, sx_verts: Array, sx_weights: Array,
-    sx_dx: Array, sx_cand: Array, vertex_values: Array, F: float, L: float, nu: float,
-    f_best: float, f_min: float, density: int, keys: Array, ints: Array, size: int,
-    stamp: int, prune: float, compact_at: int, stale: Array,
-) -> tuple[int, int, int, float, int, int]:  # fmt: skip
+    n_created: int, sx_verts: Array, sx_weights: Array, sx_dx: Array, sx_cand: Array,
+    vertex_f: Array, vertex_m: Array, m_count: int, distinct: Array, padded: Array,
+    params: Array, codes: Array, keys: Array, ints: Array, size: int, compact_at: int,
+    stale: Array,
+) -> tuple[int, int, int, int, float, int, int]:  # fmt: skip
     """Score and queue the simplices ``ids`` (m,) kept at storage ``rows`` (m,) that
     are still alive (``owner[row] == id``), the first ``n_created`` of them new, then
     peek at the queue's head.
 
-    The alive ones are moved to the front of ``ids`` and ``rows`` (in order); the new
-    ones among them get their geometry (:func:`simplex_geometry`), all of them their
-    gains (:func:`simplex_gains`), pushed into the queue's ``keys``, ``ints`` (room
-    reserved by the caller) as :func:`~viewplan.optimize.region_queue.push` does. If
-    any was pushed and the queue holds more than ``compact_at`` entries, its dead
-    entries are dropped (:func:`~viewplan.optimize.region_queue.compact`). Last, the
-    head is found as :func:`best_simplex` finds it, not popped.
-    Returns (new queue size, queue size after the compaction or -1 without one, and
-    the head's status, gain, region and row).
+    The model values of the vertices from ``m_count`` to ``len(points)`` are taken
+    first (:func:`model_values`, into ``vertex_m``). The alive simplices are moved to
+    the front of ``ids`` and ``rows`` (in order); the new ones among them get their
+    geometry (:func:`simplex_geometry`), all of them their gains
+    (:func:`simplex_gains`), pushed into the queue's ``keys``, ``ints`` (room reserved
+    by the caller) as :func:`~viewplan.optimize.region_queue.push` does. If any was
+    pushed and the queue holds more than ``compact_at`` entries, its dead entries are
+    dropped (:func:`~viewplan.optimize.region_queue.compact`). Last, the head is found
+    as :func:`best_simplex` finds it, not popped. ``params`` (float: F, L, nu, the
+    reference level, f_min, the prune level, the cap, the flat condition) and
+    ``codes`` (int: density, transform, stamp) in the order of the PARAM_ and CODE_
+    constants.
+    Returns (new queue size, queue size after the compaction or -1 without one, the
+    count of valid model values, and the head's status, gain, region and row).
     """
+    F, L, nu = params[PARAM_F], params[PARAM_L], params[PARAM_NU]
+    reference, f_min, prune = params[PARAM_REFERENCE], params[PARAM_F_MIN], params[PARAM_PRUNE]
+    density, stamp = codes[CODE_DENSITY], codes[CODE_STAMP]
+    n_points = points.shape[0]
+    if m_count < n_points:
+        model_values(vertex_f, vertex_m, m_count, n_points, codes[CODE_TRANSFORM], distinct,
+                     padded, params[PARAM_CAP])  # fmt: skip
+        m_count = n_points
     count = 0
     created = 0
     for i in range(ids.shape[0]):
@@ -648,11 +688,11 @@ def queue_new_simplices(
             count += 1
             if i < n_created:
                 created += 1
-    simplex_geometry(points, tri_vertices, rows[:created], flat_condition,
+    simplex_geometry(points, tri_vertices, rows[:created], params[PARAM_FLAT],
                      sx_verts, sx_weights, sx_dx, sx_cand)  # fmt: skip
     gains = np.empty(count)
-    simplex_gains(rows[:count], sx_verts, sx_weights, sx_dx, vertex_values,
-                  F, L, nu, f_best, f_min, density, gains)  # fmt: skip
+    simplex_gains(rows[:count], sx_verts, sx_weights, sx_dx, vertex_m,
+                  F, L, nu, reference, f_min, density, gains)  # fmt: skip
     size = push(keys, ints, size, gains, ids[:count], rows[:count], stamp, prune)
     compacted = -1
     if count and size > compact_at:
@@ -660,9 +700,9 @@ def queue_new_simplices(
         compacted = size
     status, size, gain, region, row = best_simplex(
         keys, ints, size, owner, stamp, False, stale, prune, sx_verts, sx_weights, sx_dx,
-        vertex_values, F, L, nu, f_best, f_min, density,
+        vertex_m, F, L, nu, reference, f_min, density,
     )  # fmt: skip
-    return size, compacted, status, gain, region, row
+    return size, compacted, m_count, status, gain, region, row
 
 
 @_compiled
