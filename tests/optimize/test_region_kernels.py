@@ -233,14 +233,18 @@ def test_box_points_are_numpy_clip_to_box_and_clip_bit_for_bit():
     np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))  # signed zeros too
 
 
-@pytest.mark.parametrize("dim, batch", [(2, 1), (3, 3)])
-def test_new_simplices_are_queued_as_the_python_path_queues_them(monkeypatch, dim, batch):
-    """A tell's one compiled call (``_queue_new``: geometry, gains, pushes) leaves the
-    driver as the Python path (``_add_geometry`` + ``_enqueue``) does: same asks, same
-    queue entries, same per-simplex geometry."""
+@pytest.mark.parametrize("dim, batch", [(2, 1), (3, 1), (3, 3)])
+@pytest.mark.parametrize("disabled", [("_tell_simplex",), ("_tell_simplex", "_queue_new")])
+def test_new_simplices_are_queued_as_the_python_path_queues_them(monkeypatch, dim, batch, disabled):
+    """A tell's one compiled call (``_tell_simplex``: insertion, value, geometry, gains,
+    pushes; it hands over to ``_queue_new`` where arrays must grow) leaves the driver as
+    the tell's insertion then ``_queue_new`` does, and both as the Python path
+    (``_add_geometry`` + ``_enqueue``) does: same asks, same queue entries, same
+    per-simplex geometry, triangulation and vertex values."""
     fast = driven("probabilistic", dim, bumpy, 300, batch=batch, polish=False)
     assert fast._unmixed_code() is not None  # the compiled path was open to it
-    monkeypatch.setattr(DelaunaySearch, "_queue_new", lambda self, *args: False)
+    for name in disabled:
+        monkeypatch.setattr(DelaunaySearch, name, lambda self, *args: False)
     slow = driven("probabilistic", dim, bumpy, 300, batch=batch, polish=False)
     for (x, f), (x_slow, f_slow) in zip(fast.history, slow.history, strict=True):
         np.testing.assert_array_equal(x, x_slow)  # the same points and values, in order
@@ -248,6 +252,11 @@ def test_new_simplices_are_queued_as_the_python_path_queues_them(monkeypatch, di
     for got, want in zip(fast._queue.entries(), slow._queue.entries(), strict=True):
         np.testing.assert_array_equal(got, want)
     alive = fast.tri.alive_simplices()
+    np.testing.assert_array_equal(alive, slow.tri.alive_simplices())
+    np.testing.assert_array_equal(fast.tri.simplices(), slow.tri.simplices())
+    n = fast.tri.n_points
+    np.testing.assert_array_equal(fast._vertex_f[:n], slow._vertex_f[:n])
+    np.testing.assert_array_equal(fast._vertex_values(n)[:n], slow._vertex_values(n)[:n])
     rows = fast.tri.rows_of(np.asarray(alive, dtype=np.int64))
     for name in ("_sx_verts", "_sx_weights", "_sx_dx", "_sx_cand"):
         np.testing.assert_array_equal(getattr(fast, name)[rows], getattr(slow, name)[rows])

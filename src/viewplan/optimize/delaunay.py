@@ -72,6 +72,7 @@ _DUPLICATE_RTOL = 1e-12  # relative to the box diagonal
 _WALK_TOL = 1e-10  # barycentric slack accepted by the walk
 _CACHE_BARYCENTRIC_DIM = 4  # highest dimension caching the barycentric transforms
 _LOOKAHEAD_DIM = 3  # highest dimension whose cavity search tests two rings at once
+_COUNTERS = 29  # where the storage counters are among the insertion arguments
 
 
 @functools.cache
@@ -435,7 +436,17 @@ class DelaunayTriangulation:
         p = np.asarray(point, dtype=float).ravel()
         if p.shape != (self.dim,):
             raise ViewplanValueError(f"point must be {self.dim} finite numbers, got {point!r}")
-        kernels = _kernels()
+        arguments = self.insertion_arguments(p, hint, hint_row)
+        return self.finish_insertion(p, hint, arguments, *_kernels().insert_point(*arguments))
+
+    def insertion_arguments(
+        self, p: np.ndarray, hint: int | None = None, hint_row: int | None = None
+    ) -> tuple[Any, ...]:
+        """The arguments of :func:`~viewplan.optimize.delaunay_kernels.insert_point` that
+        insert ``p`` ((d,) float), the walk starting as :meth:`insert` starts it: for a
+        compiled caller that inserts within its own kernel and hands the kernel's
+        (status, count, vertex, removed, created) to :meth:`finish_insertion`. Each call
+        is the start of one insertion (the marks' stamps move on)."""
         if hint is None:
             row = -1
         elif hint_row is None:
@@ -449,7 +460,7 @@ class DelaunayTriangulation:
             self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive,
             self._n_added, self._n_removed, self._next_tag,
         ])  # fmt: skip
-        status, count, vertex, removed, created = kernels.insert_point(
+        return (
             self._points, self.n_points, self._vertices, self._neighbors, self._spheres,
             self._to_barycentric, self._cache_barycentric, self._mark, self._slot,
             self._verdict_stamp, self._verdict, self._exact_stamp, p, self.lower, self.upper,
@@ -459,12 +470,23 @@ class DelaunayTriangulation:
             len(self._edge_keys), self._vertex_slot, self._vertex_tag, self._edges_added,
             self._edges_removed,
         )  # fmt: skip
+
+    def finish_insertion(
+        self, p: np.ndarray, hint: int | None, arguments: tuple[Any, ...], status: int,
+        count: int, vertex: int, removed: np.ndarray, created: np.ndarray,
+    ) -> Insertion:  # fmt: skip
+        """The insertion of ``p`` begun by :meth:`insertion_arguments` (``arguments``,
+        ``hint``) after ``insert_point`` returned (status, count, vertex, removed,
+        created): its record if inserted, else the rest of the insertion, step by step
+        (or the ValueError of :meth:`insert`)."""
+        kernels = _kernels()
         if status == kernels.DONE:  # the common case, in one call
             self.n_points += 1
-            return self._inserted(vertex, removed, created, counters)
+            return self._inserted(vertex, removed, created, arguments[_COUNTERS])
         if status == kernels.OUTSIDE:
             if not np.all(np.isfinite(p)):
-                raise ViewplanValueError(f"point must be {self.dim} finite numbers, got {point!r}")
+                numbers = f"{self.dim} finite numbers"
+                raise ViewplanValueError(f"point must be {numbers}, got {p.tolist()}")
             raise ViewplanValueError(f"point {p.tolist()} lies outside the box")
         if status == kernels.DUPLICATE:  # (its gap is within the tolerance)
             self._refuse_duplicate(p, vertex, 0.0)  # raises

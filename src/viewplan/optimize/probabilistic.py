@@ -648,8 +648,8 @@ class DelaunaySearch(RegionSearch):
             region_kernels.queue_new_simplices(
                 self.tri.points, self.tri.row_vertices, self.tri.row_ids, ids, rows, n_created,
                 self._sx_verts, self._sx_weights, self._sx_dx, self._sx_cand, self._vertex_f,
-                self._vertex_m, self._m_count, *state, keys, ints, queue.size,
-                self._compact_at, queue.stale,
+                self._vertex_m, self._m_count, self.tri.n_points, *state, keys, ints,
+                queue.size, self._compact_at, queue.stale,
             )
         )  # fmt: skip
         if compacted >= 0:
@@ -777,12 +777,64 @@ class DelaunaySearch(RegionSearch):
             tags.append(("fantasy", insertion.vertex))
         return self._hand_out(np.array(units).reshape(-1, self.dim), tags)
 
-    def _store_vertex(self, vertex: int, value: float) -> None:
-        """Set the value of vertex ``vertex`` (growing the value array as needed)."""
-        if vertex >= len(self._vertex_f):
-            grown = np.full(max(2 * len(self._vertex_f), vertex + 1), np.nan)
+    def _tell_simplex(self, xs: np.ndarray, value: float, tag: tuple[str, int, int]) -> bool:
+        """The tell of one sample, ``xs`` (1, d) with ``value``, at the candidate of the
+        simplex of ``tag`` (``("simplex", id, row)``, the one handed out), when no model
+        refresh is due: the insertion, the value and :meth:`_queue_new`'s work in one
+        compiled call (:func:`region_kernels.insert_and_queue`), the same steps as the
+        loop of :meth:`_tell_regions` and :meth:`_queue_new` (which take over where the
+        kernel stops: an insertion off its common case, arrays to grow). False, doing
+        nothing, where :meth:`_queue_new` would, or when more than one simplex was
+        handed out."""
+        state = self._compiled_model()
+        if state is None or len(self._set_aside) != 1:
+            return False
+        n = self.tri.n_points
+        self._reserve_vertices(n + 1)
+        self._reserve_vertex_values(n + 1)
+        self._reserve_geometry()
+        ((aside_id, aside_row),) = self._set_aside
+        self._set_aside = []
+        queue = self._queue
+        keys, ints = queue.reserve(0)
+        unit = region_kernels.unit_points(xs, self.bounds)[0]
+        arguments = self.tri.insertion_arguments(unit, tag[1], tag[2])
+        (status, count, vertex, removed, made, queued, queue.size, compacted, self._m_count,
+         head, gain, region, row) = cast(Any, region_kernels.insert_and_queue)(
+            *arguments, value, aside_id, aside_row, self._sx_verts, self._sx_weights,
+            self._sx_dx, self._sx_cand, self._vertex_f, self._vertex_m, self._m_count, *state,
+            keys, ints, queue.size, self._compact_at, queue.stale,
+        )  # fmt: skip
+        try:
+            insertion = self.tri.finish_insertion(
+                unit, tag[1], arguments, status, count, vertex, removed, made
+            )
+        except ValueError:  # already a vertex: its value is known
+            insertion = None
+        if queued:
+            if compacted >= 0:
+                self._compacted(compacted)
+            self._peeked = None if head == EMPTY else (gain, region, row)
+            return True
+        created, created_rows = [], []
+        if insertion is not None:
+            self._store_vertex(insertion.vertex, value)
+            created, created_rows = insertion.created, insertion.created_rows.tolist()
+        ids = np.array([*created, aside_id], dtype=np.int64)
+        rows = np.array([*created_rows, aside_row], dtype=np.int64)
+        self._queue_told(ids, rows, len(created), [], False)
+        return True
+
+    def _reserve_vertices(self, count: int) -> None:
+        """Room in the value array for ``count`` vertices."""
+        if count > len(self._vertex_f):
+            grown = np.full(max(2 * len(self._vertex_f), count), np.nan)
             grown[: len(self._vertex_f)] = self._vertex_f
             self._vertex_f = grown
+
+    def _store_vertex(self, vertex: int, value: float) -> None:
+        """Set the value of vertex ``vertex`` (growing the value array as needed)."""
+        self._reserve_vertices(vertex + 1)
         self._vertex_f[vertex] = value
         if vertex < self._m_count:  # the model's view of it, if already taken
             self._vertex_m[vertex] = self.model.model_values(np.array([value]))[0]
@@ -799,6 +851,11 @@ class DelaunaySearch(RegionSearch):
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         self._peeked = None  # the queue changes
+        due = self._ready and self._note_values(fs)
+        simplex = len(tags) == 1 and tags[0] is not None and tags[0][0] == "simplex"
+        if simplex and self._ready and not due and self._tell_simplex(xs, float(fs[0]), tags[0]):
+            self._check_converged()
+            return
         created: list[int] = []
         created_rows: list[int] = []
         settled: list[int] = []
@@ -841,18 +898,26 @@ class DelaunaySearch(RegionSearch):
         ids = np.array(created + [sid for sid, _ in self._set_aside], dtype=np.int64)
         rows = np.array(created_rows + [row for _, row in self._set_aside], dtype=np.int64)
         self._set_aside = []
-        due = self._note_values(fs)
-        if settled or due or not self._queue_new(ids, rows, len(created)):
+        self._queue_told(ids, rows, len(created), settled, due)
+        self._check_converged()
+
+    def _queue_told(
+        self, ids: np.ndarray, rows: np.ndarray, n_created: int, settled: list[int], due: bool
+    ) -> None:
+        """Geometry, gains and queue pushes of a tell's simplices ``ids`` (int64, at
+        storage ``rows``; the first ``n_created`` new, the rest handed out) while alive,
+        with the simplices of the ``settled`` fantasies; the model refresh first if
+        ``due``."""
+        if settled or due or not self._queue_new(ids, rows, n_created):
             alive = self.tri.row_ids[rows] == ids
             ids, rows = ids[alive], rows[alive]
-            self._add_geometry(rows[: np.count_nonzero(alive[: len(created)])])
+            self._add_geometry(rows[: np.count_nonzero(alive[:n_created])])
             if settled:  # and the simplices of settled fantasies, each once
                 extra = self._settle_fantasies(settled)
                 ids, first = np.unique(np.concatenate([ids, extra]), return_index=True)
                 rows = np.concatenate([rows, self.tri.rows_of(extra)])[first]
             if not (due and self._refresh_model()):
                 self._enqueue(ids, rows)
-        self._check_converged()
 
 
 def simplex_candidates(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

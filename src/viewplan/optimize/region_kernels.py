@@ -35,6 +35,7 @@ from typing import Any, TypeVar, cast
 import numpy as np
 from numba import njit
 
+from viewplan.optimize.delaunay_kernels import DONE, insert_point
 from viewplan.optimize.lu_kernels import lu_factor, lu_solve
 from viewplan.optimize.region_queue import STALE, compact, head, push
 
@@ -648,15 +649,15 @@ def model_values(
 def queue_new_simplices(
     points: Array, tri_vertices: Array, owner: Array, ids: Array, rows: Array,
     n_created: int, sx_verts: Array, sx_weights: Array, sx_dx: Array, sx_cand: Array,
-    vertex_f: Array, vertex_m: Array, m_count: int, distinct: Array, padded: Array,
-    params: Array, codes: Array, keys: Array, ints: Array, size: int, compact_at: int,
-    stale: Array,
+    vertex_f: Array, vertex_m: Array, m_count: int, n_points: int, distinct: Array,
+    padded: Array, params: Array, codes: Array, keys: Array, ints: Array, size: int,
+    compact_at: int, stale: Array,
 ) -> tuple[int, int, int, int, float, int, int]:  # fmt: skip
     """Score and queue the simplices ``ids`` (m,) kept at storage ``rows`` (m,) that
     are still alive (``owner[row] == id``), the first ``n_created`` of them new, then
     peek at the queue's head.
 
-    The model values of the vertices from ``m_count`` to ``len(points)`` are taken
+    The model values of the vertices from ``m_count`` to ``n_points`` are taken
     first (:func:`model_values`, into ``vertex_m``). The alive simplices are moved to
     the front of ``ids`` and ``rows`` (in order); the new ones among them get their
     geometry (:func:`simplex_geometry`), all of them their gains
@@ -674,7 +675,6 @@ def queue_new_simplices(
     F, L, nu = params[PARAM_F], params[PARAM_L], params[PARAM_NU]
     reference, f_min, prune = params[PARAM_REFERENCE], params[PARAM_F_MIN], params[PARAM_PRUNE]
     density, stamp = codes[CODE_DENSITY], codes[CODE_STAMP]
-    n_points = points.shape[0]
     if m_count < n_points:
         model_values(vertex_f, vertex_m, m_count, n_points, codes[CODE_TRANSFORM], distinct,
                      padded, params[PARAM_CAP])  # fmt: skip
@@ -703,6 +703,65 @@ def queue_new_simplices(
         vertex_m, F, L, nu, reference, f_min, density,
     )  # fmt: skip
     return size, compacted, m_count, status, gain, region, row
+
+
+@_compiled
+def insert_and_queue(
+    points: Array, n_points: int, vertices: Array, neighbors: Array, spheres: Array,
+    to_bary: Array, cached: bool, mark: Array, slot: Array, verdict_stamp: Array,
+    verdict: Array, exact_stamp: int, p: Array, lower: Array, upper: Array, row: int,
+    last: int, steps: int, tol: float, queued: int, look_ahead: bool, cavity: Array,
+    pending: Array, duplicate2: float, id_of: Array, vertex_simplex: Array, free: Array,
+    table_ids: Array, table_rows: Array, counters: Array, n_edge_keys: int,
+    vertex_slot: Array, vertex_tag: Array, edges_added: Array, edges_removed: Array,
+    value: float, aside_id: int, aside_row: int, sx_verts: Array, sx_weights: Array,
+    sx_dx: Array, sx_cand: Array, vertex_f: Array, vertex_m: Array, m_count: int,
+    distinct: Array, padded: Array, params: Array, codes: Array, keys: Array, ints: Array,
+    size: int, compact_at: int, stale: Array,
+) -> tuple[int, int, int, Array, Array, bool, int, int, int, int, float, int, int]:  # fmt: skip
+    """A region sample's tell in one call: the insertion of ``p`` by
+    :func:`~viewplan.optimize.delaunay_kernels.insert_point` (its arguments first, as
+    :meth:`~viewplan.optimize.delaunay.DelaunayTriangulation.insertion_arguments`
+    gives them) and, once inserted, ``vertex_f[vertex] = value`` (room reserved by the
+    caller) and :func:`queue_new_simplices` on the new simplices and the one handed
+    out (``aside_id`` at ``aside_row``), where the search's arrays have room for them
+    (the new rows within ``sx_dx``, the queue's entries within ``keys``).
+
+    Returns insert_point's (status, count, vertex, removed, created), whether the
+    simplices were queued, and queue_new_simplices' results (the queue size and
+    ``m_count`` unchanged, the compaction -1, when not queued).
+    """
+    status, count, vertex, removed, created = insert_point(
+        points, n_points, vertices, neighbors, spheres, to_bary, cached, mark, slot,
+        verdict_stamp, verdict, exact_stamp, p, lower, upper, row, last, steps, tol, queued,
+        look_ahead, cavity, pending, duplicate2, id_of, vertex_simplex, free, table_ids,
+        table_rows, counters, n_edge_keys, vertex_slot, vertex_tag, edges_added,
+        edges_removed,
+    )  # fmt: skip
+    if status != DONE:
+        return status, count, vertex, removed, created, False, size, -1, m_count, 0, 0.0, -1, -1
+    vertex_f[vertex] = value
+    k = created.shape[0]
+    room = size + k + 1 <= keys.shape[0]
+    for i in range(k):
+        room = room and created[i] < sx_dx.shape[0]
+    if not room:
+        return status, count, vertex, removed, created, False, size, -1, m_count, 0, 0.0, -1, -1
+    ids = np.empty(k + 1, dtype=np.int64)
+    rows = np.empty(k + 1, dtype=np.int64)
+    first = counters[2] - k  # ids are issued in order of creation
+    for i in range(k):
+        ids[i] = first + i
+        rows[i] = created[i]
+    ids[k] = aside_id
+    rows[k] = aside_row
+    size, compacted, m_count, head_status, gain, region, head_row = queue_new_simplices(
+        points, vertices, id_of, ids, rows, k, sx_verts, sx_weights, sx_dx, sx_cand,
+        vertex_f, vertex_m, m_count, n_points + 1, distinct, padded, params, codes, keys,
+        ints, size, compact_at, stale,
+    )  # fmt: skip
+    return (status, count, vertex, removed, created, True, size, compacted, m_count,
+            head_status, gain, region, head_row)  # fmt: skip
 
 
 @_compiled
