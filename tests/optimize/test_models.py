@@ -15,6 +15,7 @@ from viewplan.optimize import models
 from viewplan.optimize.models import (
     DENSITIES,
     PLATEAU_BELOW,
+    PLATEAU_GAP,
     PLATEAU_ON,
     RankTable,
     VariationModel,
@@ -336,6 +337,32 @@ def test_a_penalty_plateau_beside_ordinary_values_is_found(ordinary, soft):
     # values is (each is < 20 against a spread above of >= 1e4 - 20).
     values = np.sort(np.concatenate([ordinary, 1e4 + np.array(soft)]))
     assert plateau_level(values) == 1e4 + min(soft)
+
+
+def numpy_plateau_level(v: np.ndarray) -> float:
+    """plateau_level's test in numpy, gap by gap (the reference for the compiled one)."""
+    if v.size < PLATEAU_BELOW + PLATEAU_ON:
+        return math.inf
+    below, jump, above = v[:-1] - v[0], np.diff(v), v[-1] - v[1:]
+    gap = (below > 0.0) & (jump > PLATEAU_GAP * below) & (PLATEAU_GAP * jump > above)
+    gap[: PLATEAU_BELOW - 1] = False  # gap[i]: the plateau would start at v[i + 1]
+    gap[v.size - PLATEAU_ON :] = False
+    first = np.flatnonzero(gap)
+    return float(v[first[0] + 1]) if first.size else math.inf
+
+
+def test_plateau_level_is_the_numpy_gap_test():
+    rng = np.random.default_rng(3)
+    found = 0
+    for _ in range(3000):
+        below, on = rng.integers(0, 15), rng.integers(0, 12)
+        ordinary = np.round(rng.random(below), int(rng.integers(1, 4)))  # ties too
+        censored = 1e4 + rng.choice([0.0, 1.0, 300.0]) * rng.random(on)
+        v = np.sort(np.concatenate([ordinary, censored]))
+        want = numpy_plateau_level(v)
+        assert plateau_level(v) == want
+        found += math.isfinite(want)
+    assert 300 < found < 2700  # both outcomes, often
 
 
 def test_a_plateau_needs_enough_values_below_and_on_it():

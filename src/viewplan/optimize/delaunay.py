@@ -243,9 +243,7 @@ class DelaunayTriangulation:
         Kept up to date by insertion (each logs the edges it adds and removes), so this
         costs O(edges + changes since the last call), not a pass over the simplices."""
         self._merge_edge_log()
-        shift = _kernels().EDGE_SHIFT
-        keys = self._edge_keys
-        return np.stack([keys >> shift, keys & ((1 << shift) - 1)], axis=1)
+        return cast(np.ndarray, _kernels().edge_pairs(self._edge_keys))
 
     def _merge_edge_log(self) -> None:
         """Fold the logged edge changes into the sorted edge keys."""

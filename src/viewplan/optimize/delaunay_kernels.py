@@ -571,6 +571,18 @@ def _edge_changes(
 
 
 @_compiled
+def edge_pairs(keys: Array) -> Array:
+    """(k, 2) int64, the vertex pairs ``(a, b)`` of the edge keys ``keys`` (k,)
+    (:data:`EDGE_SHIFT`), in their order."""
+    out = np.empty((keys.shape[0], 2), dtype=np.int64)
+    low = (1 << EDGE_SHIFT) - 1
+    for i in range(keys.shape[0]):
+        out[i, 0] = keys[i] >> EDGE_SHIFT
+        out[i, 1] = keys[i] & low
+    return out
+
+
+@_compiled
 def merge_edges(
     base: Array, added: Array, n_added: int, removed: Array, n_removed: int
 ) -> Array:  # fmt: skip

@@ -211,14 +211,8 @@ def plateau_level(v: np.ndarray) -> float:
     """
     if v.size < PLATEAU_BELOW + PLATEAU_ON:
         return math.inf
-    below = v[:-1] - v[0]
-    jump = np.diff(v)
-    above = v[-1] - v[1:]
-    gap = (below > 0.0) & (jump > PLATEAU_GAP * below) & (PLATEAU_GAP * jump > above)
-    gap[: PLATEAU_BELOW - 1] = False  # gap[i]: the plateau would start at v[i + 1]
-    gap[v.size - PLATEAU_ON :] = False
-    first = np.flatnonzero(gap)
-    return float(v[first[0] + 1]) if first.size else math.inf
+    first = region_kernels.plateau_start(v, PLATEAU_BELOW, PLATEAU_ON, PLATEAU_GAP)
+    return float(v[first]) if first >= 0 else math.inf
 
 
 def robust_scale(finite: np.ndarray) -> tuple[float, float]:
@@ -288,13 +282,8 @@ class RankTable:
     levels until its model is refreshed)."""
 
     def __init__(self, levels: np.ndarray) -> None:
-        # np.unique(levels, return_counts=True) without its sort: levels are sorted
-        new_level = np.ones(levels.size, dtype=bool)
-        new_level[1:] = levels[1:] != levels[:-1]
-        first = np.flatnonzero(new_level)
-        self.distinct, counts = levels[first], np.diff(np.append(first, levels.size))
-        mean_rank = (np.cumsum(counts) - 0.5 * (counts + 1)) / max(levels.size - 1, 1)
-        self.padded = np.concatenate([[0.0], mean_rank, [1.0]])  # below / above every level
+        # the distinct levels and their mean ranks, padded with 0 below and 1 above
+        self.distinct, self.padded = region_kernels.rank_levels(np.asarray(levels, dtype=float))
 
     def __call__(self, values: Any, out: np.ndarray | None = None) -> np.ndarray:
         """Ranks of ``values``, written into ``out`` (values' shape, 1-D) when given."""

@@ -409,6 +409,49 @@ def ranks(values: Array, distinct: Array, padded: Array, out: Array) -> None:
 
 
 @_compiled
+def rank_levels(levels: Array) -> tuple[Array, Array]:
+    """The distinct levels (m,) of the sorted ``levels`` (n,) and their mean ranks
+    padded with 0 below and 1 above (m + 2,), as :class:`~viewplan.optimize.models.
+    RankTable` takes them: ``np.unique(levels, return_counts=True)`` and
+    ``(np.cumsum(counts) - 0.5 * (counts + 1)) / max(n - 1, 1)`` with numpy's
+    arithmetic."""
+    n = levels.shape[0]
+    m = 0
+    for i in range(n):
+        if i == 0 or levels[i] != levels[i - 1]:
+            m += 1
+    distinct = np.empty(m)
+    padded = np.empty(m + 2)
+    padded[0] = 0.0
+    padded[m + 1] = 1.0
+    scale = float(max(n - 1, 1))
+    j = start = 0
+    for i in range(n):
+        if i == 0 or levels[i] != levels[i - 1]:
+            distinct[j] = levels[i]
+            start = i
+            j += 1
+        if i == n - 1 or levels[i + 1] != levels[i]:  # the last of level j - 1
+            padded[j] = (float(i + 1) - 0.5 * float(i + 1 - start + 1)) / scale
+    return distinct, padded
+
+
+@_compiled
+def plateau_start(v: Array, below: int, on: int, gap: float) -> int:
+    """Index of the first value of the plateau of the sorted values ``v`` (n,), -1 for
+    none: the first ``k`` in ``[below, n - on]`` where ``v[k - 1] - v[0] > 0``,
+    ``v[k] - v[k - 1] > gap * (v[k - 1] - v[0])`` and ``gap * (v[k] - v[k - 1]) >
+    v[-1] - v[k]`` (:func:`~viewplan.optimize.models.plateau_level`'s test)."""
+    n = v.shape[0]
+    for k in range(max(below, 1), n - on + 1):
+        spread_below = v[k - 1] - v[0]
+        jump = v[k] - v[k - 1]
+        if spread_below > 0.0 and jump > gap * spread_below and gap * jump > v[n - 1] - v[k]:
+            return k
+    return -1
+
+
+@_compiled
 def edge_rank_scale(
     values: Array, pairs: Array, lengths: Array, plateau: float, distinct: Array,
     padded: Array, L: float, nu: float,
