@@ -9,13 +9,13 @@ stage of the region searches' polish).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Generator
 from typing import Any, cast
 
 import numpy as np
 
 from viewplan.errors import ViewplanValueError
+from viewplan.optimize import local_kernels
 from viewplan.optimize.api import check_positive
 from viewplan.optimize.sequential import Search, SequentialOptimizer
 
@@ -197,26 +197,19 @@ class NelderMead(RestartingDescent):
         if d == 1:
             self.expand, self.contract, self.shrink = 2.0, 0.5, 0.5
 
-    def _converged(self, simplex: np.ndarray, values: np.ndarray) -> bool:
-        if not math.isfinite(values[0]):
-            return True
-        return bool(
-            np.abs(simplex[1:] - simplex[0]).max() <= self.xtol
-            or values[-1] - values[0] <= self.ftol
-        )
-
     def _descend(self, start: np.ndarray) -> Search:
         edges = np.where(start + self.initial_size <= 1.0, self.initial_size, -self.initial_size)
         simplex = np.vstack([start, (start + np.diag(edges)).clip(0.0, 1.0)])
-        values = yield simplex
+        values = np.array((yield simplex), dtype=float)  # sorted in place below: our own
+        centroid, reflected = np.empty(self.dim), np.empty(self.dim)
         while True:
-            order = values.argsort(kind="stable")
-            simplex, values = simplex[order], values[order]
-            if self._converged(simplex, values):
+            # order by value, stop if converged, else the centroid of the best d and the
+            # worst reflected through it (local_kernels: numpy's numbers in one call)
+            if local_kernels.order_and_reflect(
+                simplex, values, self.xtol, self.ftol, centroid, reflected
+            ):
                 return
-            centroid = simplex[:-1].sum(axis=0) / (len(simplex) - 1)  # np.mean's arithmetic
             worst = simplex[-1]
-            reflected = (2 * centroid - worst).clip(0.0, 1.0)
             (f_reflected,) = yield reflected[None]
             if f_reflected < values[0]:
                 expanded = (centroid + self.expand * (reflected - centroid)).clip(0.0, 1.0)
