@@ -529,13 +529,23 @@ class DelaunayTriangulation:
         self, vid: int, removed: np.ndarray, created: np.ndarray, counters: np.ndarray
     ) -> Insertion:
         """Take the storage counters back from a kernel; the insertion's record."""
+        self._take_counters(counters, created)
+        ids = range(self._n_ids - len(created), self._n_ids)  # issued in order of creation
+        return Insertion(vid, removed.tolist(), list(ids), created)
+
+    def _take_counters(self, counters: np.ndarray, created: np.ndarray) -> None:
+        """The storage counters back from a kernel that created the rows ``created``."""
         (
             self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive,
             self._n_added, self._n_removed, self._next_tag,
         ) = counters.tolist()  # fmt: skip
         self._last = int(created[-1])
-        ids = range(self._n_ids - len(created), self._n_ids)  # issued in order of creation
-        return Insertion(vid, removed.tolist(), list(ids), created)
+
+    def finish_inserted(self, arguments: tuple[Any, ...], created: np.ndarray) -> None:
+        """:meth:`finish_insertion` of an insertion that ``insert_point`` completed
+        (status DONE, ``created`` its created rows), without making its record."""
+        self.n_points += 1
+        self._take_counters(arguments[_COUNTERS], created)
 
     def _refuse_duplicate(self, p: np.ndarray, vertex: int, gap2: float) -> None:
         """Raise if the vertex nearest to ``p`` (at squared distance ``gap2``) is ``p``."""

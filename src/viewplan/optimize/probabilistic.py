@@ -805,17 +805,18 @@ class DelaunaySearch(RegionSearch):
             self._sx_dx, self._sx_cand, self._vertex_f, self._vertex_m, self._m_count, *state,
             keys, ints, queue.size, self._compact_at, queue.stale,
         )  # fmt: skip
+        if queued:  # inserted and queued: the common case
+            self.tri.finish_inserted(arguments, made)
+            if compacted >= 0:
+                self._compacted(compacted)
+            self._peeked = None if head == EMPTY else (gain, region, row)
+            return True
         try:
             insertion = self.tri.finish_insertion(
                 unit, tag[1], arguments, status, count, vertex, removed, made
             )
         except ValueError:  # already a vertex: its value is known
             insertion = None
-        if queued:
-            if compacted >= 0:
-                self._compacted(compacted)
-            self._peeked = None if head == EMPTY else (gain, region, row)
-            return True
         created, created_rows = [], []
         if insertion is not None:
             self._store_vertex(insertion.vertex, value)
