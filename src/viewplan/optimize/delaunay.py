@@ -72,6 +72,7 @@ _DUPLICATE_RTOL = 1e-12  # relative to the box diagonal
 _WALK_TOL = 1e-10  # barycentric slack accepted by the walk
 _CACHE_BARYCENTRIC_DIM = 4  # highest dimension caching the barycentric transforms
 _LOOKAHEAD_DIM = 3  # highest dimension whose cavity search tests two rings at once
+_COUNTERS = 29  # where the storage counters are among the insertion arguments
 
 
 @functools.cache
@@ -242,9 +243,7 @@ class DelaunayTriangulation:
         Kept up to date by insertion (each logs the edges it adds and removes), so this
         costs O(edges + changes since the last call), not a pass over the simplices."""
         self._merge_edge_log()
-        shift = _kernels().EDGE_SHIFT
-        keys = self._edge_keys
-        return np.stack([keys >> shift, keys & ((1 << shift) - 1)], axis=1)
+        return cast(np.ndarray, _kernels().edge_pairs(self._edge_keys))
 
     def _merge_edge_log(self) -> None:
         """Fold the logged edge changes into the sorted edge keys."""
@@ -435,7 +434,17 @@ class DelaunayTriangulation:
         p = np.asarray(point, dtype=float).ravel()
         if p.shape != (self.dim,):
             raise ViewplanValueError(f"point must be {self.dim} finite numbers, got {point!r}")
-        kernels = _kernels()
+        arguments = self.insertion_arguments(p, hint, hint_row)
+        return self.finish_insertion(p, hint, arguments, *_kernels().insert_point(*arguments))
+
+    def insertion_arguments(
+        self, p: np.ndarray, hint: int | None = None, hint_row: int | None = None
+    ) -> tuple[Any, ...]:
+        """The arguments of :func:`~viewplan.optimize.delaunay_kernels.insert_point` that
+        insert ``p`` ((d,) float), the walk starting as :meth:`insert` starts it: for a
+        compiled caller that inserts within its own kernel and hands the kernel's
+        (status, count, vertex, removed, created) to :meth:`finish_insertion`. Each call
+        is the start of one insertion (the marks' stamps move on)."""
         if hint is None:
             row = -1
         elif hint_row is None:
@@ -449,7 +458,7 @@ class DelaunayTriangulation:
             self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive,
             self._n_added, self._n_removed, self._next_tag,
         ])  # fmt: skip
-        status, count, vertex, removed, created = kernels.insert_point(
+        return (
             self._points, self.n_points, self._vertices, self._neighbors, self._spheres,
             self._to_barycentric, self._cache_barycentric, self._mark, self._slot,
             self._verdict_stamp, self._verdict, self._exact_stamp, p, self.lower, self.upper,
@@ -459,12 +468,23 @@ class DelaunayTriangulation:
             len(self._edge_keys), self._vertex_slot, self._vertex_tag, self._edges_added,
             self._edges_removed,
         )  # fmt: skip
+
+    def finish_insertion(
+        self, p: np.ndarray, hint: int | None, arguments: tuple[Any, ...], status: int,
+        count: int, vertex: int, removed: np.ndarray, created: np.ndarray,
+    ) -> Insertion:  # fmt: skip
+        """The insertion of ``p`` begun by :meth:`insertion_arguments` (``arguments``,
+        ``hint``) after ``insert_point`` returned (status, count, vertex, removed,
+        created): its record if inserted, else the rest of the insertion, step by step
+        (or the ValueError of :meth:`insert`)."""
+        kernels = _kernels()
         if status == kernels.DONE:  # the common case, in one call
             self.n_points += 1
-            return self._inserted(vertex, removed, created, counters)
+            return self._inserted(vertex, removed, created, arguments[_COUNTERS])
         if status == kernels.OUTSIDE:
             if not np.all(np.isfinite(p)):
-                raise ViewplanValueError(f"point must be {self.dim} finite numbers, got {point!r}")
+                numbers = f"{self.dim} finite numbers"
+                raise ViewplanValueError(f"point must be {numbers}, got {p.tolist()}")
             raise ViewplanValueError(f"point {p.tolist()} lies outside the box")
         if status == kernels.DUPLICATE:  # (its gap is within the tolerance)
             self._refuse_duplicate(p, vertex, 0.0)  # raises
@@ -509,13 +529,23 @@ class DelaunayTriangulation:
         self, vid: int, removed: np.ndarray, created: np.ndarray, counters: np.ndarray
     ) -> Insertion:
         """Take the storage counters back from a kernel; the insertion's record."""
+        self._take_counters(counters, created)
+        ids = range(self._n_ids - len(created), self._n_ids)  # issued in order of creation
+        return Insertion(vid, removed.tolist(), list(ids), created)
+
+    def _take_counters(self, counters: np.ndarray, created: np.ndarray) -> None:
+        """The storage counters back from a kernel that created the rows ``created``."""
         (
             self._n_free, self._n_rows, self._n_ids, self._table_len, self._n_alive,
             self._n_added, self._n_removed, self._next_tag,
         ) = counters.tolist()  # fmt: skip
         self._last = int(created[-1])
-        ids = range(self._n_ids - len(created), self._n_ids)  # issued in order of creation
-        return Insertion(vid, removed.tolist(), list(ids), created)
+
+    def finish_inserted(self, arguments: tuple[Any, ...], created: np.ndarray) -> None:
+        """:meth:`finish_insertion` of an insertion that ``insert_point`` completed
+        (status DONE, ``created`` its created rows), without making its record."""
+        self.n_points += 1
+        self._take_counters(arguments[_COUNTERS], created)
 
     def _refuse_duplicate(self, p: np.ndarray, vertex: int, gap2: float) -> None:
         """Raise if the vertex nearest to ``p`` (at squared distance ``gap2``) is ``p``."""

@@ -223,14 +223,19 @@ class RegionSearch(Optimizer):
     def _vertex_values(self, n: int) -> np.ndarray:
         """Model values of the first ``n`` vertices (``_vertex_f``), kept until the model
         moves, so a new sample costs one :meth:`VariationModel.model_values` call."""
-        if len(self._vertex_m) < n:
-            self._vertex_m = np.zeros(len(self._vertex_f))
-            self._m_count = 0
+        self._reserve_vertex_values(n)
         if self._m_count < n:
             start = self._m_count
             self.model.model_values(self._vertex_f[start:n], out=self._vertex_m[start:n])
             self._m_count = n
         return self._vertex_m
+
+    def _reserve_vertex_values(self, n: int) -> None:
+        """Room in ``_vertex_m`` for the model values of ``n`` vertices (a new, longer
+        array is empty: none valid)."""
+        if len(self._vertex_m) < n:
+            self._vertex_m = np.zeros(len(self._vertex_f))
+            self._m_count = 0
 
     def _gain_reference(self) -> tuple[float, float]:
         """:meth:`VariationModel.reference` at the best region-search value, kept while
@@ -427,6 +432,7 @@ class DelaunaySearch(RegionSearch):
 
     max_dim = 6
     dim_reason = "the Delaunay triangulation of the box starts from d! simplices"
+    asks_in_box = True  # candidates and polish points come clipped to the box
 
     def _configure_structure(
         self, *, jitter: float = 1e-3, batch_rule: str = "believer", **options: Any
@@ -450,6 +456,8 @@ class DelaunaySearch(RegionSearch):
         self._ready = False
         self._set_aside: list[tuple[int, int]] = []  # (id, row) of simplices handed out
         self._peeked: tuple[float, int, int] | None = None  # see _pop_top
+        self._compiled_key: tuple[int, float] | None = None  # see _compiled_model
+        self._compiled_state: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
         capacity = 64 * n_corners
         self._sx_verts = np.zeros((capacity, d + 1), dtype=int)
         self._sx_weights = np.zeros((capacity, d + 1))
@@ -621,28 +629,55 @@ class DelaunaySearch(RegionSearch):
 
     def _queue_new(self, ids: np.ndarray, rows: np.ndarray, n_created: int) -> bool:
         """What a tell does with simplices ``ids`` (int64, at storage ``rows``; the first
-        ``n_created`` new, the rest handed out) when no model refresh is due: the alive
-        ones' geometry (the new ones), gains and queue pushes, the compaction if due and
-        the peek at the head (kept for :meth:`_pop_top`), in one compiled call
+        ``n_created`` new, the rest handed out) when no model refresh is due: the new
+        vertices' model values, the alive simplices' geometry (the new ones), gains and
+        queue pushes, the compaction if due and the peek at the head (kept for
+        :meth:`_pop_top`), in one compiled call
         (:func:`region_kernels.queue_new_simplices`), with the numbers of
-        :meth:`_add_geometry`, :meth:`_enqueue` and ``_pop_top(take=False)``. False,
-        doing nothing, where the gains take numpy or the censored mixture."""
-        code = self._unmixed_code()
-        if code is None:
+        :meth:`_vertex_values`, :meth:`_add_geometry`, :meth:`_enqueue` and
+        ``_pop_top(take=False)``. False, doing nothing, where the gains take numpy or
+        the censored mixture."""
+        state = self._compiled_model()
+        if state is None:
             return False
         self._reserve_geometry()
+        self._reserve_vertex_values(self.tri.n_points)
         queue = self._queue
         keys, ints = queue.reserve(len(ids))
-        queue.size, compacted, status, gain, region, row = region_kernels.queue_new_simplices(
-            self.tri.points, self.tri.row_vertices, self.tri.row_ids, ids, rows, n_created,
-            FLAT_CONDITION, self._sx_verts, self._sx_weights, self._sx_dx, self._sx_cand,
-            *self._model_arguments(code), keys, ints, queue.size, self._stamp,
-            self._prune_level(), self._compact_at, queue.stale,
+        queue.size, compacted, self._m_count, status, gain, region, row = (
+            region_kernels.queue_new_simplices(
+                self.tri.points, self.tri.row_vertices, self.tri.row_ids, ids, rows, n_created,
+                self._sx_verts, self._sx_weights, self._sx_dx, self._sx_cand, self._vertex_f,
+                self._vertex_m, self._m_count, self.tri.n_points, *state, keys, ints,
+                queue.size, self._compact_at, queue.stale,
+            )
         )  # fmt: skip
         if compacted >= 0:
             self._compacted(compacted)
         self._peeked = None if status == EMPTY else (gain, region, row)
         return True
+
+    def _compiled_model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """The model's arguments of :func:`region_kernels.queue_new_simplices`: the rank
+        levels (distinct, padded mean ranks), ``params`` and ``codes``, kept while
+        neither the stamp nor the best region-search value moves (the model moves only
+        with the stamp); None where :meth:`_unmixed_code` is."""
+        key = (self._stamp, self._region_best)
+        if key != self._compiled_key:
+            code = self._unmixed_code()
+            if code is None:
+                return None
+            reference, f_min = self._gain_reference()
+            model, table = self.model, self.model.rank_table
+            params = np.array([
+                model.F, model.L, model.nu, reference, f_min, self._prune_level(), model.cap,
+                FLAT_CONDITION,
+            ])  # fmt: skip  # in the order of region_kernels.PARAM_F ... PARAM_FLAT
+            transform = region_kernels.RANKS if model.transform == "rank" else region_kernels.CAPPED
+            codes = np.array([code, transform, self._stamp], dtype=np.int64)
+            self._compiled_state = (table.distinct, table.padded, params, codes)
+            self._compiled_key = key
+        return self._compiled_state
 
     # -- ask / tell -------------------------------------------------------------
     def _hand_out(self, units: np.ndarray, tags: list[Any]) -> tuple[np.ndarray, list[Any]]:
@@ -742,12 +777,65 @@ class DelaunaySearch(RegionSearch):
             tags.append(("fantasy", insertion.vertex))
         return self._hand_out(np.array(units).reshape(-1, self.dim), tags)
 
-    def _store_vertex(self, vertex: int, value: float) -> None:
-        """Set the value of vertex ``vertex`` (growing the value array as needed)."""
-        if vertex >= len(self._vertex_f):
-            grown = np.full(max(2 * len(self._vertex_f), vertex + 1), np.nan)
+    def _tell_simplex(self, xs: np.ndarray, value: float, tag: tuple[str, int, int]) -> bool:
+        """The tell of one sample, ``xs`` (1, d) with ``value``, at the candidate of the
+        simplex of ``tag`` (``("simplex", id, row)``, the one handed out), when no model
+        refresh is due: the insertion, the value and :meth:`_queue_new`'s work in one
+        compiled call (:func:`region_kernels.insert_and_queue`), the same steps as the
+        loop of :meth:`_tell_regions` and :meth:`_queue_new` (which take over where the
+        kernel stops: an insertion off its common case, arrays to grow). False, doing
+        nothing, where :meth:`_queue_new` would, or when more than one simplex was
+        handed out."""
+        state = self._compiled_model()
+        if state is None or len(self._set_aside) != 1:
+            return False
+        n = self.tri.n_points
+        self._reserve_vertices(n + 1)
+        self._reserve_vertex_values(n + 1)
+        self._reserve_geometry()
+        ((aside_id, aside_row),) = self._set_aside
+        self._set_aside = []
+        queue = self._queue
+        keys, ints = queue.reserve(0)
+        unit = region_kernels.unit_points(xs, self.bounds)[0]
+        arguments = self.tri.insertion_arguments(unit, tag[1], tag[2])
+        (status, count, vertex, removed, made, queued, queue.size, compacted, self._m_count,
+         head, gain, region, row) = cast(Any, region_kernels.insert_and_queue)(
+            *arguments, value, aside_id, aside_row, self._sx_verts, self._sx_weights,
+            self._sx_dx, self._sx_cand, self._vertex_f, self._vertex_m, self._m_count, *state,
+            keys, ints, queue.size, self._compact_at, queue.stale,
+        )  # fmt: skip
+        if queued:  # inserted and queued: the common case
+            self.tri.finish_inserted(arguments, made)
+            if compacted >= 0:
+                self._compacted(compacted)
+            self._peeked = None if head == EMPTY else (gain, region, row)
+            return True
+        try:
+            insertion = self.tri.finish_insertion(
+                unit, tag[1], arguments, status, count, vertex, removed, made
+            )
+        except ValueError:  # already a vertex: its value is known
+            insertion = None
+        created, created_rows = [], []
+        if insertion is not None:
+            self._store_vertex(insertion.vertex, value)
+            created, created_rows = insertion.created, insertion.created_rows.tolist()
+        ids = np.array([*created, aside_id], dtype=np.int64)
+        rows = np.array([*created_rows, aside_row], dtype=np.int64)
+        self._queue_told(ids, rows, len(created), [], False)
+        return True
+
+    def _reserve_vertices(self, count: int) -> None:
+        """Room in the value array for ``count`` vertices."""
+        if count > len(self._vertex_f):
+            grown = np.full(max(2 * len(self._vertex_f), count), np.nan)
             grown[: len(self._vertex_f)] = self._vertex_f
             self._vertex_f = grown
+
+    def _store_vertex(self, vertex: int, value: float) -> None:
+        """Set the value of vertex ``vertex`` (growing the value array as needed)."""
+        self._reserve_vertices(vertex + 1)
         self._vertex_f[vertex] = value
         if vertex < self._m_count:  # the model's view of it, if already taken
             self._vertex_m[vertex] = self.model.model_values(np.array([value]))[0]
@@ -764,6 +852,11 @@ class DelaunaySearch(RegionSearch):
 
     def _tell_regions(self, xs: np.ndarray, fs: np.ndarray, tags: list[Any]) -> None:
         self._peeked = None  # the queue changes
+        due = self._ready and self._note_values(fs)
+        simplex = len(tags) == 1 and tags[0] is not None and tags[0][0] == "simplex"
+        if simplex and self._ready and not due and self._tell_simplex(xs, float(fs[0]), tags[0]):
+            self._check_converged()
+            return
         created: list[int] = []
         created_rows: list[int] = []
         settled: list[int] = []
@@ -806,18 +899,26 @@ class DelaunaySearch(RegionSearch):
         ids = np.array(created + [sid for sid, _ in self._set_aside], dtype=np.int64)
         rows = np.array(created_rows + [row for _, row in self._set_aside], dtype=np.int64)
         self._set_aside = []
-        due = self._note_values(fs)
-        if settled or due or not self._queue_new(ids, rows, len(created)):
+        self._queue_told(ids, rows, len(created), settled, due)
+        self._check_converged()
+
+    def _queue_told(
+        self, ids: np.ndarray, rows: np.ndarray, n_created: int, settled: list[int], due: bool
+    ) -> None:
+        """Geometry, gains and queue pushes of a tell's simplices ``ids`` (int64, at
+        storage ``rows``; the first ``n_created`` new, the rest handed out) while alive,
+        with the simplices of the ``settled`` fantasies; the model refresh first if
+        ``due``."""
+        if settled or due or not self._queue_new(ids, rows, n_created):
             alive = self.tri.row_ids[rows] == ids
             ids, rows = ids[alive], rows[alive]
-            self._add_geometry(rows[: np.count_nonzero(alive[: len(created)])])
+            self._add_geometry(rows[: np.count_nonzero(alive[:n_created])])
             if settled:  # and the simplices of settled fantasies, each once
                 extra = self._settle_fantasies(settled)
                 ids, first = np.unique(np.concatenate([ids, extra]), return_index=True)
                 rows = np.concatenate([rows, self.tri.rows_of(extra)])[first]
             if not (due and self._refresh_model()):
                 self._enqueue(ids, rows)
-        self._check_converged()
 
 
 def simplex_candidates(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -35,6 +35,7 @@ from typing import Any, TypeVar, cast
 import numpy as np
 from numba import njit
 
+from viewplan.optimize.delaunay_kernels import DONE, insert_point
 from viewplan.optimize.lu_kernels import lu_factor, lu_solve
 from viewplan.optimize.region_queue import STALE, compact, head, push
 
@@ -341,6 +342,32 @@ def unit_points(xs: Array, bounds: Array) -> Array:
 
 
 @_compiled
+def box_points(units: Array, bounds: Array) -> Array:
+    """Unit-cube points ``units`` (k, d) clipped to the cube, mapped to the box
+    ``bounds`` (d, 2) and clipped to it: ``np.minimum(np.maximum(to_box(bounds,
+    units.clip(0.0, 1.0)), low), high)`` with numpy's arithmetic and its rules (NaN
+    kept; ``clip`` keeps -0.0, ``np.maximum`` / ``np.minimum`` return the bound on a
+    tie)."""
+    k, d = units.shape
+    out = np.empty((k, d))
+    for i in range(k):
+        for t in range(d):
+            unit = units[i, t]
+            if unit < 0.0:  # ndarray.clip(0.0, 1.0)
+                unit = 0.0
+            elif unit > 1.0:
+                unit = 1.0
+            low, high = bounds[t, 0], bounds[t, 1]
+            point = low + unit * (high - low)
+            if not (point > low or point != point):  # np.maximum(point, low)
+                point = low
+            if not (point < high or point != point):  # np.minimum(point, high)
+                point = high
+            out[i, t] = point
+    return out
+
+
+@_compiled
 def edge_lengths(points: Array, pairs: Array, out: Array) -> None:
     """``out[i]`` the length of edge ``pairs[i]`` (k, 2) between ``points`` (n, d):
     ``np.linalg.norm(points[a] - points[b])``'s arithmetic (squares summed in order)."""
@@ -379,6 +406,49 @@ def ranks(values: Array, distinct: Array, padded: Array, out: Array) -> None:
             out[i] = 0.0
         else:
             out[i] = 0.5 * (padded[upper] + padded[upper + 1])
+
+
+@_compiled
+def rank_levels(levels: Array) -> tuple[Array, Array]:
+    """The distinct levels (m,) of the sorted ``levels`` (n,) and their mean ranks
+    padded with 0 below and 1 above (m + 2,), as :class:`~viewplan.optimize.models.
+    RankTable` takes them: ``np.unique(levels, return_counts=True)`` and
+    ``(np.cumsum(counts) - 0.5 * (counts + 1)) / max(n - 1, 1)`` with numpy's
+    arithmetic."""
+    n = levels.shape[0]
+    m = 0
+    for i in range(n):
+        if i == 0 or levels[i] != levels[i - 1]:
+            m += 1
+    distinct = np.empty(m)
+    padded = np.empty(m + 2)
+    padded[0] = 0.0
+    padded[m + 1] = 1.0
+    scale = float(max(n - 1, 1))
+    j = start = 0
+    for i in range(n):
+        if i == 0 or levels[i] != levels[i - 1]:
+            distinct[j] = levels[i]
+            start = i
+            j += 1
+        if i == n - 1 or levels[i + 1] != levels[i]:  # the last of level j - 1
+            padded[j] = (float(i + 1) - 0.5 * float(i + 1 - start + 1)) / scale
+    return distinct, padded
+
+
+@_compiled
+def plateau_start(v: Array, below: int, on: int, gap: float) -> int:
+    """Index of the first value of the plateau of the sorted values ``v`` (n,), -1 for
+    none: the first ``k`` in ``[below, n - on]`` where ``v[k - 1] - v[0] > 0``,
+    ``v[k] - v[k - 1] > gap * (v[k - 1] - v[0])`` and ``gap * (v[k] - v[k - 1]) >
+    v[-1] - v[k]`` (:func:`~viewplan.optimize.models.plateau_level`'s test)."""
+    n = v.shape[0]
+    for k in range(max(below, 1), n - on + 1):
+        spread_below = v[k - 1] - v[0]
+        jump = v[k] - v[k - 1]
+        if spread_below > 0.0 and jump > gap * spread_below and gap * jump > v[n - 1] - v[k]:
+            return k
+    return -1
 
 
 @_compiled
@@ -591,28 +661,67 @@ def simplex_gains(
         out[i] = region_gain(f_lin, sx_dx[row], F, L, nu, f_best, f_min, density)
 
 
+# queue_new_simplices' float params and int codes, in this order
+PARAM_F, PARAM_L, PARAM_NU, PARAM_REFERENCE, PARAM_F_MIN = range(5)
+PARAM_PRUNE, PARAM_CAP, PARAM_FLAT = range(5, 8)
+CODE_DENSITY, CODE_TRANSFORM, CODE_STAMP = range(3)
+RANKS, CAPPED = 0, 1  # transforms: VariationModel.transform "rank", "cap"
+
+
+@_compiled
+def model_values(
+    vertex_f: Array, vertex_m: Array, start: int, stop: int, transform: int,
+    distinct: Array, padded: Array, cap: float,
+) -> None:  # fmt: skip
+    """Model values of vertices ``start..stop - 1`` (``vertex_f``) into ``vertex_m``, as
+    :meth:`~viewplan.optimize.models.VariationModel.model_values` takes them: ranks
+    among the sorted ``distinct`` levels (``padded``: their mean ranks; all 0 below two
+    levels) for RANKS, else ``np.minimum(f, cap)`` (NaN kept)."""
+    if transform == RANKS:
+        if distinct.shape[0] < 2:
+            vertex_m[start:stop] = 0.0
+        else:
+            ranks(vertex_f[start:stop], distinct, padded, vertex_m[start:stop])
+        return
+    for vertex in range(start, stop):
+        f = vertex_f[vertex]
+        vertex_m[vertex] = f if (f < cap or f != f) else cap
+
+
 @_compiled
 def queue_new_simplices(
     points: Array, tri_vertices: Array, owner: Array, ids: Array, rows: Array,
-    n_created: int, flat_condition: float, sx_verts: Array, sx_weights: Array,
-    sx_dx: Array, sx_cand: Array, vertex_values: Array, F: float, L: float, nu: float,
-    f_best: float, f_min: float, density: int, keys: Array, ints: Array, size: int,
-    stamp: int, prune: float, compact_at: int, stale: Array,
-) -> tuple[int, int, int, float, int, int]:  # fmt: skip
+    n_created: int, sx_verts: Array, sx_weights: Array, sx_dx: Array, sx_cand: Array,
+    vertex_f: Array, vertex_m: Array, m_count: int, n_points: int, distinct: Array,
+    padded: Array, params: Array, codes: Array, keys: Array, ints: Array, size: int,
+    compact_at: int, stale: Array,
+) -> tuple[int, int, int, int, float, int, int]:  # fmt: skip
     """Score and queue the simplices ``ids`` (m,) kept at storage ``rows`` (m,) that
     are still alive (``owner[row] == id``), the first ``n_created`` of them new, then
     peek at the queue's head.
 
-    The alive ones are moved to the front of ``ids`` and ``rows`` (in order); the new
-    ones among them get their geometry (:func:`simplex_geometry`), all of them their
-    gains (:func:`simplex_gains`), pushed into the queue's ``keys``, ``ints`` (room
-    reserved by the caller) as :func:`~viewplan.optimize.region_queue.push` does. If
-    any was pushed and the queue holds more than ``compact_at`` entries, its dead
-    entries are dropped (:func:`~viewplan.optimize.region_queue.compact`). Last, the
-    head is found as :func:`best_simplex` finds it, not popped.
-    Returns (new queue size, queue size after the compaction or -1 without one, and
-    the head's status, gain, region and row).
+    The model values of the vertices from ``m_count`` to ``n_points`` are taken
+    first (:func:`model_values`, into ``vertex_m``). The alive simplices are moved to
+    the front of ``ids`` and ``rows`` (in order); the new ones among them get their
+    geometry (:func:`simplex_geometry`), all of them their gains
+    (:func:`simplex_gains`), pushed into the queue's ``keys``, ``ints`` (room reserved
+    by the caller) as :func:`~viewplan.optimize.region_queue.push` does. If any was
+    pushed and the queue holds more than ``compact_at`` entries, its dead entries are
+    dropped (:func:`~viewplan.optimize.region_queue.compact`). Last, the head is found
+    as :func:`best_simplex` finds it, not popped. ``params`` (float: F, L, nu, the
+    reference level, f_min, the prune level, the cap, the flat condition) and
+    ``codes`` (int: density, transform, stamp) in the order of the PARAM_ and CODE_
+    constants.
+    Returns (new queue size, queue size after the compaction or -1 without one, the
+    count of valid model values, and the head's status, gain, region and row).
     """
+    F, L, nu = params[PARAM_F], params[PARAM_L], params[PARAM_NU]
+    reference, f_min, prune = params[PARAM_REFERENCE], params[PARAM_F_MIN], params[PARAM_PRUNE]
+    density, stamp = codes[CODE_DENSITY], codes[CODE_STAMP]
+    if m_count < n_points:
+        model_values(vertex_f, vertex_m, m_count, n_points, codes[CODE_TRANSFORM], distinct,
+                     padded, params[PARAM_CAP])  # fmt: skip
+        m_count = n_points
     count = 0
     created = 0
     for i in range(ids.shape[0]):
@@ -622,11 +731,11 @@ def queue_new_simplices(
             count += 1
             if i < n_created:
                 created += 1
-    simplex_geometry(points, tri_vertices, rows[:created], flat_condition,
+    simplex_geometry(points, tri_vertices, rows[:created], params[PARAM_FLAT],
                      sx_verts, sx_weights, sx_dx, sx_cand)  # fmt: skip
     gains = np.empty(count)
-    simplex_gains(rows[:count], sx_verts, sx_weights, sx_dx, vertex_values,
-                  F, L, nu, f_best, f_min, density, gains)  # fmt: skip
+    simplex_gains(rows[:count], sx_verts, sx_weights, sx_dx, vertex_m,
+                  F, L, nu, reference, f_min, density, gains)  # fmt: skip
     size = push(keys, ints, size, gains, ids[:count], rows[:count], stamp, prune)
     compacted = -1
     if count and size > compact_at:
@@ -634,9 +743,68 @@ def queue_new_simplices(
         compacted = size
     status, size, gain, region, row = best_simplex(
         keys, ints, size, owner, stamp, False, stale, prune, sx_verts, sx_weights, sx_dx,
-        vertex_values, F, L, nu, f_best, f_min, density,
+        vertex_m, F, L, nu, reference, f_min, density,
     )  # fmt: skip
-    return size, compacted, status, gain, region, row
+    return size, compacted, m_count, status, gain, region, row
+
+
+@_compiled
+def insert_and_queue(
+    points: Array, n_points: int, vertices: Array, neighbors: Array, spheres: Array,
+    to_bary: Array, cached: bool, mark: Array, slot: Array, verdict_stamp: Array,
+    verdict: Array, exact_stamp: int, p: Array, lower: Array, upper: Array, row: int,
+    last: int, steps: int, tol: float, queued: int, look_ahead: bool, cavity: Array,
+    pending: Array, duplicate2: float, id_of: Array, vertex_simplex: Array, free: Array,
+    table_ids: Array, table_rows: Array, counters: Array, n_edge_keys: int,
+    vertex_slot: Array, vertex_tag: Array, edges_added: Array, edges_removed: Array,
+    value: float, aside_id: int, aside_row: int, sx_verts: Array, sx_weights: Array,
+    sx_dx: Array, sx_cand: Array, vertex_f: Array, vertex_m: Array, m_count: int,
+    distinct: Array, padded: Array, params: Array, codes: Array, keys: Array, ints: Array,
+    size: int, compact_at: int, stale: Array,
+) -> tuple[int, int, int, Array, Array, bool, int, int, int, int, float, int, int]:  # fmt: skip
+    """A region sample's tell in one call: the insertion of ``p`` by
+    :func:`~viewplan.optimize.delaunay_kernels.insert_point` (its arguments first, as
+    :meth:`~viewplan.optimize.delaunay.DelaunayTriangulation.insertion_arguments`
+    gives them) and, once inserted, ``vertex_f[vertex] = value`` (room reserved by the
+    caller) and :func:`queue_new_simplices` on the new simplices and the one handed
+    out (``aside_id`` at ``aside_row``), where the search's arrays have room for them
+    (the new rows within ``sx_dx``, the queue's entries within ``keys``).
+
+    Returns insert_point's (status, count, vertex, removed, created), whether the
+    simplices were queued, and queue_new_simplices' results (the queue size and
+    ``m_count`` unchanged, the compaction -1, when not queued).
+    """
+    status, count, vertex, removed, created = insert_point(
+        points, n_points, vertices, neighbors, spheres, to_bary, cached, mark, slot,
+        verdict_stamp, verdict, exact_stamp, p, lower, upper, row, last, steps, tol, queued,
+        look_ahead, cavity, pending, duplicate2, id_of, vertex_simplex, free, table_ids,
+        table_rows, counters, n_edge_keys, vertex_slot, vertex_tag, edges_added,
+        edges_removed,
+    )  # fmt: skip
+    if status != DONE:
+        return status, count, vertex, removed, created, False, size, -1, m_count, 0, 0.0, -1, -1
+    vertex_f[vertex] = value
+    k = created.shape[0]
+    room = size + k + 1 <= keys.shape[0]
+    for i in range(k):
+        room = room and created[i] < sx_dx.shape[0]
+    if not room:
+        return status, count, vertex, removed, created, False, size, -1, m_count, 0, 0.0, -1, -1
+    ids = np.empty(k + 1, dtype=np.int64)
+    rows = np.empty(k + 1, dtype=np.int64)
+    first = counters[2] - k  # ids are issued in order of creation
+    for i in range(k):
+        ids[i] = first + i
+        rows[i] = created[i]
+    ids[k] = aside_id
+    rows[k] = aside_row
+    size, compacted, m_count, head_status, gain, region, head_row = queue_new_simplices(
+        points, vertices, id_of, ids, rows, k, sx_verts, sx_weights, sx_dx, sx_cand,
+        vertex_f, vertex_m, m_count, n_points + 1, distinct, padded, params, codes, keys,
+        ints, size, compact_at, stale,
+    )  # fmt: skip
+    return (status, count, vertex, removed, created, True, size, compacted, m_count,
+            head_status, gain, region, head_row)  # fmt: skip
 
 
 @_compiled
