@@ -114,7 +114,7 @@ TO_ASK, AWAITING, KNOWN = 0, 1, 2
 BOXES, VERTICES, ASKED, WAITING, REGIONS, READY, ENTRIES, FREE, PENDING = range(9)
 ROOM = -1  # bisect, ask_corners: an array is full: grow it and call again
 DONE = 0  # ask_corners: the batch is full, or nothing is left to bisect
-RANKS, CAPPED = 0, 1  # model values: ranks against sorted levels, or values capped
+RANKS, CAPPED = region_kernels.RANKS, region_kernels.CAPPED  # model values: ranks, or capped
 # the model's numbers the compiled ask and tell take, cached while the model and the
 # best value stay: ``params`` (float64) and ``codes`` (int64)
 PRUNE, CAP, STEPS, F_SCALE, L_SCALE, NU, REFERENCE, F_MIN = range(8)
@@ -377,22 +377,12 @@ def model_values(
     vertex_f: Array, vertex_m: Array, start: int, stop: int, transform: int,
     distinct: Array, padded: Array, cap: float,
 ) -> int:  # fmt: skip
-    """Model values of vertices ``start..stop - 1`` into ``vertex_m``, as
-    :meth:`~viewplan.optimize.models.VariationModel.model_values` takes them: ranks
-    among the sorted ``distinct`` levels (``padded``: their mean ranks; all 0 below two
-    levels) for RANKS, else ``min(f, cap)`` (NaN kept). Returns the count valid from 0,
-    ``max(start, stop)`` (nothing done when ``start >= stop``)."""
+    """:func:`region_kernels.model_values` of vertices ``start..stop - 1`` into
+    ``vertex_m``; returns the count valid from 0, ``max(start, stop)`` (nothing done
+    when ``start >= stop``)."""
     if start >= stop:
         return start
-    if transform == RANKS:
-        if distinct.shape[0] < 2:
-            vertex_m[start:stop] = 0.0
-        else:
-            region_kernels.ranks(vertex_f[start:stop], distinct, padded, vertex_m[start:stop])
-    else:
-        for vertex in range(start, stop):
-            f = vertex_f[vertex]
-            vertex_m[vertex] = cap if f > cap else f
+    region_kernels.model_values(vertex_f, vertex_m, start, stop, transform, distinct, padded, cap)
     return stop
 
 
