@@ -3,9 +3,11 @@
 import heapq
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from viewplan.optimize import region_queue
 from viewplan.optimize.region_queue import EMPTY, FOUND, STALE, RegionQueue
 
 # (gain, region, stamp): few distinct values, so ties in gain (and in gain and region) occur
@@ -71,3 +73,14 @@ def test_compaction_keeps_exactly_the_alive_entries():
     assert len(queue) == kept.size
     out = [queue.head(owner, 0, take=True)[1] for _ in range(kept.size)]
     np.testing.assert_array_equal(out, kept)
+
+
+def test_a_push_beyond_the_reserved_room_is_an_error_not_a_stray_write():
+    keys, ints = np.zeros(3), np.zeros((3, 3), dtype=np.int64)
+    gains = np.array([0.5, 0.0, 2.0])  # the middle one is pruned: two entries fit in two
+    assert region_queue.push(keys, ints, 1, gains, np.arange(3), np.arange(3), 0, 0.1) == 3
+    assert sorted(keys) == [-2.0, -0.5, 0.0]
+    before = keys.copy(), ints.copy()
+    with pytest.raises(IndexError, match="room reserved"):
+        region_queue.push(keys, ints, 3, np.array([1.0]), np.arange(1), np.arange(1), 0, 0.1)
+    assert np.array_equal(keys, before[0]) and np.array_equal(ints, before[1])

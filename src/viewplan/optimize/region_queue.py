@@ -92,9 +92,13 @@ def push(
     stamp: int, prune: float,
 ) -> int:  # fmt: skip
     """Push ``(-gains[i], regions[i], stamp, rows[i])`` for each ``gains[i] > prune``
-    (the caller guarantees room); returns the new size."""
+    (the caller reserves the room); returns the new size. IndexError where the arrays
+    are full (compiled code does not check its indices: the write would corrupt
+    memory)."""
     for i in range(gains.shape[0]):
         if gains[i] > prune:
+            if size >= keys.shape[0] or size >= ints.shape[0]:
+                raise IndexError("region queue: push beyond the room reserved")
             keys[size] = -gains[i]
             ints[size, 0] = regions[i]
             ints[size, 1] = stamp
