@@ -72,7 +72,8 @@ _DUPLICATE_RTOL = 1e-12  # relative to the box diagonal
 _WALK_TOL = 1e-10  # barycentric slack accepted by the walk
 _CACHE_BARYCENTRIC_DIM = 4  # highest dimension caching the barycentric transforms
 _LOOKAHEAD_DIM = 3  # highest dimension whose cavity search tests two rings at once
-_COUNTERS = 29  # where the storage counters are among the insertion arguments
+# positions among the insertion arguments (insertion_arguments, insert_point's order)
+INSERTION_ID_OF, INSERTION_COUNTERS = 24, 29
 
 
 @functools.cache
@@ -480,7 +481,7 @@ class DelaunayTriangulation:
         kernels = _kernels()
         if status == kernels.DONE:  # the common case, in one call
             self.n_points += 1
-            return self._inserted(vertex, removed, created, arguments[_COUNTERS])
+            return self._inserted(vertex, removed, created, arguments[INSERTION_COUNTERS])
         if status == kernels.OUTSIDE:
             if not np.all(np.isfinite(p)):
                 numbers = f"{self.dim} finite numbers"
@@ -545,7 +546,7 @@ class DelaunayTriangulation:
         """:meth:`finish_insertion` of an insertion that ``insert_point`` completed
         (status DONE, ``created`` its created rows), without making its record."""
         self.n_points += 1
-        self._take_counters(arguments[_COUNTERS], created)
+        self._take_counters(arguments[INSERTION_COUNTERS], created)
 
     def _refuse_duplicate(self, p: np.ndarray, vertex: int, gap2: float) -> None:
         """Raise if the vertex nearest to ``p`` (at squared distance ``gap2``) is ``p``."""

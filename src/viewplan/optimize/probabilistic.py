@@ -801,7 +801,7 @@ class DelaunaySearch(RegionSearch):
         arguments = self.tri.insertion_arguments(unit, tag[1], tag[2])
         (status, count, vertex, removed, made, queued, queue.size, compacted, self._m_count,
          head, gain, region, row) = cast(Any, region_kernels.insert_and_queue)(
-            *arguments, value, aside_id, aside_row, self._sx_verts, self._sx_weights,
+            arguments, value, aside_id, aside_row, self._sx_verts, self._sx_weights,
             self._sx_dx, self._sx_cand, self._vertex_f, self._vertex_m, self._m_count, *state,
             keys, ints, queue.size, self._compact_at, queue.stale,
         )  # fmt: skip

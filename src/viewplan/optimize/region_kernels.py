@@ -35,6 +35,7 @@ from typing import Any, TypeVar, cast
 import numpy as np
 from numba import njit
 
+from viewplan.optimize.delaunay import INSERTION_COUNTERS, INSERTION_ID_OF
 from viewplan.optimize.delaunay_kernels import DONE, insert_point
 from viewplan.optimize.lu_kernels import lu_factor, lu_solve
 from viewplan.optimize.region_queue import STALE, compact, head, push
@@ -750,22 +751,16 @@ def queue_new_simplices(
 
 @_compiled
 def insert_and_queue(
-    points: Array, n_points: int, vertices: Array, neighbors: Array, spheres: Array,
-    to_bary: Array, cached: bool, mark: Array, slot: Array, verdict_stamp: Array,
-    verdict: Array, exact_stamp: int, p: Array, lower: Array, upper: Array, row: int,
-    last: int, steps: int, tol: float, queued: int, look_ahead: bool, cavity: Array,
-    pending: Array, duplicate2: float, id_of: Array, vertex_simplex: Array, free: Array,
-    table_ids: Array, table_rows: Array, counters: Array, n_edge_keys: int,
-    vertex_slot: Array, vertex_tag: Array, edges_added: Array, edges_removed: Array,
-    value: float, aside_id: int, aside_row: int, sx_verts: Array, sx_weights: Array,
-    sx_dx: Array, sx_cand: Array, vertex_f: Array, vertex_m: Array, m_count: int,
-    distinct: Array, padded: Array, params: Array, codes: Array, keys: Array, ints: Array,
-    size: int, compact_at: int, stale: Array,
+    insertion: tuple[Any, ...], value: float, aside_id: int, aside_row: int,
+    sx_verts: Array, sx_weights: Array, sx_dx: Array, sx_cand: Array, vertex_f: Array,
+    vertex_m: Array, m_count: int, distinct: Array, padded: Array, params: Array,
+    codes: Array, keys: Array, ints: Array, size: int, compact_at: int, stale: Array,
 ) -> tuple[int, int, int, Array, Array, bool, int, int, int, int, float, int, int]:  # fmt: skip
     """A region sample's tell in one call: the insertion of ``p`` by
-    :func:`~viewplan.optimize.delaunay_kernels.insert_point` (its arguments first, as
+    :func:`~viewplan.optimize.delaunay_kernels.insert_point` with ``insertion``, its
+    arguments as
     :meth:`~viewplan.optimize.delaunay.DelaunayTriangulation.insertion_arguments`
-    gives them) and, once inserted, ``vertex_f[vertex] = value`` (room reserved by the
+    gives them, and, once inserted, ``vertex_f[vertex] = value`` (room reserved by the
     caller) and :func:`queue_new_simplices` on the new simplices and the one handed
     out (``aside_id`` at ``aside_row``), where the search's arrays have room for them
     (the new rows within ``sx_dx``, the queue's entries within ``keys``).
@@ -774,13 +769,9 @@ def insert_and_queue(
     simplices were queued, and queue_new_simplices' results (the queue size and
     ``m_count`` unchanged, the compaction -1, when not queued).
     """
-    status, count, vertex, removed, created = insert_point(
-        points, n_points, vertices, neighbors, spheres, to_bary, cached, mark, slot,
-        verdict_stamp, verdict, exact_stamp, p, lower, upper, row, last, steps, tol, queued,
-        look_ahead, cavity, pending, duplicate2, id_of, vertex_simplex, free, table_ids,
-        table_rows, counters, n_edge_keys, vertex_slot, vertex_tag, edges_added,
-        edges_removed,
-    )  # fmt: skip
+    status, count, vertex, removed, created = insert_point(*insertion)
+    points, n_points, vertices = insertion[0], insertion[1], insertion[2]
+    id_of, counters = insertion[INSERTION_ID_OF], insertion[INSERTION_COUNTERS]
     if status != DONE:
         return status, count, vertex, removed, created, False, size, -1, m_count, 0, 0.0, -1, -1
     vertex_f[vertex] = value
